@@ -1,0 +1,95 @@
+//! The one error type of this crate.
+
+/// A parameter set or scenario setting that cannot describe a physical actuator.
+///
+/// Each variant names the offending field and carries its value (in SI units).
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum ParamError {
+    /// A value is NaN or infinite.
+    #[error("parameter {field} = {value} is not finite")]
+    NotFinite {
+        /// Field name as in [`Params`](crate::Params).
+        field: &'static str,
+        /// The value given.
+        value: f64,
+    },
+    /// A value that must be strictly positive is zero or negative.
+    #[error("parameter {field} = {value} must be positive")]
+    NotPositive {
+        /// Field name.
+        field: &'static str,
+        /// The value given.
+        value: f64,
+    },
+    /// The supply pressure does not exceed the ambient pressure.
+    #[error("supply pressure p_s = {p_s} Pa must exceed ambient p_0 = {p_0} Pa")]
+    SupplyBelowAmbient {
+        /// Supply pressure, Pa.
+        p_s: f64,
+        /// Ambient pressure, Pa.
+        p_0: f64,
+    },
+    /// The valve thresholds of (12)-(13) are not `0 <= R_0 < R_1 <= 1`.
+    #[error("valve thresholds need 0 <= r_0 < r_1 <= 1, got r_0 = {r_0}, r_1 = {r_1}")]
+    ValveThresholds {
+        /// Command at which the valve starts to open.
+        r_0: f64,
+        /// Command at which the valve is fully open.
+        r_1: f64,
+    },
+    /// The load-basis knots are not strictly increasing and non-negative.
+    #[error("load knots must satisfy 0 <= k1 < k2 < k3, got ({k1}, {k2}, {k3}) m")]
+    KnotsOutOfOrder {
+        /// First knot, m.
+        k1: f64,
+        /// Second knot, m.
+        k2: f64,
+        /// Third knot, m.
+        k3: f64,
+    },
+    /// Chamber B would have no volume left at full stroke.
+    #[error("chamber B volume v_b0 - a_b y_max = {volume} m^3 at y_max must be positive")]
+    VolumeBAtStroke {
+        /// `V_B(y_max)`, m^3.
+        volume: f64,
+    },
+    /// A value is outside the range the setting allows.
+    #[error("setting {field} = {value} outside [{min}, {max}]")]
+    OutOfRange {
+        /// Field name.
+        field: &'static str,
+        /// The value given.
+        value: f64,
+        /// Smallest allowed value.
+        min: f64,
+        /// Largest allowed value.
+        max: f64,
+    },
+}
+
+pub(crate) fn finite(field: &'static str, value: f64) -> Result<f64, ParamError> {
+    if value.is_finite() {
+        Ok(value)
+    } else {
+        Err(ParamError::NotFinite { field, value })
+    }
+}
+
+pub(crate) fn positive(field: &'static str, value: f64) -> Result<f64, ParamError> {
+    finite(field, value)?;
+    if value > 0.0 {
+        Ok(value)
+    } else {
+        Err(ParamError::NotPositive { field, value })
+    }
+}
+
+pub(crate) fn in_range(field: &'static str, value: f64, min: f64, max: f64) -> Result<f64, ParamError> {
+    finite(field, value)?;
+    if (min..=max).contains(&value) {
+        Ok(value)
+    } else {
+        Err(ParamError::OutOfRange { field, value, min, max })
+    }
+}

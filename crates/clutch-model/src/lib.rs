@@ -1,0 +1,43 @@
+#![doc = include_str!("../README.md")]
+#![cfg_attr(not(feature = "std"), no_std)]
+#![deny(missing_docs)]
+#![cfg_attr(not(test), deny(clippy::unwrap_used, clippy::expect_used, clippy::panic))]
+
+pub mod error;
+pub mod friction;
+pub mod integrator;
+pub mod load;
+pub mod params;
+pub mod plant;
+pub mod real;
+pub mod reference;
+pub mod rng;
+pub mod sensor;
+pub mod valve;
+
+pub mod controller;
+#[cfg(feature = "std")]
+pub mod scenario;
+#[cfg(feature = "std")]
+pub mod simulator;
+#[cfg(feature = "std")]
+pub mod truth;
+
+pub use controller::{ControllerGains, TrackingController};
+pub use error::ParamError;
+pub use integrator::{Integrable, Integrator};
+pub use load::LoadBasis;
+pub use params::Params;
+pub use plant::{Model, PlantState};
+pub use real::Real;
+pub use reference::{Reference, ReferenceConfig};
+pub use rng::Rng;
+pub use sensor::{Sensor, SensorConfig, Vibration};
+pub use valve::{Duties, Opening};
+
+#[cfg(feature = "std")]
+pub use scenario::{Scenario, DEFAULT_TRUTH_SUBSTEPS};
+#[cfg(feature = "std")]
+pub use simulator::{Run, RunSummary, Sample, Simulator, TruthSample};
+#[cfg(feature = "std")]
+pub use truth::{LoadTable, PlantKind, TrueLoad, TruthPlant, TruthState, ValveTiming};

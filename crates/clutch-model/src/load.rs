@@ -1,0 +1,218 @@
+//! Clutch load (4) and the B-spline basis of Appendix A.
+
+use crate::error::{finite, ParamError};
+use crate::real::Real;
+
+/// Value of `phi_1` at `k2` and above (Appendix A), N per unit of `theta_1`.
+pub const PHI1_PLATEAU: f64 = 400.0;
+/// Slope of the linear piece of `phi_2` on `[k1, k2)` (Appendix A), N/m per unit of
+/// `theta_2`. The paper's text says "one"; its matrix `B_2` imposes `1e5` (design ref. 9.1).
+pub const PHI2_SLOPE: f64 = 1e5;
+
+/// The two load basis functions `phi(y) = (phi_1(y), phi_2(y))` of Appendix A, with the
+/// polynomial coefficients solved from the knots.
+///
+/// ```text
+/// phi_1(y) = 0                        y < k1
+///          = a1 s^2 + b1 s, s = y-k1  k1 <= y < k2     value 400 and slope 0 at k2
+///          = 400                      y >= k2
+/// phi_2(y) = 0                        y < k1
+///          = 1e5 (y - k1)             k1 <= y < k2
+///          = a2 y^2 + b2 y + c2       k2 <= y < k3     value and slope 1e5 join at k2,
+///          = phi_2(k3)                y >= k3          slope 0 at k3
+/// ```
+///
+/// The paper writes `phi_1` in `y` rather than `y - k1`; the two agree for its knots
+/// (`k1 = 0`), and the shifted form keeps `phi_1` continuous at `k1` for any knots.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LoadBasis<T> {
+    k: [T; 3],
+    a1: T,
+    b1: T,
+    a2: T,
+    b2: T,
+    c2: T,
+    phi1_top: T,
+    phi2_top: T,
+    k_max: T,
+}
+
+/// Solve the 3x3 system `a x = b` by Gaussian elimination with partial pivoting.
+/// Returns `None` if the matrix is singular or the result is not finite.
+// Constant loop bounds over fixed 3-element arrays: every index is in range. Used only when
+// a basis is built, never in an update.
+#[allow(clippy::indexing_slicing)]
+fn solve3(mut a: [[f64; 3]; 3], mut b: [f64; 3]) -> Option<[f64; 3]> {
+    for col in 0..3 {
+        let mut pivot = col;
+        for row in col + 1..3 {
+            if a[row][col].abs() > a[pivot][col].abs() {
+                pivot = row;
+            }
+        }
+        if a[pivot][col] == 0.0 {
+            return None;
+        }
+        a.swap(col, pivot);
+        b.swap(col, pivot);
+        for row in col + 1..3 {
+            let factor = a[row][col] / a[col][col];
+            for k in col..3 {
+                a[row][k] -= factor * a[col][k];
+            }
+            b[row] -= factor * b[col];
+        }
+    }
+    let mut x = [0.0; 3];
+    for row in (0..3).rev() {
+        let mut s = b[row];
+        for k in row + 1..3 {
+            s -= a[row][k] * x[k];
+        }
+        x[row] = s / a[row][row];
+    }
+    x.iter().all(|v| v.is_finite()).then_some(x)
+}
+
+impl<T: Real> LoadBasis<T> {
+    /// Solve `xi_i = A_i^-1 B_i` (Appendix A) for knots `k = (k1, k2, k3)` in metres.
+    ///
+    /// The coefficients are solved in `f64` and rounded to `T`, so an `f32` basis is the
+    /// nearest `f32` copy of the `f64` one.
+    ///
+    /// # Errors
+    /// [`ParamError::KnotsOutOfOrder`] unless `0 <= k1 < k2 < k3`; [`ParamError::NotFinite`]
+    /// if a knot is not finite.
+    pub fn from_knots(knots: [T; 3]) -> Result<Self, ParamError> {
+        let k1 = finite("knots[0]", knots[0].to_f64())?;
+        let k2 = finite("knots[1]", knots[1].to_f64())?;
+        let k3 = finite("knots[2]", knots[2].to_f64())?;
+        // Knots closer than a nanometre would make A_i numerically singular.
+        if !(k1 >= 0.0 && k2 - k1 > 1e-9 && k3 - k2 > 1e-9) {
+            return Err(ParamError::KnotsOutOfOrder { k1, k2, k3 });
+        }
+        let err = ParamError::KnotsOutOfOrder { k1, k2, k3 };
+        // phi_1 in s = y - k1, so A_1 uses s2 = k2 - k1:
+        //   [s2^2 s2; 2 s2 1] [a1 b1]^T = [400 0]^T
+        let s2 = k2 - k1;
+        let xi1 = solve3([[s2 * s2, s2, 0.0], [2.0 * s2, 1.0, 0.0], [0.0, 0.0, 1.0]], [PHI1_PLATEAU, 0.0, 0.0])
+            .ok_or(err)?;
+        // A_2 [a2 b2 c2]^T = B_2 = [1e5 (k2 - k1), 1e5, 0]^T
+        let xi2 = solve3(
+            [[k2 * k2, k2, 1.0], [2.0 * k2, 1.0, 0.0], [2.0 * k3, 1.0, 0.0]],
+            [PHI2_SLOPE * (k2 - k1), PHI2_SLOPE, 0.0],
+        )
+        .ok_or(err)?;
+        let [a1, b1, _] = xi1;
+        let [a2, b2, c2] = xi2;
+        let phi1_top = (a1 * s2 + b1) * s2;
+        let phi2_top = (a2 * k3 + b2) * k3 + c2;
+        // K = max_y ||d phi/dy||. On each piece both slopes are affine in y, so ||d phi/dy||^2
+        // is a convex quadratic and its maximum lies at a piece's end: check the knots from
+        // both sides.
+        let slope1 = |s: f64| 2.0 * a1 * s + b1;
+        let slope2q = |y: f64| 2.0 * a2 * y + b2;
+        let norm = |x: f64, y: f64| (x * x + y * y).sqrt();
+        let k_max = [
+            norm(slope1(0.0), PHI2_SLOPE),
+            norm(slope1(s2), PHI2_SLOPE),
+            norm(0.0, slope2q(k2)),
+            norm(0.0, slope2q(k3)),
+        ]
+        .into_iter()
+        .fold(0.0, f64::max);
+        let c = T::from_f64;
+        Ok(Self {
+            k: knots,
+            a1: c(a1),
+            b1: c(b1),
+            a2: c(a2),
+            b2: c(b2),
+            c2: c(c2),
+            phi1_top: c(phi1_top),
+            phi2_top: c(phi2_top),
+            k_max: c(k_max),
+        })
+    }
+
+    /// The knots `(k1, k2, k3)`, m.
+    pub fn knots(&self) -> [T; 3] {
+        self.k
+    }
+
+    /// Coefficients `(a1, b1)` of `phi_1` (in `y - k1`) and `(a2, b2, c2)` of `phi_2`.
+    pub fn coefficients(&self) -> ([T; 2], [T; 3]) {
+        ([self.a1, self.b1], [self.a2, self.b2, self.c2])
+    }
+
+    /// `phi(y)`, the basis at position `y` (m). NaN in, 0 out (the first branch).
+    #[inline]
+    pub fn phi(&self, y: T) -> [T; 2] {
+        let [k1, k2, k3] = self.k;
+        if !(y >= k1) {
+            return [T::ZERO, T::ZERO];
+        }
+        if y < k2 {
+            let s = y - k1;
+            return [(self.a1 * s + self.b1) * s, T::from_f64(PHI2_SLOPE) * s];
+        }
+        if y < k3 {
+            return [self.phi1_top, (self.a2 * y + self.b2) * y + self.c2];
+        }
+        [self.phi1_top, self.phi2_top]
+    }
+
+    /// `d phi / dy` at `y`, 1/m (right derivative at the knots).
+    #[inline]
+    pub fn dphi(&self, y: T) -> [T; 2] {
+        let [k1, k2, k3] = self.k;
+        if !(y >= k1) {
+            return [T::ZERO, T::ZERO];
+        }
+        if y < k2 {
+            return [T::TWO * self.a1 * (y - k1) + self.b1, T::from_f64(PHI2_SLOPE)];
+        }
+        if y < k3 {
+            return [T::ZERO, T::TWO * self.a2 * y + self.b2];
+        }
+        [T::ZERO, T::ZERO]
+    }
+
+    /// Clutch load (4): `f_l(y) = phi(y)^T theta`, N.
+    #[inline]
+    pub fn load(&self, y: T, theta: [T; 2]) -> T {
+        let [p1, p2] = self.phi(y);
+        p1 * theta[0] + p2 * theta[1]
+    }
+
+    /// `K = max_y ||d phi/dy||`, 1/m: the Lipschitz constant of `phi` used in (27) and (30).
+    pub fn k_max(&self) -> T {
+        self.k_max
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const KNOTS: [f64; 3] = [0.0, 0.5e-3, 8e-3];
+
+    #[test]
+    fn rejects_unordered_knots() {
+        assert!(LoadBasis::<f64>::from_knots([0.0, 8e-3, 0.5e-3]).is_err());
+        assert!(LoadBasis::<f64>::from_knots([1e-3, 1e-3, 8e-3]).is_err());
+        assert!(LoadBasis::<f64>::from_knots([-1e-3, 1e-3, 8e-3]).is_err());
+        assert!(LoadBasis::<f64>::from_knots([0.0, f64::NAN, 8e-3]).is_err());
+    }
+
+    #[test]
+    fn closed_form_coefficients_for_paper_knots() {
+        // By hand: a1 = -400/k2^2, b1 = 800/k2; a2 = -1e5/(2 (k3-k2)), b2 = -2 a2 k3.
+        let b = LoadBasis::<f64>::from_knots(KNOTS).unwrap();
+        let ([a1, b1], [a2, b2, _]) = b.coefficients();
+        assert!((a1 / (-400.0 / 0.25e-6) - 1.0).abs() < 1e-12);
+        assert!((b1 / (800.0 / 0.5e-3) - 1.0).abs() < 1e-12);
+        assert!((a2 / (-1e5 / (2.0 * 7.5e-3)) - 1.0).abs() < 1e-12);
+        assert!((b2 / (-2.0 * a2 * 8e-3) - 1.0).abs() < 1e-12);
+    }
+}

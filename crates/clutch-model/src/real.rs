@@ -1,0 +1,139 @@
+//! The scalar type the physics is written in.
+//!
+//! The plant runs in `f64`; the observer runs in `f32` on the ECU and in `f64` on a desktop.
+//! Every transcendental goes through `libm`, so an `f32` computation gives the same bits on
+//! the host and on a Cortex-M4F, and the arithmetic never fuses a multiply and an add.
+
+use core::fmt::{Debug, Display};
+use core::ops::{Add, AddAssign, Div, Mul, MulAssign, Neg, Sub, SubAssign};
+
+/// A floating-point scalar: `f32` or `f64`.
+pub trait Real:
+    Copy
+    + Default
+    + Debug
+    + Display
+    + PartialOrd
+    + Add<Output = Self>
+    + Sub<Output = Self>
+    + Mul<Output = Self>
+    + Div<Output = Self>
+    + Neg<Output = Self>
+    + AddAssign
+    + SubAssign
+    + MulAssign
+    + Send
+    + Sync
+    + 'static
+{
+    /// 0.
+    const ZERO: Self;
+    /// 1.
+    const ONE: Self;
+    /// 2.
+    const TWO: Self;
+    /// 1/2.
+    const HALF: Self;
+    /// Machine epsilon.
+    const EPSILON: Self;
+    /// Largest finite value.
+    const MAX: Self;
+
+    /// Nearest value of this type (rounds an `f64` to `f32`).
+    fn from_f64(x: f64) -> Self;
+    /// Widen to `f64` (exact).
+    fn to_f64(self) -> f64;
+    /// Square root (`libm`); NaN for negative input, so callers guard.
+    fn sqrt(self) -> Self;
+    /// Exponential (`libm`).
+    fn exp(self) -> Self;
+    /// Absolute value.
+    fn abs(self) -> Self;
+    /// True unless NaN or infinite.
+    fn is_finite(self) -> bool;
+    /// Larger of two values; if one is NaN, the other.
+    fn max(self, other: Self) -> Self;
+    /// Smaller of two values; if one is NaN, the other.
+    fn min(self, other: Self) -> Self;
+
+    /// Square.
+    #[inline]
+    fn sq(self) -> Self {
+        self * self
+    }
+
+    /// `self` limited to `[lo, hi]` without the assertion of `clamp`; NaN maps to `lo`.
+    #[inline]
+    fn limit(self, lo: Self, hi: Self) -> Self {
+        self.max(lo).min(hi)
+    }
+}
+
+macro_rules! impl_real {
+    ($t:ty, $sqrt:path, $exp:path, $fabs:path) => {
+        impl Real for $t {
+            const ZERO: Self = 0.0;
+            const ONE: Self = 1.0;
+            const TWO: Self = 2.0;
+            const HALF: Self = 0.5;
+            const EPSILON: Self = <$t>::EPSILON;
+            const MAX: Self = <$t>::MAX;
+
+            #[inline]
+            fn from_f64(x: f64) -> Self {
+                x as $t
+            }
+            #[inline]
+            fn to_f64(self) -> f64 {
+                f64::from(self)
+            }
+            #[inline]
+            fn sqrt(self) -> Self {
+                $sqrt(self)
+            }
+            #[inline]
+            fn exp(self) -> Self {
+                $exp(self)
+            }
+            #[inline]
+            fn abs(self) -> Self {
+                $fabs(self)
+            }
+            #[inline]
+            fn is_finite(self) -> bool {
+                <$t>::is_finite(self)
+            }
+            #[inline]
+            fn max(self, other: Self) -> Self {
+                <$t>::max(self, other)
+            }
+            #[inline]
+            fn min(self, other: Self) -> Self {
+                <$t>::min(self, other)
+            }
+        }
+    };
+}
+
+impl_real!(f32, libm::sqrtf, libm::expf, libm::fabsf);
+impl_real!(f64, libm::sqrt, libm::exp, libm::fabs);
+
+#[cfg(test)]
+mod tests {
+    use super::Real;
+
+    #[test]
+    fn limit_maps_nan_to_lower_bound() {
+        assert_eq!(f64::NAN.limit(0.0, 1.0), 0.0);
+        assert_eq!(2.0f32.limit(0.0, 1.0), 1.0);
+        assert_eq!((-2.0f64).limit(0.0, 1.0), 0.0);
+    }
+
+    #[test]
+    fn libm_functions_agree_with_std() {
+        for &x in &[0.0, 0.25, 1.0, 2.0, 1e5] {
+            assert!((Real::sqrt(x) - f64::sqrt(x)).abs() <= 1e-15 * x.max(1.0));
+            assert!((Real::exp(-x / 1e5) - f64::exp(-x / 1e5)).abs() <= 1e-15);
+        }
+    }
+}

@@ -1,0 +1,186 @@
+//! The clutch reference sequence of the experiment (our reconstruction of Fig. 3).
+
+use crate::error::{in_range, positive, ParamError};
+use crate::rng::Rng;
+
+/// One period of the reference: disengage, hold, partly re-engage, slip slowly, close.
+///
+/// Times are seconds from the start of the period, positions metres. Defaults are the
+/// design reference's reconstruction: engaged at 0 for 0.30 s; ramp to 9 mm in 0.15 s;
+/// hold until 1.25 s; ramp to 3 mm in 0.10 s; slow slip ramp to 0.5 mm until 2.15 s;
+/// close to 0 by 2.25 s; hold to 2.5 s.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default))]
+pub struct ReferenceConfig {
+    /// Period of the sequence, s.
+    pub period: f64,
+    /// End of the engaged hold at 0, s.
+    pub t_engaged: f64,
+    /// End of the opening ramp, s.
+    pub t_open: f64,
+    /// End of the open hold, s.
+    pub t_hold: f64,
+    /// End of the fast partial re-engagement ramp, s.
+    pub t_slip_start: f64,
+    /// End of the slow slip ramp, s.
+    pub t_slip_end: f64,
+    /// End of the closing ramp, s.
+    pub t_closed: f64,
+    /// Open position, m.
+    pub y_open: f64,
+    /// Position where the slow slip ramp starts, m.
+    pub y_slip_start: f64,
+    /// Position where the slow slip ramp ends, m.
+    pub y_slip_end: f64,
+    /// Per-period jitter: relative standard deviation of the three levels and of the
+    /// durations of each phase (0 = off), dimensionless.
+    pub jitter: f64,
+}
+
+impl Default for ReferenceConfig {
+    fn default() -> Self {
+        Self {
+            period: 2.5,
+            t_engaged: 0.30,
+            t_open: 0.45,
+            t_hold: 1.25,
+            t_slip_start: 1.35,
+            t_slip_end: 2.15,
+            t_closed: 2.25,
+            y_open: 9e-3,
+            y_slip_start: 3e-3,
+            y_slip_end: 0.5e-3,
+            jitter: 0.0,
+        }
+    }
+}
+
+/// Number of breakpoints of one period.
+const POINTS: usize = 8;
+
+/// The reference signal `r(t)` and its slope, periodic, with optional seeded jitter.
+///
+/// `at(t)` is a pure function of `t`: the jitter of period `j` is drawn from a generator
+/// seeded by `(seed, j)`, so any time can be evaluated in any order.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Reference {
+    cfg: ReferenceConfig,
+    seed: u64,
+}
+
+impl Reference {
+    /// Validate the configuration.
+    ///
+    /// # Errors
+    /// A non-positive period, phase times that are not increasing within the period,
+    /// negative levels or a jitter outside `[0, 0.2]`.
+    pub fn new(cfg: ReferenceConfig, seed: u64) -> Result<Self, ParamError> {
+        positive("reference.period", cfg.period)?;
+        in_range("reference.jitter", cfg.jitter, 0.0, 0.2)?;
+        let times = [cfg.t_engaged, cfg.t_open, cfg.t_hold, cfg.t_slip_start, cfg.t_slip_end, cfg.t_closed];
+        let mut prev = 0.0;
+        for t in times {
+            in_range("reference phase time", t, prev, cfg.period)?;
+            prev = t;
+        }
+        for y in [cfg.y_open, cfg.y_slip_start, cfg.y_slip_end] {
+            in_range("reference level", y, 0.0, 1.0)?;
+        }
+        Ok(Self { cfg, seed })
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &ReferenceConfig {
+        &self.cfg
+    }
+
+    /// Breakpoints (time within the period, level) of period `j`.
+    fn points(&self, j: u64) -> [(f64, f64); POINTS] {
+        let c = &self.cfg;
+        let mut t = [0.0, c.t_engaged, c.t_open, c.t_hold, c.t_slip_start, c.t_slip_end, c.t_closed, c.period];
+        let mut y = [0.0, 0.0, c.y_open, c.y_open, c.y_slip_start, c.y_slip_end, 0.0, 0.0];
+        if c.jitter > 0.0 {
+            let mut rng = Rng::new(self.seed, 0x5EF0 ^ j);
+            // Scale each phase duration, then fit the phases back into the period.
+            let mut d: [f64; POINTS - 1] = core::array::from_fn(|i| t[i + 1] - t[i]);
+            for di in &mut d {
+                *di *= (1.0 + c.jitter * rng.normal()).max(0.2);
+            }
+            let total: f64 = d.iter().sum();
+            let mut acc = 0.0;
+            for (i, di) in d.iter().enumerate() {
+                acc += di / total * c.period;
+                t[i + 1] = acc;
+            }
+            t[POINTS - 1] = c.period;
+            for &i in &[2usize, 4, 5] {
+                y[i] *= (1.0 + c.jitter * rng.normal()).max(0.2);
+            }
+            y[3] = y[2];
+        }
+        core::array::from_fn(|i| (t[i], y[i]))
+    }
+
+    /// Reference position `r(t)` (m) and slope `dr/dt` (m/s) at time `t` (s).
+    pub fn at(&self, t: f64) -> (f64, f64) {
+        let period = self.cfg.period;
+        let t = t.max(0.0);
+        let j = libm::floor(t / period);
+        let local = t - j * period;
+        // j is a non-negative whole number below 2^53 for any finite t.
+        let pts = self.points(j as u64);
+        for w in pts.windows(2) {
+            if let [(t0, y0), (t1, y1)] = *w {
+                if local < t1 {
+                    let dt = t1 - t0;
+                    if dt <= 0.0 {
+                        return (y1, 0.0);
+                    }
+                    let slope = (y1 - y0) / dt;
+                    return (y0 + slope * (local - t0), slope);
+                }
+            }
+        }
+        (0.0, 0.0)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn default_sequence_levels() {
+        let r = Reference::new(ReferenceConfig::default(), 0).unwrap();
+        let close = |a: f64, b: f64| (a - b).abs() < 1e-12;
+        assert!(close(r.at(0.1).0, 0.0));
+        assert!(close(r.at(0.375).0, 4.5e-3));
+        assert!(close(r.at(1.0).0, 9e-3));
+        assert!(close(r.at(1.30).0, 6e-3));
+        assert!(close(r.at(1.75).0, 1.75e-3));
+        assert!(close(r.at(1.75).1, -2.5e-3 / 0.8));
+        assert!(close(r.at(2.4).0, 0.0));
+        assert!(close(r.at(2.5 + 1.0).0, 9e-3));
+    }
+
+    #[test]
+    fn jitter_is_seeded_and_bounded() {
+        let cfg = ReferenceConfig { jitter: 0.05, ..ReferenceConfig::default() };
+        let a = Reference::new(cfg, 1).unwrap();
+        let b = Reference::new(cfg, 1).unwrap();
+        let c = Reference::new(cfg, 2).unwrap();
+        let ts: Vec<f64> = (0..1000).map(|i| f64::from(i) * 0.0137).collect();
+        assert!(ts.iter().all(|&t| a.at(t) == b.at(t)));
+        assert!(ts.iter().any(|&t| a.at(t) != c.at(t)));
+        assert!(ts.iter().all(|&t| (0.0..=12e-3).contains(&a.at(t).0)));
+    }
+
+    #[test]
+    fn rejects_bad_configs() {
+        let bad = ReferenceConfig { t_open: 0.1, ..ReferenceConfig::default() };
+        assert!(Reference::new(bad, 0).is_err());
+        let bad = ReferenceConfig { jitter: 0.5, ..ReferenceConfig::default() };
+        assert!(Reference::new(bad, 0).is_err());
+    }
+}

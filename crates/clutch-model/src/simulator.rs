@@ -1,0 +1,268 @@
+//! The closed-loop simulator: reference, controller, truth plant and sensor, streamed one
+//! 1 ms sample at a time.
+
+use std::vec::Vec;
+
+use crate::controller::TrackingController;
+use crate::error::ParamError;
+use crate::plant::{Model, PlantState};
+use crate::reference::Reference;
+use crate::scenario::Scenario;
+use crate::sensor::Sensor;
+use crate::truth::{TruthPlant, TruthState};
+use crate::valve::Duties;
+
+/// The true state at a sample, with the chamber pressures.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct TruthSample {
+    /// Position, m.
+    pub y: f64,
+    /// Velocity, m/s.
+    pub v: f64,
+    /// LuGre state, dimensionless.
+    pub z: f64,
+    /// Chamber-A air mass, kg.
+    pub m_a: f64,
+    /// Chamber-B air mass, kg.
+    pub m_b: f64,
+    /// Chamber-A pressure, Pa.
+    pub p_a: f64,
+    /// Chamber-B pressure, Pa.
+    pub p_b: f64,
+}
+
+/// One 1 ms sample of a simulated run.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Sample {
+    /// Sample index, 0 for the initial sample.
+    pub k: u64,
+    /// Time, s.
+    pub t: f64,
+    /// Measured position, m.
+    pub y_meas: f64,
+    /// Duties applied during the interval that ended at this sample (closed for `k = 0`).
+    pub duties: Duties<f64>,
+    /// Measured chamber-A pressure (validation only), Pa.
+    pub p_a_meas: f64,
+    /// Reference position, m.
+    pub reference: f64,
+    /// The true state.
+    pub truth: TruthSample,
+}
+
+/// A streaming simulation; an iterator over [`Sample`]s, `k = 0..=n`.
+#[derive(Debug, Clone)]
+pub struct Simulator {
+    truth: TruthPlant,
+    controller: TrackingController,
+    reference: Reference,
+    sensor: Sensor,
+    state: TruthState,
+    duties: Duties<f64>,
+    ts: f64,
+    per_period: u64,
+    k: u64,
+    n: u64,
+}
+
+impl Simulator {
+    pub(crate) fn new(sc: &Scenario) -> Result<Self, ParamError> {
+        sc.check()?;
+        let truth_model = sc.truth.validate()?;
+        let nominal: Model<f64> = sc.nominal.validate()?;
+        let h_max = sc.sample_period / f64::from(sc.truth_substeps);
+        let truth = TruthPlant::new(truth_model, sc.plant, sc.load.clone(), sc.timing, sc.integrator, h_max)?;
+        let state = TruthState { x: truth_model.rest_state(0.0), opening: Default::default() };
+        Ok(Self {
+            truth,
+            controller: TrackingController::new(nominal, sc.controller)?,
+            reference: Reference::new(sc.reference, sc.seed)?,
+            sensor: Sensor::new(sc.sensor, sc.seed)?,
+            state,
+            duties: Duties::CLOSED,
+            ts: sc.sample_period,
+            per_period: libm::round(sc.timing.pwm_period / sc.sample_period) as u64,
+            k: 0,
+            n: sc.sample_count(),
+        })
+    }
+
+    /// Number of samples this run yields in all (`n + 1`, with the initial one).
+    pub fn len_total(&self) -> u64 {
+        self.n + 1
+    }
+
+    /// The truth plant.
+    pub fn truth(&self) -> &TruthPlant {
+        &self.truth
+    }
+
+    fn sample(&mut self, t: f64, duties: Duties<f64>) -> Sample {
+        let x: PlantState<f64> = self.state.x;
+        let m = self.truth.model();
+        let p_a = m.pressure_a(x.m_a, x.y);
+        let p_b = m.pressure_b(x.m_b, x.y);
+        Sample {
+            k: self.k,
+            t,
+            y_meas: self.sensor.position(t, x.y),
+            duties,
+            p_a_meas: self.sensor.pressure(p_a),
+            reference: self.reference.at(t).0,
+            truth: TruthSample { y: x.y, v: x.v, z: x.z, m_a: x.m_a, m_b: x.m_b, p_a, p_b },
+        }
+    }
+
+    /// Collect the rest of the run into columns.
+    pub fn collect_run(self) -> Run {
+        let mut run = Run::with_capacity(usize::try_from(self.n + 1).unwrap_or(0));
+        for s in self {
+            run.push(&s);
+        }
+        run
+    }
+}
+
+impl Iterator for Simulator {
+    type Item = Sample;
+
+    fn next(&mut self) -> Option<Sample> {
+        if self.k > self.n {
+            return None;
+        }
+        if self.k == 0 {
+            let s = self.sample(0.0, Duties::CLOSED);
+            self.k = 1;
+            return Some(s);
+        }
+        let j = self.k - 1;
+        let t_a = j as f64 * self.ts;
+        let t_b = self.k as f64 * self.ts;
+        // Duties are latched at the start of each PWM period from the true state.
+        let period_index = j / self.per_period;
+        let period_start = (period_index * self.per_period) as f64 * self.ts;
+        if j % self.per_period == 0 {
+            let (r, r_dot) = self.reference.at(t_a);
+            self.duties = self.controller.duties(&self.state.x, r, r_dot);
+        }
+        let duties = self.duties;
+        self.truth.advance(&mut self.state, t_a, t_b, duties, period_start);
+        let s = self.sample(t_b, duties);
+        self.k += 1;
+        Some(s)
+    }
+
+    fn size_hint(&self) -> (usize, Option<usize>) {
+        let left = usize::try_from((self.n + 1).saturating_sub(self.k)).unwrap_or(usize::MAX);
+        (left, Some(left))
+    }
+}
+
+/// A whole run in columns (one `Vec` per field of [`Sample`]).
+#[derive(Debug, Clone, Default, PartialEq)]
+#[allow(missing_docs)]
+pub struct Run {
+    pub t: Vec<f64>,
+    pub y_meas: Vec<f64>,
+    pub u_supp: Vec<f64>,
+    pub u_ex: Vec<f64>,
+    pub p_a_meas: Vec<f64>,
+    pub reference: Vec<f64>,
+    pub y: Vec<f64>,
+    pub v: Vec<f64>,
+    pub z: Vec<f64>,
+    pub m_a: Vec<f64>,
+    pub m_b: Vec<f64>,
+    pub p_a: Vec<f64>,
+    pub p_b: Vec<f64>,
+}
+
+impl Run {
+    fn with_capacity(n: usize) -> Self {
+        let v = || Vec::with_capacity(n);
+        Self {
+            t: v(),
+            y_meas: v(),
+            u_supp: v(),
+            u_ex: v(),
+            p_a_meas: v(),
+            reference: v(),
+            y: v(),
+            v: v(),
+            z: v(),
+            m_a: v(),
+            m_b: v(),
+            p_a: v(),
+            p_b: v(),
+        }
+    }
+
+    /// Append one sample.
+    pub fn push(&mut self, s: &Sample) {
+        self.t.push(s.t);
+        self.y_meas.push(s.y_meas);
+        self.u_supp.push(s.duties.supp);
+        self.u_ex.push(s.duties.ex);
+        self.p_a_meas.push(s.p_a_meas);
+        self.reference.push(s.reference);
+        self.y.push(s.truth.y);
+        self.v.push(s.truth.v);
+        self.z.push(s.truth.z);
+        self.m_a.push(s.truth.m_a);
+        self.m_b.push(s.truth.m_b);
+        self.p_a.push(s.truth.p_a);
+        self.p_b.push(s.truth.p_b);
+    }
+
+    /// Number of samples.
+    pub fn len(&self) -> usize {
+        self.t.len()
+    }
+
+    /// True if there are no samples.
+    pub fn is_empty(&self) -> bool {
+        self.t.is_empty()
+    }
+}
+
+/// Running summary of a simulation: tracking error and pressure range.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RunSummary {
+    /// Samples seen.
+    pub samples: u64,
+    /// RMS of `reference - y` (true position), m.
+    pub rms_tracking: f64,
+    /// Largest `|reference - y|`, m.
+    pub max_tracking: f64,
+    /// Smallest and largest true chamber-A pressure, Pa.
+    pub p_a_range: (f64, f64),
+    /// Smallest and largest true chamber-B pressure, Pa.
+    pub p_b_range: (f64, f64),
+    sum_sq: f64,
+}
+
+impl Default for RunSummary {
+    fn default() -> Self {
+        Self {
+            samples: 0,
+            rms_tracking: 0.0,
+            max_tracking: 0.0,
+            p_a_range: (f64::INFINITY, f64::NEG_INFINITY),
+            p_b_range: (f64::INFINITY, f64::NEG_INFINITY),
+            sum_sq: 0.0,
+        }
+    }
+}
+
+impl RunSummary {
+    /// Add one sample.
+    pub fn add(&mut self, s: &Sample) {
+        let e = s.reference - s.truth.y;
+        self.samples += 1;
+        self.sum_sq += e * e;
+        self.rms_tracking = (self.sum_sq / self.samples as f64).sqrt();
+        self.max_tracking = self.max_tracking.max(e.abs());
+        self.p_a_range = (self.p_a_range.0.min(s.truth.p_a), self.p_a_range.1.max(s.truth.p_a));
+        self.p_b_range = (self.p_b_range.0.min(s.truth.p_b), self.p_b_range.1.max(s.truth.p_b));
+    }
+}

@@ -1,0 +1,305 @@
+//! Truth plants for simulation: the mean-value model (17) and a PWM plant whose valves
+//! switch with the Table III opening and closing times.
+
+use std::fmt;
+use std::sync::Arc;
+use std::vec::Vec;
+
+use crate::error::{in_range, positive, ParamError};
+use crate::integrator::Integrator;
+use crate::plant::{Model, PlantState};
+use crate::valve::{Duties, Opening};
+
+/// How the truth turns duties into valve openings.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub enum PlantKind {
+    /// Exactly (17): the mean valve opening (12)-(13) of the duty, constant over the
+    /// PWM period.
+    #[default]
+    MeanValue,
+    /// Each valve switched on and off at the PWM frequency; its opening ramps up in the
+    /// opening time and down in the closing time, and the flow is the orifice flow times
+    /// the instantaneous opening. The observer's `R_0`/`R_1` map is then approximate.
+    Pwm,
+}
+
+/// PWM and valve timing (Table III).
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default))]
+pub struct ValveTiming {
+    /// PWM period, s (100 Hz).
+    pub pwm_period: f64,
+    /// Time a valve takes to open fully, s (Table III: 0.5 ms).
+    pub t_open: f64,
+    /// Time a valve takes to close fully, s (Table III: 2.5 ms).
+    pub t_close: f64,
+}
+
+impl Default for ValveTiming {
+    fn default() -> Self {
+        Self { pwm_period: 0.01, t_open: 0.5e-3, t_close: 2.5e-3 }
+    }
+}
+
+/// A load curve given as a table, interpolated linearly and held constant outside.
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct LoadTable {
+    y: Vec<f64>,
+    f: Vec<f64>,
+}
+
+impl LoadTable {
+    /// A table of positions `y` (m, strictly increasing) and loads `f` (N).
+    ///
+    /// # Errors
+    /// Fewer than two points, lengths that differ, non-finite values or positions that do
+    /// not increase.
+    pub fn new(y: Vec<f64>, f: Vec<f64>) -> Result<Self, ParamError> {
+        if y.len() < 2 || y.len() != f.len() {
+            return Err(ParamError::OutOfRange {
+                field: "load_table.len",
+                value: y.len() as f64,
+                min: 2.0,
+                max: f.len() as f64,
+            });
+        }
+        for w in y.windows(2) {
+            if let [a, b] = *w {
+                positive("load_table.y step", b - a)?;
+            }
+        }
+        for &v in y.iter().chain(f.iter()) {
+            in_range("load_table value", v, -1e9, 1e9)?;
+        }
+        Ok(Self { y, f })
+    }
+
+    /// Load at position `y`, N.
+    pub fn load(&self, y: f64) -> f64 {
+        let i = self.y.partition_point(|&yi| yi <= y);
+        match (i.checked_sub(1).and_then(|j| self.y.get(j).zip(self.f.get(j))), self.y.get(i).zip(self.f.get(i))) {
+            (Some((&y0, &f0)), Some((&y1, &f1))) => f0 + (f1 - f0) * (y - y0) / (y1 - y0),
+            (Some((_, &f0)), None) => f0,
+            (None, Some((_, &f1))) => f1,
+            (None, None) => 0.0,
+        }
+    }
+}
+
+/// The true clutch load of a simulation.
+#[derive(Clone, Default)]
+pub enum TrueLoad {
+    /// The model's own basis (4) with the truth parameters' `theta`.
+    #[default]
+    Basis,
+    /// A tabulated curve, for model-mismatch studies.
+    Table(LoadTable),
+    /// Any function of position (m) to load (N).
+    Custom(Arc<dyn Fn(f64) -> f64 + Send + Sync>),
+}
+
+impl fmt::Debug for TrueLoad {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::Basis => f.write_str("Basis"),
+            Self::Table(t) => f.debug_tuple("Table").field(t).finish(),
+            Self::Custom(_) => f.write_str("Custom(..)"),
+        }
+    }
+}
+
+/// State of a truth plant: the plant state and the instantaneous valve openings.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct TruthState {
+    /// Plant state (17).
+    pub x: PlantState<f64>,
+    /// Instantaneous openings (PWM plant; the mean-value plant keeps them at the mean).
+    pub opening: Opening<f64>,
+}
+
+/// A truth plant: model, valve behaviour, load and integration settings.
+#[derive(Debug, Clone)]
+pub struct TruthPlant {
+    model: Model<f64>,
+    kind: PlantKind,
+    load: TrueLoad,
+    timing: ValveTiming,
+    integrator: Integrator,
+    h_max: f64,
+}
+
+/// Segments shorter than this (s) are rounding residue of breakpoint arithmetic.
+const MIN_SEGMENT: f64 = 1e-13;
+
+impl TruthPlant {
+    /// A truth plant integrating with steps of at most `h_max` seconds.
+    ///
+    /// # Errors
+    /// Non-positive timing or step.
+    pub fn new(
+        model: Model<f64>,
+        kind: PlantKind,
+        load: TrueLoad,
+        timing: ValveTiming,
+        integrator: Integrator,
+        h_max: f64,
+    ) -> Result<Self, ParamError> {
+        positive("timing.pwm_period", timing.pwm_period)?;
+        positive("timing.t_open", timing.t_open)?;
+        positive("timing.t_close", timing.t_close)?;
+        in_range("truth step", h_max, 1e-8, 1e-2)?;
+        Ok(Self { model, kind, load, timing, integrator, h_max })
+    }
+
+    /// The truth's model (its parameters may differ from the observer's).
+    pub fn model(&self) -> &Model<f64> {
+        &self.model
+    }
+
+    /// The valve behaviour.
+    pub fn kind(&self) -> PlantKind {
+        self.kind
+    }
+
+    /// The PWM and valve timing.
+    pub fn timing(&self) -> &ValveTiming {
+        &self.timing
+    }
+
+    /// True load at position `y`, N.
+    pub fn load(&self, y: f64) -> f64 {
+        match &self.load {
+            TrueLoad::Basis => self.model.load(y),
+            TrueLoad::Table(t) => t.load(y),
+            TrueLoad::Custom(f) => f(y),
+        }
+    }
+
+    fn rhs(&self, x: &PlantState<f64>, o: Opening<f64>) -> PlantState<f64> {
+        self.model.end_stop_rate(x, self.model.rhs_with(x, o, self.load(x.y)))
+    }
+
+    /// Integrate `[t_a, t_b]` with openings linear in time, `o(t) = o_a + rate (t - t_a)`.
+    fn segment(&self, x: PlantState<f64>, t_a: f64, t_b: f64, o_a: Opening<f64>, rate: Opening<f64>) -> PlantState<f64> {
+        let span = t_b - t_a;
+        let n = libm::ceil(span / self.h_max).max(1.0);
+        let h = span / n;
+        let mut x = x;
+        // n is a small whole number (span <= one sample, h_max >= 1e-8 s).
+        for i in 0..n as u32 {
+            let t0 = t_a + f64::from(i) * h;
+            x = self.integrator.step(
+                |t, x: &PlantState<f64>| {
+                    let dt = t - t_a;
+                    let o = Opening { supp: o_a.supp + rate.supp * dt, ex: o_a.ex + rate.ex * dt };
+                    self.rhs(x, o)
+                },
+                t0,
+                x,
+                h,
+            );
+            x = self.model.end_stop_clamp(x);
+        }
+        x
+    }
+
+    /// Advance the state over `[t_a, t_b]` with the duties latched at `period_start` (s).
+    /// The interval must lie within one PWM period.
+    pub fn advance(&self, s: &mut TruthState, t_a: f64, t_b: f64, duties: Duties<f64>, period_start: f64) {
+        match self.kind {
+            PlantKind::MeanValue => {
+                let o = self.model.mean_opening(duties);
+                s.opening = o;
+                s.x = self.segment(s.x, t_a, t_b, o, Opening::default());
+            }
+            PlantKind::Pwm => self.advance_pwm(s, t_a, t_b, duties, period_start),
+        }
+    }
+
+    fn advance_pwm(&self, s: &mut TruthState, t_a: f64, t_b: f64, duties: Duties<f64>, period_start: f64) {
+        let tm = &self.timing;
+        let on_until = |u: f64| period_start + u.max(0.0).min(1.0) * tm.pwm_period;
+        let (on_s, on_x) = (on_until(duties.supp), on_until(duties.ex));
+        let ramp = |on: bool| if on { 1.0 / tm.t_open } else { -1.0 / tm.t_close };
+        // Time at which a ramp starting at opening o reaches its bound.
+        let saturates = |t: f64, on: bool, o: f64| match (on, o) {
+            (true, o) if o < 1.0 => t + (1.0 - o) * tm.t_open,
+            (false, o) if o > 0.0 => t + o * tm.t_close,
+            _ => f64::INFINITY,
+        };
+        let mut t = t_a;
+        // Each pass ends at an edge, a saturation or t_b: at most a handful per sample.
+        for _ in 0..64 {
+            if t_b - t <= MIN_SEGMENT {
+                break;
+            }
+            let (cmd_s, cmd_x) = (t < on_s, t < on_x);
+            let edge = |on: f64| if on > t { on } else { f64::INFINITY };
+            let next = t_b
+                .min(edge(on_s))
+                .min(edge(on_x))
+                .min(saturates(t, cmd_s, s.opening.supp))
+                .min(saturates(t, cmd_x, s.opening.ex));
+            let rate = Opening {
+                supp: if saturates(t, cmd_s, s.opening.supp).is_finite() { ramp(cmd_s) } else { 0.0 },
+                ex: if saturates(t, cmd_x, s.opening.ex).is_finite() { ramp(cmd_x) } else { 0.0 },
+            };
+            let next = next.max(t + MIN_SEGMENT).min(t_b);
+            s.x = self.segment(s.x, t, next, s.opening, rate);
+            let dt = next - t;
+            s.opening = Opening {
+                supp: (s.opening.supp + rate.supp * dt).max(0.0).min(1.0),
+                ex: (s.opening.ex + rate.ex * dt).max(0.0).min(1.0),
+            };
+            // Snap a ramp that ended here onto its bound (rounding of the breakpoint).
+            for (o, on) in [(&mut s.opening.supp, cmd_s), (&mut s.opening.ex, cmd_x)] {
+                if (*o - if on { 1.0 } else { 0.0 }).abs() < 1e-9 {
+                    *o = if on { 1.0 } else { 0.0 };
+                }
+            }
+            t = next;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::params::Params;
+
+    #[test]
+    fn load_table_interpolates_and_holds() {
+        let t = LoadTable::new(vec![0.0, 1e-3, 2e-3], vec![0.0, 100.0, 150.0]).unwrap();
+        assert_eq!(t.load(-1.0), 0.0);
+        assert!((t.load(0.5e-3) - 50.0).abs() < 1e-9);
+        assert!((t.load(1.5e-3) - 125.0).abs() < 1e-9);
+        assert_eq!(t.load(1.0), 150.0);
+        assert!(LoadTable::new(vec![0.0, 0.0], vec![1.0, 2.0]).is_err());
+        assert!(LoadTable::new(vec![0.0], vec![1.0]).is_err());
+    }
+
+    #[test]
+    fn pwm_opening_follows_ramps() {
+        // Valve opens in 0.5 ms and closes in 2.5 ms: a 60 % duty from closed is open at
+        // 1.0 from 0.5 ms to 6 ms, then closes by 8.5 ms.
+        let model = Params::default().validate().unwrap();
+        let plant = TruthPlant::new(model, PlantKind::Pwm, TrueLoad::Basis, ValveTiming::default(), Integrator::Rk4, 1e-4)
+            .unwrap();
+        let mut s = TruthState { x: model.rest_state(0.0), opening: Opening::default() };
+        let duties = Duties { supp: 0.6, ex: 0.0 };
+        let mut samples = Vec::new();
+        for k in 0..10 {
+            let t_a = f64::from(k) * 1e-3;
+            plant.advance(&mut s, t_a, t_a + 1e-3, duties, 0.0);
+            samples.push(s.opening.supp);
+        }
+        let expect = [1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0 - 1.0 / 2.5, 1.0 - 2.0 / 2.5, 0.0, 0.0];
+        for (got, want) in samples.iter().zip(expect) {
+            assert!((got - want).abs() < 1e-9, "{samples:?}");
+        }
+        assert_eq!(s.opening.ex, 0.0);
+    }
+}

@@ -1,0 +1,344 @@
+//! Physics of clutch-model against the design reference: Appendix A, flows (15)-(16),
+//! equilibrium, integrator order, truth step, controller tracking, PWM vs mean value,
+//! determinism.
+
+use clutch_model::{
+    Duties, Integrator, LoadBasis, Model, Opening, ParamError, Params, PlantKind, PlantState, RunSummary, Scenario,
+    TrueLoad, TruthPlant, TruthState, ValveTiming,
+};
+
+fn model() -> Model<f64> {
+    Params::default().validate().unwrap()
+}
+
+// ---------------------------------------------------------------- Appendix A, load (4)
+
+#[test]
+fn appendix_a_conditions_hold() {
+    for knots in [[0.0, 0.5e-3, 8e-3], [0.0, 0.8e-3, 6e-3], [0.2e-3, 1.0e-3, 10e-3]] {
+        let b = LoadBasis::<f64>::from_knots(knots).unwrap();
+        let [k1, k2, k3] = knots;
+        let eps = 1e-12;
+        // phi_1: value 400 at k2, zero slope at k2 (from the left), continuous at k1.
+        assert!((b.phi(k2)[0] - 400.0).abs() < 1e-9);
+        assert!((b.phi(k2 - eps)[0] - 400.0).abs() < 1e-4);
+        assert!(b.dphi(k2 - eps)[0].abs() < 1e-3 * b.dphi(k1)[0]);
+        assert!(b.phi(k1)[0].abs() < 1e-9);
+        // phi_2: value and slope continuous at k2, zero slope at k3, linear part 1e5 (y - k1).
+        assert!((b.phi(k2 - eps)[1] - b.phi(k2)[1]).abs() < 1e-6);
+        assert!((b.phi(k2)[1] - 1e5 * (k2 - k1)).abs() < 1e-9);
+        assert!((b.dphi(k2 - eps)[1] - b.dphi(k2)[1]).abs() < 1e-3);
+        assert!((b.dphi(k2)[1] - 1e5).abs() < 1e-6);
+        assert!(b.dphi(k3 - eps)[1].abs() < 1e-3);
+        assert!((b.phi(k3 - eps)[1] - b.phi(k3)[1]).abs() < 1e-6);
+        // Constant above k3 and zero below k1.
+        assert_eq!(b.phi(k3 + 1e-3), b.phi(k3 + 5e-3));
+        assert_eq!(b.phi(k1 - 1e-4), [0.0, 0.0]);
+    }
+}
+
+#[test]
+fn load_test_vector_of_the_design_reference() {
+    // theta = (4, 5), knots (0, 0.5, 8) mm.
+    let m = model();
+    let expect = [(0.0, 0.0), (0.25, 1325.0), (0.5, 1850.0), (1.0, 2092.0), (2.0, 2525.0), (4.0, 3192.0), (6.0, 3592.0), (8.0, 3725.0)];
+    for (y_mm, f) in expect {
+        let got = m.load(y_mm * 1e-3);
+        // The reference rounds to whole newtons.
+        assert!((got - f).abs() < 0.5, "f_l({y_mm} mm) = {got}, want {f}");
+    }
+}
+
+#[test]
+fn lipschitz_constant_k() {
+    let b = LoadBasis::<f64>::from_knots([0.0, 0.5e-3, 8e-3]).unwrap();
+    // Design reference: K = 1.60e6 1/m; exactly sqrt(1.6e6^2 + 1e5^2).
+    assert!((b.k_max() - (1.6e6f64.powi(2) + 1e10).sqrt()).abs() < 1.0);
+    // K bounds every finite difference of phi on a dense grid, and is nearly attained.
+    let mut worst = 0.0f64;
+    for i in 0..20_000 {
+        let y0 = -1e-3 + f64::from(i) * 0.6e-6;
+        let y1 = y0 + 1e-7;
+        let (a, c) = (b.phi(y0), b.phi(y1));
+        let n = (a[0] - c[0]).hypot(a[1] - c[1]) / 1e-7;
+        worst = worst.max(n);
+        assert!(n <= b.k_max() * (1.0 + 1e-9));
+    }
+    assert!(worst > 0.999 * b.k_max());
+}
+
+// ---------------------------------------------------------------- validation
+
+#[test]
+fn validation_names_the_field() {
+    let p = Params::default();
+    let e = Params { v_a0: -1e-4, ..p }.validate().unwrap_err();
+    assert_eq!(e, ParamError::NotPositive { field: "v_a0", value: -1e-4 });
+    assert!(e.to_string().contains("v_a0"));
+    let e = Params { r_0: 0.8, r_1: 0.7, ..p }.validate().unwrap_err();
+    assert!(matches!(e, ParamError::ValveThresholds { .. }), "{e}");
+    let e = Params { knots: [0.0, 9e-3, 8e-3], ..p }.validate().unwrap_err();
+    assert!(matches!(e, ParamError::KnotsOutOfOrder { .. }), "{e}");
+    let e = Params { v_b0: 1e-4, ..p }.validate().unwrap_err();
+    assert!(matches!(e, ParamError::VolumeBAtStroke { .. }), "{e}");
+    let e = Params { m: f64::NAN, ..p }.validate().unwrap_err();
+    assert!(matches!(e, ParamError::NotFinite { field: "m", .. }), "{e}");
+    let e = Params { p_s: 9e4, ..p }.validate().unwrap_err();
+    assert!(matches!(e, ParamError::SupplyBelowAmbient { .. }), "{e}");
+    assert!(p.validate().is_ok());
+    assert!(Params::<f32>::default().validate().is_ok());
+}
+
+// ---------------------------------------------------------------- flows (9)-(16)
+
+#[test]
+fn monotonicity_15_16_on_a_dense_grid() {
+    let m = model();
+    let p = *m.params();
+    // (15): dw_v/dp_A <= 0 on [P_0, P_S] for every duty pair.
+    for iu in 0..=20 {
+        for ie in 0..=20 {
+            let u = Duties { supp: f64::from(iu) / 20.0, ex: f64::from(ie) / 20.0 };
+            let mut prev = m.valve_flow(p.p_0, u);
+            for i in 1..=4000 {
+                let p_a = p.p_0 + (p.p_s - p.p_0) * f64::from(i) / 4000.0;
+                let w = m.valve_flow(p_a, u);
+                assert!(w <= prev, "(15) fails at p_A = {p_a}, u = {u:?}");
+                prev = w;
+            }
+        }
+    }
+    // (16): w_r strictly decreasing on [0, infinity) (checked to 3 P_S).
+    let mut prev = m.restriction_flow(0.0);
+    for i in 1..=200_000 {
+        let p_b = 3.0 * p.p_s * f64::from(i) / 200_000.0;
+        let w = m.restriction_flow(p_b);
+        assert!(w < prev, "(16) fails at p_B = {p_b}");
+        prev = w;
+    }
+}
+
+#[test]
+fn flow_directions() {
+    let m = model();
+    let p = *m.params();
+    let open_supp = Duties { supp: 1.0, ex: 0.0 };
+    let open_ex = Duties { supp: 0.0, ex: 1.0 };
+    for p_a in [p.p_0, 2e5, 5e5, 9e5] {
+        assert!(m.valve_flow(p_a, open_supp) > 0.0, "supply fills A at {p_a}");
+        assert_eq!(m.valve_flow(p_a, Duties::CLOSED), 0.0);
+    }
+    for p_a in [1.2e5, 5e5, 9e5] {
+        assert!(m.valve_flow(p_a, open_ex) < 0.0, "exhaust empties A at {p_a}");
+    }
+    // Exhaust cannot fill A below ambient; supply cannot push above P_S.
+    assert_eq!(m.valve_flow(0.9e5, open_ex), 0.0);
+    assert_eq!(m.valve_flow(p.p_s * 1.1, open_supp), 0.0);
+    // Chamber B restriction in both directions, zero at ambient.
+    assert!(m.restriction_flow(0.8e5) > 0.0);
+    assert!(m.restriction_flow(1.5e5) < 0.0);
+    assert_eq!(m.restriction_flow(p.p_0), 0.0);
+    // Table III: 14 l/s supply at ambient density into an empty chamber.
+    let q = m.supply_flow(0.0) / p.rho_0 * 1e3;
+    assert!((q - 14.06).abs() < 0.05, "{q} l/s");
+}
+
+#[test]
+fn no_nan_when_pressures_cross_or_vanish() {
+    let m = model();
+    let u = Duties { supp: 0.7, ex: 0.7 };
+    for p in [0.0, -1.0, 1e-300, 1.013e5, 9.5e5, 9.5e5 + 1e-9, 1e7, f64::MIN_POSITIVE] {
+        assert!(m.valve_flow(p, u).is_finite(), "{p}");
+        assert!(m.restriction_flow(p).is_finite(), "{p}");
+        let x = PlantState { y: 5e-3, v: 0.0, z: 0.0, m_a: m.mass_a(p.max(0.0), 5e-3), m_b: m.mass_b(p.max(0.0), 5e-3) };
+        assert!(m.rhs(&x, u).is_finite(), "{p}");
+    }
+}
+
+// ---------------------------------------------------------------- equilibrium, integrators
+
+fn truth(kind: PlantKind, h: f64) -> TruthPlant {
+    TruthPlant::new(model(), kind, TrueLoad::Basis, ValveTiming::default(), Integrator::Rk4, h).unwrap()
+}
+
+#[test]
+fn rest_is_an_equilibrium() {
+    let m = model();
+    let x0 = m.rest_state(0.0);
+    let dx = m.rhs(&x0, Duties::CLOSED);
+    assert!(dx.y == 0.0 && dx.z == 0.0 && dx.m_a == 0.0 && dx.m_b.abs() < 1e-18);
+    assert!(dx.v.abs() < 1e-9, "{}", dx.v);
+    for kind in [PlantKind::MeanValue, PlantKind::Pwm] {
+        let plant = truth(kind, 5e-5);
+        let mut s = TruthState { x: x0, opening: Opening::default() };
+        for k in 0..2000 {
+            let t = f64::from(k) * 1e-3;
+            plant.advance(&mut s, t, t + 1e-3, Duties::CLOSED, libm_floor(t / 0.01) * 0.01);
+        }
+        assert!(s.x.y.abs() < 1e-12 && s.x.v.abs() < 1e-12, "{kind:?}: {:?}", s.x);
+        assert!((m.pressure_a(s.x.m_a, s.x.y) - m.params().p_0).abs() < 1e-6);
+        assert!((m.pressure_b(s.x.m_b, s.x.y) - m.params().p_0).abs() < 1e-6);
+    }
+}
+
+fn libm_floor(x: f64) -> f64 {
+    x.floor()
+}
+
+#[test]
+fn rk4_is_fourth_order_on_a_smooth_segment() {
+    // Piston moving up with z saturated, p_B above ambient, supply open: every term smooth.
+    let m = model();
+    // p_A = 4.4 bar gives a net force of about +160 N: v stays positive over the segment.
+    let x0 = PlantState { y: 5e-3, v: 0.02, z: 0.999, m_a: m.mass_a(4.4e5, 5e-3), m_b: m.mass_b(1.3e5, 5e-3) };
+    let u = Duties { supp: 0.6, ex: 0.0 };
+    let run = |n: u32| {
+        let h = 2e-3 / f64::from(n);
+        let mut x = x0;
+        for i in 0..n {
+            x = Integrator::Rk4.step(|_, x: &PlantState<f64>| m.rhs(x, u), f64::from(i) * h, x, h);
+        }
+        x
+    };
+    let exact = run(2048);
+    assert!(exact.v > 0.0 && m.pressure_b(exact.m_b, exact.y) > m.params().p_0, "segment not smooth: {exact:?}");
+    let err = |n| (run(n).y - exact.y).abs() / exact.y + (run(n).m_a - exact.m_a).abs() / exact.m_a;
+    let order = (err(8) / err(16)).log2();
+    let order2 = (err(16) / err(32)).log2();
+    assert!((order - 4.0).abs() < 0.4 && (order2 - 4.0).abs() < 0.4, "observed orders {order}, {order2}");
+    let order_euler = {
+        let e = |n: u32| {
+            let h = 2e-3 / f64::from(n);
+            let mut x = x0;
+            for i in 0..n {
+                x = Integrator::Euler.step(|_, x: &PlantState<f64>| m.rhs(x, u), f64::from(i) * h, x, h);
+            }
+            (x.y - exact.y).abs() / exact.y + (x.m_a - exact.m_a).abs() / exact.m_a
+        };
+        (e(256) / e(512)).log2()
+    };
+    assert!((order_euler - 1.0).abs() < 0.2, "{order_euler}");
+}
+
+// ---------------------------------------------------------------- 150 s scenario
+
+/// Largest |p_A| difference between two runs, Pa.
+fn p_a_difference(a: &Scenario, b: &Scenario) -> f64 {
+    a.simulate().unwrap().zip(b.simulate().unwrap()).map(|(x, y)| (x.truth.p_a - y.truth.p_a).abs()).fold(0.0, f64::max)
+}
+
+/// Halving the truth step changes p_A by less than 0.1 kPa (design reference section 2).
+const STEP_HALVING_BOUND_PA: f64 = 100.0;
+
+#[test]
+fn halving_the_truth_step_changes_p_a_by_less_than_0_1_kpa() {
+    for base in [Scenario::clean(), Scenario::realistic()] {
+        let fine = Scenario { truth_substeps: 2 * base.truth_substeps, ..base.clone() };
+        let d = p_a_difference(&base, &fine);
+        println!("{:?}: max |p_A(h) - p_A(h/2)| = {d:.3} Pa at h = {} us", base.plant, 1e3 / f64::from(base.truth_substeps));
+        assert!(d < STEP_HALVING_BOUND_PA, "{d} Pa");
+    }
+}
+
+/// RMS tracking error bounds, m. Measured 0.33 mm (clean) and 0.43 mm (realistic) over
+/// 150 s; most of it is the lag on the fast 9 mm ramps.
+const RMS_TRACKING_CLEAN: f64 = 0.40e-3;
+const RMS_TRACKING_REALISTIC: f64 = 0.50e-3;
+/// Largest distance from 9 mm in the open hold, m (measured 0.25 mm).
+const HOLD_BOUND: f64 = 0.3e-3;
+
+#[test]
+fn controller_tracks_the_reference() {
+    for (sc, bound) in [(Scenario::clean(), RMS_TRACKING_CLEAN), (Scenario::realistic(), RMS_TRACKING_REALISTIC)] {
+        let mut s = RunSummary::default();
+        let mut hold_err: f64 = 0.0;
+        for smp in sc.simulate().unwrap() {
+            s.add(&smp);
+            // In the open hold (0.6-1.2 s of each period) the piston sits near 9 mm.
+            let local = smp.t % 2.5;
+            if (0.6..1.2).contains(&local) {
+                hold_err = hold_err.max((smp.truth.y - 9e-3).abs());
+            }
+        }
+        println!("{:?}: rms {:.4} mm, max {:.3} mm, hold {:.3} mm, p_A {:?}", sc.plant, s.rms_tracking * 1e3, s.max_tracking * 1e3, hold_err * 1e3, s.p_a_range);
+        assert!(s.rms_tracking < bound, "{}", s.rms_tracking);
+        // Coulomb friction (about +-24 kPa of hysteresis) and the 2 kPa dead band let the
+        // piston settle short of 9 mm: measured 0.25 mm.
+        assert!(hold_err < HOLD_BOUND, "{hold_err}");
+        // The run exercises the pressure range of the experiment.
+        assert!(s.p_a_range.0 >= 0.99e5 && s.p_a_range.1 > 3.5e5 && s.p_a_range.1 < 9.5e5, "{:?}", s.p_a_range);
+    }
+}
+
+/// Bound on the difference of 10 ms (one PWM period) averages of p_A between the PWM and
+/// the mean-value plant, both in closed loop with the same controller, Pa. Measured
+/// 56.3 kPa over 30 s: the largest gaps are on the fast opening ramp, where a few
+/// milliseconds of lag are tens of kPa, and at rest the friction hysteresis (F / A_A,
+/// about +-24 kPa) lets the two plants settle at different pressures.
+const PWM_MEAN_BOUND_PA: f64 = 70e3;
+/// Bound on the mean of that difference over the run, Pa (measured 8.6 kPa).
+const PWM_MEAN_AVG_BOUND_PA: f64 = 12e3;
+
+#[test]
+fn pwm_plant_follows_the_mean_value_plant_on_average() {
+    let mv = Scenario { duration: 30.0, ..Scenario::clean() };
+    let pwm = Scenario { plant: PlantKind::Pwm, ..mv.clone() };
+    let (mut acc_a, mut acc_b, mut n) = (0.0, 0.0, 0);
+    let (mut worst, mut sum, mut periods) = (0.0f64, 0.0, 0);
+    for (a, b) in mv.simulate().unwrap().zip(pwm.simulate().unwrap()).skip(1) {
+        acc_a += a.truth.p_a;
+        acc_b += b.truth.p_a;
+        n += 1;
+        if n == 10 {
+            let d = (acc_a - acc_b).abs() / 10.0;
+            worst = worst.max(d);
+            sum += d;
+            periods += 1;
+            (acc_a, acc_b, n) = (0.0, 0.0, 0);
+        }
+    }
+    let mean = sum / f64::from(periods);
+    println!("PWM vs mean value, 10 ms averages of p_A: max {:.2} kPa, mean {:.3} kPa", worst / 1e3, mean / 1e3);
+    assert!(worst < PWM_MEAN_BOUND_PA && mean < PWM_MEAN_AVG_BOUND_PA);
+    // The PWM plant is not the mean-value plant: the test would catch them being equal.
+    assert!(worst > 100.0);
+}
+
+#[test]
+fn same_seed_gives_bit_identical_runs() {
+    let sc = Scenario { duration: 5.0, reference: clutch_model::ReferenceConfig { jitter: 0.05, ..Default::default() }, ..Scenario::realistic() };
+    let a: Vec<_> = sc.simulate().unwrap().collect();
+    let b: Vec<_> = sc.simulate().unwrap().collect();
+    assert_eq!(a.len(), 5001);
+    assert!(a.iter().zip(&b).all(|(x, y)| x == y && x.y_meas.to_bits() == y.y_meas.to_bits()));
+    let c: Vec<_> = Scenario { seed: 2, ..sc }.simulate().unwrap().collect();
+    assert!(a.iter().zip(&c).any(|(x, y)| x.y_meas != y.y_meas));
+}
+
+#[test]
+fn simulator_streams_and_collects_the_same_samples() {
+    let sc = Scenario { duration: 1.0, ..Scenario::realistic() };
+    let run = sc.simulate().unwrap().collect_run();
+    let streamed: Vec<_> = sc.simulate().unwrap().collect();
+    assert_eq!(run.len(), streamed.len());
+    for (i, s) in streamed.iter().enumerate() {
+        assert_eq!((run.t[i], run.y_meas[i], run.p_a[i], run.u_supp[i]), (s.t, s.y_meas, s.truth.p_a, s.duties.supp));
+    }
+    // Sample 0 is the rest state at t = 0 with closed valves.
+    assert_eq!((streamed[0].t, streamed[0].duties), (0.0, Duties::CLOSED));
+    assert!((streamed[0].truth.p_a - 1.013e5).abs() < 1e-6);
+}
+
+#[test]
+fn scenario_errors_are_reported() {
+    let bad = Scenario { truth_substeps: 0, ..Scenario::clean() };
+    assert!(bad.simulate().is_err());
+    let bad = Scenario { duration: f64::NAN, ..Scenario::clean() };
+    assert!(bad.simulate().is_err());
+    let mut bad = Scenario::clean();
+    bad.timing.pwm_period = 0.0105;
+    assert!(bad.simulate().is_err());
+    let mut bad = Scenario::clean();
+    bad.truth.a_a = 0.0;
+    assert!(matches!(bad.simulate(), Err(ParamError::NotPositive { field: "a_a", .. })));
+}
