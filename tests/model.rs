@@ -324,7 +324,7 @@ fn simulator_streams_and_collects_the_same_samples() {
     for (i, s) in streamed.iter().enumerate() {
         assert_eq!((run.t[i], run.y_meas[i], run.p_a[i], run.u_supp[i]), (s.t, s.y_meas, s.truth.p_a, s.duties.supp));
     }
-    // Sample 0 is the rest state at t = 0 with closed valves.
+    // SimSample 0 is the rest state at t = 0 with closed valves.
     assert_eq!((streamed[0].t, streamed[0].duties), (0.0, Duties::CLOSED));
     assert!((streamed[0].truth.p_a - 1.013e5).abs() < 1e-6);
 }

@@ -38,6 +38,6 @@ pub use valve::{Duties, Opening};
 #[cfg(feature = "std")]
 pub use scenario::{Scenario, DEFAULT_TRUTH_SUBSTEPS};
 #[cfg(feature = "std")]
-pub use simulator::{Run, RunSummary, Sample, Simulator, TruthSample};
+pub use simulator::{Run, RunSummary, SimSample, Simulator, TruthSample};
 #[cfg(feature = "std")]
 pub use truth::{LoadTable, PlantKind, TrueLoad, TruthPlant, TruthState, ValveTiming};

@@ -55,6 +55,9 @@ pub trait Real:
     fn max(self, other: Self) -> Self;
     /// Smaller of two values; if one is NaN, the other.
     fn min(self, other: Self) -> Self;
+    /// Round half away from zero to an `i32`, saturating at the `i32` range; NaN gives 0.
+    /// (One hardware conversion on an FPU target: no detour through `f64`.)
+    fn round_i32(self) -> i32;
 
     /// Square.
     #[inline]
@@ -70,7 +73,7 @@ pub trait Real:
 }
 
 macro_rules! impl_real {
-    ($t:ty, $sqrt:path, $exp:path, $fabs:path) => {
+    ($t:ty, $sqrt:path, $exp:path, $fabs:path, $round:path) => {
         impl Real for $t {
             const ZERO: Self = 0.0;
             const ONE: Self = 1.0;
@@ -111,12 +114,17 @@ macro_rules! impl_real {
             fn min(self, other: Self) -> Self {
                 <$t>::min(self, other)
             }
+            #[inline]
+            fn round_i32(self) -> i32 {
+                // `as` saturates and maps NaN to 0.
+                $round(self) as i32
+            }
         }
     };
 }
 
-impl_real!(f32, libm::sqrtf, libm::expf, libm::fabsf);
-impl_real!(f64, libm::sqrt, libm::exp, libm::fabs);
+impl_real!(f32, libm::sqrtf, libm::expf, libm::fabsf, libm::roundf);
+impl_real!(f64, libm::sqrt, libm::exp, libm::fabs, libm::round);
 
 #[cfg(test)]
 mod tests {

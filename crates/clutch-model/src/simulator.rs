@@ -33,8 +33,8 @@ pub struct TruthSample {
 
 /// One 1 ms sample of a simulated run.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct Sample {
-    /// Sample index, 0 for the initial sample.
+pub struct SimSample {
+    /// SimSample index, 0 for the initial sample.
     pub k: u64,
     /// Time, s.
     pub t: f64,
@@ -50,7 +50,7 @@ pub struct Sample {
     pub truth: TruthSample,
 }
 
-/// A streaming simulation; an iterator over [`Sample`]s, `k = 0..=n`.
+/// A streaming simulation; an iterator over [`SimSample`]s, `k = 0..=n`.
 #[derive(Debug, Clone)]
 pub struct Simulator {
     truth: TruthPlant,
@@ -97,12 +97,12 @@ impl Simulator {
         &self.truth
     }
 
-    fn sample(&mut self, t: f64, duties: Duties<f64>) -> Sample {
+    fn sample(&mut self, t: f64, duties: Duties<f64>) -> SimSample {
         let x: PlantState<f64> = self.state.x;
         let m = self.truth.model();
         let p_a = m.pressure_a(x.m_a, x.y);
         let p_b = m.pressure_b(x.m_b, x.y);
-        Sample {
+        SimSample {
             k: self.k,
             t,
             y_meas: self.sensor.position(t, x.y),
@@ -124,9 +124,9 @@ impl Simulator {
 }
 
 impl Iterator for Simulator {
-    type Item = Sample;
+    type Item = SimSample;
 
-    fn next(&mut self) -> Option<Sample> {
+    fn next(&mut self) -> Option<SimSample> {
         if self.k > self.n {
             return None;
         }
@@ -158,7 +158,7 @@ impl Iterator for Simulator {
     }
 }
 
-/// A whole run in columns (one `Vec` per field of [`Sample`]).
+/// A whole run in columns (one `Vec` per field of [`SimSample`]).
 #[derive(Debug, Clone, Default, PartialEq)]
 #[allow(missing_docs)]
 pub struct Run {
@@ -198,7 +198,7 @@ impl Run {
     }
 
     /// Append one sample.
-    pub fn push(&mut self, s: &Sample) {
+    pub fn push(&mut self, s: &SimSample) {
         self.t.push(s.t);
         self.y_meas.push(s.y_meas);
         self.u_supp.push(s.duties.supp);
@@ -256,7 +256,7 @@ impl Default for RunSummary {
 
 impl RunSummary {
     /// Add one sample.
-    pub fn add(&mut self, s: &Sample) {
+    pub fn add(&mut self, s: &SimSample) {
         let e = s.reference - s.truth.y;
         self.samples += 1;
         self.sum_sq += e * e;

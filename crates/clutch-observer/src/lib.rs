@@ -1,1 +1,28 @@
-//! placeholder
+#![doc = include_str!("../README.md")]
+#![no_std]
+#![deny(missing_docs)]
+#![cfg_attr(
+    not(test),
+    deny(clippy::unwrap_used, clippy::expect_used, clippy::panic, clippy::indexing_slicing, clippy::manual_clamp)
+)]
+
+pub mod compensated;
+pub mod config;
+pub mod error;
+pub mod estimate;
+pub mod gains;
+pub mod gating;
+pub mod lyapunov;
+pub mod observer;
+pub mod projection;
+pub mod schedule;
+
+pub use config::{Config, Discretisation, InputPolicy, Order, ValidConfig, DEFAULT_SUBSTEPS};
+pub use error::ConfigError;
+pub use estimate::{DutyCheck, Estimate, PositionCheck, Sample, Status};
+pub use gains::Gains;
+pub use gating::Gating;
+pub use lyapunov::{gain_condition, lyapunov, lyapunov_rate, Domain, GainCondition, Weights};
+pub use observer::{full_order_rhs, observer_rhs, reduced_order_rhs, Observer, ObserverState, ObserverVector, RhsInput};
+pub use projection::Projection;
+pub use schedule::GammaSchedule;

@@ -1,0 +1,68 @@
+//! Compensated (Kahan) accumulation of small Euler increments.
+//!
+//! In `f32` a slow state such as `theta_hat` receives increments around 1e-4 of its value
+//! every 0.1 ms; plain rounding of 1.5 million such additions in a 150 s run drifts by far
+//! more than the 1e-4 relative agreement with `f64` that the tests require. Each
+//! accumulator carries the rounding error of its last addition into the next one.
+
+use clutch_model::Real;
+
+/// A sum with its running compensation.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct Acc<T> {
+    sum: T,
+    /// Negative of the low-order part lost so far.
+    c: T,
+}
+
+impl<T: Real> Acc<T> {
+    /// An accumulator holding `v`.
+    #[inline]
+    pub fn new(v: T) -> Self {
+        Self { sum: v, c: T::ZERO }
+    }
+
+    /// The current value.
+    #[inline]
+    pub fn get(&self) -> T {
+        self.sum
+    }
+
+    /// Add `x` (Kahan's compensated step).
+    #[inline]
+    pub fn add(&mut self, x: T) {
+        let y = x - self.c;
+        let t = self.sum + y;
+        self.c = (t - self.sum) - y;
+        self.sum = t;
+    }
+
+    /// Replace the value (projection, re-anchoring); the compensation restarts.
+    #[inline]
+    pub fn set(&mut self, v: T) {
+        if v != self.sum {
+            self.sum = v;
+            self.c = T::ZERO;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Acc;
+
+    #[test]
+    fn compensated_sum_beats_plain_f32() {
+        let (mut plain, mut acc) = (4.0f32, Acc::new(4.0f32));
+        let inc = 1.234_567e-4f32;
+        for _ in 0..1_000_000 {
+            plain += inc;
+            acc.add(inc);
+        }
+        let exact = 4.0 + 1e6 * f64::from(inc);
+        let e_plain = (f64::from(plain) - exact).abs();
+        let e_acc = (f64::from(acc.get()) - exact).abs();
+        assert!(e_acc < 1e-6 && e_plain > 100.0 * e_acc, "{e_plain} {e_acc}");
+    }
+}

@@ -1,0 +1,212 @@
+//! Observer configuration: model, gains, order, discretisation, gating, Gamma schedule,
+//! projection and the bad-input policy. Validated once, in [`Config::validate`].
+
+use clutch_model::{Model, Params, Real};
+
+use crate::error::{check_range, ConfigError};
+use crate::gains::Gains;
+use crate::gating::Gating;
+use crate::projection::Projection;
+use crate::schedule::GammaSchedule;
+
+/// Which observer.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub enum Order {
+    /// The full-order observer (18)-(20), with the position estimate `y_hat`.
+    #[default]
+    Full,
+    /// The reduced-order baseline (the paper's reference [24]): no `y_hat` state, `phi`
+    /// evaluated at the measured (interpolated) position.
+    Reduced,
+}
+
+/// How the continuous observer is discretised between 1 ms samples (design ref. 5).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub enum Discretisation {
+    /// Default: when sample `y_k` arrives, integrate the interval `[t_(k-1), t_k]` that just
+    /// ended in `substeps` explicit Euler steps, with `dy/dt = (y_k - y_(k-1)) / Ts` and the
+    /// position interpolated linearly inside the interval.
+    Interval {
+        /// Euler sub-steps per sample (10: 0.1 ms at 1 ms sampling, as on the dSPACE target).
+        substeps: u16,
+    },
+    /// The literal reading of Appendix B as it runs in real time, for comparison: the
+    /// displacement of the previous interval enters the first sub-step as an impulse, and
+    /// all sub-steps hold the previous position. Biases `D_hat` (design ref. 5).
+    PaperImpulse {
+        /// Euler sub-steps per sample.
+        substeps: u16,
+    },
+}
+
+impl Discretisation {
+    /// Sub-steps per sample.
+    pub fn substeps(&self) -> u16 {
+        match *self {
+            Self::Interval { substeps } | Self::PaperImpulse { substeps } => substeps,
+        }
+    }
+}
+
+impl Default for Discretisation {
+    fn default() -> Self {
+        Self::Interval { substeps: DEFAULT_SUBSTEPS }
+    }
+}
+
+/// Default Euler sub-steps per sample. Ten sub-steps of 0.1 ms match the paper's target;
+/// the consistency test (tests/observer.rs) measures what more sub-steps buy.
+pub const DEFAULT_SUBSTEPS: u16 = 10;
+
+/// What the observer does with samples it cannot trust.
+///
+/// A position that is not finite, lies outside `[-margin, y_max + margin]`, or jumps more
+/// than `max_jump` (per sample since the last accepted one) from the predicted position
+/// is rejected: the observer predicts the interval open-loop (no injection, adaptation
+/// held) and counts the miss. After `stale_after` consecutive misses the status says
+/// `stale`, and the next in-range sample is accepted whatever its jump, restarting the
+/// position history from it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default))]
+pub struct InputPolicy<T> {
+    /// Tolerance outside the stroke `[0, y_max]`, m. Default 1 mm.
+    pub margin: T,
+    /// Largest plausible change of position in one sample beyond the predicted one, m.
+    /// Default 1 mm (1 m/s, several times the fastest stroke).
+    pub max_jump: T,
+    /// Consecutive misses after which the estimate is reported stale. Default 20 (20 ms).
+    pub stale_after: u32,
+}
+
+impl Default for InputPolicy<f64> {
+    fn default() -> Self {
+        Self { margin: 1e-3, max_jump: 1e-3, stale_after: 20 }
+    }
+}
+
+/// Everything the observer needs besides the samples.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default))]
+pub struct Config<T> {
+    /// Nominal physical parameters (the observer's model). Their `theta` and `d` are not
+    /// used: the estimates start from `theta0` and `d0`.
+    pub params: Params<T>,
+    /// Gains (Table IV by default).
+    pub gains: Gains<T>,
+    /// Full or reduced order.
+    pub order: Order,
+    /// Discretisation.
+    pub discretisation: Discretisation,
+    /// Adaptation gating.
+    pub gating: Gating<T>,
+    /// Gamma schedule (x30 in 3-6 mm by default); `None` for constant Gamma.
+    pub schedule: Option<GammaSchedule<T>>,
+    /// Projection of `theta_hat` and `D_hat`.
+    pub projection: Projection<T>,
+    /// Bad-input policy.
+    pub input: InputPolicy<T>,
+    /// Sampling period `Ts`, s. Default 1 ms.
+    pub sample_period: T,
+    /// Initial load parameters `theta_hat(0)`. Default (10, 10), the paper's first case.
+    pub theta0: [T; 2],
+    /// Initial damping `D_hat(0)`, N s/m. Default 50, the paper's first case.
+    pub d0: T,
+}
+
+impl Default for Config<f64> {
+    fn default() -> Self {
+        Self {
+            params: Params::default(),
+            gains: Gains::default(),
+            order: Order::Full,
+            discretisation: Discretisation::default(),
+            gating: Gating::default(),
+            schedule: Some(GammaSchedule::default()),
+            projection: Projection::default(),
+            input: InputPolicy::default(),
+            sample_period: 1e-3,
+            theta0: [10.0, 10.0],
+            d0: 50.0,
+        }
+    }
+}
+
+impl Default for Config<f32> {
+    fn default() -> Self {
+        Config::<f64>::default().cast()
+    }
+}
+
+impl<T: Real> InputPolicy<T> {
+    /// The same policy in another float type.
+    pub fn cast<U: Real>(&self) -> InputPolicy<U> {
+        InputPolicy { margin: U::from_f64(self.margin.to_f64()), max_jump: U::from_f64(self.max_jump.to_f64()), stale_after: self.stale_after }
+    }
+}
+
+impl<T: Real> Config<T> {
+    /// The same configuration in another float type (rounded to nearest).
+    pub fn cast<U: Real>(&self) -> Config<U> {
+        let c = |x: T| U::from_f64(x.to_f64());
+        Config {
+            params: self.params.cast(),
+            gains: self.gains.cast(),
+            order: self.order,
+            discretisation: self.discretisation,
+            gating: self.gating.cast(),
+            schedule: self.schedule.map(|s| s.cast()),
+            projection: self.projection.cast(),
+            input: self.input.cast(),
+            sample_period: c(self.sample_period),
+            theta0: [c(self.theta0[0]), c(self.theta0[1])],
+            d0: c(self.d0),
+        }
+    }
+
+    /// Check everything once.
+    ///
+    /// # Errors
+    /// The first setting that cannot be used, naming it and its value.
+    pub fn validate(&self) -> Result<ValidConfig<T>, ConfigError> {
+        let model = self.params.validate()?;
+        self.gains.validate()?;
+        check_range("discretisation.substeps", T::from_f64(f64::from(self.discretisation.substeps())), 1.0, 1000.0)?;
+        self.gating.validate()?;
+        if let Some(s) = &self.schedule {
+            s.validate()?;
+        }
+        self.projection.validate()?;
+        check_range("input.margin", self.input.margin, 0.0, 1.0)?;
+        check_range("input.max_jump", self.input.max_jump, 1e-6, 1.0)?;
+        check_range("input.stale_after", T::from_f64(f64::from(self.input.stale_after)), 1.0, 1e9)?;
+        check_range("sample_period", self.sample_period, 1e-6, 1.0)?;
+        for (field, value) in [("theta0[0]", self.theta0[0]), ("theta0[1]", self.theta0[1]), ("d0", self.d0)] {
+            check_range(field, value, -1e12, 1e12)?;
+        }
+        self.projection.check_inside(self.theta0, self.d0)?;
+        Ok(ValidConfig { cfg: *self, model })
+    }
+}
+
+/// A configuration that passed [`Config::validate`], with its model.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ValidConfig<T> {
+    pub(crate) cfg: Config<T>,
+    pub(crate) model: Model<T>,
+}
+
+impl<T: Real> ValidConfig<T> {
+    /// The configuration.
+    pub fn config(&self) -> &Config<T> {
+        &self.cfg
+    }
+
+    /// The observer's model.
+    pub fn model(&self) -> &Model<T> {
+        &self.model
+    }
+}

@@ -1,0 +1,77 @@
+//! The one error type of this crate.
+
+use clutch_model::ParamError;
+
+/// An observer configuration that cannot be used, or a first sample it cannot start from.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum ConfigError {
+    /// The physical parameters are invalid.
+    #[error(transparent)]
+    Params(#[from] ParamError),
+    /// A gain is negative, zero where it must be positive, or not finite.
+    #[error("gain {field} = {value} must be {requirement}")]
+    Gain {
+        /// Gain name as in [`Gains`](crate::Gains).
+        field: &'static str,
+        /// The value given.
+        value: f64,
+        /// What the value must be.
+        requirement: &'static str,
+    },
+    /// The adaptation gain matrix Gamma is not symmetric positive definite.
+    #[error("gamma = [[{g11}, {g12}], [{g21}, {g22}]] must be symmetric positive definite")]
+    GammaNotPositiveDefinite {
+        /// Gamma[0][0].
+        g11: f64,
+        /// Gamma[0][1].
+        g12: f64,
+        /// Gamma[1][0].
+        g21: f64,
+        /// Gamma[1][1].
+        g22: f64,
+    },
+    /// A setting is outside its allowed range.
+    #[error("setting {field} = {value} outside [{min}, {max}]")]
+    OutOfRange {
+        /// Setting name.
+        field: &'static str,
+        /// The value given.
+        value: f64,
+        /// Smallest allowed value.
+        min: f64,
+        /// Largest allowed value.
+        max: f64,
+    },
+    /// An initial parameter estimate lies outside the projection box.
+    #[error("initial {field} = {value} outside the projection box [{min}, {max}]")]
+    InitialOutsideBox {
+        /// `theta_hat[0]`, `theta_hat[1]` or `d_hat`.
+        field: &'static str,
+        /// The value given.
+        value: f64,
+        /// Box lower bound.
+        min: f64,
+        /// Box upper bound.
+        max: f64,
+    },
+    /// The first sample, from which the observer starts, is not a usable position.
+    #[error("first position sample {value} m is not finite or outside [{min}, {max}] m")]
+    FirstSample {
+        /// The position given, m.
+        value: f64,
+        /// Lower bound of accepted positions, m.
+        min: f64,
+        /// Upper bound of accepted positions, m.
+        max: f64,
+    },
+}
+
+pub(crate) fn check_range<T: clutch_model::Real>(field: &'static str, value: T, min: f64, max: f64) -> Result<T, ConfigError> {
+    let v = value.to_f64();
+    if v.is_finite() && v >= min && v <= max {
+        Ok(value)
+    } else {
+        Err(ConfigError::OutOfRange { field, value: v, min, max })
+    }
+}

@@ -1,0 +1,132 @@
+//! What goes into the observer (a sample) and what comes out (an estimate and a status).
+
+use clutch_model::{Duties, Real};
+
+/// One 1 ms sample: the measured position and the duties applied since the previous
+/// sample.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct Sample<T> {
+    /// Measured piston position, m.
+    pub position: T,
+    /// PWM duties applied during the interval that ended at this sample.
+    pub duties: Duties<T>,
+}
+
+/// What happened to the position of a sample.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub enum PositionCheck {
+    /// Used.
+    #[default]
+    Accepted,
+    /// Rejected: NaN or infinite.
+    NonFinite,
+    /// Rejected: outside the stroke by more than the margin.
+    OutOfRange,
+    /// Rejected: implausibly far from the predicted position.
+    Jump,
+    /// Accepted after the estimate went stale: the position history restarts from it.
+    Reanchored,
+}
+
+/// What happened to the duties of a sample.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub enum DutyCheck {
+    /// Both duties were in `[0, 1]`.
+    #[default]
+    Ok,
+    /// At least one duty was outside `[0, 1]` and was clamped.
+    Clamped,
+    /// At least one duty was NaN or infinite and counted as a closed valve.
+    NonFinite,
+}
+
+/// Status of an estimate.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct Status {
+    /// The position check of this sample.
+    pub position: PositionCheck,
+    /// The duty check of this sample.
+    pub duties: DutyCheck,
+    /// Consecutive rejected positions up to and including this sample.
+    pub misses: u32,
+    /// True once `misses` reached the configured limit: the estimate is open-loop.
+    pub stale: bool,
+    /// True if the update produced a non-finite state and was undone (the previous
+    /// estimate is kept). Cannot happen with validated gains and finite parameters; kept
+    /// as a last guard so the state stays finite whatever happens.
+    pub fault: bool,
+}
+
+impl Status {
+    /// True if the sample was used as it came.
+    pub fn is_ok(&self) -> bool {
+        self.position == PositionCheck::Accepted && self.duties == DutyCheck::Ok && !self.stale && !self.fault
+    }
+
+    /// True if the position of this sample was not used.
+    pub fn rejected(&self) -> bool {
+        !matches!(self.position, PositionCheck::Accepted | PositionCheck::Reanchored)
+    }
+
+    /// A short label of the most important condition: `ok`, `fault`, `stale`,
+    /// `rejected_non_finite`, `rejected_out_of_range`, `rejected_jump`, `reanchored`,
+    /// `duty_non_finite` or `duty_clamped`.
+    pub fn label(&self) -> &'static str {
+        if self.fault {
+            return "fault";
+        }
+        if self.stale {
+            return "stale";
+        }
+        match (self.position, self.duties) {
+            (PositionCheck::NonFinite, _) => "rejected_non_finite",
+            (PositionCheck::OutOfRange, _) => "rejected_out_of_range",
+            (PositionCheck::Jump, _) => "rejected_jump",
+            (PositionCheck::Reanchored, _) => "reanchored",
+            (PositionCheck::Accepted, DutyCheck::NonFinite) => "duty_non_finite",
+            (PositionCheck::Accepted, DutyCheck::Clamped) => "duty_clamped",
+            (PositionCheck::Accepted, DutyCheck::Ok) => "ok",
+        }
+    }
+}
+
+/// The observer's estimate at the time of the sample just processed.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct Estimate<T> {
+    /// Position estimate `y_hat`, m (the reduced order reports the position it used).
+    pub y_hat: T,
+    /// Velocity estimate `v_hat`, m/s.
+    pub v_hat: T,
+    /// LuGre state estimate `z_hat`.
+    pub z_hat: T,
+    /// Chamber-A mass estimate `m_hat_A`, kg.
+    pub m_hat_a: T,
+    /// Chamber-B mass estimate `m_hat_B`, kg.
+    pub m_hat_b: T,
+    /// Chamber-A pressure estimate `p_hat_A = R T_0 m_hat_A / V_A(y)`, Pa.
+    pub p_hat_a: T,
+    /// Chamber-B pressure estimate `p_hat_B`, Pa.
+    pub p_hat_b: T,
+    /// Load parameter estimate `theta_hat`.
+    pub theta_hat: [T; 2],
+    /// Damping estimate `D_hat`, N s/m.
+    pub d_hat: T,
+    /// Whether adaptation ran during this sample's interval.
+    pub adapting: bool,
+    /// What happened to the input.
+    pub status: Status,
+}
+
+impl<T: Real> Estimate<T> {
+    /// True if every number is finite.
+    pub fn is_finite(&self) -> bool {
+        [self.y_hat, self.v_hat, self.z_hat, self.m_hat_a, self.m_hat_b, self.p_hat_a, self.p_hat_b, self.theta_hat[0], self.theta_hat[1], self.d_hat]
+            .iter()
+            .all(|x| x.is_finite())
+    }
+}

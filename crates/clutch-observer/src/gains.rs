@@ -1,0 +1,83 @@
+//! Observer injection and adaptation gains (Table IV).
+
+use clutch_model::Real;
+
+use crate::error::ConfigError;
+
+/// Gains of the observer (18)-(20). Defaults: Table IV.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default))]
+pub struct Gains<T> {
+    /// `l_y`, position injection (18a), 1/s. Table IV: 10.
+    pub l_y: T,
+    /// `l_v`, velocity injection (18b), N s/m. Table IV: 2000.
+    pub l_v: T,
+    /// `l_m`, chamber-A mass injection (18d), kg m^2 (so that `(l_m / V_A) (dy/dt - v_hat)`
+    /// is kg/s). Table IV: 1e-5.
+    pub l_m: T,
+    /// `Gamma`, load adaptation gain (19), symmetric positive definite, 1/(N m):
+    /// `dtheta_hat/dt = -Gamma phi (dy/dt - v_hat)`. Table IV: 0.1 I.
+    pub gamma: [[T; 2]; 2],
+    /// `gamma_D`, damping adaptation gain (20), N s^2/m^3:
+    /// `dD_hat/dt = -gamma_D v_hat (dy/dt - v_hat)`. Table IV: 4e5.
+    pub gamma_d: T,
+}
+
+impl Default for Gains<f64> {
+    fn default() -> Self {
+        Self { l_y: 10.0, l_v: 2000.0, l_m: 1e-5, gamma: [[0.1, 0.0], [0.0, 0.1]], gamma_d: 4e5 }
+    }
+}
+
+impl Default for Gains<f32> {
+    fn default() -> Self {
+        Gains::<f64>::default().cast()
+    }
+}
+
+impl<T: Real> Gains<T> {
+    /// The same gains in another float type.
+    pub fn cast<U: Real>(&self) -> Gains<U> {
+        let c = |x: T| U::from_f64(x.to_f64());
+        Gains {
+            l_y: c(self.l_y),
+            l_v: c(self.l_v),
+            l_m: c(self.l_m),
+            gamma: [[c(self.gamma[0][0]), c(self.gamma[0][1])], [c(self.gamma[1][0]), c(self.gamma[1][1])]],
+            gamma_d: c(self.gamma_d),
+        }
+    }
+
+    /// Check the gains: `l_y, l_v, l_m >= 0`, `gamma_D > 0`, Gamma symmetric positive
+    /// definite, everything finite.
+    ///
+    /// # Errors
+    /// The first gain that breaks these conditions.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        for (field, value) in [("l_y", self.l_y), ("l_v", self.l_v), ("l_m", self.l_m)] {
+            let v = value.to_f64();
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(ConfigError::Gain { field, value: v, requirement: "finite and >= 0" });
+            }
+        }
+        let gd = self.gamma_d.to_f64();
+        if !(gd.is_finite() && gd > 0.0) {
+            return Err(ConfigError::Gain { field: "gamma_d", value: gd, requirement: "finite and > 0" });
+        }
+        let [[a, b], [c, d]] = self.gamma;
+        let (a, b, c, d) = (a.to_f64(), b.to_f64(), c.to_f64(), d.to_f64());
+        let finite = a.is_finite() && b.is_finite() && c.is_finite() && d.is_finite();
+        if !(finite && b == c && a > 0.0 && a * d - b * c > 0.0) {
+            return Err(ConfigError::GammaNotPositiveDefinite { g11: a, g12: b, g21: c, g22: d });
+        }
+        Ok(())
+    }
+
+    /// `Gamma^-1`, for the Lyapunov function (26). Gamma must be valid.
+    pub fn gamma_inverse(&self) -> [[T; 2]; 2] {
+        let [[a, b], [c, d]] = self.gamma;
+        let det = a * d - b * c;
+        [[d / det, -b / det], [-c / det, a / det]]
+    }
+}

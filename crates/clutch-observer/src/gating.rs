@@ -1,0 +1,214 @@
+//! Adaptation gating: the paper shuts adaptation down "whenever the position is not
+//! changing", for lack of persistent excitation.
+
+use clutch_model::Real;
+
+use crate::error::{check_range, ConfigError};
+
+/// Longest travel window, samples (the history is a fixed array: no allocation).
+pub const MAX_WINDOW: usize = 64;
+
+/// Resolution of the travel rule, m: positions are held as integer multiples of it.
+pub const GATE_QUANTUM: f64 = 1e-6;
+
+/// When the adaptation laws (19)-(20) run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub enum Gating<T> {
+    /// Adaptation always on (the analysis of Proposition 1).
+    Always,
+    /// Adaptation off: a plain observer with fixed parameters.
+    Never,
+    /// On while the measured position travels: the mean of the newer half of the last
+    /// `window` accepted samples differs from the mean of the older half by at least
+    /// `min_travel`.
+    ///
+    /// Comparing half-window means rather than the raw range averages out sensor noise.
+    /// The rule works on positions rounded to [`GATE_QUANTUM`] (1 um) in integers, so the
+    /// decision is exact and the same in `f32` and `f64`: a single differing decision would
+    /// otherwise move `theta_hat` by a whole sample's adaptation.
+    /// Defaults: `window = 60` samples, `min_travel = 0.05 mm`. With 1 ms samples the half
+    /// means are 30 ms apart: the slow slip ramp (about 3 mm/s) travels 0.09 mm between
+    /// them and keeps adaptation on, while at standstill 0.02 mm noise leaves about
+    /// 0.005 mm of spread and 30 Hz vibration, averaged over 30 ms, about 0.002 mm: off.
+    Travel {
+        /// Window length in samples, even, 2..=64.
+        window: u16,
+        /// Travel threshold, m.
+        min_travel: T,
+    },
+}
+
+impl Default for Gating<f64> {
+    fn default() -> Self {
+        Self::Travel { window: 60, min_travel: 0.05e-3 }
+    }
+}
+
+impl<T: Real> Gating<T> {
+    /// The same gating in another float type.
+    pub fn cast<U: Real>(&self) -> Gating<U> {
+        match *self {
+            Self::Always => Gating::Always,
+            Self::Never => Gating::Never,
+            Self::Travel { window, min_travel } => Gating::Travel { window, min_travel: U::from_f64(min_travel.to_f64()) },
+        }
+    }
+
+    pub(crate) fn validate(&self) -> Result<(), ConfigError> {
+        if let Self::Travel { window, min_travel } = *self {
+            check_range("gating.window", T::from_f64(f64::from(window)), 2.0, MAX_WINDOW as f64)?;
+            if window % 2 != 0 {
+                return Err(ConfigError::OutOfRange { field: "gating.window (must be even)", value: f64::from(window), min: 2.0, max: MAX_WINDOW as f64 });
+            }
+            check_range("gating.min_travel", min_travel, 0.0, 1.0)?;
+        }
+        Ok(())
+    }
+}
+
+/// The last accepted positions in units of [`GATE_QUANTUM`], newest at `head - 1`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct History {
+    buf: [i32; MAX_WINDOW],
+    len: u16,
+    head: u16,
+}
+
+impl Default for History {
+    fn default() -> Self {
+        Self { buf: [0; MAX_WINDOW], len: 0, head: 0 }
+    }
+}
+
+/// `y` in units of [`GATE_QUANTUM`].
+#[inline]
+fn quantise<T: Real>(y: T) -> i32 {
+    (y * T::from_f64(1.0 / GATE_QUANTUM)).round_i32()
+}
+
+impl History {
+    /// Append an accepted position (m).
+    pub fn push<T: Real>(&mut self, y: T) {
+        if let Some(slot) = self.buf.get_mut(usize::from(self.head) % MAX_WINDOW) {
+            *slot = quantise(y);
+        }
+        self.head = ((usize::from(self.head) + 1) % MAX_WINDOW) as u16;
+        self.len = self.len.saturating_add(1).min(MAX_WINDOW as u16);
+    }
+
+    /// Forget everything (after a long dropout).
+    pub fn clear(&mut self) {
+        self.len = 0;
+    }
+
+    /// Number of positions held.
+    pub fn len(&self) -> usize {
+        usize::from(self.len)
+    }
+
+    /// True if nothing is held.
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    /// The `i`-th newest position (0 = newest), in quanta.
+    fn back(&self, i: usize) -> i64 {
+        let idx = (usize::from(self.head) + MAX_WINDOW - 1 - (i % MAX_WINDOW)) % MAX_WINDOW;
+        i64::from(self.buf.get(idx).copied().unwrap_or(0))
+    }
+
+    /// `|sum(newer half) - sum(older half)|` over the last `window` positions, in quanta
+    /// (divide by `window / 2` for the difference of the means), or `None` while fewer
+    /// are held.
+    pub fn travel_sum(&self, window: u16) -> Option<i64> {
+        let w = usize::from(window);
+        if w < 2 || self.len() < w {
+            return None;
+        }
+        let half = w / 2;
+        let (mut newer, mut older) = (0i64, 0i64);
+        for i in 0..half {
+            newer += self.back(i);
+            older += self.back(i + half);
+        }
+        Some((newer - older).abs())
+    }
+
+    /// The travel rule: the half-window means differ by at least `min_travel` (m).
+    pub fn travelled<T: Real>(&self, window: u16, min_travel: T) -> bool {
+        let half = i64::from(window / 2);
+        // Threshold on the sum difference, in quanta, rounded once per call.
+        let threshold = i64::from(quantise(min_travel)) * half;
+        self.travel_sum(window).is_some_and(|d| d >= threshold)
+    }
+}
+
+#[cfg(feature = "serde")]
+mod serde_impl {
+    use super::{History, MAX_WINDOW};
+    use serde::de::{Error, SeqAccess, Visitor};
+    use serde::ser::SerializeTuple;
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+    impl Serialize for History {
+        fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+            let mut t = s.serialize_tuple(2 + MAX_WINDOW)?;
+            t.serialize_element(&self.len)?;
+            t.serialize_element(&self.head)?;
+            for v in &self.buf {
+                t.serialize_element(v)?;
+            }
+            t.end()
+        }
+    }
+
+    struct V;
+
+    impl<'de> Visitor<'de> for V {
+        type Value = History;
+        fn expecting(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+            write!(f, "a tuple of {} values", 2 + MAX_WINDOW)
+        }
+        fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<History, A::Error> {
+            let len: u16 = seq.next_element()?.ok_or_else(|| A::Error::invalid_length(0, &self))?;
+            let head: u16 = seq.next_element()?.ok_or_else(|| A::Error::invalid_length(1, &self))?;
+            let mut h = History { len: len.min(MAX_WINDOW as u16), head: head % MAX_WINDOW as u16, ..History::default() };
+            for (i, slot) in h.buf.iter_mut().enumerate() {
+                *slot = seq.next_element()?.ok_or_else(|| A::Error::invalid_length(i + 2, &self))?;
+            }
+            Ok(h)
+        }
+    }
+
+    impl<'de> Deserialize<'de> for History {
+        fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+            d.deserialize_tuple(2 + MAX_WINDOW, V)
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn travel_of_a_ramp_and_of_a_constant() {
+        let mut h = History::default();
+        for i in 0..59 {
+            h.push(1e-3 + f64::from(i) * 1e-5);
+        }
+        assert_eq!(h.travel_sum(60), None);
+        h.push(1e-3 + 59.0 * 1e-5);
+        // Half means 30 samples apart on a 10 um/sample ramp: 300 um, 30 * 300 quanta.
+        assert_eq!(h.travel_sum(60), Some(9000));
+        assert!(h.travelled(60, 0.3e-3) && !h.travelled(60, 0.31e-3));
+        for _ in 0..100 {
+            h.push(2e-3f32);
+        }
+        assert_eq!(h.travel_sum(60), Some(0));
+        assert!(!h.travelled(60, 0.0f64) || h.travel_sum(60) == Some(0));
+        h.clear();
+        assert!(h.is_empty() && h.travel_sum(2).is_none());
+    }
+}

@@ -1,0 +1,98 @@
+//! Projection of the adapted parameters onto a box (keeps `D_hat` positive and the load
+//! parameters physical).
+
+use clutch_model::Real;
+
+use crate::error::{check_range, ConfigError};
+
+/// Parameter projection applied after every adaptation sub-step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub enum Projection<T> {
+    /// No projection (the analysis of Proposition 1).
+    None,
+    /// Clamp each parameter into its interval.
+    Box {
+        /// Lower bounds of `theta_hat`.
+        theta_min: [T; 2],
+        /// Upper bounds of `theta_hat`.
+        theta_max: [T; 2],
+        /// Lower bound of `D_hat`, N s/m (positive).
+        d_min: T,
+        /// Upper bound of `D_hat`, N s/m.
+        d_max: T,
+    },
+}
+
+impl Default for Projection<f64> {
+    /// `theta_hat` in `[0.01, 100]^2`, `D_hat` in `[1, 1e5]` N s/m: wide enough for both
+    /// of the paper's initial conditions and far from the truth (4, 5), 2000.
+    fn default() -> Self {
+        Self::Box { theta_min: [0.01, 0.01], theta_max: [100.0, 100.0], d_min: 1.0, d_max: 1e5 }
+    }
+}
+
+impl<T: Real> Projection<T> {
+    /// The same projection in another float type.
+    pub fn cast<U: Real>(&self) -> Projection<U> {
+        let c = |x: T| U::from_f64(x.to_f64());
+        match *self {
+            Self::None => Projection::None,
+            Self::Box { theta_min, theta_max, d_min, d_max } => Projection::Box {
+                theta_min: [c(theta_min[0]), c(theta_min[1])],
+                theta_max: [c(theta_max[0]), c(theta_max[1])],
+                d_min: c(d_min),
+                d_max: c(d_max),
+            },
+        }
+    }
+
+    /// Project `theta` onto the box.
+    #[inline]
+    pub fn theta(&self, theta: [T; 2]) -> [T; 2] {
+        match *self {
+            Self::None => theta,
+            Self::Box { theta_min, theta_max, .. } => {
+                [theta[0].max(theta_min[0]).min(theta_max[0]), theta[1].max(theta_min[1]).min(theta_max[1])]
+            }
+        }
+    }
+
+    /// Project `d` onto the box.
+    #[inline]
+    pub fn d(&self, d: T) -> T {
+        match *self {
+            Self::None => d,
+            Self::Box { d_min, d_max, .. } => d.max(d_min).min(d_max),
+        }
+    }
+
+    pub(crate) fn validate(&self) -> Result<(), ConfigError> {
+        if let Self::Box { theta_min, theta_max, d_min, d_max } = *self {
+            for i in 0..2 {
+                let (lo, hi) = (theta_min.get(i).copied().unwrap_or(T::ZERO), theta_max.get(i).copied().unwrap_or(T::ZERO));
+                check_range("projection.theta_min", lo, -1e12, 1e12)?;
+                check_range("projection.theta_max", hi, lo.to_f64(), 1e12)?;
+            }
+            check_range("projection.d_min", d_min, 0.0, 1e12)?;
+            check_range("projection.d_max", d_max, d_min.to_f64(), 1e12)?;
+        }
+        Ok(())
+    }
+
+    pub(crate) fn check_inside(&self, theta0: [T; 2], d0: T) -> Result<(), ConfigError> {
+        if let Self::Box { theta_min, theta_max, d_min, d_max } = *self {
+            let items = [
+                ("theta0[0]", theta0[0], theta_min[0], theta_max[0]),
+                ("theta0[1]", theta0[1], theta_min[1], theta_max[1]),
+                ("d0", d0, d_min, d_max),
+            ];
+            for (field, v, lo, hi) in items {
+                if !(v >= lo && v <= hi) {
+                    return Err(ConfigError::InitialOutsideBox { field, value: v.to_f64(), min: lo.to_f64(), max: hi.to_f64() });
+                }
+            }
+        }
+        Ok(())
+    }
+}
