@@ -67,7 +67,9 @@ pub const DEFAULT_SUBSTEPS: u16 = 10;
 /// is rejected: the observer predicts the interval open-loop (no injection, adaptation
 /// held) and counts the miss. After `stale_after` consecutive misses the status says
 /// `stale`, and the next in-range sample is accepted whatever its jump, restarting the
-/// position history from it.
+/// position history from it; adaptation then stays held for `settle` samples, while the
+/// injections pull the states back, so that the transient after a long dropout does not
+/// go into `theta_hat` and `D_hat`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(default))]
@@ -79,11 +81,14 @@ pub struct InputPolicy<T> {
     pub max_jump: T,
     /// Consecutive misses after which the estimate is reported stale. Default 20 (20 ms).
     pub stale_after: u32,
+    /// Samples after a re-anchoring during which adaptation stays held. Default 200
+    /// (0.2 s: several time constants of the velocity and pressure injections).
+    pub settle: u32,
 }
 
 impl Default for InputPolicy<f64> {
     fn default() -> Self {
-        Self { margin: 1e-3, max_jump: 1e-3, stale_after: 20 }
+        Self { margin: 1e-3, max_jump: 1e-3, stale_after: 20, settle: 200 }
     }
 }
 
@@ -144,7 +149,12 @@ impl Default for Config<f32> {
 impl<T: Real> InputPolicy<T> {
     /// The same policy in another float type.
     pub fn cast<U: Real>(&self) -> InputPolicy<U> {
-        InputPolicy { margin: U::from_f64(self.margin.to_f64()), max_jump: U::from_f64(self.max_jump.to_f64()), stale_after: self.stale_after }
+        InputPolicy {
+            margin: U::from_f64(self.margin.to_f64()),
+            max_jump: U::from_f64(self.max_jump.to_f64()),
+            stale_after: self.stale_after,
+            settle: self.settle,
+        }
     }
 }
 
@@ -183,6 +193,7 @@ impl<T: Real> Config<T> {
         check_range("input.margin", self.input.margin, 0.0, 1.0)?;
         check_range("input.max_jump", self.input.max_jump, 1e-6, 1.0)?;
         check_range("input.stale_after", T::from_f64(f64::from(self.input.stale_after)), 1.0, 1e9)?;
+        check_range("input.settle", T::from_f64(f64::from(self.input.settle)), 0.0, 1e9)?;
         check_range("sample_period", self.sample_period, 1e-6, 1.0)?;
         for (field, value) in [("theta0[0]", self.theta0[0]), ("theta0[1]", self.theta0[1]), ("d0", self.d0)] {
             check_range(field, value, -1e12, 1e12)?;

@@ -106,6 +106,8 @@ pub struct ObserverState<T> {
     /// Displacement of the last interval (used by `PaperImpulse`).
     delta_prev: T,
     history: History,
+    /// Samples left during which adaptation stays held after a re-anchoring.
+    settle_left: u32,
     last: Estimate<T>,
     samples: u64,
 }
@@ -222,6 +224,7 @@ impl<T: Real> Observer<T> {
             y_prev: y0,
             delta_prev: T::ZERO,
             history,
+            settle_left: 0,
             last: Estimate::default(),
             samples: 1,
         };
@@ -329,7 +332,8 @@ impl<T: Real> Observer<T> {
                 let y0 = st.y_prev;
                 let delta = y - y0;
                 st.history.push(y);
-                let adapt = self.gate(&st.history);
+                let adapt = self.gate(&st.history) && st.settle_left == 0;
+                st.settle_left = st.settle_left.saturating_sub(1);
                 self.integrate(&mut st, y0, delta, opening, adapt);
                 st.delta_prev = delta;
                 st.y_prev = y;
@@ -344,6 +348,7 @@ impl<T: Real> Observer<T> {
                 }
                 st.history.clear();
                 st.history.push(y);
+                st.settle_left = policy.settle;
                 st.delta_prev = T::ZERO;
                 st.y_prev = y;
                 (false, y)

@@ -1,0 +1,449 @@
+//! The observer against the design reference: right-hand side, one hand-computed step,
+//! consistency of the discretisation, convergence, the realistic scenario (Table V),
+//! f32 against f64, bad input, dropouts and spikes, a one-hour run.
+
+mod common;
+
+use clutch_model::{Duties, Opening, Params, Rng, Scenario};
+use clutch_observer::{
+    full_order_rhs, reduced_order_rhs, Config, ConfigError, Discretisation, DutyCheck, Gains, Gating, Observer,
+    ObserverVector, Order, PositionCheck, Projection, RhsInput, Sample,
+};
+use common::{clean, realistic, run, sample, sample32, table_v};
+
+// ------------------------------------------------------------ independent right-hand side
+
+/// The observer of design ref. 4 written out from the formulas, sharing no code with the
+/// crates: basis coefficients in closed form, flows in the ratio form of (9)-(10).
+fn independent_rhs(p: &Params<f64>, g: &Gains<f64>, x: &ObserverVector<f64>, y: f64, dy: f64, u: Duties<f64>, reduced: bool) -> ObserverVector<f64> {
+    let [_, k2, k3] = p.knots;
+    let a1 = -400.0 / (k2 * k2);
+    let b1 = 800.0 / k2;
+    let a2 = -1e5 / (2.0 * (k3 - k2));
+    let b2 = -2.0 * a2 * k3;
+    let c2 = 1e5 * k2 - a2 * k2 * k2 - b2 * k2;
+    let phi = |y: f64| -> [f64; 2] {
+        if y < 0.0 {
+            [0.0, 0.0]
+        } else if y < k2 {
+            [a1 * y * y + b1 * y, 1e5 * y]
+        } else if y < k3 {
+            [400.0, a2 * y * y + b2 * y + c2]
+        } else {
+            [400.0, a2 * k3 * k3 + b2 * k3 + c2]
+        }
+    };
+    let omega = |r: f64| if r <= 1.0 { (1.0 - r * r).sqrt() } else { 0.0 };
+    let w = |c: f64, pl: f64, ph: f64| p.rho_0 * c * omega(pl / ph) * ph;
+    let sat = |u: f64| ((u - p.r_0) / (p.r_1 - p.r_0)).clamp(0.0, 1.0);
+    let va = p.v_a0 + p.a_a * y;
+    let vb = p.v_b0 - p.a_b * y;
+    let pa = p.r * p.t_0 * x.m_hat_a / va;
+    let pb = p.r * p.t_0 * x.m_hat_b / vb;
+    let y_phi = if reduced { y } else { x.y_hat };
+    let ph = phi(y_phi);
+    let e = dy - x.v_hat;
+    let force = -(ph[0] * x.theta_hat[0] + ph[1] * x.theta_hat[1]) - x.d_hat * x.v_hat - p.f * x.z_hat
+        + p.a_a * p.r * p.t_0 * x.m_hat_a / va
+        - p.a_b * p.r * p.t_0 * x.m_hat_b / vb
+        - p.a_0 * p.p_0
+        + g.l_v * e;
+    let wv = w(p.c_supp, pa, p.p_s) * sat(u.supp) - w(p.c_ex, p.p_0, pa) * sat(u.ex);
+    let wr = if pb < p.p_0 { w(p.c_r, pb, p.p_0) } else { -w(p.c_r, p.p_0, pb) };
+    ObserverVector {
+        y_hat: if reduced { dy } else { x.v_hat + g.l_y * (y - x.y_hat) },
+        v_hat: force / p.m,
+        z_hat: p.k_z / p.f * (x.v_hat - dy.abs() * x.z_hat),
+        m_hat_a: wv + g.l_m / va * e,
+        m_hat_b: wr,
+        theta_hat: [
+            -(g.gamma[0][0] * ph[0] + g.gamma[0][1] * ph[1]) * e,
+            -(g.gamma[1][0] * ph[0] + g.gamma[1][1] * ph[1]) * e,
+        ],
+        d_hat: -g.gamma_d * x.v_hat * e,
+    }
+}
+
+fn close(a: f64, b: f64, rel: f64, abs: f64) -> bool {
+    (a - b).abs() <= rel * a.abs().max(b.abs()) + abs
+}
+
+fn vec_close(a: &ObserverVector<f64>, b: &ObserverVector<f64>) -> bool {
+    let (x, y) = (a, b);
+    let rel = 1e-10;
+    close(x.y_hat, y.y_hat, rel, 1e-18)
+        && close(x.v_hat, y.v_hat, rel, 1e-12)
+        && close(x.z_hat, y.z_hat, rel, 1e-10)
+        && close(x.m_hat_a, y.m_hat_a, rel, 1e-18)
+        && close(x.m_hat_b, y.m_hat_b, rel, 1e-18)
+        && close(x.theta_hat[0], y.theta_hat[0], rel, 1e-14)
+        && close(x.theta_hat[1], y.theta_hat[1], rel, 1e-14)
+        && close(x.d_hat, y.d_hat, rel, 1e-10)
+}
+
+#[test]
+fn rhs_matches_an_independent_evaluation_at_random_points() {
+    let p = Params::default();
+    let model = p.validate().unwrap();
+    let g = Gains { gamma: [[0.1, 0.02], [0.02, 0.3]], ..Gains::default() };
+    let mut rng = Rng::new(11, 0);
+    let mut u01 = || rng.uniform();
+    for i in 0..5000 {
+        let y = -1e-3 + 17e-3 * u01();
+        let x = ObserverVector {
+            y_hat: -1e-3 + 17e-3 * u01(),
+            v_hat: 0.6 * (u01() - 0.5),
+            z_hat: 2.0 * (u01() - 0.5),
+            m_hat_a: model.mass_a(0.5e5 + 1e6 * u01(), y),
+            m_hat_b: model.mass_b(0.3e5 + 1e6 * u01(), y),
+            theta_hat: [20.0 * u01(), 20.0 * u01()],
+            d_hat: 5000.0 * u01(),
+        };
+        let dy = 0.6 * (u01() - 0.5);
+        let u = Duties { supp: u01(), ex: u01() };
+        let input = RhsInput { y, dy_dt: dy, opening: model.mean_opening(u), gamma: g.gamma };
+        for reduced in [false, true] {
+            let ours = if reduced { reduced_order_rhs(&model, &g, &x, &input) } else { full_order_rhs(&model, &g, &x, &input) };
+            let theirs = independent_rhs(&p, &g, &x, y, dy, u, reduced);
+            assert!(vec_close(&ours, &theirs), "point {i} reduced={reduced}:\n{ours:?}\n{theirs:?}");
+        }
+    }
+}
+
+#[test]
+fn one_interval_step_matches_a_hand_computation() {
+    // Two Euler sub-steps of 0.5 ms over one 1 ms interval, computed here from the
+    // independent right-hand side: positions at the sub-step midpoints, dy/dt = delta/Ts,
+    // z updated exactly, adaptation always on, no schedule, no projection.
+    let p = Params::default();
+    let g = Gains::default();
+    let cfg = Config {
+        discretisation: Discretisation::Interval { substeps: 2 },
+        gating: Gating::Always,
+        schedule: None,
+        projection: Projection::None,
+        theta0: [3.0, 6.0],
+        d0: 1500.0,
+        ..Config::default()
+    };
+    let model = p.validate().unwrap();
+    let (y0, y1) = (2.0e-3, 2.03e-3);
+    let u = Duties { supp: 0.55, ex: 0.0 };
+    let mut obs = Observer::new(cfg, Sample { position: y0, duties: Duties::CLOSED }).unwrap();
+    let est = obs.update(&Sample { position: y1, duties: u });
+
+    let (ts, h) = (1e-3, 0.5e-3);
+    let dy = (y1 - y0) / ts;
+    let mut x = ObserverVector {
+        y_hat: y0,
+        v_hat: 0.0,
+        z_hat: 0.0,
+        m_hat_a: p.p_0 * (p.v_a0 + p.a_a * y0) / (p.r * p.t_0),
+        m_hat_b: p.p_0 * (p.v_b0 - p.a_b * y0) / (p.r * p.t_0),
+        theta_hat: [3.0, 6.0],
+        d_hat: 1500.0,
+    };
+    for y in [y0 + 0.25 * (y1 - y0), y0 + 0.75 * (y1 - y0)] {
+        let d = independent_rhs(&p, &g, &x, y, dy, u, false);
+        let kz = p.k_z / p.f;
+        x = ObserverVector {
+            y_hat: x.y_hat + h * d.y_hat,
+            v_hat: x.v_hat + h * d.v_hat,
+            z_hat: x.z_hat * (-kz * dy.abs() * h).exp() + kz * h * x.v_hat,
+            m_hat_a: x.m_hat_a + h * d.m_hat_a,
+            m_hat_b: x.m_hat_b + h * d.m_hat_b,
+            theta_hat: [x.theta_hat[0] + h * d.theta_hat[0], x.theta_hat[1] + h * d.theta_hat[1]],
+            d_hat: x.d_hat + h * d.d_hat,
+        };
+    }
+    let got = obs.state().vector();
+    assert!(vec_close(&got, &x), "\n{got:?}\n{x:?}");
+    assert!(close(est.p_hat_a, model.pressure_a(x.m_hat_a, y1), 1e-12, 0.0));
+    assert!(est.adapting && est.status.is_ok());
+    // The step did something: the supply valve raised the pressure and theta moved.
+    assert!(est.p_hat_a > p.p_0 + 1e3 && est.theta_hat != [3.0, 6.0]);
+}
+
+// ------------------------------------------------------------ consistency and convergence
+
+/// Drift of (theta_hat, D_hat) from the truth over 150 s of the clean recording, started
+/// at the truth: (max relative theta error, max relative D error).
+fn drift(disc: Discretisation) -> (f64, f64) {
+    let cfg = Config { theta0: [4.0, 5.0], d0: 2000.0, discretisation: disc, ..Config::default() };
+    let est = run(clean(), cfg);
+    let th = est.iter().map(|e| ((e.theta_hat[0] - 4.0) / 4.0).abs().max(((e.theta_hat[1] - 5.0) / 5.0).abs())).fold(0.0, f64::max);
+    let d = est.iter().map(|e| ((e.d_hat - 2000.0) / 2000.0).abs()).fold(0.0, f64::max);
+    (th, d)
+}
+
+#[test]
+fn consistency_default_scheme_stays_at_the_truth_and_paper_impulse_drifts() {
+    let (th, d) = drift(Discretisation::default());
+    let (th_imp, d_imp) = drift(Discretisation::PaperImpulse { substeps: 10 });
+    let (th_20, d_20) = drift(Discretisation::Interval { substeps: 20 });
+    let (th_40, d_40) = drift(Discretisation::Interval { substeps: 40 });
+    println!("max drift over 150 s from the truth (theta rel, D rel):");
+    println!("  Interval N=10 (default): {th:.4} {d:.4}");
+    println!("  Interval N=20:           {th_20:.4} {d_20:.4}");
+    println!("  Interval N=40:           {th_40:.4} {d_40:.4}");
+    println!("  PaperImpulse N=10:       {th_imp:.4} {d_imp:.4}");
+    // Design ref. 10: within 2 % / 10 % with the default scheme ...
+    assert!(th < 0.02 && d < 0.10, "{th} {d}");
+    // ... and the literal Appendix B reading drifts at least three times as much in D.
+    assert!(d_imp > 3.0 * d, "{d_imp} vs {d}");
+    // The remainder is the first-order error of the Euler sub-steps: it shrinks with N.
+    assert!(d_20 < 0.7 * d && d_40 < 0.7 * d_20, "{d} {d_20} {d_40}");
+}
+
+/// Table V bounds on the clean scenario (max, mean), Pa, per initial condition. Measured
+/// 4.2 / 1.3 kPa from (10, 10), D0 = 50 and 12.5 / 4.3 kPa from (1, 1), D0 = 5000.
+const CLEAN_P_A_BOUNDS: [(f64, f64); 2] = [(8e3, 2.5e3), (20e3, 6e3)];
+
+#[test]
+fn converges_from_both_paper_initial_conditions() {
+    for ((theta0, d0), bound) in [(([10.0, 10.0], 50.0), CLEAN_P_A_BOUNDS[0]), (([1.0, 1.0], 5000.0), CLEAN_P_A_BOUNDS[1])] {
+        let est = run(clean(), Config { theta0, d0, ..Config::default() });
+        let last = est.last().unwrap();
+        let (max, mean) = table_v(&est, clean());
+        println!(
+            "clean from theta0 = {theta0:?}, D0 = {d0}: theta_hat = ({:.3}, {:.3}), D_hat = {:.0}, |p_A error| max {:.2} kPa, mean {:.2} kPa",
+            last.theta_hat[0], last.theta_hat[1], last.d_hat, max / 1e3, mean / 1e3
+        );
+        assert!(((last.theta_hat[0] - 4.0) / 4.0).abs() < 0.10 && ((last.theta_hat[1] - 5.0) / 5.0).abs() < 0.10);
+        assert!((last.d_hat - 2000.0).abs() < (d0 - 2000.0f64).abs(), "D_hat {} not closer than {d0}", last.d_hat);
+        assert!(max < bound.0 && mean < bound.1, "{max} {mean}");
+    }
+}
+
+/// Realistic scenario bound on the mean |p_A error| over 140-150 s, Pa (measured 21.6 to
+/// 28.8 kPa; see the closing notes and the report of `clutch reproduce`).
+const REALISTIC_MEAN_BOUND: f64 = 35e3;
+
+#[test]
+fn realistic_scenario_table_v_full_beats_reduced_on_the_mean() {
+    println!("Table V, realistic scenario (PWM plant, noise, vibration, quantisation), 140-150 s:");
+    println!("  paper: full 45.01 / 6.01 kPa, reduced 75.86 / 8.44 kPa (max / mean)");
+    for (theta0, d0) in [([10.0, 10.0], 50.0), ([1.0, 1.0], 5000.0)] {
+        let mut means = [0.0; 2];
+        for (i, order) in [Order::Full, Order::Reduced].into_iter().enumerate() {
+            let est = run(realistic(), Config { theta0, d0, order, ..Config::default() });
+            let (max, mean) = table_v(&est, realistic());
+            let last = est.last().unwrap();
+            println!(
+                "  {order:?} from {theta0:?}, {d0}: {:.2} / {:.2} kPa, theta_hat = ({:.2}, {:.2}), D_hat = {:.0}",
+                max / 1e3, mean / 1e3, last.theta_hat[0], last.theta_hat[1], last.d_hat
+            );
+            assert!(mean < REALISTIC_MEAN_BOUND && est.iter().all(|e| e.is_finite()));
+            means[i] = mean;
+        }
+        assert!(means[0] < means[1], "full {} reduced {}", means[0], means[1]);
+    }
+}
+
+// ------------------------------------------------------------ f32 against f64
+
+/// f32 against f64 on the 150 s scenarios (issue bound: 0.1 kPa in p_hat_A, 1e-4 relative
+/// in theta_hat). Measured about 0.12 Pa and 6e-7; plain f32 sums gave 52 Pa and 7e-4.
+const F32_P_A_BOUND: f64 = 100.0;
+const F32_THETA_BOUND: f64 = 1e-4;
+
+#[test]
+fn f32_observer_tracks_f64() {
+    for (name, samples) in [("clean", clean()), ("realistic", realistic())] {
+        for order in [Order::Full, Order::Reduced] {
+            let cfg = Config { order, ..Config::default() };
+            let mut a = Observer::new(cfg, sample(&samples[0])).unwrap();
+            let mut b = Observer::new(cfg.cast::<f32>(), sample32(&samples[0])).unwrap();
+            let (mut dp, mut dth) = (0.0f64, 0.0f64);
+            for s in &samples[1..] {
+                let (x, y) = (a.update(&sample(s)), b.update(&sample32(s)));
+                dp = dp.max((x.p_hat_a - f64::from(y.p_hat_a)).abs());
+                for i in 0..2 {
+                    dth = dth.max(((x.theta_hat[i] - f64::from(y.theta_hat[i])) / x.theta_hat[i]).abs());
+                }
+                assert_eq!(x.adapting, y.adapting, "gating decision differs at t = {}", s.t);
+            }
+            println!("f32 vs f64, {name}, {order:?}: max |dp_hat_A| = {dp:.3} Pa, max rel |dtheta_hat| = {dth:.2e}");
+            assert!(dp < F32_P_A_BOUND && dth < F32_THETA_BOUND, "{dp} {dth}");
+        }
+    }
+}
+
+// ------------------------------------------------------------ bad input, dropouts, spikes
+
+#[test]
+fn bad_duties_are_clamped_or_closed_and_reported() {
+    let mut obs = Observer::new(Config::default(), Sample { position: 1e-3, duties: Duties::CLOSED }).unwrap();
+    let e = obs.update(&Sample { position: 1e-3, duties: Duties { supp: 1.7, ex: -0.2 } });
+    assert_eq!(e.status.duties, DutyCheck::Clamped);
+    assert_eq!(e.status.label(), "duty_clamped");
+    let e = obs.update(&Sample { position: 1e-3, duties: Duties { supp: f64::NAN, ex: 0.0 } });
+    assert_eq!(e.status.duties, DutyCheck::NonFinite);
+    // A NaN supply duty is a closed valve: the same as an explicit 0.
+    let mut a = Observer::new(Config::default(), Sample { position: 1e-3, duties: Duties::CLOSED }).unwrap();
+    let mut b = a;
+    let ea = a.update(&Sample { position: 1e-3, duties: Duties { supp: f64::INFINITY, ex: 0.3 } });
+    let eb = b.update(&Sample { position: 1e-3, duties: Duties { supp: 0.0, ex: 0.3 } });
+    assert_eq!(ea.p_hat_a, eb.p_hat_a);
+}
+
+#[test]
+fn bad_positions_are_rejected_and_flagged() {
+    let cfg = Config::default();
+    let mut obs = Observer::new(cfg, Sample { position: 2e-3, duties: Duties::CLOSED }).unwrap();
+    for (y, check) in [(f64::NAN, PositionCheck::NonFinite), (0.5, PositionCheck::OutOfRange), (-0.01, PositionCheck::OutOfRange), (7e-3, PositionCheck::Jump)] {
+        let e = obs.update(&Sample { position: y, duties: Duties::CLOSED });
+        assert_eq!(e.status.position, check, "{y}");
+        assert!(e.status.rejected() && !e.adapting && e.is_finite());
+    }
+    assert_eq!(obs.estimate().status.misses, 4);
+    let e = obs.update(&Sample { position: 2e-3, duties: Duties::CLOSED });
+    assert!(e.status.is_ok() && e.status.misses == 0);
+    // The first sample must be usable.
+    assert!(matches!(Observer::new(cfg, Sample { position: f64::NAN, duties: Duties::CLOSED }), Err(ConfigError::FirstSample { .. })));
+}
+
+/// Run the realistic recording with a corruption applied to samples [at, at + len); return
+/// the estimates of the clean and the corrupted run.
+fn corrupted(at: usize, len: usize, f: impl Fn(f64) -> f64) -> (Vec<clutch_observer::Estimate<f64>>, Vec<clutch_observer::Estimate<f64>>) {
+    let samples = &realistic()[..40_000];
+    let cfg = Config::default();
+    let reference = run(samples, cfg);
+    let mut obs = Observer::new(cfg, sample(&samples[0])).unwrap();
+    let mut out = vec![obs.estimate()];
+    for (k, s) in samples.iter().enumerate().skip(1) {
+        let mut x = sample(s);
+        if (at..at + len).contains(&k) {
+            x.position = f(x.position);
+        }
+        out.push(obs.update(&x));
+    }
+    (reference, out)
+}
+
+/// Samples after the corruption until `bad(k)` is false for good (within 10 s).
+fn recovery(end: usize, len: usize, bad: impl Fn(usize) -> bool) -> usize {
+    let horizon = (end + 10_000).min(len);
+    (end..horizon).rev().find(|&k| bad(k)).map_or(0, |k| k + 1 - end)
+}
+
+#[test]
+fn dropouts_and_spikes_are_flagged_and_the_estimate_recovers() {
+    // Dropouts of 1-100 samples in the fast opening ramp of period 8 (t = 20.32 s) and in
+    // the slow slip (t = 21.6 s); 5 mm spikes of 1 and 3 samples at t = 21 s. Recovery is
+    // measured against the undisturbed run: the states (|dv_hat| < 5 mm/s and
+    // |dp_hat_A| < 15 kPa) and everything (|dp_hat_A| < 5 kPa).
+    let (mut worst_states, mut worst_all) = (0, 0);
+    let mut cases: Vec<(usize, usize, bool)> = Vec::new();
+    for start in [20_320usize, 21_600] {
+        for len in [1usize, 5, 20, 50, 100] {
+            cases.push((start, len, false));
+        }
+    }
+    cases.push((21_000, 1, true));
+    cases.push((21_000, 3, true));
+    for (start, len, spike) in cases {
+        let (reference, out) = if spike { corrupted(start, len, |y| y + 5e-3) } else { corrupted(start, len, |_| f64::NAN) };
+        let end = start + len;
+        let expect = if spike { PositionCheck::Jump } else { PositionCheck::NonFinite };
+        assert!(out[start..end].iter().all(|e| e.status.position == expect && !e.adapting));
+        assert_eq!(out[end - 1].status.stale, !spike && len >= 20);
+        assert!(out.iter().all(|e| e.is_finite()));
+        let dp = |k: usize| (out[k].p_hat_a - reference[k].p_hat_a).abs();
+        let dv = |k: usize| (out[k].v_hat - reference[k].v_hat).abs();
+        let r_states = recovery(end, out.len(), |k| dv(k) > 5e-3 || dp(k) > 15e3);
+        let r_all = recovery(end, out.len(), |k| dp(k) > 5e3);
+        let what = if spike { "5 mm spike" } else { "dropout" };
+        println!("{what} of {len:3} samples at {:.2} s: states back after {r_states} ms, p_hat_A within 5 kPa after {r_all} ms", start as f64 / 1e3);
+        if start == 20_320 && len >= 20 {
+            worst_states = worst_states.max(r_states);
+            worst_all = worst_all.max(r_all);
+        } else {
+            // Short dropouts, any dropout in the slip, spikes: back within 10 ms.
+            assert!(r_states <= 10 && r_all <= 10, "{what} {len} at {start}: {r_states} {r_all}");
+        }
+    }
+    // A dropout of 20 ms or more in the fast opening ramp (where Gamma is x30) misses the
+    // adaptation of that ramp; theta_hat makes it up over the next periods (up to 14 kPa
+    // of p_hat_A difference meanwhile), hence seconds. Measured 2.6 s and 5.9 s.
+    assert!(worst_states < 4000, "{worst_states}");
+    assert!(worst_all < 8000, "{worst_all}");
+}
+
+#[test]
+fn save_and_restore_continue_identically() {
+    let samples = &clean()[..5000];
+    let mut obs = Observer::new(Config::default(), sample(&samples[0])).unwrap();
+    for s in &samples[1..2500] {
+        obs.update(&sample(s));
+    }
+    let saved = obs.state();
+    let tail: Vec<_> = samples[2500..].iter().map(|s| obs.update(&sample(s))).collect();
+    let mut other = Observer::new(Config::default(), sample(&samples[0])).unwrap();
+    other.restore(saved);
+    let again: Vec<_> = samples[2500..].iter().map(|s| other.update(&sample(s))).collect();
+    assert_eq!(tail, again);
+}
+
+#[test]
+fn configuration_errors_name_the_setting() {
+    let first = Sample { position: 0.0, duties: Duties::CLOSED };
+    let bad = Config { gains: Gains { l_v: -1.0, ..Gains::default() }, ..Config::default() };
+    assert!(matches!(Observer::new(bad, first), Err(ConfigError::Gain { field: "l_v", .. })));
+    let bad = Config { gains: Gains { gamma: [[0.1, 0.5], [0.5, 0.1]], ..Gains::default() }, ..Config::default() };
+    assert!(matches!(Observer::new(bad, first), Err(ConfigError::GammaNotPositiveDefinite { .. })));
+    let bad = Config { discretisation: Discretisation::Interval { substeps: 0 }, ..Config::default() };
+    assert!(Observer::new(bad, first).is_err());
+    let bad = Config { gating: Gating::Travel { window: 65, min_travel: 1e-4 }, ..Config::default() };
+    assert!(Observer::new(bad, first).is_err());
+    let bad = Config { d0: 1e6, ..Config::default() };
+    assert!(matches!(Observer::new(bad, first), Err(ConfigError::InitialOutsideBox { field: "d0", .. })));
+    let bad = Config { params: Params { v_a0: 0.0, ..Params::default() }, ..Config::default() };
+    let e = Observer::new(bad, first).unwrap_err();
+    assert!(e.to_string().contains("v_a0"), "{e}");
+}
+
+// ------------------------------------------------------------ one hour
+
+#[test]
+fn one_hour_with_adaptation_stays_bounded() {
+    // 3.6 M samples of the realistic scenario, streamed: no buffer of the run.
+    let sc = Scenario { duration: 3600.0, ..Scenario::realistic() };
+    let mut sim = sc.simulate().unwrap();
+    let first = sim.next().unwrap();
+    let mut obs = Observer::new(Config::default(), sample(&first)).unwrap();
+    let (mut worst_p, mut n) = (0.0f64, 0u64);
+    let (mut th_lo, mut th_hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+    for s in sim {
+        let e = obs.update(&sample(&s));
+        n += 1;
+        assert!(e.is_finite());
+        if s.t > 600.0 {
+            worst_p = worst_p.max((e.p_hat_a - s.truth.p_a).abs());
+            for i in 0..2 {
+                th_lo[i] = th_lo[i].min(e.theta_hat[i]);
+                th_hi[i] = th_hi[i].max(e.theta_hat[i]);
+            }
+        }
+    }
+    println!("1 h: {n} samples; after 600 s max |p_A error| {:.1} kPa, theta_hat in [{:.2}, {:.2}] x [{:.2}, {:.2}], final D_hat {:.0}", worst_p / 1e3, th_lo[0], th_hi[0], th_lo[1], th_hi[1], obs.estimate().d_hat);
+    assert_eq!(n, 3_600_000);
+    // Bounded: pressure error well inside the supply range, parameters inside a decade of the truth.
+    assert!(worst_p < 150e3);
+    assert!(th_lo[0] > 0.4 && th_hi[0] < 40.0 && th_lo[1] > 0.5 && th_hi[1] < 50.0);
+}
+
+#[test]
+fn both_orders_accept_every_duty_and_position_combination_on_a_grid() {
+    // Deterministic sweep complementing the proptest in tests/bad_input.rs.
+    for order in [Order::Full, Order::Reduced] {
+        let mut obs = Observer::new(Config { order, ..Config::default() }, Sample { position: 0.0, duties: Duties::CLOSED }).unwrap();
+        for i in 0..2000 {
+            let y = f64::from(i % 100) * 1.5e-4;
+            let u = Duties { supp: f64::from(i % 7) / 6.0, ex: f64::from(i % 5) / 4.0 };
+            let e = obs.update(&Sample { position: y, duties: u });
+            assert!(e.is_finite());
+        }
+        let _ = Opening::<f64>::default();
+    }
+}
