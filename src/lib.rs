@@ -1,3 +1,4 @@
 //! clutch: simulation, recording and replay around the adaptive observer.
 pub use clutch_model as model;
 pub use clutch_observer as observer;
+pub mod recording;

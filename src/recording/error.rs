@@ -1,0 +1,174 @@
+//! The one error type of the recording layer.
+
+use std::path::PathBuf;
+
+/// Why a recording could not be written or read.
+///
+/// `file` fields name the file (or `<memory>` for an in-memory stream); `offset` fields are
+/// byte offsets from the start of the file.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum RecordingError {
+    /// The output file could not be created.
+    #[error("cannot create {}: {source}", path.display())]
+    Create {
+        /// The file.
+        path: PathBuf,
+        /// The operating system's reason.
+        source: std::io::Error,
+    },
+    /// The input file could not be opened.
+    #[error("cannot open {}: {source}", path.display())]
+    Open {
+        /// The file.
+        path: PathBuf,
+        /// The operating system's reason.
+        source: std::io::Error,
+    },
+    /// Reading failed in the operating system.
+    #[error("{file}: read error at byte {offset}: {source}")]
+    Read {
+        /// The file.
+        file: String,
+        /// How many bytes had been read.
+        offset: u64,
+        /// The operating system's reason.
+        source: std::io::Error,
+    },
+    /// Writing failed (in the MCAP writer or the operating system).
+    #[error("{file}: writing the recording failed: {}", chain(source))]
+    Write {
+        /// The file.
+        file: String,
+        /// The reason.
+        source: mcap::McapError,
+    },
+    /// The input does not start with the MCAP magic bytes.
+    #[error("{file}: not an MCAP file (it does not start with the 8-byte MCAP magic)")]
+    NotMcap {
+        /// The file.
+        file: String,
+    },
+    /// The input ends before the MCAP file does: the writer was killed or the file was cut.
+    #[error(
+        "{file}: truncated at byte {file_len}: the record starting at byte {offset} is \
+         incomplete or missing (everything before byte {offset} was read)"
+    )]
+    Truncated {
+        /// The file.
+        file: String,
+        /// Start of the first record that is not complete: the damage starts here.
+        offset: u64,
+        /// Length of the file.
+        file_len: u64,
+    },
+    /// The writer stopped (was killed or crashed) while it wrote a chunk: the chunk record
+    /// still has the placeholder length the mcap crate's writer puts there until the chunk is
+    /// complete.
+    #[error(
+        "{file}: unfinished chunk at byte {offset}: the writer stopped while writing it \
+         (everything before byte {offset} was read)"
+    )]
+    Unfinished {
+        /// The file.
+        file: String,
+        /// Start of the unfinished chunk record.
+        offset: u64,
+    },
+    /// The file is damaged: a checksum does not match or a record cannot be parsed.
+    #[error("{file}: damaged at byte {offset}: {detail}")]
+    Damaged {
+        /// The file.
+        file: String,
+        /// Start of the damaged record (for a chunk, the start of the chunk record).
+        offset: u64,
+        /// What is wrong.
+        detail: String,
+    },
+    /// A chunk uses a compression this reader does not support.
+    #[error("{file}: chunk at byte {offset} uses unsupported compression {compression:?} (supported: zstd, none)")]
+    UnsupportedCompression {
+        /// The file.
+        file: String,
+        /// Start of the chunk record.
+        offset: u64,
+        /// The compression named by the chunk.
+        compression: String,
+    },
+    /// One of our topics uses a message encoding other than JSON.
+    #[error("{file}: topic {topic} has message encoding {encoding:?}, expected \"json\"")]
+    WrongEncoding {
+        /// The file.
+        file: String,
+        /// The topic.
+        topic: String,
+        /// The encoding found.
+        encoding: String,
+    },
+    /// A message on one of our topics does not decode with the documented schema.
+    #[error("{file}: message {sequence} on {topic} (in the record at byte {offset}) does not match schema {schema}: {source}")]
+    Decode {
+        /// The file.
+        file: String,
+        /// The topic.
+        topic: String,
+        /// The expected schema name.
+        schema: &'static str,
+        /// The message's sequence number.
+        sequence: u32,
+        /// Start of the chunk (or message record) that holds the message.
+        offset: u64,
+        /// What serde_json reported.
+        source: serde_json::Error,
+    },
+    /// A sample time cannot be mapped to an MCAP log time.
+    #[error("{topic}: sample time t = {t} s is not finite or outside the nanosecond range of the log time")]
+    InvalidTime {
+        /// The topic of the record.
+        topic: String,
+        /// The time given.
+        t: f64,
+    },
+    /// An observer name cannot form an estimate topic.
+    #[error("observer name {name:?} is not 1 to 64 ASCII letters, digits, '_', '-' or '.'")]
+    InvalidEstimateName {
+        /// The name given.
+        name: String,
+    },
+    /// A record could not be encoded as JSON (does not happen for the types of this crate).
+    #[error("{topic}: cannot encode the record as JSON: {source}")]
+    Encode {
+        /// The topic.
+        topic: String,
+        /// What serde_json reported.
+        source: serde_json::Error,
+    },
+}
+
+/// An error and its sources, joined with ": " (the mcap crate's I/O error hides the
+/// operating system's reason in its source).
+fn chain(e: &dyn std::error::Error) -> String {
+    let mut out = e.to_string();
+    let mut next = e.source();
+    while let Some(s) = next {
+        out.push_str(": ");
+        out.push_str(&s.to_string());
+        next = s.source();
+    }
+    out
+}
+
+impl RecordingError {
+    /// The byte offset where the damage starts, for errors that have one.
+    pub fn offset(&self) -> Option<u64> {
+        match self {
+            Self::Truncated { offset, .. }
+            | Self::Unfinished { offset, .. }
+            | Self::Damaged { offset, .. }
+            | Self::UnsupportedCompression { offset, .. }
+            | Self::Decode { offset, .. }
+            | Self::Read { offset, .. } => Some(*offset),
+            _ => None,
+        }
+    }
+}

@@ -1,0 +1,505 @@
+//! [`Reader`]: streams the typed records of a recording, robust to damaged files.
+
+use std::collections::{BTreeMap, HashMap};
+use std::fs::File;
+use std::io::{BufReader, Read};
+use std::path::Path;
+
+use super::error::RecordingError;
+use super::schema::{
+    EstimateRecord, Measurement, Topic, TruthRecord, ESTIMATE_SCHEMA_NAME, MEASUREMENT_SCHEMA_NAME, MESSAGE_ENCODING,
+    TRUTH_SCHEMA_NAME,
+};
+use super::walk::{Event, Walker};
+use super::wire;
+use super::writer::LIBRARY_PREFIX;
+use super::MetadataMap;
+
+/// One record of a recording, in file order.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Item {
+    /// A message on `/measurements`.
+    Measurement(Measurement),
+    /// A message on `/truth`.
+    Truth(TruthRecord),
+    /// A message on `/estimate/<name>`.
+    Estimate {
+        /// The observer name: the topic without `/estimate/`.
+        name: String,
+        /// The estimate.
+        record: EstimateRecord,
+    },
+}
+
+impl Item {
+    /// The record's time `t`, s (from the JSON, not from the MCAP log time).
+    pub fn t(&self) -> f64 {
+        match self {
+            Self::Measurement(m) => m.t,
+            Self::Truth(r) => r.t,
+            Self::Estimate { record, .. } => record.t,
+        }
+    }
+}
+
+/// A channel as the reader saw it.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ChannelInfo {
+    /// MCAP channel id.
+    pub id: u16,
+    /// Topic name.
+    pub topic: String,
+    /// Message encoding ("json" for ours).
+    pub message_encoding: String,
+    /// Name of the channel's schema ("" when it has none).
+    pub schema_name: String,
+    /// Encoding of the channel's schema ("jsonschema" for ours).
+    pub schema_encoding: String,
+    /// The schema text.
+    pub schema_data: Vec<u8>,
+    /// Messages read on this channel so far.
+    pub messages: u64,
+}
+
+#[derive(Debug)]
+struct ChannelEntry {
+    info: ChannelInfo,
+    topic: Option<Topic>,
+    /// The sequence number the next message must carry (checked in files this crate wrote).
+    next_sequence: u32,
+}
+
+/// What the reader saw besides the messages (used by `doctor`).
+#[derive(Debug, Clone, Default)]
+pub(crate) struct Seen {
+    pub(crate) library: Option<String>,
+    pub(crate) chunks: u64,
+    pub(crate) unverified_chunks: u64,
+    pub(crate) statistics: Option<wire::Statistics>,
+    pub(crate) chunk_indexes: Vec<wire::ChunkIndex>,
+    pub(crate) data_end: bool,
+    pub(crate) complete: bool,
+    pub(crate) foreign_messages: u64,
+    pub(crate) metadata_names: Vec<String>,
+}
+
+/// Streams the measurements, truth and estimates of an MCAP file in file order.
+///
+/// Memory stays bounded by one chunk, whatever the file's length. Every chunk's CRC is
+/// checked before any of its messages is returned; the data and summary section CRCs are
+/// checked when the reader reaches them. The first damage ends the stream with one error item
+/// naming the byte offset where it starts ([`RecordingError::Truncated`] for a cut file,
+/// [`RecordingError::Damaged`] otherwise), so a damaged file yields every message of the valid
+/// chunks before the damage, then the error, then nothing. Nothing is ever returned from a
+/// chunk whose bytes differ from those written.
+///
+/// In files written by this crate (MCAP header `library` starting with `clutch/`) the reader is
+/// strict: records of unknown type, messages on undeclared channels and gaps in a channel's
+/// sequence numbers are damage. Files from other writers may carry other topics (skipped) and
+/// need not number their messages.
+///
+/// Metadata records are in [`metadata`](Self::metadata) as soon as the reader has passed them;
+/// this crate writes them before the first chunk, and opening the file reads that far.
+/// Metadata lives outside chunks, so only the data section CRC at the end of the data section
+/// protects it: a damaged metadata record is reported there.
+#[derive(Debug)]
+pub struct Reader<R: Read = BufReader<File>> {
+    walker: Walker<R>,
+    strict: bool,
+    schemas: HashMap<u16, wire::Schema>,
+    channels: HashMap<u16, ChannelEntry>,
+    metadata: MetadataMap,
+    pending: Option<Result<Item, RecordingError>>,
+    seen: Seen,
+    done: bool,
+}
+
+impl<R> std::fmt::Debug for Walker<R> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Walker").field("file", &self.file).finish_non_exhaustive()
+    }
+}
+
+impl Reader<BufReader<File>> {
+    /// Opens `path` and reads up to its first message (so the metadata is there).
+    ///
+    /// Fails for a file that cannot be opened or is not MCAP; damage further on is reported
+    /// by the iterator.
+    pub fn open(path: impl AsRef<Path>) -> Result<Self, RecordingError> {
+        let path = path.as_ref();
+        let file = File::open(path).map_err(|source| RecordingError::Open { path: path.to_owned(), source })?;
+        Self::with_name(BufReader::with_capacity(1 << 16, file), path.display().to_string())
+    }
+}
+
+impl<R: Read> Reader<R> {
+    /// Reads from any byte source (`&[u8]`, a socket, ...); errors name it `<memory>`.
+    pub fn new(source: R) -> Result<Self, RecordingError> {
+        Self::with_name(source, "<memory>".to_owned())
+    }
+
+    /// Reads from any byte source; errors name it `name`.
+    pub fn with_name(source: R, name: String) -> Result<Self, RecordingError> {
+        let mut reader = Self {
+            walker: Walker::new(source, name)?,
+            strict: false,
+            schemas: HashMap::new(),
+            channels: HashMap::new(),
+            metadata: MetadataMap::new(),
+            pending: None,
+            seen: Seen::default(),
+            done: false,
+        };
+        match reader.pump() {
+            Some(Err(e @ RecordingError::NotMcap { .. })) => Err(e),
+            first => {
+                reader.pending = first;
+                Ok(reader)
+            }
+        }
+    }
+
+    /// The metadata records read so far, by name (a later record of the same name replaces
+    /// an earlier one).
+    pub fn metadata(&self) -> &MetadataMap {
+        &self.metadata
+    }
+
+    /// The channels declared so far, by id.
+    pub fn channels(&self) -> Vec<ChannelInfo> {
+        let mut out: Vec<ChannelInfo> = self.channels.values().map(|c| c.info.clone()).collect();
+        out.sort_by_key(|c| c.id);
+        out
+    }
+
+    /// Whether the reader has reached the end of a complete file, every check passed.
+    pub fn is_complete(&self) -> bool {
+        self.seen.complete
+    }
+
+    /// Bytes read from the source so far.
+    pub fn bytes_read(&self) -> u64 {
+        self.walker.bytes_read()
+    }
+
+    pub(crate) fn seen(&self) -> &Seen {
+        &self.seen
+    }
+
+    fn fail(&mut self, e: RecordingError) -> Option<Result<Item, RecordingError>> {
+        self.done = true;
+        Some(Err(e))
+    }
+
+    fn damaged(&mut self, offset: u64, detail: String) -> Option<Result<Item, RecordingError>> {
+        let e = RecordingError::Damaged { file: self.walker.file.clone(), offset, detail };
+        self.fail(e)
+    }
+
+    /// Reads records until the next item, the end or an error.
+    fn pump(&mut self) -> Option<Result<Item, RecordingError>> {
+        if self.done {
+            return None;
+        }
+        loop {
+            let event = match self.walker.next_event() {
+                None => {
+                    self.done = true;
+                    self.seen.complete = true;
+                    return None;
+                }
+                Some(Err(e)) => return self.fail(e),
+                Some(Ok(event)) => event,
+            };
+            let in_summary = self.walker.in_summary;
+            match event {
+                Event::Header(h) => {
+                    self.strict = h.library.starts_with(LIBRARY_PREFIX);
+                    self.seen.library = Some(h.library);
+                }
+                // The summary repeats schemas and channels; the data section is authoritative.
+                Event::Schema(_) | Event::Channel(_) if in_summary => {}
+                Event::Schema(s) => {
+                    if let Some(prev) = self.schemas.get(&s.id) {
+                        if *prev != s && self.strict {
+                            let offset = self.walker.record_offset();
+                            return self.damaged(offset, format!("schema {} is defined twice, differently", s.id));
+                        }
+                    } else {
+                        self.schemas.insert(s.id, s);
+                    }
+                }
+                Event::Channel(c) => {
+                    if let Err(detail) = self.add_channel(c) {
+                        let offset = self.walker.record_offset();
+                        return self.damaged(offset, detail);
+                    }
+                }
+                Event::Message { offset, header, data } => {
+                    if in_summary {
+                        return self.damaged(offset, "message record in the summary section".to_owned());
+                    }
+                    let strict = self.strict;
+                    let Some(entry) = self.channels.get_mut(&header.channel_id) else {
+                        if strict {
+                            return self.damaged(
+                                offset,
+                                format!("message on channel {} that was never declared", header.channel_id),
+                            );
+                        }
+                        self.seen.foreign_messages += 1;
+                        continue;
+                    };
+                    if strict && header.sequence != entry.next_sequence {
+                        let detail = format!(
+                            "message {} on {} where {} was due: messages are missing",
+                            header.sequence, entry.info.topic, entry.next_sequence
+                        );
+                        return self.damaged(offset, detail);
+                    }
+                    entry.next_sequence = header.sequence.wrapping_add(1);
+                    entry.info.messages += 1;
+                    let Some(topic) = entry.topic.clone() else {
+                        self.seen.foreign_messages += 1;
+                        continue;
+                    };
+                    if entry.info.message_encoding != MESSAGE_ENCODING {
+                        let e = RecordingError::WrongEncoding {
+                            file: self.walker.file.clone(),
+                            topic: entry.info.topic.clone(),
+                            encoding: entry.info.message_encoding.clone(),
+                        };
+                        return self.fail(e);
+                    }
+                    let bytes = self.walker.data(&data);
+                    let decoded = match &topic {
+                        Topic::Measurement => serde_json::from_slice(bytes).map(Item::Measurement),
+                        Topic::Truth => serde_json::from_slice(bytes).map(Item::Truth),
+                        Topic::Estimate(name) => {
+                            serde_json::from_slice(bytes).map(|record| Item::Estimate { name: name.clone(), record })
+                        }
+                    };
+                    return match decoded {
+                        Ok(item) => Some(Ok(item)),
+                        Err(source) => {
+                            let schema = match topic {
+                                Topic::Measurement => MEASUREMENT_SCHEMA_NAME,
+                                Topic::Truth => TRUTH_SCHEMA_NAME,
+                                Topic::Estimate(_) => ESTIMATE_SCHEMA_NAME,
+                            };
+                            let e = RecordingError::Decode {
+                                file: self.walker.file.clone(),
+                                topic: entry.info.topic.clone(),
+                                schema,
+                                sequence: header.sequence,
+                                offset,
+                                source,
+                            };
+                            self.fail(e)
+                        }
+                    };
+                }
+                Event::Metadata { name, map } => {
+                    if in_summary {
+                        let offset = self.walker.record_offset();
+                        return self.damaged(offset, "metadata record in the summary section".to_owned());
+                    }
+                    self.seen.metadata_names.push(name.clone());
+                    self.metadata.insert(name, map);
+                }
+                Event::ChunkStart { verified, .. } => {
+                    self.seen.chunks += 1;
+                    if !verified {
+                        self.seen.unverified_chunks += 1;
+                    }
+                }
+                Event::Statistics(s) => self.seen.statistics = Some(s),
+                Event::ChunkIndex(ci) => self.seen.chunk_indexes.push(ci),
+                Event::DataEnd => self.seen.data_end = true,
+                Event::Unknown { offset, opcode, in_chunk } => {
+                    if self.strict {
+                        let place = if in_chunk { "inside the chunk" } else { "record" };
+                        return self.damaged(
+                            offset,
+                            format!("{place} has opcode {opcode:#04x}, which this writer never writes"),
+                        );
+                    }
+                }
+                Event::Other => {}
+            }
+        }
+    }
+
+    fn add_channel(&mut self, c: wire::Channel) -> Result<(), String> {
+        if let Some(prev) = self.channels.get(&c.id) {
+            let same = prev.info.topic == c.topic && prev.info.message_encoding == c.message_encoding;
+            return if same || !self.strict {
+                Ok(())
+            } else {
+                Err(format!("channel {} is defined twice, differently", c.id))
+            };
+        }
+        let schema = self.schemas.get(&c.schema_id);
+        if schema.is_none() && c.schema_id != 0 && self.strict {
+            return Err(format!("channel {} refers to undeclared schema {}", c.topic, c.schema_id));
+        }
+        let info = ChannelInfo {
+            id: c.id,
+            topic: c.topic.clone(),
+            message_encoding: c.message_encoding,
+            schema_name: schema.map(|s| s.name.clone()).unwrap_or_default(),
+            schema_encoding: schema.map(|s| s.encoding.clone()).unwrap_or_default(),
+            schema_data: schema.map(|s| s.data.clone()).unwrap_or_default(),
+            messages: 0,
+        };
+        let topic = Topic::parse(&c.topic);
+        self.channels.insert(c.id, ChannelEntry { info, topic, next_sequence: 0 });
+        Ok(())
+    }
+}
+
+impl<R: Read> Iterator for Reader<R> {
+    type Item = Result<Item, RecordingError>;
+
+    fn next(&mut self) -> Option<Self::Item> {
+        if let Some(first) = self.pending.take() {
+            return Some(first);
+        }
+        self.pump()
+    }
+}
+
+/// The measurement channel as columns (for tests and Python).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct MeasurementColumns {
+    /// Sample times, s.
+    pub t: Vec<f64>,
+    /// Positions, m.
+    pub position: Vec<f64>,
+    /// Supply duties.
+    pub u_supp: Vec<f64>,
+    /// Exhaust duties.
+    pub u_ex: Vec<f64>,
+    /// Measured p_A, Pa; NaN where not measured.
+    pub p_a_meas: Vec<f64>,
+}
+
+/// The truth channel as columns.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct TruthColumns {
+    /// Times, s.
+    pub t: Vec<f64>,
+    /// Position, m.
+    pub y: Vec<f64>,
+    /// Velocity, m/s.
+    pub v: Vec<f64>,
+    /// Friction state, m.
+    pub z: Vec<f64>,
+    /// Chamber A air mass, kg.
+    pub m_a: Vec<f64>,
+    /// Chamber B air mass, kg.
+    pub m_b: Vec<f64>,
+    /// Chamber A pressure, Pa.
+    pub p_a: Vec<f64>,
+    /// Chamber B pressure, Pa.
+    pub p_b: Vec<f64>,
+}
+
+/// One estimate channel as columns.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct EstimateColumns {
+    /// Times, s.
+    pub t: Vec<f64>,
+    /// ŷ, m.
+    pub y_hat: Vec<f64>,
+    /// v̂, m/s.
+    pub v_hat: Vec<f64>,
+    /// ẑ, m.
+    pub z_hat: Vec<f64>,
+    /// m̂_A, kg.
+    pub m_hat_a: Vec<f64>,
+    /// m̂_B, kg.
+    pub m_hat_b: Vec<f64>,
+    /// p̂_A, Pa.
+    pub p_hat_a: Vec<f64>,
+    /// p̂_B, Pa.
+    pub p_hat_b: Vec<f64>,
+    /// θ̂_1.
+    pub theta_hat_1: Vec<f64>,
+    /// θ̂_2.
+    pub theta_hat_2: Vec<f64>,
+    /// D̂, N.
+    pub d_hat: Vec<f64>,
+    /// Adaptation flags.
+    pub adapting: Vec<bool>,
+    /// Step statuses.
+    pub status: Vec<String>,
+}
+
+/// A whole recording as columns.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Columns {
+    /// The metadata records.
+    pub metadata: MetadataMap,
+    /// `/measurements`.
+    pub measurements: MeasurementColumns,
+    /// `/truth` (empty for real data).
+    pub truth: TruthColumns,
+    /// `/estimate/<name>` by name.
+    pub estimates: BTreeMap<String, EstimateColumns>,
+}
+
+impl Columns {
+    /// Appends one item.
+    pub fn push(&mut self, item: Item) {
+        match item {
+            Item::Measurement(m) => {
+                let c = &mut self.measurements;
+                c.t.push(m.t);
+                c.position.push(m.position);
+                c.u_supp.push(m.u_supp);
+                c.u_ex.push(m.u_ex);
+                c.p_a_meas.push(m.p_a_meas.unwrap_or(f64::NAN));
+            }
+            Item::Truth(r) => {
+                let c = &mut self.truth;
+                c.t.push(r.t);
+                c.y.push(r.y);
+                c.v.push(r.v);
+                c.z.push(r.z);
+                c.m_a.push(r.m_a);
+                c.m_b.push(r.m_b);
+                c.p_a.push(r.p_a);
+                c.p_b.push(r.p_b);
+            }
+            Item::Estimate { name, record: e } => {
+                let c = self.estimates.entry(name).or_default();
+                c.t.push(e.t);
+                c.y_hat.push(e.y_hat);
+                c.v_hat.push(e.v_hat);
+                c.z_hat.push(e.z_hat);
+                c.m_hat_a.push(e.m_hat_a);
+                c.m_hat_b.push(e.m_hat_b);
+                c.p_hat_a.push(e.p_hat_a);
+                c.p_hat_b.push(e.p_hat_b);
+                c.theta_hat_1.push(e.theta_hat_1);
+                c.theta_hat_2.push(e.theta_hat_2);
+                c.d_hat.push(e.d_hat);
+                c.adapting.push(e.adapting);
+                c.status.push(e.status);
+            }
+        }
+    }
+}
+
+/// Reads a whole file into columns; any damage is an error (use [`Reader`] to get the valid
+/// part of a damaged file).
+pub fn read_columns(path: impl AsRef<Path>) -> Result<Columns, RecordingError> {
+    let mut reader = Reader::open(path)?;
+    let mut columns = Columns::default();
+    for item in reader.by_ref() {
+        columns.push(item?);
+    }
+    columns.metadata = reader.metadata().clone();
+    Ok(columns)
+}

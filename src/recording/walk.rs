@@ -1,0 +1,388 @@
+//! The record walker under [`Reader`](super::Reader) and [`doctor`](super::doctor): streams
+//! an MCAP file record by record with bounded memory and checks every checksum.
+//!
+//! Framing, the record-length limit and the data and summary section CRCs come from the mcap
+//! crate's sans-io `LinearReader` (never `MessageStream`, which trusts lengths). Chunks are
+//! taken whole from it (`emit_chunks`), decompressed here into a buffer whose size is checked
+//! first, and their CRC is checked before any record inside them is looked at, so a message
+//! is only ever handed out from a chunk whose bytes are exactly those written.
+
+use std::io::Read;
+use std::ops::Range;
+
+use mcap::records::op;
+use mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};
+use mcap::McapError;
+
+use super::error::RecordingError;
+use super::wire::{self, MessageHeader};
+
+/// Largest record (including a whole compressed chunk) the reader accepts: 256 MiB.
+pub const MAX_RECORD_BYTES: usize = 256 << 20;
+/// Largest uncompressed chunk the reader accepts: 256 MiB.
+pub const MAX_CHUNK_BYTES: u64 = 256 << 20;
+
+/// Bytes handed to the linear reader per read: at least this many (fewer calls)...
+const READ_MIN: usize = 64 << 10;
+/// ...and at most this many, so a lying length costs no memory beyond the real file.
+const READ_MAX: usize = 1 << 20;
+
+/// Where a message's bytes are.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub(crate) enum Data {
+    /// In the current chunk.
+    Chunk(Range<usize>),
+    /// In a top-level message record.
+    TopLevel(Range<usize>),
+}
+
+/// One record, parsed.
+#[derive(Debug, Clone)]
+pub(crate) enum Event {
+    Header(wire::Header),
+    Schema(wire::Schema),
+    Channel(wire::Channel),
+    /// `offset` is the start of the chunk holding the message, or of the message record.
+    Message {
+        offset: u64,
+        header: MessageHeader,
+        data: Data,
+    },
+    Metadata {
+        name: String,
+        map: std::collections::BTreeMap<String, String>,
+    },
+    /// A chunk passed its checks; its records follow. `verified` is false when the writer
+    /// stored no CRC (0).
+    ChunkStart {
+        verified: bool,
+    },
+    Statistics(wire::Statistics),
+    DataEnd,
+    ChunkIndex(wire::ChunkIndex),
+    /// A record with a known opcode the reader does not need (message index, attachment...).
+    Other,
+    /// A record with an opcode the MCAP spec does not define (`in_chunk`: inside a chunk).
+    Unknown {
+        offset: u64,
+        opcode: u8,
+        in_chunk: bool,
+    },
+}
+
+pub(crate) struct Walker<R> {
+    source: R,
+    linear: LinearReader,
+    pub(crate) file: String,
+    /// Start of the next top-level record.
+    offset: u64,
+    /// Start of the last top-level record returned.
+    last_start: u64,
+    /// Bytes read from the source.
+    fed: u64,
+    /// Whether the start magic has been passed (a record was seen).
+    started: bool,
+    pub(crate) in_summary: bool,
+    summary_start: Option<u64>,
+    /// Body of the last top-level record.
+    scratch: Vec<u8>,
+    /// Decompressed records of the current chunk, and the read position in them.
+    chunk_buf: Vec<u8>,
+    chunk_pos: usize,
+    chunk_offset: Option<u64>,
+    zstd: zstd::bulk::Decompressor<'static>,
+    done: bool,
+}
+
+impl<R: Read> Walker<R> {
+    pub(crate) fn new(source: R, file: String) -> Result<Self, RecordingError> {
+        let options = LinearReaderOptions::default()
+            .with_emit_chunks(true)
+            .with_validate_data_section_crc(true)
+            .with_validate_summary_section_crc(true)
+            .with_record_length_limit(MAX_RECORD_BYTES);
+        let zstd = zstd::bulk::Decompressor::new().map_err(|source| RecordingError::Read {
+            file: file.clone(),
+            offset: 0,
+            source,
+        })?;
+        Ok(Self {
+            source,
+            linear: LinearReader::new_with_options(options),
+            file,
+            offset: MAGIC_LEN,
+            last_start: 0,
+            fed: 0,
+            started: false,
+            in_summary: false,
+            summary_start: None,
+            scratch: Vec::new(),
+            chunk_buf: Vec::new(),
+            chunk_pos: 0,
+            chunk_offset: None,
+            zstd,
+            done: false,
+        })
+    }
+
+    /// Bytes of a message returned by the last [`next_event`](Self::next_event).
+    pub(crate) fn data(&self, data: &Data) -> &[u8] {
+        match data {
+            Data::Chunk(r) => self.chunk_buf.get(r.clone()).unwrap_or_default(),
+            Data::TopLevel(r) => self.scratch.get(r.clone()).unwrap_or_default(),
+        }
+    }
+
+    /// Start of the record last returned: the chunk holding it, or the record itself.
+    pub(crate) fn record_offset(&self) -> u64 {
+        self.chunk_offset.unwrap_or(self.last_start)
+    }
+
+    /// Bytes read from the source so far.
+    pub(crate) fn bytes_read(&self) -> u64 {
+        self.fed
+    }
+
+    /// The next record; after the first error or the end, `None`.
+    pub(crate) fn next_event(&mut self) -> Option<Result<Event, RecordingError>> {
+        if self.done {
+            return None;
+        }
+        match self.step() {
+            Ok(Some(ev)) => Some(Ok(ev)),
+            Ok(None) => {
+                self.done = true;
+                None
+            }
+            Err(e) => {
+                self.done = true;
+                Some(Err(e))
+            }
+        }
+    }
+
+    fn damaged(&self, offset: u64, detail: impl Into<String>) -> RecordingError {
+        RecordingError::Damaged { file: self.file.clone(), offset, detail: detail.into() }
+    }
+
+    fn step(&mut self) -> Result<Option<Event>, RecordingError> {
+        loop {
+            if let Some(chunk_offset) = self.chunk_offset {
+                if self.chunk_pos < self.chunk_buf.len() {
+                    return self.chunk_record(chunk_offset).map(Some);
+                }
+                self.chunk_offset = None;
+            }
+            let (opcode, start) = match self.linear.next_event() {
+                None => return Ok(None),
+                Some(Err(e)) => return Err(self.linear_error(e)),
+                Some(Ok(LinearReadEvent::ReadRequest(need))) => {
+                    self.feed(need)?;
+                    continue;
+                }
+                Some(Ok(LinearReadEvent::Record { opcode, data })) => {
+                    self.scratch.clear();
+                    self.scratch.extend_from_slice(data);
+                    let start = self.offset;
+                    self.offset += 9 + data.len() as u64;
+                    (opcode, start)
+                }
+            };
+            self.started = true;
+            self.last_start = start;
+            return self.top_level(opcode, start).map(Some);
+        }
+    }
+
+    fn feed(&mut self, need: usize) -> Result<(), RecordingError> {
+        let n = need.clamp(READ_MIN, READ_MAX);
+        let buf = self.linear.insert(n);
+        let read = loop {
+            match self.source.read(buf) {
+                Ok(k) => break k,
+                Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
+                Err(source) => return Err(RecordingError::Read { file: self.file.clone(), offset: self.fed, source }),
+            }
+        };
+        self.linear.notify_read(read);
+        self.fed += read as u64;
+        Ok(())
+    }
+
+    fn linear_error(&self, e: McapError) -> RecordingError {
+        let offset = self.offset;
+        match e {
+            McapError::BadMagic | McapError::UnexpectedEof if !self.started => {
+                RecordingError::NotMcap { file: self.file.clone() }
+            }
+            McapError::UnexpectedEof => {
+                RecordingError::Truncated { file: self.file.clone(), offset, file_len: self.fed }
+            }
+            McapError::BadMagic => self.damaged(offset, "the end magic after the footer is wrong"),
+            McapError::RecordTooLarge { opcode: op::CHUNK, len: u64::MAX } => {
+                RecordingError::Unfinished { file: self.file.clone(), offset }
+            }
+            McapError::RecordTooLarge { opcode, len } => self.damaged(
+                offset,
+                format!(
+                    "record with opcode {opcode:#04x} claims {len} bytes, over the limit of {} MiB",
+                    MAX_RECORD_BYTES >> 20
+                ),
+            ),
+            McapError::BadDataCrc { saved, calculated } => self.damaged(
+                offset,
+                format!(
+                    "data section CRC {calculated:08x} does not match the stored {saved:08x}: a byte \
+                     before this offset is damaged, outside the chunks (whose own CRCs matched)"
+                ),
+            ),
+            McapError::BadSummaryCrc { saved, calculated } => {
+                let start = self.summary_start.unwrap_or(offset);
+                self.damaged(
+                    start,
+                    format!(
+                        "summary section (bytes {start}..{offset}) CRC {calculated:08x} does not match \
+                         the stored {saved:08x}"
+                    ),
+                )
+            }
+            other => self.damaged(offset, other.to_string()),
+        }
+    }
+
+    fn top_level(&mut self, opcode: u8, start: u64) -> Result<Event, RecordingError> {
+        let malformed =
+            |w: &Self, m: wire::Malformed| w.damaged(start, format!("malformed record {opcode:#04x}: {}", m.0));
+        let body = &self.scratch;
+        Ok(match opcode {
+            op::HEADER => Event::Header(wire::header(body).map_err(|m| malformed(self, m))?),
+            op::SCHEMA => Event::Schema(wire::schema(body).map_err(|m| malformed(self, m))?),
+            op::CHANNEL => Event::Channel(wire::channel(body).map_err(|m| malformed(self, m))?),
+            op::MESSAGE => {
+                let (header, data) = wire::message(body).map_err(|m| malformed(self, m))?;
+                let range = body.len() - data.len()..body.len();
+                Event::Message { offset: start, header, data: Data::TopLevel(range) }
+            }
+            op::CHUNK => self.load_chunk(start)?,
+            op::METADATA => {
+                let (name, map) = wire::metadata(body).map_err(|m| malformed(self, m))?;
+                Event::Metadata { name, map }
+            }
+            op::STATISTICS => Event::Statistics(wire::statistics(body).map_err(|m| malformed(self, m))?),
+            op::CHUNK_INDEX => Event::ChunkIndex(wire::chunk_index(body).map_err(|m| malformed(self, m))?),
+            op::DATA_END => {
+                self.in_summary = true;
+                self.summary_start = Some(self.offset);
+                Event::DataEnd
+            }
+            op::FOOTER => {
+                wire::footer(body).map_err(|m| malformed(self, m))?;
+                Event::Other
+            }
+            op::MESSAGE_INDEX | op::ATTACHMENT | op::ATTACHMENT_INDEX | op::METADATA_INDEX | op::SUMMARY_OFFSET => {
+                Event::Other
+            }
+            opcode => Event::Unknown { offset: start, opcode, in_chunk: false },
+        })
+    }
+
+    fn load_chunk(&mut self, start: u64) -> Result<Event, RecordingError> {
+        let verified = match verify_chunk(&self.scratch, &mut self.zstd, &mut self.chunk_buf) {
+            Ok(v) => v,
+            Err(ChunkError::Unsupported(compression)) => {
+                return Err(RecordingError::UnsupportedCompression {
+                    file: self.file.clone(),
+                    offset: start,
+                    compression,
+                })
+            }
+            Err(ChunkError::Damaged(detail)) => return Err(self.damaged(start, detail)),
+        };
+        self.chunk_pos = 0;
+        self.chunk_offset = Some(start);
+        Ok(Event::ChunkStart { verified })
+    }
+
+    fn chunk_record(&mut self, chunk_offset: u64) -> Result<Event, RecordingError> {
+        let pos = self.chunk_pos;
+        let rest = &self.chunk_buf[pos..];
+        let bad = |w: &Self, what: String| {
+            w.damaged(chunk_offset, format!("record at byte {pos} of the uncompressed chunk: {what}"))
+        };
+        if rest.len() < 9 {
+            return Err(bad(self, format!("chunk ends inside a record header ({} bytes left)", rest.len())));
+        }
+        let opcode = rest[0];
+        let mut len_bytes = [0; 8];
+        len_bytes.copy_from_slice(&rest[1..9]);
+        let len = u64::from_le_bytes(len_bytes);
+        if len > (rest.len() - 9) as u64 {
+            return Err(bad(self, format!("length {len} runs past the end of the chunk")));
+        }
+        let body_start = pos + 9;
+        let end = body_start + len as usize;
+        self.chunk_pos = end;
+        let body = &self.chunk_buf[body_start..end];
+        Ok(match opcode {
+            op::SCHEMA => Event::Schema(wire::schema(body).map_err(|m| bad(self, m.0))?),
+            op::CHANNEL => Event::Channel(wire::channel(body).map_err(|m| bad(self, m.0))?),
+            op::MESSAGE => {
+                let (header, data) = wire::message(body).map_err(|m| bad(self, m.0))?;
+                let range = end - data.len()..end;
+                Event::Message { offset: chunk_offset, header, data: Data::Chunk(range) }
+            }
+            opcode => Event::Unknown { offset: chunk_offset, opcode, in_chunk: true },
+        })
+    }
+}
+
+/// Length of the MCAP magic at both ends of a file.
+pub(crate) const MAGIC_LEN: u64 = 8;
+
+pub(crate) enum ChunkError {
+    Unsupported(String),
+    Damaged(String),
+}
+
+/// Decompresses the chunk record `body` into `out` and checks its size and CRC. Returns
+/// whether a CRC was there to check.
+pub(crate) fn verify_chunk(
+    body: &[u8],
+    zstd: &mut zstd::bulk::Decompressor<'static>,
+    out: &mut Vec<u8>,
+) -> Result<bool, ChunkError> {
+    let chunk = wire::chunk(body).map_err(|m| ChunkError::Damaged(format!("malformed chunk header: {}", m.0)))?;
+    if chunk.uncompressed_size > MAX_CHUNK_BYTES {
+        return Err(ChunkError::Damaged(format!(
+            "chunk claims {} uncompressed bytes, over the limit of {} MiB",
+            chunk.uncompressed_size,
+            MAX_CHUNK_BYTES >> 20
+        )));
+    }
+    // Checked against MAX_CHUNK_BYTES above, so it fits.
+    let size = chunk.uncompressed_size as usize;
+    out.clear();
+    match chunk.compression.as_str() {
+        "" => out.extend_from_slice(chunk.records),
+        "zstd" => {
+            out.reserve(size);
+            zstd.decompress_to_buffer(chunk.records, out)
+                .map_err(|e| ChunkError::Damaged(format!("zstd data does not decompress: {e}")))?;
+        }
+        other => return Err(ChunkError::Unsupported(other.to_owned())),
+    }
+    if out.len() != size {
+        return Err(ChunkError::Damaged(format!("chunk decompresses to {} bytes, its header says {size}", out.len())));
+    }
+    if chunk.uncompressed_crc == 0 {
+        return Ok(false);
+    }
+    let calculated = crc32fast::hash(out);
+    if calculated != chunk.uncompressed_crc {
+        return Err(ChunkError::Damaged(format!(
+            "chunk CRC {calculated:08x} does not match the stored {:08x}",
+            chunk.uncompressed_crc
+        )));
+    }
+    Ok(true)
+}

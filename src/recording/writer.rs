@@ -1,0 +1,332 @@
+//! [`Recorder`]: writes one run into an MCAP file.
+
+use std::collections::BTreeMap;
+use std::fs::File;
+use std::io::{BufWriter, Seek, Write};
+use std::path::Path;
+
+use mcap::records::{MessageHeader, Metadata};
+use mcap::{Compression, WriteOptions, Writer};
+
+use super::error::RecordingError;
+use super::schema::{
+    check_estimate_name, log_time_ns, EstimateRecord, Measurement, TruthRecord, ESTIMATE_SCHEMA, ESTIMATE_SCHEMA_NAME,
+    ESTIMATE_TOPIC_PREFIX, MEASUREMENT_SCHEMA, MEASUREMENT_SCHEMA_NAME, MEASUREMENT_TOPIC, MESSAGE_ENCODING,
+    SCHEMA_ENCODING, SCHEMA_VERSION, SIMULATION_EPOCH_NS, TRUTH_SCHEMA, TRUTH_SCHEMA_NAME, TRUTH_TOPIC,
+};
+use super::MetadataMap;
+
+/// Name of the metadata record the recorder writes itself.
+pub const CLUTCH_METADATA: &str = "clutch";
+
+/// Prefix of the MCAP header's `library` field in files this crate writes. The reader is
+/// stricter with such files (see [`Reader`](super::Reader)).
+pub const LIBRARY_PREFIX: &str = "clutch/";
+
+/// Default chunk span in sample time: 1 s.
+pub const DEFAULT_CHUNK_DURATION_NS: u64 = 1_000_000_000;
+
+/// Default upper bound on the uncompressed message bytes of one chunk: 4 MiB.
+pub const DEFAULT_CHUNK_BYTES: u64 = 4 << 20;
+
+/// Message record overhead inside a chunk: opcode, length, channel, sequence, two times.
+const MESSAGE_RECORD_OVERHEAD: u64 = 1 + 8 + 2 + 4 + 8 + 8;
+
+/// How a [`Recorder`] maps time and cuts chunks.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct RecorderOptions {
+    /// Log time of `t = 0`, ns since the Unix epoch. Default [`SIMULATION_EPOCH_NS`]; a
+    /// recorder of real data passes the wall-clock time of its `t = 0`.
+    pub epoch_ns: u64,
+    /// A chunk is closed (compressed, written and flushed to the operating system) before the
+    /// first message whose log time is this far after the chunk's first message: this bounds
+    /// what a killed recorder loses. Default 1 s.
+    pub chunk_duration_ns: u64,
+    /// A chunk is also closed once its uncompressed messages exceed this many bytes, which
+    /// bounds the memory of the writer and of readers for high-rate data. Default 4 MiB.
+    pub chunk_bytes: u64,
+    /// zstd level (1 to 19); 0 is zstd's default (3).
+    pub compression_level: u32,
+}
+
+impl Default for RecorderOptions {
+    fn default() -> Self {
+        Self {
+            epoch_ns: SIMULATION_EPOCH_NS,
+            chunk_duration_ns: DEFAULT_CHUNK_DURATION_NS,
+            chunk_bytes: DEFAULT_CHUNK_BYTES,
+            compression_level: 0,
+        }
+    }
+}
+
+/// What a finished recording holds.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct RecordingSummary {
+    /// Messages written, all channels.
+    pub messages: u64,
+    /// Chunks written.
+    pub chunks: u64,
+    /// Messages per topic.
+    pub topic_messages: BTreeMap<String, u64>,
+}
+
+#[derive(Debug, Clone)]
+struct ChannelState {
+    id: u16,
+    topic: String,
+    next_sequence: u32,
+}
+
+/// Writes one run as an MCAP file: zstd chunks of about one second each, message indexes,
+/// and a summary section with statistics and chunk indexes.
+///
+/// Channels are registered the first time they are written to. Call [`finish`](Self::finish)
+/// and check its result: it writes the summary and reports the last I/O errors. A recorder
+/// dropped without `finish` still tries to complete the file, but cannot report failure.
+pub struct Recorder<W: Write + Seek = BufWriter<File>> {
+    writer: Writer<W>,
+    file: String,
+    options: RecorderOptions,
+    schemas: [Option<u16>; 3],
+    measurement: Option<ChannelState>,
+    truth: Option<ChannelState>,
+    estimates: BTreeMap<String, ChannelState>,
+    /// Log time of the first message of the open chunk, if a chunk is open.
+    chunk_start_ns: Option<u64>,
+    chunk_bytes: u64,
+    chunks: u64,
+    written: u64,
+    flushed: u64,
+    json: Vec<u8>,
+}
+
+impl<W: Write + Seek> std::fmt::Debug for Recorder<W> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Recorder")
+            .field("file", &self.file)
+            .field("options", &self.options)
+            .field("written", &self.written)
+            .field("flushed", &self.flushed)
+            .field("chunks", &self.chunks)
+            .finish_non_exhaustive()
+    }
+}
+
+impl Recorder<BufWriter<File>> {
+    /// Creates `path` (replacing an existing file) with the default options and writes the
+    /// metadata records.
+    pub fn create(path: impl AsRef<Path>, metadata: &MetadataMap) -> Result<Self, RecordingError> {
+        Self::create_with(path, metadata, RecorderOptions::default())
+    }
+
+    /// Like [`create`](Self::create) with explicit options.
+    pub fn create_with(
+        path: impl AsRef<Path>,
+        metadata: &MetadataMap,
+        options: RecorderOptions,
+    ) -> Result<Self, RecordingError> {
+        let path = path.as_ref();
+        let file = File::create(path).map_err(|source| RecordingError::Create { path: path.to_owned(), source })?;
+        Self::with_label(BufWriter::with_capacity(1 << 16, file), metadata, options, path.display().to_string())
+    }
+}
+
+impl<W: Write + Seek> Recorder<W> {
+    /// Records into any seekable writer (a `Cursor<Vec<u8>>` for in-memory tests).
+    pub fn new(writer: W, metadata: &MetadataMap, options: RecorderOptions) -> Result<Self, RecordingError> {
+        Self::with_label(writer, metadata, options, "<memory>".to_owned())
+    }
+
+    fn with_label(
+        writer: W,
+        metadata: &MetadataMap,
+        options: RecorderOptions,
+        file: String,
+    ) -> Result<Self, RecordingError> {
+        let err = |source| RecordingError::Write { file: file.clone(), source };
+        let write_options = WriteOptions::new()
+            .compression(Some(Compression::Zstd))
+            .compression_level(options.compression_level)
+            // Single-threaded zstd: the same input gives the same bytes on every machine.
+            .compression_threads(0)
+            // Chunks are cut here, by sample time and size, so that the recorder knows when
+            // a chunk has reached the operating system.
+            .chunk_size(None)
+            // Compress each chunk in memory and write it whole: the file then only ever holds
+            // complete chunks (plus, at worst, a chunk cut by a kill during its write).
+            .disable_seeking(true)
+            .library(format!("{LIBRARY_PREFIX}{} ({})", env!("CARGO_PKG_VERSION"), mcap::LIBRARY_IDENTIFIER));
+        let mut writer = write_options.create(writer).map_err(err)?;
+        let mut all = metadata.clone();
+        let ours = all.entry(CLUTCH_METADATA.to_owned()).or_default();
+        ours.insert("crate".to_owned(), env!("CARGO_PKG_NAME").to_owned());
+        ours.insert("crate_version".to_owned(), env!("CARGO_PKG_VERSION").to_owned());
+        ours.insert("schema_version".to_owned(), SCHEMA_VERSION.to_owned());
+        ours.insert("epoch_ns".to_owned(), options.epoch_ns.to_string());
+        for (name, map) in all {
+            writer.write_metadata(&Metadata { name, metadata: map }).map_err(err)?;
+        }
+        // The header and metadata reach the file now, so that even a run killed before its
+        // first chunk leaves a file that says what it is.
+        writer.flush().map_err(err)?;
+        Ok(Self {
+            writer,
+            file,
+            options,
+            schemas: [None; 3],
+            measurement: None,
+            truth: None,
+            estimates: BTreeMap::new(),
+            chunk_start_ns: None,
+            chunk_bytes: 0,
+            chunks: 0,
+            written: 0,
+            flushed: 0,
+            json: Vec::with_capacity(512),
+        })
+    }
+
+    fn mcap_err(&self, source: mcap::McapError) -> RecordingError {
+        RecordingError::Write { file: self.file.clone(), source }
+    }
+
+    /// Writes one measurement on `/measurements`.
+    pub fn write_measurement(&mut self, m: &Measurement) -> Result<(), RecordingError> {
+        let mut ch = match self.measurement.take() {
+            Some(ch) => ch,
+            None => self.add_channel(0, MEASUREMENT_SCHEMA_NAME, MEASUREMENT_SCHEMA, MEASUREMENT_TOPIC)?,
+        };
+        let r = self.write_record(&mut ch, m.t, m);
+        self.measurement = Some(ch);
+        r
+    }
+
+    /// Writes one truth sample on `/truth`.
+    pub fn write_truth(&mut self, truth: &TruthRecord) -> Result<(), RecordingError> {
+        let mut ch = match self.truth.take() {
+            Some(ch) => ch,
+            None => self.add_channel(1, TRUTH_SCHEMA_NAME, TRUTH_SCHEMA, TRUTH_TOPIC)?,
+        };
+        let r = self.write_record(&mut ch, truth.t, truth);
+        self.truth = Some(ch);
+        r
+    }
+
+    /// Writes one estimate of observer `name` on `/estimate/<name>`; the channel is registered
+    /// the first time a name is used. A name is 1 to 64 ASCII letters, digits, `_`, `-`, `.`.
+    pub fn write_estimate(&mut self, name: &str, estimate: &EstimateRecord) -> Result<(), RecordingError> {
+        let mut ch = match self.estimates.remove(name) {
+            Some(ch) => ch,
+            None => {
+                check_estimate_name(name)?;
+                let topic = format!("{ESTIMATE_TOPIC_PREFIX}{name}");
+                self.add_channel(2, ESTIMATE_SCHEMA_NAME, ESTIMATE_SCHEMA, &topic)?
+            }
+        };
+        let r = self.write_record(&mut ch, estimate.t, estimate);
+        self.estimates.insert(name.to_owned(), ch);
+        r
+    }
+
+    fn add_channel(
+        &mut self,
+        slot: usize,
+        schema_name: &str,
+        schema: &str,
+        topic: &str,
+    ) -> Result<ChannelState, RecordingError> {
+        let schema_id = match self.schemas[slot] {
+            Some(id) => id,
+            None => {
+                let id = self
+                    .writer
+                    .add_schema(schema_name, SCHEMA_ENCODING, schema.as_bytes())
+                    .map_err(|e| self.mcap_err(e))?;
+                self.schemas[slot] = Some(id);
+                id
+            }
+        };
+        let id = self
+            .writer
+            .add_channel(schema_id, topic, MESSAGE_ENCODING, &BTreeMap::new())
+            .map_err(|e| self.mcap_err(e))?;
+        Ok(ChannelState { id, topic: topic.to_owned(), next_sequence: 0 })
+    }
+
+    fn write_record<T: serde::Serialize>(
+        &mut self,
+        ch: &mut ChannelState,
+        t: f64,
+        record: &T,
+    ) -> Result<(), RecordingError> {
+        let log_time = log_time_ns(self.options.epoch_ns, t, &ch.topic)?;
+        self.json.clear();
+        serde_json::to_writer(&mut self.json, record)
+            .map_err(|source| RecordingError::Encode { topic: ch.topic.clone(), source })?;
+        let size = MESSAGE_RECORD_OVERHEAD + self.json.len() as u64;
+        if let Some(start) = self.chunk_start_ns {
+            // Close the chunk before it spans more than chunk_duration_ns of sample time or
+            // chunk_bytes of messages. (A time that runs backwards also closes it.)
+            let span_full = log_time < start || log_time - start >= self.options.chunk_duration_ns;
+            if span_full || self.chunk_bytes + size > self.options.chunk_bytes {
+                self.flush()?;
+            }
+        }
+        let header = MessageHeader { channel_id: ch.id, sequence: ch.next_sequence, log_time, publish_time: log_time };
+        self.writer
+            .write_to_known_channel(&header, &self.json)
+            .map_err(|source| RecordingError::Write { file: self.file.clone(), source })?;
+        ch.next_sequence = ch.next_sequence.wrapping_add(1);
+        self.chunk_start_ns.get_or_insert(log_time);
+        self.chunk_bytes += size;
+        self.written += 1;
+        Ok(())
+    }
+
+    /// Closes the open chunk now (if any) and flushes it to the operating system.
+    pub fn flush(&mut self) -> Result<(), RecordingError> {
+        if self.chunk_start_ns.is_some() {
+            self.chunks += 1;
+        }
+        self.writer.flush().map_err(|e| self.mcap_err(e))?;
+        self.chunk_start_ns = None;
+        self.chunk_bytes = 0;
+        self.flushed = self.written;
+        Ok(())
+    }
+
+    /// Messages written so far.
+    pub fn messages_written(&self) -> u64 {
+        self.written
+    }
+
+    /// Messages in closed chunks that have been handed to the operating system: these survive
+    /// the recorder process being killed.
+    pub fn messages_flushed(&self) -> u64 {
+        self.flushed
+    }
+
+    /// Writes the last chunk and the summary section, flushes, and returns what was written.
+    pub fn finish(self) -> Result<RecordingSummary, RecordingError> {
+        self.finish_into_inner().map(|(_, summary)| summary)
+    }
+
+    /// Like [`finish`](Self::finish), and hands back the underlying writer.
+    pub fn finish_into_inner(mut self) -> Result<(W, RecordingSummary), RecordingError> {
+        let summary = self.writer.finish().map_err(|e| self.mcap_err(e))?;
+        let mut topic_messages = BTreeMap::new();
+        let stats = summary.stats.unwrap_or_default();
+        for (id, count) in &stats.channel_message_counts {
+            if let Some(ch) = summary.channels.get(id) {
+                *topic_messages.entry(ch.topic.clone()).or_insert(0) += count;
+            }
+        }
+        let out =
+            RecordingSummary { messages: stats.message_count, chunks: u64::from(stats.chunk_count), topic_messages };
+        let file = self.file;
+        let mut inner = self.writer.into_inner();
+        inner.flush().map_err(|e| RecordingError::Write { file, source: e.into() })?;
+        Ok((inner, out))
+    }
+}

@@ -1,0 +1,702 @@
+//! The MCAP recording layer: round trip, damaged and truncated files, a killed recorder,
+//! foreign files and the doctor.
+
+use std::collections::BTreeMap;
+use std::io::{BufRead, BufReader, Cursor, Seek, SeekFrom, Write};
+use std::path::PathBuf;
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+use clutch::model::Rng;
+use clutch::recording::{
+    doctor, read_columns, EstimateRecord, Item, Measurement, MetadataMap, Reader, Recorder, RecorderOptions,
+    RecordingError, TruthRecord, SIMULATION_EPOCH_NS,
+};
+
+/// Sample period of the synthetic runs: 1 ms, the rate of the paper's experiment.
+const DT: f64 = 1e-3;
+
+/// Synthetic but varied data: sines of several frequencies plus seeded noise, every channel
+/// of a simulated run with two observers.
+struct Synth {
+    rng: Rng,
+    k: u64,
+}
+
+impl Synth {
+    fn new(seed: u64) -> Self {
+        Self { rng: Rng::new(seed, 7), k: 0 }
+    }
+
+    /// The four records of the next sample time, in the order a simulation writes them.
+    fn next_sample(&mut self) -> [Item; 4] {
+        let t = self.k as f64 * DT;
+        self.k += 1;
+        let r = &mut self.rng;
+        let s = |f: f64, phase: f64| (std::f64::consts::TAU * f * t + phase).sin();
+        let y = 0.0075 + 0.006 * s(0.5, 0.0) + 1e-5 * r.normal();
+        let measurement = Measurement {
+            t,
+            position: y + 2e-6 * r.normal(),
+            u_supp: (0.5 + 0.5 * s(2.0, 0.3)).clamp(0.0, 1.0),
+            u_ex: r.uniform(),
+            // Pressure measured on roughly two samples in three.
+            p_a_meas: (r.next_u64() % 3 != 0).then(|| 3e5 + 1e5 * s(0.5, 1.0) + 500.0 * r.normal()),
+        };
+        let truth = TruthRecord {
+            t,
+            y,
+            v: 0.006 * std::f64::consts::PI * s(0.5, std::f64::consts::FRAC_PI_2),
+            z: 1e-6 * s(3.0, 0.1),
+            m_a: 2e-4 + 5e-5 * s(0.5, 1.0),
+            m_b: 1e-4 + 1e-5 * r.normal(),
+            p_a: 3e5 + 1e5 * s(0.5, 1.0),
+            p_b: 1.013_25e5 + 10.0 * r.normal(),
+        };
+        let estimate = |r: &mut Rng, scale: f64, status: &str| EstimateRecord {
+            t,
+            y_hat: y + scale * 1e-5 * r.normal(),
+            v_hat: truth.v + scale * 1e-3 * r.normal(),
+            z_hat: truth.z * 0.9,
+            m_hat_a: truth.m_a * (1.0 + scale * 0.01 * r.normal()),
+            m_hat_b: truth.m_b,
+            p_hat_a: truth.p_a + scale * 1000.0 * r.normal(),
+            p_hat_b: truth.p_b + scale * 100.0 * r.normal(),
+            theta_hat_1: 1500.0 + 10.0 * (-t).exp() * r.normal(),
+            theta_hat_2: -3.2e5 * (1.0 - (-t).exp()),
+            d_hat: 5.0 * s(0.1, 0.0),
+            adapting: r.next_u64() % 2 == 0,
+            status: status.to_owned(),
+        };
+        let full = estimate(r, 1.0, "ok");
+        let statuses = ["ok", "rejected", "stale", "duty_clamped"];
+        let status = statuses[(r.next_u64() % 4) as usize];
+        let reduced = estimate(r, 2.0, status);
+        [
+            Item::Measurement(measurement),
+            Item::Truth(truth),
+            Item::Estimate { name: "full".to_owned(), record: full },
+            Item::Estimate { name: "reduced".to_owned(), record: reduced },
+        ]
+    }
+}
+
+fn metadata() -> MetadataMap {
+    let mut m = MetadataMap::new();
+    let map =
+        |pairs: &[(&str, &str)]| pairs.iter().map(|(k, v)| (k.to_string(), v.to_string())).collect::<BTreeMap<_, _>>();
+    m.insert("params".into(), map(&[("p_s", "800000"), ("v_a0", "1.2e-5"), ("note", "ünïcode ok")]));
+    m.insert("gains".into(), map(&[("l_y", "200"), ("l_v", "1e4"), ("gamma", "[1e-3, 2e-3]")]));
+    m.insert("scenario".into(), map(&[("duration_s", "10"), ("seed", "42")]));
+    m
+}
+
+fn write_item<W: Write + Seek>(rec: &mut Recorder<W>, item: &Item) -> Result<(), RecordingError> {
+    match item {
+        Item::Measurement(m) => rec.write_measurement(m),
+        Item::Truth(r) => rec.write_truth(r),
+        Item::Estimate { name, record } => rec.write_estimate(name, record),
+    }
+}
+
+/// Bit-exact comparison: `{:?}` prints the shortest decimal that round-trips, so distinct
+/// finite f64 values (including 0.0 and -0.0) print differently.
+fn same(a: &[Item], b: &[Item]) -> bool {
+    a.len() == b.len() && a.iter().zip(b).all(|(x, y)| format!("{x:?}") == format!("{y:?}"))
+}
+
+/// A synthetic run of `samples` sample times, recorded in memory.
+fn record(seed: u64, samples: u64, options: RecorderOptions) -> (Vec<u8>, Vec<Item>) {
+    let mut synth = Synth::new(seed);
+    let mut rec = Recorder::new(Cursor::new(Vec::new()), &metadata(), options).unwrap();
+    let mut items = Vec::new();
+    for _ in 0..samples {
+        for item in synth.next_sample() {
+            write_item(&mut rec, &item).unwrap();
+            items.push(item);
+        }
+    }
+    let (cursor, summary) = rec.finish_into_inner().unwrap();
+    assert_eq!(summary.messages, items.len() as u64);
+    (cursor.into_inner(), items)
+}
+
+/// Reads everything a reader gives: the items before the first error, and the error.
+fn read_all(bytes: &[u8]) -> (Vec<Item>, Option<RecordingError>, Option<MetadataMap>) {
+    let mut reader = match Reader::new(bytes) {
+        Ok(r) => r,
+        Err(e) => return (Vec::new(), Some(e), None),
+    };
+    let mut items = Vec::new();
+    let mut error = None;
+    for item in reader.by_ref() {
+        match item {
+            Ok(i) => {
+                assert!(error.is_none(), "an item after the error");
+                items.push(i);
+            }
+            Err(e) => {
+                assert!(error.is_none(), "two errors: {error:?} and {e}");
+                error = Some(e);
+            }
+        }
+    }
+    (items, error, Some(reader.metadata().clone()))
+}
+
+fn temp_path(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("clutch-recording-tests-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir.join(name)
+}
+
+#[test]
+fn round_trip_is_bit_exact() {
+    // Hard cases for float formatting and parsing, then random bit patterns.
+    let mut hard = vec![
+        0.0,
+        -0.0,
+        5e-324,
+        -2.225_073_858_507_201e-308,
+        f64::MIN_POSITIVE,
+        f64::MAX,
+        f64::MIN,
+        0.1 + 0.2,
+        1.0 / 3.0,
+        9_007_199_254_740_993.0,
+        123_456_789.012_345_68,
+        2.0_f64.powi(-1074) * 3.0,
+        1e23,
+        8.988_465_674_311_579e307,
+    ];
+    let mut rng = Rng::new(3, 0);
+    while hard.len() < 4000 {
+        let x = f64::from_bits(rng.next_u64());
+        if x.is_finite() {
+            hard.push(x);
+        }
+    }
+    let mut items = Vec::new();
+    let mut xs = hard.iter().copied().cycle();
+    let mut x = || xs.next().unwrap();
+    for k in 0..1000u32 {
+        let t = f64::from(k) * 1e-3 + 1e-9 * x().rem_euclid(1.0);
+        items.push(Item::Measurement(Measurement {
+            t,
+            position: x(),
+            u_supp: x(),
+            u_ex: x(),
+            p_a_meas: (k % 2 == 0).then(&mut x),
+        }));
+        items.push(Item::Truth(TruthRecord { t, y: x(), v: x(), z: x(), m_a: x(), m_b: x(), p_a: x(), p_b: x() }));
+        for (name, status) in [("full", "ok"), ("reduced", "duty_clamped")] {
+            items.push(Item::Estimate {
+                name: name.to_owned(),
+                record: EstimateRecord {
+                    t,
+                    y_hat: x(),
+                    v_hat: x(),
+                    z_hat: x(),
+                    m_hat_a: x(),
+                    m_hat_b: x(),
+                    p_hat_a: x(),
+                    p_hat_b: x(),
+                    theta_hat_1: x(),
+                    theta_hat_2: x(),
+                    d_hat: x(),
+                    adapting: k % 3 == 0,
+                    status: format!("{status} \"quoted\" \\ {k}"),
+                },
+            });
+        }
+    }
+    let mut rec = Recorder::new(Cursor::new(Vec::new()), &metadata(), RecorderOptions::default()).unwrap();
+    for item in &items {
+        write_item(&mut rec, item).unwrap();
+    }
+    let (cursor, _) = rec.finish_into_inner().unwrap();
+    let bytes = cursor.into_inner();
+
+    let (back, error, meta) = read_all(&bytes);
+    assert!(error.is_none(), "{error:?}");
+    assert!(same(&back, &items), "items differ after the round trip");
+    let meta = meta.unwrap();
+    let mut want = metadata();
+    let ours = &meta["clutch"];
+    assert_eq!(ours["crate_version"], env!("CARGO_PKG_VERSION"));
+    assert_eq!(ours["epoch_ns"], SIMULATION_EPOCH_NS.to_string());
+    want.insert("clutch".into(), ours.clone());
+    assert_eq!(meta, want);
+
+    // Log times and sequence numbers, read with the mcap crate's own reader (the file is
+    // intact): log_time = epoch + round(t * 1e9), sequences 0, 1, 2, ... per channel.
+    let mut next_seq: BTreeMap<String, u32> = BTreeMap::new();
+    let mut n = 0;
+    for (msg, item) in mcap::MessageStream::new(&bytes).unwrap().zip(&items) {
+        let msg = msg.unwrap();
+        let expected = SIMULATION_EPOCH_NS + (item.t() * 1e9).round() as u64;
+        assert_eq!(msg.log_time, expected);
+        assert_eq!(msg.publish_time, expected);
+        let seq = next_seq.entry(msg.channel.topic.clone()).or_insert(0);
+        assert_eq!(msg.sequence, *seq, "{}", msg.channel.topic);
+        *seq += 1;
+        let schema = msg.channel.schema.as_ref().unwrap();
+        assert_eq!((schema.encoding.as_str(), msg.channel.message_encoding.as_str()), ("jsonschema", "json"));
+        n += 1;
+    }
+    assert_eq!(n, items.len());
+    assert_eq!(next_seq.keys().collect::<Vec<_>>(), ["/estimate/full", "/estimate/reduced", "/measurements", "/truth"]);
+}
+
+#[test]
+fn file_round_trip_into_columns() {
+    let path = temp_path("columns.mcap");
+    let mut synth = Synth::new(11);
+    let mut rec = Recorder::create(&path, &metadata()).unwrap();
+    let mut items = Vec::new();
+    for _ in 0..2500 {
+        for item in synth.next_sample() {
+            write_item(&mut rec, &item).unwrap();
+            items.push(item);
+        }
+    }
+    let summary = rec.finish().unwrap();
+    assert_eq!(summary.messages, 10_000);
+    assert_eq!(summary.topic_messages["/estimate/reduced"], 2500);
+    // 2.5 s of data at one chunk per second of sample time.
+    assert_eq!(summary.chunks, 3);
+
+    let cols = read_columns(&path).unwrap();
+    assert_eq!(cols.measurements.t.len(), 2500);
+    assert_eq!(cols.truth.p_b.len(), 2500);
+    assert_eq!(cols.estimates.keys().collect::<Vec<_>>(), ["full", "reduced"]);
+    let mut k = [0usize; 4];
+    for item in &items {
+        match item {
+            Item::Measurement(m) => {
+                let c = &cols.measurements;
+                let i = k[0];
+                assert_eq!(
+                    [c.t[i], c.position[i], c.u_supp[i], c.u_ex[i]].map(f64::to_bits),
+                    [m.t, m.position, m.u_supp, m.u_ex].map(f64::to_bits)
+                );
+                assert_eq!(c.p_a_meas[i].to_bits(), m.p_a_meas.unwrap_or(f64::NAN).to_bits());
+                k[0] += 1;
+            }
+            Item::Truth(r) => {
+                assert_eq!(cols.truth.p_a[k[1]].to_bits(), r.p_a.to_bits());
+                k[1] += 1;
+            }
+            Item::Estimate { name, record } => {
+                let (c, i) = if name == "full" {
+                    (&cols.estimates["full"], &mut k[2])
+                } else {
+                    (&cols.estimates["reduced"], &mut k[3])
+                };
+                assert_eq!(c.theta_hat_2[*i].to_bits(), record.theta_hat_2.to_bits());
+                assert_eq!(c.status[*i], record.status);
+                assert_eq!(c.adapting[*i], record.adapting);
+                *i += 1;
+            }
+        }
+    }
+    assert!(cols.measurements.p_a_meas.iter().any(|p| p.is_nan()));
+    assert_eq!(cols.metadata["scenario"]["seed"], "42");
+    let report = doctor(&path);
+    assert!(report.is_healthy(), "{report}");
+    assert_eq!(report.chunks, 3);
+    assert_eq!(report.channels.iter().map(|c| c.messages).sum::<u64>(), 10_000);
+    assert!(report.channels.iter().all(|c| c.summary_messages == Some(c.messages)));
+    assert!(report.to_string().contains("OK: every check passed"), "{report}");
+    std::fs::remove_file(&path).unwrap();
+}
+
+#[test]
+fn chunks_span_one_second_of_samples() {
+    let (bytes, items) = record(5, 10_000, RecorderOptions::default());
+    let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
+    let chunks = &summary.chunk_indexes;
+    // 10 s of samples at 1 ms: ten chunks, each spanning less than one second.
+    assert_eq!(chunks.len(), 10);
+    for c in chunks {
+        assert!(c.message_end_time - c.message_start_time < 1_000_000_000);
+        assert_eq!(c.compression, "zstd");
+    }
+    let stats = summary.stats.unwrap();
+    assert_eq!(stats.message_count, items.len() as u64);
+    assert_eq!(stats.metadata_count, 4);
+    // A byte bound closes chunks early for high-rate data.
+    let small = RecorderOptions { chunk_bytes: 64 << 10, ..RecorderOptions::default() };
+    let (bytes, _) = record(5, 2000, small);
+    let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
+    assert!(summary.chunk_indexes.len() > 10);
+    // The bound counts message records; the first chunk also holds the schema and channel
+    // records (under 8 KiB).
+    for (i, c) in summary.chunk_indexes.iter().enumerate() {
+        let bound = if i == 0 { 72 << 10 } else { 64 << 10 };
+        assert!(c.uncompressed_size <= bound, "chunk {i}: {} bytes", c.uncompressed_size);
+    }
+}
+
+/// Message counts of each chunk, in file order, from the intact file's indexes.
+fn chunk_extents(bytes: &[u8]) -> Vec<(u64, usize)> {
+    let summary = mcap::Summary::read(bytes).unwrap().unwrap();
+    let mut out: Vec<(u64, usize)> = summary
+        .chunk_indexes
+        .iter()
+        .map(|ci| {
+            let n = summary.read_message_indexes(bytes, ci).unwrap().values().map(Vec::len).sum();
+            (ci.chunk_start_offset + ci.chunk_length, n)
+        })
+        .collect();
+    out.sort_unstable();
+    out
+}
+
+#[test]
+fn truncation_at_every_percent_returns_the_complete_chunks() {
+    let (bytes, items) = record(42, 10_000, RecorderOptions::default());
+    let extents = chunk_extents(&bytes);
+    assert_eq!(extents.iter().map(|e| e.1).sum::<usize>(), items.len());
+    for percent in 0..=100u64 {
+        let cut = (bytes.len() as u64 * percent / 100) as usize;
+        let (got, error, _) = read_all(&bytes[..cut]);
+        assert!(same(&got, &items[..got.len()]), "{percent} %: not a prefix of what was written");
+        if percent == 100 {
+            assert!(error.is_none(), "{error:?}");
+            assert_eq!(got.len(), items.len());
+            continue;
+        }
+        let complete: Vec<_> = extents.iter().filter(|(end, _)| *end <= cut as u64).collect();
+        let expected: usize = complete.iter().map(|e| e.1).sum();
+        assert_eq!(got.len(), expected, "{percent} %: messages of complete chunks");
+        match error {
+            Some(RecordingError::NotMcap { .. }) => assert_eq!(percent, 0),
+            Some(e @ RecordingError::Truncated { offset, file_len, .. }) => {
+                assert_eq!(file_len, cut as u64);
+                assert!(offset <= file_len);
+                let last_end = complete.last().map_or(0, |e| e.0);
+                assert!(offset >= last_end, "{percent} %: damage at {offset} before the end of a good chunk");
+                let msg = e.to_string();
+                assert!(msg.contains(&format!("byte {offset}")) && msg.contains("truncated"), "{msg}");
+            }
+            other => panic!("{percent} %: expected a truncation error, got {other:?}"),
+        }
+    }
+}
+
+#[test]
+fn bit_flips_are_reported_and_never_change_what_is_returned() {
+    // 2 s of data in chunks of a quarter second: every kind of record is hit often.
+    let options = RecorderOptions { chunk_duration_ns: 250_000_000, ..RecorderOptions::default() };
+    let (bytes, items) = record(9, 2000, options);
+    let original_meta = read_all(&bytes).2.unwrap();
+    const FLIPS: u64 = 2400;
+    let len = bytes.len() as u64;
+    let mut rng = Rng::new(2024, 1);
+    let positions: Vec<(u64, u8)> = (0..FLIPS)
+        .map(|i| {
+            let r = rng.next_u64();
+            // One in ten in the first 2 KiB (magic, header, metadata, first chunk header), one in
+            // ten in the last 4 KiB (summary, footer, end magic), the rest anywhere.
+            let pos = match i % 10 {
+                0 => r % 2048,
+                1 => len - 1 - r % 4096,
+                _ => r % len,
+            };
+            (pos, (rng.next_u64() % 8) as u8)
+        })
+        .collect();
+    let check = |chunk: &[(u64, u8)]| {
+        let mut damaged = bytes.clone();
+        let mut lost = 0usize;
+        for &(pos, bit) in chunk {
+            damaged.copy_from_slice(&bytes);
+            damaged[pos as usize] ^= 1 << bit;
+            let (got, error, meta) = read_all(&damaged);
+            assert!(same(&got, &items[..got.len()]), "flip of bit {bit} at byte {pos} changed a message");
+            // Every byte of an MCAP file is covered by a CRC or checked as structure: a flip
+            // is always noticed, and data is never lost silently.
+            let Some(error) = error else { panic!("flip of bit {bit} at byte {pos} went unnoticed") };
+            assert!(!error.to_string().is_empty());
+            if meta.is_some_and(|m| m != original_meta) || got.len() < items.len() {
+                lost += 1;
+            }
+        }
+        lost
+    };
+    let (a, b) = positions.split_at(positions.len() / 2);
+    let lost = std::thread::scope(|s| {
+        let h = s.spawn(|| check(a));
+        check(b) + h.join().unwrap()
+    });
+    // Most flips land in chunk data and end the stream there.
+    assert!(lost > FLIPS as usize / 2, "only {lost} flips lost data");
+}
+
+/// Environment variable that turns `killed_recorder_child` into the recorder process.
+const CHILD_ENV: &str = "CLUTCH_RECORDING_TEST_CHILD_OUT";
+const CHILD_SEED: u64 = 77;
+
+/// Not a test on its own: run by `killed_recorder_leaves_all_but_the_last_chunk` as a child
+/// process that records a long run until it is killed.
+#[test]
+fn killed_recorder_child() {
+    let Ok(path) = std::env::var(CHILD_ENV) else {
+        return;
+    };
+    let mut rec = Recorder::create(&path, &metadata()).unwrap();
+    let mut synth = Synth::new(CHILD_SEED);
+    let mut flushed = 0;
+    // Ten minutes of samples; slowed down so that the parent kills it mid-run.
+    for _ in 0..600_000 {
+        for item in synth.next_sample() {
+            write_item(&mut rec, &item).unwrap();
+        }
+        if rec.messages_flushed() != flushed {
+            flushed = rec.messages_flushed();
+            println!("CHILD-FLUSHED {flushed}");
+            std::thread::sleep(Duration::from_millis(20));
+        }
+    }
+    println!("CHILD-FINISHED");
+    rec.finish().unwrap();
+}
+
+#[test]
+fn killed_recorder_leaves_all_but_the_last_chunk() {
+    let path = temp_path("killed.mcap");
+    let mut child = Command::new(std::env::current_exe().unwrap())
+        .args(["--exact", "killed_recorder_child", "--nocapture", "--test-threads=1"])
+        .env(CHILD_ENV, &path)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let stdout = child.stdout.take().unwrap();
+    let start = Instant::now();
+    let mut reported = 0u64;
+    let mut lines = BufReader::new(stdout).lines();
+    // Kill it once three seconds of data (three chunks of 4000 messages) are on disk.
+    while reported < 12_000 {
+        let line = lines.next().expect("the child ended early").unwrap();
+        assert!(!line.contains("CHILD-FINISHED"), "the child finished before it was killed");
+        if let Some(i) = line.find("CHILD-FLUSHED ") {
+            reported = line[i + 14..].trim().parse().unwrap();
+        }
+        assert!(start.elapsed() < Duration::from_secs(60), "the child is too slow");
+    }
+    child.kill().unwrap(); // SIGKILL: no destructor, no finish().
+    let status = child.wait().unwrap();
+    assert!(!status.success());
+
+    let bytes = std::fs::read(&path).unwrap();
+    let (got, error, meta) = read_all(&bytes);
+    assert!(
+        got.len() as u64 >= reported,
+        "recovered {} messages, the child had flushed {reported} before it was killed",
+        got.len()
+    );
+    let mut synth = Synth::new(CHILD_SEED);
+    let mut expected = Vec::new();
+    while expected.len() < got.len() {
+        expected.extend(synth.next_sample());
+    }
+    assert!(same(&got, &expected[..got.len()]));
+    assert!(matches!(error, Some(RecordingError::Truncated { .. })), "{error:?}");
+    assert_eq!(meta.unwrap()["scenario"]["seed"], "42");
+    let report = doctor(&path);
+    assert!(!report.is_healthy());
+    assert!(report.damage_offset.is_some(), "{report}");
+    assert!(report.to_string().contains("truncated"), "{report}");
+    std::fs::remove_file(&path).unwrap();
+}
+
+#[test]
+fn a_file_that_is_not_mcap_is_rejected_clearly() {
+    let path = temp_path("not-mcap.mcap");
+    std::fs::write(&path, "t,position\n0.0,0.001\n").unwrap();
+    let err = Reader::open(&path).unwrap_err();
+    assert!(matches!(err, RecordingError::NotMcap { .. }));
+    let msg = err.to_string();
+    assert!(msg.contains("not an MCAP file") && msg.contains("not-mcap.mcap"), "{msg}");
+    for bytes in [&b""[..], b"\x89MCAP0", b"\x89MCAP1\r\n rest of some other version"] {
+        assert!(matches!(Reader::new(bytes), Err(RecordingError::NotMcap { .. })));
+    }
+    let report = doctor(&path);
+    assert!(!report.is_healthy());
+    assert!(report.to_string().contains("not an MCAP file"), "{report}");
+    let missing = Reader::open(temp_path("does-not-exist.mcap")).unwrap_err();
+    assert!(matches!(missing, RecordingError::Open { .. }), "{missing}");
+    std::fs::remove_file(&path).unwrap();
+}
+
+/// An MCAP file from "another program": `topic` with the given schema name.
+fn foreign_file(name: &str, topic: &str, schema_name: &str) -> PathBuf {
+    let path = temp_path(name);
+    let mut w = mcap::Writer::new(std::io::BufWriter::new(std::fs::File::create(&path).unwrap())).unwrap();
+    let schema =
+        w.add_schema(schema_name, "jsonschema", br#"{"type":"object","properties":{"x":{"type":"number"}}}"#).unwrap();
+    let channel = w.add_channel(schema, topic, "json", &BTreeMap::new()).unwrap();
+    for i in 0..10u32 {
+        let header =
+            mcap::records::MessageHeader { channel_id: channel, sequence: 0, log_time: u64::from(i), publish_time: 0 };
+        w.write_to_known_channel(&header, format!(r#"{{"x":{i}}}"#).as_bytes()).unwrap();
+    }
+    w.finish().unwrap();
+    path
+}
+
+#[test]
+fn doctor_reports_files_without_our_channels_or_schemas() {
+    let other = foreign_file("other.mcap", "/imu", "sensor_msgs.Imu");
+    let report = doctor(&other);
+    assert!(!report.is_healthy());
+    assert!(report.problems.iter().any(|p| p.contains("no /measurements channel") && p.contains("/imu")), "{report}");
+    // The reader skips foreign topics without error.
+    let (got, error, _) = read_all(&std::fs::read(&other).unwrap());
+    assert!(got.is_empty() && error.is_none(), "{error:?}");
+
+    let wrong = foreign_file("wrong-schema.mcap", "/measurements", "acme.Position");
+    let report = doctor(&wrong);
+    assert!(
+        report.problems.iter().any(|p| p.contains("acme.Position") && p.contains("clutch.Measurement")),
+        "{report}"
+    );
+    // ... and a message that does not fit our schema is a clear error with its place.
+    let (_, error, _) = read_all(&std::fs::read(&wrong).unwrap());
+    let msg = error.unwrap().to_string();
+    assert!(msg.contains("/measurements") && msg.contains("clutch.Measurement"), "{msg}");
+    std::fs::remove_file(&other).unwrap();
+    std::fs::remove_file(&wrong).unwrap();
+}
+
+#[test]
+fn doctor_locates_damaged_chunks() {
+    let (mut bytes, _) = record(4, 5000, RecorderOptions::default());
+    let extents = chunk_extents(&bytes);
+    let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
+    let mut starts: Vec<u64> = summary.chunk_indexes.iter().map(|c| c.chunk_start_offset).collect();
+    starts.sort_unstable();
+    // Damage the middle of chunks 2 and 4 (of 5).
+    for k in [1usize, 3] {
+        let mid = (starts[k] + extents[k].0) / 2;
+        bytes[mid as usize] ^= 0x10;
+    }
+    let path = temp_path("damaged.mcap");
+    std::fs::write(&path, &bytes).unwrap();
+    let report = doctor(&path);
+    assert!(!report.is_healthy());
+    assert_eq!(report.damage_offset, Some(starts[1]), "{report}");
+    assert_eq!(report.damaged_chunks.iter().map(|c| c.offset).collect::<Vec<_>>(), [starts[1], starts[3]], "{report}");
+    assert_eq!(report.intact_chunks_after_damage, 2, "{report}");
+    let text = report.to_string();
+    assert!(text.contains(&format!("DAMAGED from byte {}", starts[1])), "{text}");
+    assert!(text.contains(&format!("chunk at byte {}", starts[3])), "{text}");
+    std::fs::remove_file(&path).unwrap();
+}
+
+/// A writer whose disk fills up after `room` bytes.
+struct FullDisk {
+    inner: Cursor<Vec<u8>>,
+    room: u64,
+}
+
+impl Write for FullDisk {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        if self.inner.position() + buf.len() as u64 > self.room {
+            return Err(std::io::Error::other("no space left on device"));
+        }
+        self.inner.write(buf)
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        Ok(())
+    }
+}
+
+impl Seek for FullDisk {
+    fn seek(&mut self, pos: SeekFrom) -> std::io::Result<u64> {
+        self.inner.seek(pos)
+    }
+}
+
+#[test]
+fn write_errors_are_reported_and_drop_does_not_panic() {
+    // The disk fills in the second chunk: a write (which closes the first chunk) or finish()
+    // must say so.
+    let full = || FullDisk { inner: Cursor::new(Vec::new()), room: 400_000 };
+    let mut rec = Recorder::new(full(), &metadata(), RecorderOptions::default()).unwrap();
+    let mut synth = Synth::new(1);
+    let mut failure = None;
+    'outer: for _ in 0..3000 {
+        for item in synth.next_sample() {
+            if let Err(e) = write_item(&mut rec, &item) {
+                failure = Some(e);
+                break 'outer;
+            }
+        }
+    }
+    let failure = match failure {
+        Some(e) => e,
+        None => rec.finish().unwrap_err(),
+    };
+    assert!(failure.to_string().contains("no space left on device"), "{failure}");
+
+    // Dropping a recorder without finish() neither panics nor loses the file: the mcap
+    // writer completes it.
+    let path = temp_path("dropped.mcap");
+    {
+        let mut rec = Recorder::create(&path, &metadata()).unwrap();
+        let mut synth = Synth::new(2);
+        for _ in 0..1500 {
+            for item in synth.next_sample() {
+                write_item(&mut rec, &item).unwrap();
+            }
+        }
+    }
+    let (got, error, _) = read_all(&std::fs::read(&path).unwrap());
+    assert!(error.is_none(), "{error:?}");
+    assert_eq!(got.len(), 6000);
+    // A recorder on a full disk dropped without finish() does not panic either.
+    let mut rec =
+        Recorder::new(FullDisk { inner: Cursor::new(Vec::new()), room: 2000 }, &metadata(), RecorderOptions::default());
+    if let Ok(rec) = rec.as_mut() {
+        let _ = rec.write_measurement(&Measurement { t: 0.0, position: 0.0, u_supp: 0.0, u_ex: 0.0, p_a_meas: None });
+    }
+    drop(rec);
+    std::fs::remove_file(&path).unwrap();
+}
+
+#[test]
+fn bad_times_and_names_are_refused() {
+    let mut rec = Recorder::new(Cursor::new(Vec::new()), &MetadataMap::new(), RecorderOptions::default()).unwrap();
+    let m = |t| Measurement { t, position: 0.0, u_supp: 0.0, u_ex: 0.0, p_a_meas: None };
+    let err = rec.write_measurement(&m(f64::NAN)).unwrap_err();
+    assert!(matches!(err, RecordingError::InvalidTime { .. }), "{err}");
+    // Before the epoch.
+    assert!(rec.write_measurement(&m(-1.8e9)).is_err());
+    let e = EstimateRecord {
+        t: 0.0,
+        y_hat: 0.0,
+        v_hat: 0.0,
+        z_hat: 0.0,
+        m_hat_a: 0.0,
+        m_hat_b: 0.0,
+        p_hat_a: 0.0,
+        p_hat_b: 0.0,
+        theta_hat_1: 0.0,
+        theta_hat_2: 0.0,
+        d_hat: 0.0,
+        adapting: false,
+        status: "ok".into(),
+    };
+    for bad in ["", "a/b", "with space", &"x".repeat(65)] {
+        assert!(matches!(rec.write_estimate(bad, &e), Err(RecordingError::InvalidEstimateName { .. })), "{bad:?}");
+    }
+    rec.write_estimate("full-2.v1_x", &e).unwrap();
+    let (cursor, summary) = rec.finish_into_inner().unwrap();
+    assert_eq!(summary.messages, 1);
+    let (got, error, _) = read_all(&cursor.into_inner());
+    assert!(error.is_none());
+    assert!(matches!(&got[..], [Item::Estimate { name, .. }] if name == "full-2.v1_x"));
+}
