@@ -46,9 +46,22 @@ fn exercise<T: Real>(order: Order, seq: &[(f64, f64, f64)]) -> Result<(), TestCa
         }
         let finite = s.is_finite() && e.is_finite();
         let in_range = finite && (T::ZERO..=T::ONE).contains(&s) && (T::ZERO..=T::ONE).contains(&e);
-        let want = if !finite { DutyCheck::NonFinite } else if !in_range { DutyCheck::Clamped } else { DutyCheck::Ok };
+        let want = if !finite {
+            DutyCheck::NonFinite
+        } else if !in_range {
+            DutyCheck::Clamped
+        } else {
+            DutyCheck::Ok
+        };
         prop_assert_eq!(est.status.duties, want);
-        prop_assert_eq!(est.status.is_ok(), !est.status.rejected() && want == DutyCheck::Ok && !est.status.stale && !est.status.fault && est.status.position == clutch_observer::PositionCheck::Accepted);
+        prop_assert_eq!(
+            est.status.is_ok(),
+            !est.status.rejected()
+                && want == DutyCheck::Ok
+                && !est.status.stale
+                && !est.status.fault
+                && est.status.position == clutch_observer::PositionCheck::Accepted
+        );
     }
     Ok(())
 }

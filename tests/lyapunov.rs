@@ -52,7 +52,15 @@ fn points() -> impl Strategy<Value = Point> {
             Point {
                 x: PlantState { y, v, z, m_a: m.mass_a(pa, y), m_b: m.mass_b(pb, y) },
                 // The estimated masses are taken at the measured (true) y: p_hat = R T_0 m_hat / V(y).
-                e: ObserverVector { y_hat: yh, v_hat: vh, z_hat: zh, m_hat_a: m.mass_a(pah, y), m_hat_b: m.mass_b(pbh, y), theta_hat: [t1, t2], d_hat: dh },
+                e: ObserverVector {
+                    y_hat: yh,
+                    v_hat: vh,
+                    z_hat: zh,
+                    m_hat_a: m.mass_a(pah, y),
+                    m_hat_b: m.mass_b(pbh, y),
+                    theta_hat: [t1, t2],
+                    d_hat: dh,
+                },
                 u: Duties { supp: us, ex: ue },
             }
         })
@@ -119,7 +127,15 @@ fn v_is_positive_definite() {
     let w = weights(&m, &g);
     let x = PlantState { y: 3e-3, v: 0.01, z: 0.5, m_a: m.mass_a(3e5, 3e-3), m_b: m.mass_b(1.1e5, 3e-3) };
     let p = m.params();
-    let at_truth = ObserverVector { y_hat: x.y, v_hat: x.v, z_hat: x.z, m_hat_a: x.m_a, m_hat_b: x.m_b, theta_hat: p.theta, d_hat: p.d };
+    let at_truth = ObserverVector {
+        y_hat: x.y,
+        v_hat: x.v,
+        z_hat: x.z,
+        m_hat_a: x.m_a,
+        m_hat_b: x.m_b,
+        theta_hat: p.theta,
+        d_hat: p.d,
+    };
     assert_eq!(lyapunov(&m, &g, &w, &x, &at_truth), Some(0.0));
     let off = ObserverVector { v_hat: 0.02, ..at_truth };
     let v = lyapunov(&m, &g, &w, &x, &off).unwrap();

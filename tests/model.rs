@@ -41,7 +41,16 @@ fn appendix_a_conditions_hold() {
 fn load_test_vector_of_the_design_reference() {
     // theta = (4, 5), knots (0, 0.5, 8) mm.
     let m = model();
-    let expect = [(0.0, 0.0), (0.25, 1325.0), (0.5, 1850.0), (1.0, 2092.0), (2.0, 2525.0), (4.0, 3192.0), (6.0, 3592.0), (8.0, 3725.0)];
+    let expect = [
+        (0.0, 0.0),
+        (0.25, 1325.0),
+        (0.5, 1850.0),
+        (1.0, 2092.0),
+        (2.0, 2525.0),
+        (4.0, 3192.0),
+        (6.0, 3592.0),
+        (8.0, 3725.0),
+    ];
     for (y_mm, f) in expect {
         let got = m.load(y_mm * 1e-3);
         // The reference rounds to whole newtons.
@@ -150,7 +159,8 @@ fn no_nan_when_pressures_cross_or_vanish() {
     for p in [0.0, -1.0, 1e-300, 1.013e5, 9.5e5, 9.5e5 + 1e-9, 1e7, f64::MIN_POSITIVE] {
         assert!(m.valve_flow(p, u).is_finite(), "{p}");
         assert!(m.restriction_flow(p).is_finite(), "{p}");
-        let x = PlantState { y: 5e-3, v: 0.0, z: 0.0, m_a: m.mass_a(p.max(0.0), 5e-3), m_b: m.mass_b(p.max(0.0), 5e-3) };
+        let x =
+            PlantState { y: 5e-3, v: 0.0, z: 0.0, m_a: m.mass_a(p.max(0.0), 5e-3), m_b: m.mass_b(p.max(0.0), 5e-3) };
         assert!(m.rhs(&x, u).is_finite(), "{p}");
     }
 }
@@ -235,7 +245,11 @@ fn halving_the_truth_step_changes_p_a_by_less_than_0_1_kpa() {
     for base in [Scenario::clean(), Scenario::realistic()] {
         let fine = Scenario { truth_substeps: 2 * base.truth_substeps, ..base.clone() };
         let d = p_a_difference(&base, &fine);
-        println!("{:?}: max |p_A(h) - p_A(h/2)| = {d:.3} Pa at h = {} us", base.plant, 1e3 / f64::from(base.truth_substeps));
+        println!(
+            "{:?}: max |p_A(h) - p_A(h/2)| = {d:.3} Pa at h = {} us",
+            base.plant,
+            1e3 / f64::from(base.truth_substeps)
+        );
         assert!(d < STEP_HALVING_BOUND_PA, "{d} Pa");
     }
 }
@@ -260,7 +274,14 @@ fn controller_tracks_the_reference() {
                 hold_err = hold_err.max((smp.truth.y - 9e-3).abs());
             }
         }
-        println!("{:?}: rms {:.4} mm, max {:.3} mm, hold {:.3} mm, p_A {:?}", sc.plant, s.rms_tracking * 1e3, s.max_tracking * 1e3, hold_err * 1e3, s.p_a_range);
+        println!(
+            "{:?}: rms {:.4} mm, max {:.3} mm, hold {:.3} mm, p_A {:?}",
+            sc.plant,
+            s.rms_tracking * 1e3,
+            s.max_tracking * 1e3,
+            hold_err * 1e3,
+            s.p_a_range
+        );
         assert!(s.rms_tracking < bound, "{}", s.rms_tracking);
         // Coulomb friction (about +-24 kPa of hysteresis) and the 2 kPa dead band let the
         // piston settle short of 9 mm: measured 0.25 mm.
@@ -306,7 +327,11 @@ fn pwm_plant_follows_the_mean_value_plant_on_average() {
 
 #[test]
 fn same_seed_gives_bit_identical_runs() {
-    let sc = Scenario { duration: 5.0, reference: clutch_model::ReferenceConfig { jitter: 0.05, ..Default::default() }, ..Scenario::realistic() };
+    let sc = Scenario {
+        duration: 5.0,
+        reference: clutch_model::ReferenceConfig { jitter: 0.05, ..Default::default() },
+        ..Scenario::realistic()
+    };
     let a: Vec<_> = sc.simulate().unwrap().collect();
     let b: Vec<_> = sc.simulate().unwrap().collect();
     assert_eq!(a.len(), 5001);

@@ -15,7 +15,15 @@ use common::{clean, realistic, run, sample, sample32, table_v};
 
 /// The observer of design ref. 4 written out from the formulas, sharing no code with the
 /// crates: basis coefficients in closed form, flows in the ratio form of (9)-(10).
-fn independent_rhs(p: &Params<f64>, g: &Gains<f64>, x: &ObserverVector<f64>, y: f64, dy: f64, u: Duties<f64>, reduced: bool) -> ObserverVector<f64> {
+fn independent_rhs(
+    p: &Params<f64>,
+    g: &Gains<f64>,
+    x: &ObserverVector<f64>,
+    y: f64,
+    dy: f64,
+    u: Duties<f64>,
+    reduced: bool,
+) -> ObserverVector<f64> {
     let [_, k2, k3] = p.knots;
     let a1 = -400.0 / (k2 * k2);
     let b1 = 800.0 / k2;
@@ -103,7 +111,11 @@ fn rhs_matches_an_independent_evaluation_at_random_points() {
         let u = Duties { supp: u01(), ex: u01() };
         let input = RhsInput { y, dy_dt: dy, opening: model.mean_opening(u), gamma: g.gamma };
         for reduced in [false, true] {
-            let ours = if reduced { reduced_order_rhs(&model, &g, &x, &input) } else { full_order_rhs(&model, &g, &x, &input) };
+            let ours = if reduced {
+                reduced_order_rhs(&model, &g, &x, &input)
+            } else {
+                full_order_rhs(&model, &g, &x, &input)
+            };
             let theirs = independent_rhs(&p, &g, &x, y, dy, u, reduced);
             assert!(vec_close(&ours, &theirs), "point {i} reduced={reduced}:\n{ours:?}\n{theirs:?}");
         }
@@ -171,7 +183,10 @@ fn one_interval_step_matches_a_hand_computation() {
 fn drift(disc: Discretisation) -> (f64, f64) {
     let cfg = Config { theta0: [4.0, 5.0], d0: 2000.0, discretisation: disc, ..Config::default() };
     let est = run(clean(), cfg);
-    let th = est.iter().map(|e| ((e.theta_hat[0] - 4.0) / 4.0).abs().max(((e.theta_hat[1] - 5.0) / 5.0).abs())).fold(0.0, f64::max);
+    let th = est
+        .iter()
+        .map(|e| ((e.theta_hat[0] - 4.0) / 4.0).abs().max(((e.theta_hat[1] - 5.0) / 5.0).abs()))
+        .fold(0.0, f64::max);
     let d = est.iter().map(|e| ((e.d_hat - 2000.0) / 2000.0).abs()).fold(0.0, f64::max);
     (th, d)
 }
@@ -201,7 +216,9 @@ const CLEAN_P_A_BOUNDS: [(f64, f64); 2] = [(8e3, 2.5e3), (20e3, 6e3)];
 
 #[test]
 fn converges_from_both_paper_initial_conditions() {
-    for ((theta0, d0), bound) in [(([10.0, 10.0], 50.0), CLEAN_P_A_BOUNDS[0]), (([1.0, 1.0], 5000.0), CLEAN_P_A_BOUNDS[1])] {
+    for ((theta0, d0), bound) in
+        [(([10.0, 10.0], 50.0), CLEAN_P_A_BOUNDS[0]), (([1.0, 1.0], 5000.0), CLEAN_P_A_BOUNDS[1])]
+    {
         let est = run(clean(), Config { theta0, d0, ..Config::default() });
         let last = est.last().unwrap();
         let (max, mean) = table_v(&est, clean());
@@ -231,7 +248,11 @@ fn realistic_scenario_table_v_full_beats_reduced_on_the_mean() {
             let last = est.last().unwrap();
             println!(
                 "  {order:?} from {theta0:?}, {d0}: {:.2} / {:.2} kPa, theta_hat = ({:.2}, {:.2}), D_hat = {:.0}",
-                max / 1e3, mean / 1e3, last.theta_hat[0], last.theta_hat[1], last.d_hat
+                max / 1e3,
+                mean / 1e3,
+                last.theta_hat[0],
+                last.theta_hat[1],
+                last.d_hat
             );
             assert!(mean < REALISTIC_MEAN_BOUND && est.iter().all(|e| e.is_finite()));
             means[i] = mean;
@@ -291,7 +312,12 @@ fn bad_duties_are_clamped_or_closed_and_reported() {
 fn bad_positions_are_rejected_and_flagged() {
     let cfg = Config::default();
     let mut obs = Observer::new(cfg, Sample { position: 2e-3, duties: Duties::CLOSED }).unwrap();
-    for (y, check) in [(f64::NAN, PositionCheck::NonFinite), (0.5, PositionCheck::OutOfRange), (-0.01, PositionCheck::OutOfRange), (7e-3, PositionCheck::Jump)] {
+    for (y, check) in [
+        (f64::NAN, PositionCheck::NonFinite),
+        (0.5, PositionCheck::OutOfRange),
+        (-0.01, PositionCheck::OutOfRange),
+        (7e-3, PositionCheck::Jump),
+    ] {
         let e = obs.update(&Sample { position: y, duties: Duties::CLOSED });
         assert_eq!(e.status.position, check, "{y}");
         assert!(e.status.rejected() && !e.adapting && e.is_finite());
@@ -300,12 +326,19 @@ fn bad_positions_are_rejected_and_flagged() {
     let e = obs.update(&Sample { position: 2e-3, duties: Duties::CLOSED });
     assert!(e.status.is_ok() && e.status.misses == 0);
     // The first sample must be usable.
-    assert!(matches!(Observer::new(cfg, Sample { position: f64::NAN, duties: Duties::CLOSED }), Err(ConfigError::FirstSample { .. })));
+    assert!(matches!(
+        Observer::new(cfg, Sample { position: f64::NAN, duties: Duties::CLOSED }),
+        Err(ConfigError::FirstSample { .. })
+    ));
 }
 
 /// Run the realistic recording with a corruption applied to samples [at, at + len); return
 /// the estimates of the clean and the corrupted run.
-fn corrupted(at: usize, len: usize, f: impl Fn(f64) -> f64) -> (Vec<clutch_observer::Estimate<f64>>, Vec<clutch_observer::Estimate<f64>>) {
+fn corrupted(
+    at: usize,
+    len: usize,
+    f: impl Fn(f64) -> f64,
+) -> (Vec<clutch_observer::Estimate<f64>>, Vec<clutch_observer::Estimate<f64>>) {
     let samples = &realistic()[..40_000];
     let cfg = Config::default();
     let reference = run(samples, cfg);
@@ -343,7 +376,8 @@ fn dropouts_and_spikes_are_flagged_and_the_estimate_recovers() {
     cases.push((21_000, 1, true));
     cases.push((21_000, 3, true));
     for (start, len, spike) in cases {
-        let (reference, out) = if spike { corrupted(start, len, |y| y + 5e-3) } else { corrupted(start, len, |_| f64::NAN) };
+        let (reference, out) =
+            if spike { corrupted(start, len, |y| y + 5e-3) } else { corrupted(start, len, |_| f64::NAN) };
         let end = start + len;
         let expect = if spike { PositionCheck::Jump } else { PositionCheck::NonFinite };
         assert!(out[start..end].iter().all(|e| e.status.position == expect && !e.adapting));
@@ -437,7 +471,9 @@ fn one_hour_with_adaptation_stays_bounded() {
 fn both_orders_accept_every_duty_and_position_combination_on_a_grid() {
     // Deterministic sweep complementing the proptest in tests/bad_input.rs.
     for order in [Order::Full, Order::Reduced] {
-        let mut obs = Observer::new(Config { order, ..Config::default() }, Sample { position: 0.0, duties: Duties::CLOSED }).unwrap();
+        let mut obs =
+            Observer::new(Config { order, ..Config::default() }, Sample { position: 0.0, duties: Duties::CLOSED })
+                .unwrap();
         for i in 0..2000 {
             let y = f64::from(i % 100) * 1.5e-4;
             let u = Duties { supp: f64::from(i % 7) / 6.0, ex: f64::from(i % 5) / 4.0 };

@@ -41,7 +41,7 @@ pub struct LoadBasis<T> {
 /// Returns `None` if the matrix is singular or the result is not finite.
 // Constant loop bounds over fixed 3-element arrays: every index is in range. Used only when
 // a basis is built, never in an update.
-#[allow(clippy::indexing_slicing)]
+#[allow(clippy::indexing_slicing, clippy::needless_range_loop)]
 fn solve3(mut a: [[f64; 3]; 3], mut b: [f64; 3]) -> Option<[f64; 3]> {
     for col in 0..3 {
         let mut pivot = col;
@@ -95,8 +95,8 @@ impl<T: Real> LoadBasis<T> {
         // phi_1 in s = y - k1, so A_1 uses s2 = k2 - k1:
         //   [s2^2 s2; 2 s2 1] [a1 b1]^T = [400 0]^T
         let s2 = k2 - k1;
-        let xi1 = solve3([[s2 * s2, s2, 0.0], [2.0 * s2, 1.0, 0.0], [0.0, 0.0, 1.0]], [PHI1_PLATEAU, 0.0, 0.0])
-            .ok_or(err)?;
+        let xi1 =
+            solve3([[s2 * s2, s2, 0.0], [2.0 * s2, 1.0, 0.0], [0.0, 0.0, 1.0]], [PHI1_PLATEAU, 0.0, 0.0]).ok_or(err)?;
         // A_2 [a2 b2 c2]^T = B_2 = [1e5 (k2 - k1), 1e5, 0]^T
         let xi2 = solve3(
             [[k2 * k2, k2, 1.0], [2.0 * k2, 1.0, 0.0], [2.0 * k3, 1.0, 0.0]],

@@ -136,10 +136,7 @@ impl<T: Real> Model<T> {
     /// Mean valve openings (12)-(13) for the duties `u`.
     #[inline]
     pub fn mean_opening(&self, u: Duties<T>) -> Opening<T> {
-        Opening {
-            supp: mean_opening(u.supp, self.p.r_0, self.p.r_1),
-            ex: mean_opening(u.ex, self.p.r_0, self.p.r_1),
-        }
+        Opening { supp: mean_opening(u.supp, self.p.r_0, self.p.r_1), ex: mean_opening(u.ex, self.p.r_0, self.p.r_1) }
     }
 
     /// Valve-set flow (11) into chamber A for given valve openings, kg/s:
@@ -241,12 +238,6 @@ impl<T: Real> Model<T> {
 
     /// The rest state: both chambers at `P_0` at position `y`, at rest.
     pub fn rest_state(&self, y: T) -> PlantState<T> {
-        PlantState {
-            y,
-            v: T::ZERO,
-            z: T::ZERO,
-            m_a: self.mass_a(self.p.p_0, y),
-            m_b: self.mass_b(self.p.p_0, y),
-        }
+        PlantState { y, v: T::ZERO, z: T::ZERO, m_a: self.mass_a(self.p.p_0, y), m_b: self.mass_b(self.p.p_0, y) }
     }
 }

@@ -183,7 +183,14 @@ impl TruthPlant {
     }
 
     /// Integrate `[t_a, t_b]` with openings linear in time, `o(t) = o_a + rate (t - t_a)`.
-    fn segment(&self, x: PlantState<f64>, t_a: f64, t_b: f64, o_a: Opening<f64>, rate: Opening<f64>) -> PlantState<f64> {
+    fn segment(
+        &self,
+        x: PlantState<f64>,
+        t_a: f64,
+        t_b: f64,
+        o_a: Opening<f64>,
+        rate: Opening<f64>,
+    ) -> PlantState<f64> {
         let span = t_b - t_a;
         let n = libm::ceil(span / self.h_max).max(1.0);
         let h = span / n;
@@ -223,7 +230,13 @@ impl TruthPlant {
         let tm = &self.timing;
         let on_until = |u: f64| period_start + u.max(0.0).min(1.0) * tm.pwm_period;
         let (on_s, on_x) = (on_until(duties.supp), on_until(duties.ex));
-        let ramp = |on: bool| if on { 1.0 / tm.t_open } else { -1.0 / tm.t_close };
+        let ramp = |on: bool| {
+            if on {
+                1.0 / tm.t_open
+            } else {
+                -1.0 / tm.t_close
+            }
+        };
         // Time at which a ramp starting at opening o reaches its bound.
         let saturates = |t: f64, on: bool, o: f64| match (on, o) {
             (true, o) if o < 1.0 => t + (1.0 - o) * tm.t_open,
@@ -238,11 +251,11 @@ impl TruthPlant {
             }
             let (cmd_s, cmd_x) = (t < on_s, t < on_x);
             let edge = |on: f64| if on > t { on } else { f64::INFINITY };
-            let next = t_b
-                .min(edge(on_s))
-                .min(edge(on_x))
-                .min(saturates(t, cmd_s, s.opening.supp))
-                .min(saturates(t, cmd_x, s.opening.ex));
+            let next = t_b.min(edge(on_s)).min(edge(on_x)).min(saturates(t, cmd_s, s.opening.supp)).min(saturates(
+                t,
+                cmd_x,
+                s.opening.ex,
+            ));
             let rate = Opening {
                 supp: if saturates(t, cmd_s, s.opening.supp).is_finite() { ramp(cmd_s) } else { 0.0 },
                 ex: if saturates(t, cmd_x, s.opening.ex).is_finite() { ramp(cmd_x) } else { 0.0 },
@@ -286,8 +299,9 @@ mod tests {
         // Valve opens in 0.5 ms and closes in 2.5 ms: a 60 % duty from closed is open at
         // 1.0 from 0.5 ms to 6 ms, then closes by 8.5 ms.
         let model = Params::default().validate().unwrap();
-        let plant = TruthPlant::new(model, PlantKind::Pwm, TrueLoad::Basis, ValveTiming::default(), Integrator::Rk4, 1e-4)
-            .unwrap();
+        let plant =
+            TruthPlant::new(model, PlantKind::Pwm, TrueLoad::Basis, ValveTiming::default(), Integrator::Rk4, 1e-4)
+                .unwrap();
         let mut s = TruthState { x: model.rest_state(0.0), opening: Opening::default() };
         let duties = Duties { supp: 0.6, ex: 0.0 };
         let mut samples = Vec::new();

@@ -67,7 +67,12 @@ pub enum ConfigError {
     },
 }
 
-pub(crate) fn check_range<T: clutch_model::Real>(field: &'static str, value: T, min: f64, max: f64) -> Result<T, ConfigError> {
+pub(crate) fn check_range<T: clutch_model::Real>(
+    field: &'static str,
+    value: T,
+    min: f64,
+    max: f64,
+) -> Result<T, ConfigError> {
     let v = value.to_f64();
     if v.is_finite() && v >= min && v <= max {
         Ok(value)

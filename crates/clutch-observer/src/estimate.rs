@@ -125,8 +125,19 @@ pub struct Estimate<T> {
 impl<T: Real> Estimate<T> {
     /// True if every number is finite.
     pub fn is_finite(&self) -> bool {
-        [self.y_hat, self.v_hat, self.z_hat, self.m_hat_a, self.m_hat_b, self.p_hat_a, self.p_hat_b, self.theta_hat[0], self.theta_hat[1], self.d_hat]
-            .iter()
-            .all(|x| x.is_finite())
+        [
+            self.y_hat,
+            self.v_hat,
+            self.z_hat,
+            self.m_hat_a,
+            self.m_hat_b,
+            self.p_hat_a,
+            self.p_hat_b,
+            self.theta_hat[0],
+            self.theta_hat[1],
+            self.d_hat,
+        ]
+        .iter()
+        .all(|x| x.is_finite())
     }
 }

@@ -51,7 +51,9 @@ impl<T: Real> Gating<T> {
         match *self {
             Self::Always => Gating::Always,
             Self::Never => Gating::Never,
-            Self::Travel { window, min_travel } => Gating::Travel { window, min_travel: U::from_f64(min_travel.to_f64()) },
+            Self::Travel { window, min_travel } => {
+                Gating::Travel { window, min_travel: U::from_f64(min_travel.to_f64()) }
+            }
         }
     }
 
@@ -59,7 +61,12 @@ impl<T: Real> Gating<T> {
         if let Self::Travel { window, min_travel } = *self {
             check_range("gating.window", T::from_f64(f64::from(window)), 2.0, MAX_WINDOW as f64)?;
             if window % 2 != 0 {
-                return Err(ConfigError::OutOfRange { field: "gating.window (must be even)", value: f64::from(window), min: 2.0, max: MAX_WINDOW as f64 });
+                return Err(ConfigError::OutOfRange {
+                    field: "gating.window (must be even)",
+                    value: f64::from(window),
+                    min: 2.0,
+                    max: MAX_WINDOW as f64,
+                });
             }
             check_range("gating.min_travel", min_travel, 0.0, 1.0)?;
         }
@@ -173,7 +180,8 @@ mod serde_impl {
         fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<History, A::Error> {
             let len: u16 = seq.next_element()?.ok_or_else(|| A::Error::invalid_length(0, &self))?;
             let head: u16 = seq.next_element()?.ok_or_else(|| A::Error::invalid_length(1, &self))?;
-            let mut h = History { len: len.min(MAX_WINDOW as u16), head: head % MAX_WINDOW as u16, ..History::default() };
+            let mut h =
+                History { len: len.min(MAX_WINDOW as u16), head: head % MAX_WINDOW as u16, ..History::default() };
             for (i, slot) in h.buf.iter_mut().enumerate() {
                 *slot = seq.next_element()?.ok_or_else(|| A::Error::invalid_length(i + 2, &self))?;
             }

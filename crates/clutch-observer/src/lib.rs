@@ -23,6 +23,8 @@ pub use estimate::{DutyCheck, Estimate, PositionCheck, Sample, Status};
 pub use gains::Gains;
 pub use gating::Gating;
 pub use lyapunov::{gain_condition, lyapunov, lyapunov_rate, Domain, GainCondition, Weights};
-pub use observer::{full_order_rhs, observer_rhs, reduced_order_rhs, Observer, ObserverState, ObserverVector, RhsInput};
+pub use observer::{
+    full_order_rhs, observer_rhs, reduced_order_rhs, Observer, ObserverState, ObserverVector, RhsInput,
+};
 pub use projection::Projection;
 pub use schedule::GammaSchedule;

@@ -31,7 +31,13 @@ impl<T: Real> Domain<T> {
     /// `[P_0, P_S]`, `p_B` in `[P_0 / 2, P_S]`.
     pub fn standard(model: &Model<T>) -> Self {
         let p = model.params();
-        Self { y: (T::ZERO, p.y_max), v_max: T::HALF, z_max: T::ONE, p_a: (p.p_0, p.p_s), p_b: (p.p_0 * T::HALF, p.p_s) }
+        Self {
+            y: (T::ZERO, p.y_max),
+            v_max: T::HALF,
+            z_max: T::ONE,
+            p_a: (p.p_0, p.p_s),
+            p_b: (p.p_0 * T::HALF, p.p_s),
+        }
     }
 }
 
@@ -110,7 +116,13 @@ fn coefficients<T: Real>(model: &Model<T>, g: &Gains<T>, w: &Weights<T>) -> Opti
 /// ```
 ///
 /// `None` if `l_m = 0` or `b_0 <= 0` (the function is then undefined).
-pub fn lyapunov<T: Real>(model: &Model<T>, g: &Gains<T>, w: &Weights<T>, x: &PlantState<T>, e: &ObserverVector<T>) -> Option<T> {
+pub fn lyapunov<T: Real>(
+    model: &Model<T>,
+    g: &Gains<T>,
+    w: &Weights<T>,
+    x: &PlantState<T>,
+    e: &ObserverVector<T>,
+) -> Option<T> {
     let c = coefficients(model, g, w)?;
     let er = errors(model, x, e);
     let gi = g.gamma_inverse();

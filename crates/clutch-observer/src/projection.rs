@@ -70,7 +70,8 @@ impl<T: Real> Projection<T> {
     pub(crate) fn validate(&self) -> Result<(), ConfigError> {
         if let Self::Box { theta_min, theta_max, d_min, d_max } = *self {
             for i in 0..2 {
-                let (lo, hi) = (theta_min.get(i).copied().unwrap_or(T::ZERO), theta_max.get(i).copied().unwrap_or(T::ZERO));
+                let (lo, hi) =
+                    (theta_min.get(i).copied().unwrap_or(T::ZERO), theta_max.get(i).copied().unwrap_or(T::ZERO));
                 check_range("projection.theta_min", lo, -1e12, 1e12)?;
                 check_range("projection.theta_max", hi, lo.to_f64(), 1e12)?;
             }
@@ -89,7 +90,12 @@ impl<T: Real> Projection<T> {
             ];
             for (field, v, lo, hi) in items {
                 if !(v >= lo && v <= hi) {
-                    return Err(ConfigError::InitialOutsideBox { field, value: v.to_f64(), min: lo.to_f64(), max: hi.to_f64() });
+                    return Err(ConfigError::InitialOutsideBox {
+                        field,
+                        value: v.to_f64(),
+                        min: lo.to_f64(),
+                        max: hi.to_f64(),
+                    });
                 }
             }
         }

@@ -22,7 +22,12 @@ use crate::gains::Gains;
 /// The volumes use the measured `y`, not `y_hat`. `input.gamma` is the Gamma in force (the
 /// schedule applied); `input.opening` the valve opening (12)-(13) of the duties.
 #[inline]
-pub fn full_order_rhs<T: Real>(model: &Model<T>, gains: &Gains<T>, x: &ObserverVector<T>, input: &RhsInput<T>) -> ObserverVector<T> {
+pub fn full_order_rhs<T: Real>(
+    model: &Model<T>,
+    gains: &Gains<T>,
+    x: &ObserverVector<T>,
+    input: &RhsInput<T>,
+) -> ObserverVector<T> {
     let mut d = shared_rhs(model, gains, x, input, x.y_hat);
     // (18a): dy_hat/dt = v_hat + l_y (y - y_hat)
     d.y_hat = x.v_hat + gains.l_y * (input.y - x.y_hat);

@@ -53,7 +53,13 @@ pub struct RhsInput<T> {
 
 /// Everything of (18b)-(20) that the two orders share; `y_phi` is where `phi` is evaluated.
 #[inline]
-fn shared_rhs<T: Real>(model: &Model<T>, g: &Gains<T>, x: &ObserverVector<T>, inp: &RhsInput<T>, y_phi: T) -> ObserverVector<T> {
+fn shared_rhs<T: Real>(
+    model: &Model<T>,
+    g: &Gains<T>,
+    x: &ObserverVector<T>,
+    inp: &RhsInput<T>,
+    y_phi: T,
+) -> ObserverVector<T> {
     let p = model.params();
     // The injection factor (dy/dt - v_hat) of every correction term.
     let innov = inp.dy_dt - x.v_hat;
@@ -76,12 +82,26 @@ fn shared_rhs<T: Real>(model: &Model<T>, g: &Gains<T>, x: &ObserverVector<T>, in
     let dtheta = [-(g11 * phi[0] + g12 * phi[1]) * innov, -(g21 * phi[0] + g22 * phi[1]) * innov];
     // (20): dD_hat/dt = -gamma_D v_hat (dy/dt - v_hat); (21g) then reads dD~/dt = gamma_D v_hat v~
     let dd = -g.gamma_d * x.v_hat * innov;
-    ObserverVector { y_hat: T::ZERO, v_hat: force / p.m, z_hat: dz, m_hat_a: dm_a, m_hat_b: dm_b, theta_hat: dtheta, d_hat: dd }
+    ObserverVector {
+        y_hat: T::ZERO,
+        v_hat: force / p.m,
+        z_hat: dz,
+        m_hat_a: dm_a,
+        m_hat_b: dm_b,
+        theta_hat: dtheta,
+        d_hat: dd,
+    }
 }
 
 /// Right-hand side of the chosen order (section 4 of the design reference).
 #[inline]
-pub fn observer_rhs<T: Real>(order: Order, model: &Model<T>, gains: &Gains<T>, x: &ObserverVector<T>, input: &RhsInput<T>) -> ObserverVector<T> {
+pub fn observer_rhs<T: Real>(
+    order: Order,
+    model: &Model<T>,
+    gains: &Gains<T>,
+    x: &ObserverVector<T>,
+    input: &RhsInput<T>,
+) -> ObserverVector<T> {
     match order {
         Order::Full => full_order_rhs(model, gains, x, input),
         Order::Reduced => reduced_order_rhs(model, gains, x, input),
@@ -138,9 +158,20 @@ impl<T: Real> ObserverState<T> {
 
     fn is_finite(&self) -> bool {
         let v = self.vector();
-        [v.y_hat, v.v_hat, v.z_hat, v.m_hat_a, v.m_hat_b, v.theta_hat[0], v.theta_hat[1], v.d_hat, self.y_prev, self.delta_prev]
-            .iter()
-            .all(|x| x.is_finite())
+        [
+            v.y_hat,
+            v.v_hat,
+            v.z_hat,
+            v.m_hat_a,
+            v.m_hat_b,
+            v.theta_hat[0],
+            v.theta_hat[1],
+            v.d_hat,
+            self.y_prev,
+            self.delta_prev,
+        ]
+        .iter()
+        .all(|x| x.is_finite())
     }
 }
 
@@ -158,6 +189,16 @@ struct Derived<T> {
     kz_over_f: T,
     y_lo: T,
     y_hi: T,
+}
+
+/// The signals of one sub-step: measured position, `dy/dt`, the exact decay factor of
+/// `z_hat` over the sub-step, and the valve openings.
+#[derive(Debug, Clone, Copy)]
+struct Substep<T> {
+    y: T,
+    dy_dt: T,
+    z_decay: T,
+    opening: Opening<T>,
 }
 
 /// The adaptive observer, full or reduced order, generic over `f32`/`f64`.
@@ -359,14 +400,24 @@ impl<T: Real> Observer<T> {
                 (false, st.y_prev)
             }
         };
-        let misses = if matches!(check, PositionCheck::Accepted | PositionCheck::Reanchored) { 0 } else { prev_misses.saturating_add(1) };
-        let mut status = Status { position: check, duties: duty_check, misses, stale: misses >= policy.stale_after, fault: false };
+        let misses = if matches!(check, PositionCheck::Accepted | PositionCheck::Reanchored) {
+            0
+        } else {
+            prev_misses.saturating_add(1)
+        };
+        let mut status =
+            Status { position: check, duties: duty_check, misses, stale: misses >= policy.stale_after, fault: false };
         if !st.is_finite() {
             st = before;
             status.fault = true;
         }
         st.samples = st.samples.saturating_add(1);
-        let est = self.make_estimate(&st, if status.fault { before.y_prev } else { y_report }, adapting && !status.fault, status);
+        let est = self.make_estimate(
+            &st,
+            if status.fault { before.y_prev } else { y_report },
+            adapting && !status.fault,
+            status,
+        );
         st.last = est;
         self.st = st;
         est
@@ -392,7 +443,8 @@ impl<T: Real> Observer<T> {
     /// of the `|dy/dt| z_hat` part of (18c): `z' = z exp(-(K_z/F)|dy/dt| h) + (K_z/F) h v_hat`.
     /// Plain Euler of that term is unstable once `(K_z/F)|dy/dt| h > 2`.
     #[inline]
-    fn substep(&self, st: &mut ObserverState<T>, gains: &Gains<T>, y: T, dy_dt: T, z_decay: T, opening: Opening<T>, adapt: bool) {
+    fn substep(&self, st: &mut ObserverState<T>, gains: &Gains<T>, step: Substep<T>, adapt: bool) {
+        let Substep { y, dy_dt, z_decay, opening } = step;
         let h = self.k.h;
         let x = st.vector();
         let y_phi = match self.cfg.order {
@@ -436,7 +488,7 @@ impl<T: Real> Observer<T> {
                 let z_decay = (-(self.k.kz_over_f * dy_dt.abs() * h)).exp();
                 for i in 0..n {
                     let frac = (T::from_f64(f64::from(i)) + T::HALF) * self.k.inv_n;
-                    self.substep(st, &gains, y0 + frac * delta, dy_dt, z_decay, opening, adapt);
+                    self.substep(st, &gains, Substep { y: y0 + frac * delta, dy_dt, z_decay, opening }, adapt);
                 }
             }
             Discretisation::PaperImpulse { .. } => {
@@ -446,7 +498,7 @@ impl<T: Real> Observer<T> {
                 let z_first = (-(self.k.kz_over_f * st.delta_prev.abs())).exp();
                 for i in 0..n {
                     let (dy_dt, z_decay) = if i == 0 { (impulse, z_first) } else { (T::ZERO, T::ONE) };
-                    self.substep(st, &gains, y0, dy_dt, z_decay, opening, adapt);
+                    self.substep(st, &gains, Substep { y: y0, dy_dt, z_decay, opening }, adapt);
                 }
             }
         }
@@ -462,7 +514,7 @@ impl<T: Real> Observer<T> {
         for _ in 0..self.k.n {
             let v = st.v_hat;
             let z_decay = (-(self.k.kz_over_f * v.abs() * h)).exp();
-            self.substep(st, &gains, y + T::HALF * h * v, v, z_decay, opening, false);
+            self.substep(st, &gains, Substep { y: y + T::HALF * h * v, dy_dt: v, z_decay, opening }, false);
             y += h * v;
         }
         // Keep the extrapolated position inside the accepted range.

@@ -16,7 +16,12 @@ use crate::gains::Gains;
 /// The other equations are those of [`full_order_rhs`](super::full_order_rhs). The returned
 /// `y_hat` rate is `dy/dt`, so that a reported `y_hat` follows the measurement.
 #[inline]
-pub fn reduced_order_rhs<T: Real>(model: &Model<T>, gains: &Gains<T>, x: &ObserverVector<T>, input: &RhsInput<T>) -> ObserverVector<T> {
+pub fn reduced_order_rhs<T: Real>(
+    model: &Model<T>,
+    gains: &Gains<T>,
+    x: &ObserverVector<T>,
+    input: &RhsInput<T>,
+) -> ObserverVector<T> {
     let mut d = shared_rhs(model, gains, x, input, input.y);
     d.y_hat = input.dy_dt;
     d

@@ -1,0 +1,37 @@
+#!/usr/bin/env bash
+# The whole test suite, from a fresh machine: installs what it needs (Rust components and
+# targets; later steps add their own), then runs formatting, lints, every test and the
+# no_std target builds. CI (.ci/run) calls exactly this.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+step() { printf '\n==> %s\n' "$*"; }
+
+step "toolchain: rustfmt, clippy, thumbv7em-none-eabihf"
+rustup component add rustfmt clippy >/dev/null
+rustup target add thumbv7em-none-eabihf >/dev/null
+
+step "cargo fmt --check"
+cargo fmt --all -- --check
+
+step "cargo clippy (warnings denied)"
+cargo clippy --workspace --all-targets -- -D warnings
+
+step "cargo test (optimised test profile)"
+cargo test --workspace
+
+step "no_std builds for thumbv7em-none-eabihf"
+cargo build -p clutch-model --no-default-features --target thumbv7em-none-eabihf
+cargo build -p clutch-observer --target thumbv7em-none-eabihf
+
+step "no reachable panic in Observer::update (link-time proof, f32 and f64)"
+cargo build --profile nopanic -p clutch-observer --features panic-proof --example no_panic
+./target/nopanic/examples/no_panic
+
+step "tiers: the observer core depends on neither pyo3 nor mcap"
+if cargo tree -p clutch-observer -e normal | grep -E '\b(pyo3|mcap|std)\b'; then
+  echo "clutch-observer pulls in a std-only dependency" >&2
+  exit 1
+fi
+
+printf '\nall checks passed\n'
