@@ -34,6 +34,7 @@ pub struct LoadBasis<T> {
     c2: T,
     phi1_top: T,
     phi2_top: T,
+    slope2: T,
     k_max: T,
 }
 
@@ -131,6 +132,7 @@ impl<T: Real> LoadBasis<T> {
             c2: c(c2),
             phi1_top: c(phi1_top),
             phi2_top: c(phi2_top),
+            slope2: c(PHI2_SLOPE),
             k_max: c(k_max),
         })
     }
@@ -154,7 +156,7 @@ impl<T: Real> LoadBasis<T> {
         }
         if y < k2 {
             let s = y - k1;
-            return [(self.a1 * s + self.b1) * s, T::from_f64(PHI2_SLOPE) * s];
+            return [(self.a1 * s + self.b1) * s, self.slope2 * s];
         }
         if y < k3 {
             return [self.phi1_top, (self.a2 * y + self.b2) * y + self.c2];
@@ -170,7 +172,7 @@ impl<T: Real> LoadBasis<T> {
             return [T::ZERO, T::ZERO];
         }
         if y < k2 {
-            return [T::TWO * self.a1 * (y - k1) + self.b1, T::from_f64(PHI2_SLOPE)];
+            return [T::TWO * self.a1 * (y - k1) + self.b1, self.slope2];
         }
         if y < k3 {
             return [T::ZERO, T::TWO * self.a2 * y + self.b2];

@@ -43,6 +43,9 @@ pub trait Real:
     fn from_f64(x: f64) -> Self;
     /// Widen to `f64` (exact).
     fn to_f64(self) -> f64;
+    /// Nearest value of this type to an integer (a direct conversion: `f32` code never
+    /// goes through `f64`, which is software-emulated on a single-precision FPU).
+    fn from_u32(x: u32) -> Self;
     /// Square root (`libm`); NaN for negative input, so callers guard.
     fn sqrt(self) -> Self;
     /// Exponential (`libm`).
@@ -84,6 +87,10 @@ macro_rules! impl_real {
 
             #[inline]
             fn from_f64(x: f64) -> Self {
+                x as $t
+            }
+            #[inline]
+            fn from_u32(x: u32) -> Self {
                 x as $t
             }
             #[inline]

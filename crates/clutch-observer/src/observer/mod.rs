@@ -241,9 +241,9 @@ impl<T: Real> Observer<T> {
         let n = cfg.discretisation.substeps();
         let k = Derived {
             n,
-            h: cfg.sample_period / T::from_f64(f64::from(n)),
+            h: cfg.sample_period / T::from_u32(u32::from(n)),
             inv_ts: T::ONE / cfg.sample_period,
-            inv_n: T::ONE / T::from_f64(f64::from(n)),
+            inv_n: T::ONE / T::from_u32(u32::from(n)),
             kz_over_f: p.k_z / p.f,
             y_lo: -cfg.input.margin,
             y_hi: p.y_max + cfg.input.margin,
@@ -354,7 +354,7 @@ impl<T: Real> Observer<T> {
         let prev_misses = before.last.status.misses;
         let was_stale = before.last.status.stale;
         let predicted = before.y_prev + before.v_hat * self.cfg.sample_period;
-        let allowed_jump = policy.max_jump * T::from_f64(f64::from(prev_misses) + 1.0);
+        let allowed_jump = policy.max_jump * T::from_u32(prev_misses.saturating_add(1));
         let check = if !y.is_finite() {
             PositionCheck::NonFinite
         } else if y < self.k.y_lo || y > self.k.y_hi {
@@ -487,7 +487,7 @@ impl<T: Real> Observer<T> {
                 let dy_dt = delta * self.k.inv_ts;
                 let z_decay = (-(self.k.kz_over_f * dy_dt.abs() * h)).exp();
                 for i in 0..n {
-                    let frac = (T::from_f64(f64::from(i)) + T::HALF) * self.k.inv_n;
+                    let frac = (T::from_u32(u32::from(i)) + T::HALF) * self.k.inv_n;
                     self.substep(st, &gains, Substep { y: y0 + frac * delta, dy_dt, z_decay, opening }, adapt);
                 }
             }
