@@ -1,0 +1,89 @@
+//! Writes the firmware's test data: a sample sequence from the simulator and the host
+//! `f32` estimates of both observer orders for it (file formats: `clutch-embedded-record`).
+//!
+//! `gen [--seconds S] [--out DIR]`: `S` seconds of `Scenario::realistic()` (default 4:
+//! one whole 2.5 s clutch period and the opening of the next), written to `DIR` (default
+//! `data`) as `samples.bin`, `expected-full.bin` and `expected-reduced.bin`.
+
+use std::fs;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clutch_embedded_record::{encode_estimate, encode_sample, samples};
+use clutch_model::{Duties, Scenario};
+use clutch_observer::{Config, Observer, Order, Sample};
+
+/// Default length of the sequence, s: the 2.5 s period of the reference (disengage, hold,
+/// re-engage, slow slip, close) and 1.5 s of the next, so that every phase is covered
+/// with adaptation on and off.
+const DEFAULT_SECONDS: f64 = 4.0;
+
+fn main() -> ExitCode {
+    match run() {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("gen: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn run() -> Result<(), String> {
+    let mut seconds = DEFAULT_SECONDS;
+    let mut out = PathBuf::from("data");
+    let mut args = std::env::args().skip(1);
+    while let Some(a) = args.next() {
+        let mut value = || args.next().ok_or_else(|| format!("{a} needs a value"));
+        match a.as_str() {
+            "--seconds" => seconds = value()?.parse().map_err(|e| format!("--seconds: {e}"))?,
+            "--out" => out = PathBuf::from(value()?),
+            _ => return Err(format!("unknown argument {a}; usage: gen [--seconds S] [--out DIR]")),
+        }
+    }
+
+    // The recorded sequence: measured position and applied duties, rounded to f32 as an
+    // ECU would receive them.
+    let scenario = Scenario { duration: seconds, ..Scenario::realistic() };
+    let sim = scenario.simulate().map_err(|e| format!("scenario: {e}"))?;
+    let mut image = Vec::new();
+    for s in sim {
+        let sample = Sample {
+            position: s.y_meas as f32,
+            duties: Duties { supp: s.duties.supp as f32, ex: s.duties.ex as f32 },
+        };
+        image.extend_from_slice(&encode_sample(&sample));
+    }
+    fs::create_dir_all(&out).map_err(|e| format!("{}: {e}", out.display()))?;
+    write(&out.join("samples.bin"), &image)?;
+
+    // The host f32 run of exactly those bits, as the firmware will run it.
+    let seq: Vec<Sample<f32>> = samples(&image).collect();
+    let (first, rest) = seq.split_first().ok_or("empty sample sequence")?;
+    for (order, name) in [(Order::Full, "full"), (Order::Reduced, "reduced")] {
+        let mut obs = Observer::new(Config::<f32> { order, ..Config::default() }, *first)
+            .map_err(|e| format!("observer: {e}"))?;
+        let mut expected = Vec::with_capacity(seq.len() * clutch_embedded_record::ESTIMATE_BYTES);
+        expected.extend_from_slice(&encode_estimate(&obs.estimate()));
+        let mut adapting = 0usize;
+        for s in rest {
+            let est = obs.update(s);
+            adapting += usize::from(est.adapting);
+            expected.extend_from_slice(&encode_estimate(&est));
+        }
+        let last = obs.estimate();
+        write(&out.join(format!("expected-{name}.bin")), &expected)?;
+        println!(
+            "{name}: {} samples, adapting in {adapting}; final theta_hat = ({:.3}, {:.3}), D_hat = {:.2} N s/m, p_hat_A = {:.0} Pa",
+            seq.len(),
+            last.theta_hat[0],
+            last.theta_hat[1],
+            last.d_hat,
+            last.p_hat_a
+        );
+    }
+    Ok(())
+}
+
+fn write(path: &std::path::Path, bytes: &[u8]) -> Result<(), String> {
+    fs::write(path, bytes).map_err(|e| format!("{}: {e}", path.display()))
+}
