@@ -99,10 +99,41 @@ fn write_item<W: Write + Seek>(rec: &mut Recorder<W>, item: &Item) -> Result<(),
     }
 }
 
-/// Bit-exact comparison: `{:?}` prints the shortest decimal that round-trips, so distinct
-/// finite f64 values (including 0.0 and -0.0) print differently.
+/// The bits of every number of an item, and its other fields.
+fn bits(item: &Item) -> (Vec<u64>, Option<(&str, bool, &str)>) {
+    match item {
+        Item::Measurement(m) => {
+            let p = m.p_a_meas.map_or(vec![0, 0], |p| vec![1, p.to_bits()]);
+            ([m.t, m.position, m.u_supp, m.u_ex].iter().map(|x| x.to_bits()).chain(p).collect(), None)
+        }
+        Item::Truth(r) => {
+            ([r.t, r.y, r.v, r.z, r.m_a, r.m_b, r.p_a, r.p_b].iter().map(|x| x.to_bits()).collect(), None)
+        }
+        Item::Estimate { name, record: e } => (
+            [
+                e.t,
+                e.y_hat,
+                e.v_hat,
+                e.z_hat,
+                e.m_hat_a,
+                e.m_hat_b,
+                e.p_hat_a,
+                e.p_hat_b,
+                e.theta_hat_1,
+                e.theta_hat_2,
+                e.d_hat,
+            ]
+            .iter()
+            .map(|x| x.to_bits())
+            .collect(),
+            Some((name.as_str(), e.adapting, e.status.as_str())),
+        ),
+    }
+}
+
+/// Bit-exact comparison of two item lists (distinguishes 0.0 from -0.0, unlike `==`).
 fn same(a: &[Item], b: &[Item]) -> bool {
-    a.len() == b.len() && a.iter().zip(b).all(|(x, y)| format!("{x:?}") == format!("{y:?}"))
+    a.len() == b.len() && a.iter().zip(b).all(|(x, y)| bits(x) == bits(y))
 }
 
 /// A synthetic run of `samples` sample times, recorded in memory.

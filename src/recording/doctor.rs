@@ -155,9 +155,9 @@ pub fn doctor(path: impl AsRef<Path>) -> Report {
     }
 
     if let Some(e) = error {
-        report.damage_offset = e.offset();
         report.problems.push(e.to_string());
-        if let Some(offset) = e.offset() {
+        if let Some(offset) = e.offset().filter(|_| e.is_damage()) {
+            report.damage_offset = Some(offset);
             scan_chunks_after(path, offset, &mut report);
         }
     } else if let Some(s) = stats {

@@ -369,6 +369,14 @@ pub(crate) fn verify_chunk(
             zstd.decompress_to_buffer(chunk.records, out)
                 .map_err(|e| ChunkError::Damaged(format!("zstd data does not decompress: {e}")))?;
         }
+        "lz4" => {
+            out.reserve(size);
+            // One byte more than the header promises, so that a longer output is noticed.
+            lz4_flex::frame::FrameDecoder::new(chunk.records)
+                .take(chunk.uncompressed_size + 1)
+                .read_to_end(out)
+                .map_err(|e| ChunkError::Damaged(format!("lz4 data does not decompress: {e}")))?;
+        }
         other => return Err(ChunkError::Unsupported(other.to_owned())),
     }
     if out.len() != size {
@@ -385,4 +393,61 @@ pub(crate) fn verify_chunk(
         )));
     }
     Ok(true)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::io::Write;
+
+    /// A chunk record body holding `records`, compressed as `compression` says.
+    fn chunk_body(records: &[u8], compression: &str) -> Vec<u8> {
+        let compressed = match compression {
+            "" => records.to_vec(),
+            "lz4" => {
+                let mut enc = lz4_flex::frame::FrameEncoder::new(Vec::new());
+                enc.write_all(records).unwrap();
+                enc.finish().unwrap()
+            }
+            "zstd" => zstd::bulk::compress(records, 3).unwrap(),
+            _ => unreachable!(),
+        };
+        let mut body = Vec::new();
+        body.extend_from_slice(&0u64.to_le_bytes());
+        body.extend_from_slice(&0u64.to_le_bytes());
+        body.extend_from_slice(&(records.len() as u64).to_le_bytes());
+        body.extend_from_slice(&crc32fast::hash(records).to_le_bytes());
+        body.extend_from_slice(&(compression.len() as u32).to_le_bytes());
+        body.extend_from_slice(compression.as_bytes());
+        body.extend_from_slice(&(compressed.len() as u64).to_le_bytes());
+        body.extend_from_slice(&compressed);
+        body
+    }
+
+    #[test]
+    fn chunks_decompress_and_fail_their_crc_when_damaged() {
+        let records: Vec<u8> = (0..5000u32).flat_map(|i| (i % 251).to_le_bytes()).collect();
+        let mut zstd = zstd::bulk::Decompressor::new().unwrap();
+        let mut out = Vec::new();
+        for compression in ["", "lz4", "zstd"] {
+            let body = chunk_body(&records, compression);
+            assert!(matches!(verify_chunk(&body, &mut zstd, &mut out), Ok(true)), "{compression:?}");
+            assert_eq!(out, records, "{compression:?}");
+            // A flipped bit in the compressed data is noticed, one way or another.
+            let mut bad = body.clone();
+            let last = bad.len() - 1;
+            bad[last - 100] ^= 0x04;
+            assert!(matches!(verify_chunk(&bad, &mut zstd, &mut out), Err(ChunkError::Damaged(_))), "{compression:?}");
+            // So is a header that promises more than the data gives.
+            let mut bad = body.clone();
+            bad[16] = bad[16].wrapping_add(1);
+            assert!(matches!(verify_chunk(&bad, &mut zstd, &mut out), Err(ChunkError::Damaged(_))), "{compression:?}");
+        }
+        let body = chunk_body(&records, "");
+        let mut odd = body[..28].to_vec();
+        odd.extend_from_slice(&3u32.to_le_bytes());
+        odd.extend_from_slice(b"bz2");
+        odd.extend_from_slice(&body[32..]);
+        assert!(matches!(verify_chunk(&odd, &mut zstd, &mut out), Err(ChunkError::Unsupported(c)) if c == "bz2"));
+    }
 }
