@@ -86,7 +86,9 @@ pub enum RecordingError {
         detail: String,
     },
     /// A chunk uses a compression this reader does not support.
-    #[error("{file}: chunk at byte {offset} uses unsupported compression {compression:?} (supported: zstd, lz4, none)")]
+    #[error(
+        "{file}: chunk at byte {offset} uses unsupported compression {compression:?} (supported: zstd, lz4, none)"
+    )]
     UnsupportedCompression {
         /// The file.
         file: String,
@@ -163,10 +165,7 @@ impl RecordingError {
     /// a checksum or structure failure, or a read error), as opposed to a well-formed file this
     /// reader cannot use (unsupported compression, another encoding, another schema).
     pub fn is_damage(&self) -> bool {
-        matches!(
-            self,
-            Self::Truncated { .. } | Self::Unfinished { .. } | Self::Damaged { .. } | Self::Read { .. }
-        )
+        matches!(self, Self::Truncated { .. } | Self::Unfinished { .. } | Self::Damaged { .. } | Self::Read { .. })
     }
 
     /// The byte offset where the damage starts, for errors that have one.
