@@ -74,6 +74,7 @@ fn run() -> bool {
         }
     };
     hprintln!("COUNTER {} SysTick ticks per {} instructions", counter.ticks_per_cal(), CAL_INSNS);
+    libm_costs(&counter);
     let full = check(&counter, Order::Full, "full", EXPECTED_FULL);
     let reduced = check(&counter, Order::Reduced, "reduced", EXPECTED_REDUCED);
     full && reduced
@@ -99,6 +100,20 @@ fn fpu_is_ieee() -> bool {
         return false;
     }
     true
+}
+
+/// What the two libm calls of the update cost here (software `sqrtf`: the M4F's
+/// `vsqrt.f32` is not used), for the record; `x` is a typical pressure ratio and exponent.
+fn libm_costs(counter: &Counter) {
+    let (_, sqrt) = counted_f32(counter, libm::sqrtf, 0.6);
+    let (_, exp) = counted_f32(counter, libm::expf, -0.02);
+    hprintln!("COST sqrtf={} expf={} instructions per call (call and return included)", sqrt, exp);
+}
+
+#[inline(never)]
+fn counted_f32(counter: &Counter, f: fn(f32) -> f32, x: f32) -> (f32, u32) {
+    let x = core::hint::black_box(x);
+    counter.count(|| f(x))
 }
 
 /// Instruction counts of the updates of one run.
@@ -127,8 +142,12 @@ fn check(counter: &Counter, order: Order, name: &str, expected: &[u8]) -> bool {
         hprintln!("ERROR {} no samples", name);
         return false;
     };
-    let mut obs = match observer_new_f32(order, first) {
-        Ok(o) => o,
+    let (made, new_insns) = counter.count(|| observer_new_f32(order, first));
+    let mut obs = match made {
+        Ok(o) => {
+            hprintln!("NEW {} {} instructions (validation in f64, once)", name, new_insns);
+            o
+        }
         Err(_) => {
             hprintln!("ERROR {} the observer rejected its configuration or first sample", name);
             return false;

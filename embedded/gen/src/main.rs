@@ -47,10 +47,8 @@ fn run() -> Result<(), String> {
     let sim = scenario.simulate().map_err(|e| format!("scenario: {e}"))?;
     let mut image = Vec::new();
     for s in sim {
-        let sample = Sample {
-            position: s.y_meas as f32,
-            duties: Duties { supp: s.duties.supp as f32, ex: s.duties.ex as f32 },
-        };
+        let sample =
+            Sample { position: s.y_meas as f32, duties: Duties { supp: s.duties.supp as f32, ex: s.duties.ex as f32 } };
         image.extend_from_slice(&encode_sample(&sample));
     }
     fs::create_dir_all(&out).map_err(|e| format!("{}: {e}", out.display()))?;

@@ -1,10 +1,12 @@
 //! Which functions of a firmware image can run when a given function is called: a call
 //! graph built from `llvm-objdump -d -C --no-show-raw-insn` output (Thumb-2).
 //!
-//! `reach DISASSEMBLY ROOT`: lists nothing on success; prints every reachable
+//! `reach DISASSEMBLY ROOT`: lists the reachable functions; prints every reachable
 //! double-precision soft-float routine and every reachable panic path with the chain of
-//! calls that leads to it, and every indirect branch (which a static graph cannot follow),
-//! and then exits non-zero. The last line is a summary the test script prints.
+//! calls that leads to it, and every indirect branch (which a static graph cannot follow:
+//! it counts as a failure), and then exits non-zero. The last line is a summary the test
+//! script prints. The disassembly must not be demangled (`-C` would put `<` and `>` into
+//! names); this tool demangles legacy symbols for its messages.
 
 use std::collections::{BTreeMap, BTreeSet, VecDeque};
 use std::fs;
@@ -41,52 +43,108 @@ fn is_branch(mnemonic: &str) -> bool {
     matches!(m, "b" | "bl" | "blx" | "cbz" | "cbnz") || m.strip_prefix('b').is_some_and(|c| CONDS.contains(&c))
 }
 
-/// The symbol of `<name+0x10>`, without the offset.
-fn target(operands: &str) -> Option<&str> {
-    let start = operands.rfind('<')? + 1;
-    let end = start + operands.get(start..)?.find('>')?;
-    let sym = operands.get(start..end)?;
-    Some(sym.rsplit_once("+0x").map_or(sym, |(s, _)| s))
+/// The branch target address: the `0x...` operand before `<symbol+offset>`.
+fn target(operands: &str) -> Option<u64> {
+    let before = operands.get(..operands.find('<')?)?;
+    let hex = before.split([' ', ',']).rev().find(|t| t.starts_with("0x"))?;
+    u64::from_str_radix(hex.trim_start_matches("0x"), 16).ok()
 }
 
+/// One decoded instruction: its function, address and text.
+struct Insn<'a> {
+    func: &'a str,
+    addr: &'a str,
+    mnemonic: &'a str,
+    operands: &'a str,
+}
+
+/// Functions by start address, and the instructions of each.
 fn parse(text: &str) -> BTreeMap<String, Func> {
-    let mut funcs: BTreeMap<String, Func> = BTreeMap::new();
-    let mut current: Option<String> = None;
+    // Pass 1: function symbols. Mapping symbols (`$t`, `$d`: code resumes after a literal
+    // pool, data in code) do not start functions.
+    let mut starts: BTreeMap<u64, &str> = BTreeMap::new();
+    let mut insns = Vec::new();
+    let mut current: Option<&str> = None;
     for line in text.lines() {
         let trimmed = line.trim();
         if let Some(head) = trimmed.strip_suffix(">:") {
             // `00000400 <name>:`
-            current = head.split_once(" <").map(|(_, name)| name.to_string());
-            if let Some(name) = &current {
-                funcs.entry(name.clone()).or_default();
+            if let Some((addr, name)) = head.split_once(" <") {
+                if !name.starts_with('$') {
+                    if let Ok(a) = u64::from_str_radix(addr, 16) {
+                        starts.insert(a, name);
+                        current = Some(name);
+                    }
+                }
             }
             continue;
         }
-        let (Some(name), Some((addr, insn))) = (&current, trimmed.split_once(':')) else { continue };
+        let (Some(func), Some((addr, insn))) = (current, trimmed.split_once(':')) else { continue };
         if addr.is_empty() || !addr.chars().all(|c| c.is_ascii_hexdigit()) {
             continue;
         }
         let insn = insn.trim();
         let (mnemonic, operands) = insn.split_once(char::is_whitespace).unwrap_or((insn, ""));
-        let operands = operands.trim();
-        let f = funcs.entry(name.clone()).or_default();
-        if is_branch(mnemonic) {
-            if let Some(t) = target(operands) {
-                if t != name {
+        insns.push(Insn { func, addr, mnemonic, operands: operands.trim() });
+    }
+    let owner = |a: u64| starts.range(..=a).next_back().map(|(_, f)| *f);
+
+    // Pass 2: edges.
+    let mut funcs: BTreeMap<String, Func> = starts.values().map(|f| (f.to_string(), Func::default())).collect();
+    for i in insns {
+        let Some(f) = funcs.get_mut(i.func) else { continue };
+        if is_branch(i.mnemonic) {
+            if let Some(t) = target(i.operands).and_then(owner) {
+                if t != i.func {
                     f.callees.insert(t.to_string());
                 }
                 continue;
             }
         }
-        let through_register = (mnemonic.starts_with("bx") && operands != "lr")
-            || (mnemonic.starts_with("blx") && !operands.contains('<'))
-            || ((mnemonic.starts_with("mov") || mnemonic.starts_with("ldr"))
-                && operands.split(',').next().is_some_and(|r| r.trim() == "pc"));
+        let through_register = (i.mnemonic.starts_with("bx") && i.operands != "lr")
+            || (i.mnemonic.starts_with("blx") && !i.operands.contains('<'))
+            || ((i.mnemonic.starts_with("mov") || i.mnemonic.starts_with("ldr"))
+                && i.operands.split(',').next().is_some_and(|r| r.trim() == "pc"));
         if through_register {
-            f.indirect.push(format!("{addr}: {insn}"));
+            f.indirect.push(format!("{}: {} {}", i.addr, i.mnemonic, i.operands));
         }
     }
     funcs
+}
+
+/// A readable form of a legacy-mangled Rust symbol (`_ZN...E`, hash dropped); other
+/// symbols as they are.
+fn demangle(sym: &str) -> String {
+    let Some(mut rest) = sym.strip_prefix("_ZN") else { return sym.to_string() };
+    let mut parts = Vec::new();
+    while let Some(len_end) = rest.find(|c: char| !c.is_ascii_digit()).filter(|&e| e > 0) {
+        let Ok(len) = rest[..len_end].parse::<usize>() else { break };
+        let Some(part) = rest.get(len_end..len_end + len) else { break };
+        parts.push(part);
+        rest = &rest[len_end + len..];
+    }
+    if parts.last().is_some_and(|h| h.len() == 17 && h.starts_with('h')) {
+        parts.pop();
+    }
+    let mut out = parts.join("::");
+    for (from, to) in
+        [("$LT$", "<"), ("$GT$", ">"), ("$u20$", " "), ("$C$", ","), ("$RF$", "&"), ("$BP$", "*"), ("..", "::")]
+    {
+        out = out.replace(from, to);
+    }
+    out
+}
+
+/// `root -> ... -> f` along the breadth-first parents.
+fn call_chain(parent: &BTreeMap<&str, &str>, f: &str) -> String {
+    let mut v = vec![demangle(f)];
+    let mut at = f;
+    while let Some(p) = parent.get(at) {
+        v.push(demangle(p));
+        at = p;
+    }
+    v.reverse();
+    v.join(" -> ")
 }
 
 fn main() -> ExitCode {
@@ -120,15 +178,7 @@ fn main() -> ExitCode {
             }
         }
     }
-    let chain = |mut f: &str| {
-        let mut v = vec![f];
-        while let Some(p) = parent.get(f) {
-            v.push(p);
-            f = p;
-        }
-        v.reverse();
-        v.join(" -> ")
-    };
+    let chain = |f: &str| call_chain(&parent, f);
 
     let mut bad = 0usize;
     for f in &seen {
@@ -141,14 +191,16 @@ fn main() -> ExitCode {
             bad += 1;
         }
         for i in funcs.get(*f).map(|x| &x.indirect).into_iter().flatten() {
-            println!("indirect branch in {f} (not followed): {i}");
+            println!("indirect branch in {} (not followed): {i}", demangle(f));
             bad += 1;
         }
         if !funcs.contains_key(*f) {
-            println!("branch target {f} is not a function of the image: {}", chain(f));
+            println!("branch target {} is not a function of the image: {}", demangle(f), chain(f));
             bad += 1;
         }
     }
+    let names: Vec<String> = seen.iter().map(|f| demangle(f)).collect();
+    println!("reachable from {root}: {}", names.join(", "));
     let all_f64: Vec<&String> = funcs.keys().filter(|f| is_f64_routine(f)).collect();
     println!(
         "{root}: {} functions reachable, {bad} problems; f64 soft-float routines in the whole image: {}",

@@ -1,0 +1,149 @@
+#!/usr/bin/env bash
+# The embedded proof of issue 6 (embedded/README.md): clutch-observer built for a
+# Cortex-M4F (thumbv7em-none-eabihf) and run under QEMU (mps2-an386) on a recorded sample
+# sequence. Fails unless
+#   - the regenerated test data matches embedded/data/SHA256SUMS (a change of the
+#     simulator or of the host f32 results is noticed; `--bless` records the new ones),
+#   - every firmware estimate, full and reduced order, is bit-identical to the host's,
+#   - the instructions per update stay within 10 % of embedded/icount.txt (`--bless`
+#     records the new counts),
+#   - no double-precision soft-float routine and no panic path is reachable from the
+#     update (call graph of the linked firmware).
+# Installs what it needs (Rust target, llvm-tools, qemu-system-arm from Debian if missing).
+# scripts/test.sh calls it; it can also run alone: `scripts/embedded.sh [--bless]`.
+set -euo pipefail
+cd "$(dirname "$0")/../embedded"
+
+bless=0
+case "${1:-}" in
+  "") ;;
+  --bless) bless=1 ;;
+  *) echo "usage: $0 [--bless]" >&2; exit 2 ;;
+esac
+
+# Same as the runner in embedded/.cargo/config.toml. -icount shift=7: 128 ns of virtual
+# time per instruction, so SysTick (25 MHz) counts instructions exactly (counter.rs).
+qemu=(qemu-system-arm -machine mps2-an386 -cpu cortex-m4 -nographic -monitor none -serial none
+  -semihosting-config enable=on,target=native -icount shift=7,align=off,sleep=off)
+target=thumbv7em-none-eabihf
+# Its own target directory: no contention with the root workspace's build lock.
+export CARGO_TARGET_DIR="$PWD/target"
+elf="$CARGO_TARGET_DIR/$target/release/clutch-firmware"
+# Tolerance on the instruction count, percent (issue 6).
+tolerance=10
+
+step() { printf '\n==> embedded: %s\n' "$*"; }
+failures=()
+fail() {
+  echo "FAIL: $*" >&2
+  failures+=("$*")
+}
+
+step "tools: $target, llvm-tools, qemu-system-arm"
+rustup target add "$target" >/dev/null 2>&1
+rustup component add llvm-tools >/dev/null 2>&1
+tools="$(rustc --print sysroot)/lib/rustlib/$(rustc -vV | sed -n 's/^host: //p')/bin"
+objdump="$tools/llvm-objdump"
+[[ -x $objdump ]] || { echo "llvm-objdump not found in $tools" >&2; exit 1; }
+if ! command -v qemu-system-arm >/dev/null; then
+  sudo=""
+  [[ $(id -u) -eq 0 ]] || sudo=sudo
+  $sudo apt-get update -qq
+  $sudo apt-get install -y -qq --no-install-recommends qemu-system-arm >/dev/null
+fi
+qemu-system-arm --version | head -1
+
+step "test data: Scenario::realistic() through the host f32 observer"
+cargo run --quiet --release -p clutch-embedded-gen --bin gen -- --out data
+if [[ $bless -eq 1 ]]; then
+  (cd data && sha256sum samples.bin expected-full.bin expected-reduced.bin >SHA256SUMS)
+  echo "recorded data/SHA256SUMS"
+elif ! (cd data && sha256sum --check --quiet SHA256SUMS); then
+  fail "the regenerated data differ from embedded/data/SHA256SUMS: the simulator or the host f32 results" \
+    "changed. If intended, run scripts/embedded.sh --bless and commit embedded/data (the firmware" \
+    "check below uses the new data either way)"
+fi
+
+step "firmware: release build for $target"
+cargo build --quiet --release -p clutch-firmware --target "$target"
+
+step "firmware under QEMU"
+out="$CARGO_TARGET_DIR/firmware.out"
+rc=0
+timeout 300 "${qemu[@]}" -kernel "$elf" >"$out" || rc=$?
+cat "$out"
+[[ $rc -eq 0 ]] || fail "the firmware exited with status $rc (mismatch, panic, fault or timeout)"
+for order in full reduced; do
+  grep -q "^BITEXACT $order " "$out" || fail "no bit-exact result for the $order order"
+done
+
+step "instructions per update against embedded/icount.txt (+$tolerance % allowed)"
+field() { # field ORDER KEY: KEY=value of the ICOUNT line of ORDER
+  sed -n "s/^ICOUNT $1 .*\b$2=\([0-9]*\).*/\1/p" "$out"
+}
+recorded() { # recorded NAME: the value recorded in icount.txt
+  awk -v k="$1" '$1 == k { print $2 }' icount.txt 2>/dev/null
+}
+declare -A measured
+for order in full reduced; do
+  for key in mean max; do
+    measured[${order}_$key]=$(field "$order" "$key")
+    [[ -n ${measured[${order}_$key]} ]] || fail "no instruction count ($key) for the $order order"
+  done
+done
+if [[ $bless -eq 1 && ${#failures[@]} -eq 0 ]]; then
+  {
+    echo "# Instructions per Observer<f32>::update on a Cortex-M4F: QEMU 'mps2-an386' with -icount,"
+    echo "# counted with SysTick (embedded/firmware/src/counter.rs), over the $(field full updates) samples"
+    echo "# of embedded/data/samples.bin (Scenario::realistic(), 10 Euler sub-steps per sample)."
+    echo "# scripts/embedded.sh fails if a measured value exceeds its recorded one by more than"
+    echo "# $tolerance %; 'scripts/embedded.sh --bless' rewrites this file."
+    for k in full_mean full_max reduced_mean reduced_max; do echo "$k ${measured[$k]}"; done
+  } >icount.txt
+  echo "recorded icount.txt"
+fi
+for k in full_mean full_max reduced_mean reduced_max; do
+  m=${measured[$k]:-}
+  r=$(recorded "$k")
+  if [[ -z $r ]]; then
+    fail "embedded/icount.txt records no $k (run scripts/embedded.sh --bless)"
+  elif [[ -n $m ]]; then
+    if ((m * 100 > r * (100 + tolerance))); then
+      fail "$k = $m instructions, more than $tolerance % over the recorded $r"
+    else
+      echo "$k = $m instructions (recorded $r)"
+      if ((m * 100 < r * (100 - tolerance))); then
+        echo "  $k fell by more than $tolerance %: record it with scripts/embedded.sh --bless"
+      fi
+    fi
+  fi
+done
+
+step "call graph: no f64 soft-float routine and no panic reachable from the update"
+"$objdump" -d --no-show-raw-insn "$elf" >"$CARGO_TARGET_DIR/firmware.dis"
+reach() { cargo run --quiet --release -p clutch-embedded-gen --bin reach -- "$CARGO_TARGET_DIR/firmware.dis" "$1"; }
+reach observer_update_f32 || fail "observer_update_f32 reaches f64 soft-float, panic or indirect code (above)"
+# Control: construction validates in f64 (clutch-model solves the load basis in f64), so the
+# same tool must find f64 routines there; if it does not, it is not seeing calls at all.
+if reach observer_new_f32 >"$CARGO_TARGET_DIR/reach-new.txt"; then
+  fail "the call-graph tool found nothing reachable from observer_new_f32: it cannot be trusted"
+elif ! grep -q "^f64 soft-float routine reachable" "$CARGO_TARGET_DIR/reach-new.txt"; then
+  fail "the call-graph tool finds no f64 routine in construction, which has them: it cannot be trusted"
+else
+  echo "control: construction (observer_new_f32) reaches" \
+    "$(grep -c '^f64 soft-float routine reachable' "$CARGO_TARGET_DIR/reach-new.txt") f64 routines, as expected"
+fi
+
+if [[ ${#failures[@]} -ne 0 ]]; then
+  printf '\nembedded: %d check(s) failed:\n' "${#failures[@]}" >&2
+  printf '  - %s\n' "${failures[@]}" >&2
+  exit 1
+fi
+n=$(($(field full updates) + 1))
+mean=${measured[full_mean]} max=${measured[full_max]}
+awk -v mean="$mean" -v max="$max" -v n="$n" -v rmean="${measured[reduced_mean]}" 'BEGIN {
+  us = mean / 168; usmax = max / 168
+  printf "\nM4F: %d instructions per update (mean), max %d; %.1f us at 168 MHz (max %.1f us) at 1 instruction per cycle: " \
+    "%.1f %% of the 1 ms sample, %.2f us = %.1f %% of each 0.1 ms sub-step; reduced order %d (mean); " \
+    "bit-identical over %d samples (full and reduced order)\n", mean, max, us, usmax, us / 10, us / 10, us / 10, rmean, n
+}'
