@@ -2,8 +2,9 @@
 //! `f32` estimates of both observer orders for it (file formats: `clutch-embedded-record`).
 //!
 //! `gen [--seconds S] [--out DIR]`: `S` seconds of `Scenario::realistic()` (default 4:
-//! one whole 2.5 s clutch period and the opening of the next), written to `DIR` (default
-//! `data`) as `samples.bin`, `expected-full.bin` and `expected-reduced.bin`.
+//! one whole 2.5 s clutch period and the opening of the next), with the faults of
+//! [`FAULTS`] injected so that the bad-input paths run on the target too, written to `DIR`
+//! (default `data`) as `samples.bin`, `expected-full.bin` and `expected-reduced.bin`.
 
 use std::fs;
 use std::path::PathBuf;
@@ -17,6 +18,44 @@ use clutch_observer::{Config, Observer, Order, Sample};
 /// re-engage, slow slip, close) and 1.5 s of the next, so that every phase is covered
 /// with adaptation on and off.
 const DEFAULT_SECONDS: f64 = 4.0;
+
+/// What is wrong with a sample.
+#[derive(Debug, Clone, Copy)]
+enum Fault {
+    /// The position reads NaN (sensor dropout).
+    Dropout,
+    /// The position jumps by this much, m (a spike).
+    Spike(f32),
+    /// The position reads this, m (outside the stroke).
+    Position(f32),
+    /// The supply duty reads this (NaN or outside [0, 1]).
+    SupplyDuty(f32),
+}
+
+/// Injected faults: first sample, number of samples, fault. In the open hold at 9 mm of
+/// the second period (t = 2.5 s + 0.45 s .. 1.25 s) and in its re-engagement: a 30 ms
+/// dropout (stale after 20 ms, then re-anchored), a 2 mm spike, a position outside the
+/// stroke, a NaN and an out-of-range duty.
+const FAULTS: [(usize, usize, Fault); 5] = [
+    (3200, 30, Fault::Dropout),
+    (3500, 1, Fault::Spike(2e-3)),
+    (3600, 1, Fault::Position(0.5)),
+    (3700, 1, Fault::SupplyDuty(f32::NAN)),
+    (3800, 2, Fault::SupplyDuty(1.25)),
+];
+
+fn inject(k: usize, s: &mut Sample<f32>) {
+    for (first, len, fault) in FAULTS {
+        if (first..first + len).contains(&k) {
+            match fault {
+                Fault::Dropout => s.position = f32::NAN,
+                Fault::Spike(dy) => s.position += dy,
+                Fault::Position(y) => s.position = y,
+                Fault::SupplyDuty(u) => s.duties.supp = u,
+            }
+        }
+    }
+}
 
 fn main() -> ExitCode {
     match run() {
@@ -46,9 +85,10 @@ fn run() -> Result<(), String> {
     let scenario = Scenario { duration: seconds, ..Scenario::realistic() };
     let sim = scenario.simulate().map_err(|e| format!("scenario: {e}"))?;
     let mut image = Vec::new();
-    for s in sim {
-        let sample =
+    for (k, s) in sim.enumerate() {
+        let mut sample =
             Sample { position: s.y_meas as f32, duties: Duties { supp: s.duties.supp as f32, ex: s.duties.ex as f32 } };
+        inject(k, &mut sample);
         image.extend_from_slice(&encode_sample(&sample));
     }
     fs::create_dir_all(&out).map_err(|e| format!("{}: {e}", out.display()))?;
@@ -62,16 +102,17 @@ fn run() -> Result<(), String> {
             .map_err(|e| format!("observer: {e}"))?;
         let mut expected = Vec::with_capacity(seq.len() * clutch_embedded_record::ESTIMATE_BYTES);
         expected.extend_from_slice(&encode_estimate(&obs.estimate()));
-        let mut adapting = 0usize;
+        let (mut adapting, mut flagged) = (0usize, 0usize);
         for s in rest {
             let est = obs.update(s);
             adapting += usize::from(est.adapting);
+            flagged += usize::from(!est.status.is_ok());
             expected.extend_from_slice(&encode_estimate(&est));
         }
         let last = obs.estimate();
         write(&out.join(format!("expected-{name}.bin")), &expected)?;
         println!(
-            "{name}: {} samples, adapting in {adapting}; final theta_hat = ({:.3}, {:.3}), D_hat = {:.2} N s/m, p_hat_A = {:.0} Pa",
+            "{name}: {} samples, adapting in {adapting}, bad input flagged in {flagged}; final theta_hat = ({:.3}, {:.3}), D_hat = {:.2} N s/m, p_hat_A = {:.0} Pa",
             seq.len(),
             last.theta_hat[0],
             last.theta_hat[1],
