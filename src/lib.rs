@@ -5,3 +5,7 @@ pub use clutch_observer as observer;
 pub mod experiment;
 pub mod metrics;
 pub mod recording;
+pub mod records;
+pub mod replay;
+pub mod report;
+pub mod reproduce;

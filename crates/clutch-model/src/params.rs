@@ -12,7 +12,7 @@ use crate::real::Real;
 /// once; the physics functions then take the validated model.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-#[cfg_attr(feature = "serde", serde(default))]
+#[cfg_attr(feature = "serde", serde(default, bound(deserialize = "T: serde::Deserialize<'de>, Params<T>: Default")))]
 pub struct Params<T> {
     /// `M`, piston and rod mass, kg. Textbook problem on this actuator (secondary source).
     pub m: T,

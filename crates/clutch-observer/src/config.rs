@@ -72,7 +72,10 @@ pub const DEFAULT_SUBSTEPS: u16 = 10;
 /// go into `theta_hat` and `D_hat`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-#[cfg_attr(feature = "serde", serde(default))]
+#[cfg_attr(
+    feature = "serde",
+    serde(default, bound(deserialize = "T: serde::Deserialize<'de>, InputPolicy<T>: Default"))
+)]
 pub struct InputPolicy<T> {
     /// Tolerance outside the stroke `[0, y_max]`, m. Default 1 mm.
     pub margin: T,
@@ -95,7 +98,15 @@ impl Default for InputPolicy<f64> {
 /// Everything the observer needs besides the samples.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-#[cfg_attr(feature = "serde", serde(default))]
+#[cfg_attr(
+    feature = "serde",
+    serde(
+        default,
+        bound(
+            deserialize = "T: serde::Deserialize<'de>, Config<T>: Default, clutch_model::Params<T>: Default, Gains<T>: Default, InputPolicy<T>: Default"
+        )
+    )
+)]
 pub struct Config<T> {
     /// Nominal physical parameters (the observer's model). Their `theta` and `d` are not
     /// used: the estimates start from `theta0` and `d0`.

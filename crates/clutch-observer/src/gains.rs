@@ -7,7 +7,7 @@ use crate::error::ConfigError;
 /// Gains of the observer (18)-(20). Defaults: Table IV.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-#[cfg_attr(feature = "serde", serde(default))]
+#[cfg_attr(feature = "serde", serde(default, bound(deserialize = "T: serde::Deserialize<'de>, Gains<T>: Default")))]
 pub struct Gains<T> {
     /// `l_y`, position injection (18a), 1/s. Table IV: 10.
     pub l_y: T,

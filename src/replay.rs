@@ -1,0 +1,183 @@
+//! Replay: run observers over the measurements of a recording and write a new recording
+//! with the measurements, the truth (if the input has it) and the new estimates.
+//!
+//! Any MCAP file whose `/measurements` channel follows the documented schema replays,
+//! whoever wrote it. Estimates already in the input are not copied. The input is streamed:
+//! memory stays bounded by one chunk whatever the length of the recording.
+
+use std::fs::File;
+use std::io::{BufWriter, Read, Seek, Write};
+use std::path::Path;
+
+use clutch_model::Duties;
+use clutch_observer::{Estimate, Sample};
+
+use crate::experiment::{Bank, ExperimentError, ObserverSpec};
+use crate::recording::{
+    Item, Measurement, MetadataMap, Reader, Recorder, RecorderOptions, RecordingError, RecordingSummary,
+};
+use crate::records;
+
+/// Errors of a replay.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum ReplayError {
+    /// The input cannot be opened or read at all.
+    #[error("{0}")]
+    Input(RecordingError),
+    /// The output cannot be written.
+    #[error("output: {0}")]
+    Output(RecordingError),
+    /// The input has no measurements.
+    #[error("{file}: no messages on /measurements (not a clutch recording, or empty)")]
+    NoMeasurements {
+        /// The input.
+        file: String,
+    },
+    /// Measurement times go backwards.
+    #[error("{file}: measurement at t = {t} s follows t = {previous} s (times must not decrease)")]
+    OutOfOrder {
+        /// The input.
+        file: String,
+        /// Previous time, s.
+        previous: f64,
+        /// This time, s.
+        t: f64,
+    },
+    /// An observer cannot start.
+    #[error(transparent)]
+    Observer(#[from] ExperimentError),
+}
+
+/// What a replay did.
+#[derive(Debug)]
+pub struct ReplayReport {
+    /// Measurements replayed.
+    pub samples: u64,
+    /// The output's summary.
+    pub output: RecordingSummary,
+    /// The input was damaged or truncated here: everything before was replayed and the
+    /// output is complete.
+    pub input_damage: Option<RecordingError>,
+    /// The last estimate of each observer, in the order given.
+    pub last: Vec<(String, Estimate<f64>)>,
+}
+
+fn sample(m: &Measurement) -> Sample<f64> {
+    Sample { position: m.position, duties: Duties { supp: m.u_supp, ex: m.u_ex } }
+}
+
+/// Replay `input` into `output` with the observers `specs`; `progress` sees the number of
+/// measurements done every 10 000.
+///
+/// # Errors
+/// An unreadable input, an unwritable output, an input without measurements, measurement
+/// times that decrease, or an invalid observer configuration. Damage after the start of the
+/// input is not an error: it is reported in [`ReplayReport::input_damage`].
+pub fn replay_file(
+    input: &Path,
+    output: &Path,
+    specs: &[ObserverSpec],
+    progress: impl FnMut(u64),
+) -> Result<ReplayReport, ReplayError> {
+    let reader = Reader::open(input).map_err(ReplayError::Input)?;
+    let file = input.display().to_string();
+    let out = File::create(output)
+        .map_err(|source| ReplayError::Output(RecordingError::Create { path: output.to_owned(), source }))?;
+    let result = replay(reader, BufWriter::new(out), &file, specs, progress);
+    if matches!(
+        result,
+        Err(ReplayError::NoMeasurements { .. } | ReplayError::OutOfOrder { .. } | ReplayError::Observer(_))
+    ) {
+        // Nothing useful was written: do not leave a file that looks like a replay.
+        let _ = std::fs::remove_file(output);
+    }
+    result
+}
+
+/// Metadata of the replay's output: the input's, without the writer's own record and the
+/// input's observers, plus the new observers and where the data came from.
+fn output_metadata(input: &MetadataMap, file: &str, specs: &[ObserverSpec]) -> MetadataMap {
+    let mut md: MetadataMap = input
+        .iter()
+        .filter(|(k, _)| {
+            k.as_str() != crate::recording::CLUTCH_METADATA && !k.starts_with("observer.") && !k.starts_with("gains.")
+        })
+        .map(|(k, v)| (k.clone(), v.clone()))
+        .collect();
+    let mut replay = std::collections::BTreeMap::new();
+    replay.insert("source".to_string(), file.to_string());
+    replay.insert("observers".to_string(), specs.iter().map(|s| s.name.as_str()).collect::<Vec<_>>().join(","));
+    md.insert("replay".into(), replay);
+    records::add_observers(&mut md, specs);
+    md
+}
+
+/// Replay from any reader into any writer (the streaming core of [`replay_file`]).
+///
+/// # Errors
+/// As [`replay_file`].
+pub fn replay<R: Read, W: Write + Seek>(
+    mut reader: Reader<R>,
+    writer: W,
+    file: &str,
+    specs: &[ObserverSpec],
+    mut progress: impl FnMut(u64),
+) -> Result<ReplayReport, ReplayError> {
+    let md = output_metadata(reader.metadata(), file, specs);
+    let epoch_ns = reader
+        .metadata()
+        .get(crate::recording::CLUTCH_METADATA)
+        .and_then(|m| m.get("epoch_ns"))
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(crate::recording::SIMULATION_EPOCH_NS);
+    let mut rec = Recorder::new(writer, &md, RecorderOptions { epoch_ns, ..RecorderOptions::default() })
+        .map_err(ReplayError::Output)?;
+    let mut bank: Option<Bank> = None;
+    let mut out = Vec::with_capacity(specs.len());
+    let mut samples = 0u64;
+    let mut previous = f64::NEG_INFINITY;
+    let mut input_damage = None;
+    for item in reader.by_ref() {
+        match item {
+            Ok(Item::Measurement(m)) => {
+                if m.t < previous {
+                    return Err(ReplayError::OutOfOrder { file: file.to_string(), previous, t: m.t });
+                }
+                previous = m.t;
+                match bank.as_mut() {
+                    None => {
+                        let b = Bank::new(specs, sample(&m), (f64::INFINITY, f64::INFINITY), &[])?;
+                        out = b.initial();
+                        bank = Some(b);
+                    }
+                    Some(b) => b.update(m.t, &sample(&m), None, m.p_a_meas, &mut out),
+                }
+                rec.write_measurement(&m).map_err(ReplayError::Output)?;
+                for (spec, e) in specs.iter().zip(&out) {
+                    rec.write_estimate(&spec.name, &records::estimate(m.t, e)).map_err(ReplayError::Output)?;
+                }
+                samples += 1;
+                if samples % 10_000 == 0 {
+                    progress(samples);
+                }
+            }
+            Ok(Item::Truth(t)) => rec.write_truth(&t).map_err(ReplayError::Output)?,
+            Ok(Item::Estimate { .. }) => {}
+            Err(e) => {
+                input_damage = Some(e);
+                break;
+            }
+        }
+    }
+    if samples == 0 {
+        return match input_damage {
+            Some(e) => Err(ReplayError::Input(e)),
+            None => Err(ReplayError::NoMeasurements { file: file.to_string() }),
+        };
+    }
+    let output = rec.finish().map_err(ReplayError::Output)?;
+    let last =
+        bank.map(|b| b.finish().into_iter().map(|r| (r.spec.name.clone(), r.last)).collect()).unwrap_or_default();
+    Ok(ReplayReport { samples, output, input_damage, last })
+}

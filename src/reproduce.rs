@@ -1,0 +1,190 @@
+//! `clutch reproduce`: the paper's experiment (Section IV) in simulation, recorded and
+//! reported.
+
+use std::fmt::Write as _;
+use std::io::{Seek, Write};
+use std::path::Path;
+use std::time::Instant;
+
+use clutch_model::{Scenario, SimSample};
+use clutch_observer::{Config, Estimate};
+
+use crate::experiment::{self, ExperimentError, ObserverResult, ObserverSpec, REPORT_TIMES};
+use crate::metrics::PAPER_TABLE_V;
+use crate::recording::{Recorder, RecordingError};
+use crate::records;
+use crate::report::{report_file, ReportOptions};
+
+/// Errors of `reproduce`.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum ReproduceError {
+    /// The output folder or report cannot be written.
+    #[error("{path}: {source}")]
+    Io {
+        /// What could not be written.
+        path: String,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// The recording failed.
+    #[error(transparent)]
+    Recording(#[from] RecordingError),
+    /// The experiment failed.
+    #[error(transparent)]
+    Experiment(#[from] ExperimentError),
+    /// A bad argument.
+    #[error("{0}")]
+    Argument(String),
+}
+
+/// Write one simulated sample: measurement, truth and every observer's estimate.
+///
+/// # Errors
+/// The recorder's error.
+pub fn record_sample<W: Write + Seek>(
+    rec: &mut Recorder<W>,
+    specs: &[ObserverSpec],
+    s: &SimSample,
+    est: &[Estimate<f64>],
+) -> Result<(), RecordingError> {
+    rec.write_measurement(&records::measurement(s))?;
+    rec.write_truth(&records::truth(s))?;
+    for (spec, e) in specs.iter().zip(est) {
+        rec.write_estimate(&spec.name, &records::estimate(s.t, e))?;
+    }
+    Ok(())
+}
+
+fn kpa(x: Option<f64>) -> String {
+    x.map_or_else(|| "-".to_string(), |v| format!("{:.2}", v / 1e3))
+}
+
+/// Table V of the live run beside the paper's numbers, as Markdown.
+fn table_v(results: &[ObserverResult], window: (f64, f64)) -> String {
+    let mut s = String::new();
+    let _ = writeln!(s, "### Table V: |p̂_A - p_A| over {:.0} s ≤ t ≤ {:.0} s (kPa)\n", window.0, window.1);
+    let _ = writeln!(s, "| observer | θ̂(0), D̂(0) | max vs true | mean vs true | max vs measured | mean vs measured |");
+    let _ = writeln!(s, "|---|---|---:|---:|---:|---:|");
+    for r in results {
+        let c = &r.spec.config;
+        let t = &r.table_v;
+        let _ = writeln!(
+            s,
+            "| {} | ({}, {}), {} | {} | {} | {} | {} |",
+            r.spec.name,
+            c.theta0[0],
+            c.theta0[1],
+            c.d0,
+            kpa(t.vs_true.max()),
+            kpa(t.vs_true.mean()),
+            kpa(t.vs_measured.max()),
+            kpa(t.vs_measured.mean())
+        );
+    }
+    for (name, max, mean) in PAPER_TABLE_V {
+        let _ = writeln!(s, "| paper, {name} order | test truck | | | {max:.2} | {mean:.2} |");
+    }
+    s
+}
+
+/// Run the experiment: the realistic scenario for `duration` s with `seed`, the four
+/// observers of the paper's comparison; write `realistic.mcap`, `report.md` and
+/// `report.json` into `out_dir`. Returns the text printed on stdout.
+///
+/// # Errors
+/// Unwritable output, or an invalid setting.
+pub fn reproduce(out_dir: &Path, duration: f64, seed: u64, quiet: bool) -> Result<String, ReproduceError> {
+    if !(duration.is_finite() && duration > 0.0) {
+        return Err(ReproduceError::Argument(format!("duration {duration} s must be positive")));
+    }
+    let start = Instant::now();
+    std::fs::create_dir_all(out_dir)
+        .map_err(|source| ReproduceError::Io { path: out_dir.display().to_string(), source })?;
+    let sc = Scenario { duration, seed, ..Scenario::realistic() };
+    let specs = ObserverSpec::paper_set(&Config::default());
+    let md = records::simulation_metadata("realistic", &sc, &specs);
+    let path = out_dir.join("realistic.mcap");
+    let mut rec = Recorder::create(&path, &md)?;
+    let window = ((duration - 10.0).max(0.0), duration);
+    let mut write_err = None;
+    let mut last_print = 0.0;
+    let results = experiment::run(
+        &sc,
+        &specs,
+        window,
+        &REPORT_TIMES,
+        |s, est| {
+            if write_err.is_none() {
+                write_err = record_sample(&mut rec, &specs, s, est).err();
+            }
+        },
+        |f| {
+            let el = start.elapsed().as_secs_f64();
+            if !quiet && el > 1.0 && el - last_print > 0.5 {
+                last_print = el;
+                eprint!("\rreproduce: {:5.1} %", 100.0 * f);
+            }
+        },
+    )?;
+    if let Some(e) = write_err {
+        return Err(e.into());
+    }
+    let summary = rec.finish()?;
+    let wall = start.elapsed().as_secs_f64();
+    if !quiet {
+        eprintln!("\rreproduce: done in {wall:.1} s");
+    }
+    let size = std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0);
+    let file_report = report_file(&path, &ReportOptions { window: Some(window), times: REPORT_TIMES.to_vec() })?;
+
+    let mut md_text = String::new();
+    let _ = writeln!(md_text, "# The paper's experiment in simulation\n");
+    let _ = writeln!(
+        md_text,
+        "Realistic scenario (PWM valves, sensor noise 0.02 mm, quantisation 0.01 mm, 30 Hz vibration, valve conductances +5 % / -5 %, Coulomb friction +10 %, K_z -10 % against the observer's model), {duration} s, seed {seed}; \
+         full- and reduced-order observers from both initial conditions of the paper, Table IV gains, travel gating, Γ ×30 in 3-6 mm.\n"
+    );
+    md_text.push_str(&table_v(&results, window));
+    let _ = writeln!(
+        md_text,
+        "\nThe paper compares its estimates with a production pressure sensor on the truck; \"vs measured\" is the same comparison here (sensor noise 2 kPa). \"vs true\" uses the simulated pressure.\n"
+    );
+    // Parameters, load curves from the recording.
+    if let Some(i) = file_report.to_markdown().find("### Parameter estimates") {
+        md_text.push_str(&file_report.to_markdown()[i..]);
+    }
+    let _ = writeln!(
+        md_text,
+        "\nRecording: `{}`, {} messages in {} chunks, {:.1} MB. Wall time {wall:.1} s.",
+        path.display(),
+        summary.messages,
+        summary.chunks,
+        size as f64 / 1e6
+    );
+    let report_md = out_dir.join("report.md");
+    std::fs::write(&report_md, &md_text)
+        .map_err(|source| ReproduceError::Io { path: report_md.display().to_string(), source })?;
+    let report_json = out_dir.join("report.json");
+    std::fs::write(&report_json, file_report.to_json())
+        .map_err(|source| ReproduceError::Io { path: report_json.display().to_string(), source })?;
+
+    let mut out = table_v(&results, window);
+    let _ = writeln!(out);
+    for r in &results {
+        let _ = writeln!(
+            out,
+            "{:<12} final theta_hat = ({:.3}, {:.3}), D_hat = {:.0}   (truth (4, 5), 2000)",
+            r.spec.name, r.last.theta_hat[0], r.last.theta_hat[1], r.last.d_hat
+        );
+    }
+    let _ = writeln!(
+        out,
+        "\nwrote {} ({:.1} MB), {} and {} in {wall:.1} s",
+        path.display(),
+        size as f64 / 1e6,
+        report_md.display(),
+        report_json.display()
+    );
+    Ok(out)
+}
