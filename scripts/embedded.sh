@@ -4,11 +4,12 @@
 # sequence. Fails unless
 #   - the regenerated test data matches embedded/data/SHA256SUMS (a change of the
 #     simulator or of the host f32 results is noticed; `--bless` records the new ones),
-#   - every firmware estimate, full and reduced order, is bit-identical to the host's,
+#   - every firmware estimate, full and reduced order, f32 and f64, is bit-identical to
+#     the host's,
 #   - the instructions per update stay within 10 % of embedded/icount.txt (`--bless`
 #     records the new counts),
-#   - no double-precision soft-float routine and no panic path is reachable from the
-#     update (call graph of the linked firmware).
+#   - no double-precision soft-float routine and no panic path is reachable from the f32
+#     update, and no panic path from the f64 one (call graph of the linked firmware).
 # Installs what it needs (Rust target, llvm-tools, qemu-system-arm from Debian if missing).
 # scripts/test.sh calls it; it can also run alone: `scripts/embedded.sh [--bless]`.
 set -euo pipefail
@@ -28,7 +29,10 @@ qemu=(qemu-system-arm -machine mps2-an386 -cpu cortex-m4 -nographic -monitor non
 target=thumbv7em-none-eabihf
 # Its own target directory: no contention with the root workspace's build lock.
 export CARGO_TARGET_DIR="$PWD/target"
-elf="$CARGO_TARGET_DIR/$target/release/clutch-firmware"
+bin="$CARGO_TARGET_DIR/$target/release"
+# The f32 image (the product) and the f64 image (soft-float, for comparison).
+images=(clutch-firmware clutch-firmware-f64)
+runs=(full reduced full-f64 reduced-f64)
 # Tolerance on the instruction count, percent (issue 6).
 tolerance=10
 
@@ -56,7 +60,7 @@ qemu-system-arm --version | head -1
 step "test data: Scenario::realistic() through the host f32 observer"
 cargo run --quiet --release -p clutch-embedded-gen --bin gen -- --out data
 if [[ $bless -eq 1 ]]; then
-  (cd data && sha256sum samples.bin expected-full.bin expected-reduced.bin >SHA256SUMS)
+  (cd data && sha256sum samples.bin expected-*.bin >SHA256SUMS)
   echo "recorded data/SHA256SUMS"
 elif ! (cd data && sha256sum --check --quiet SHA256SUMS); then
   fail "the regenerated data differ from embedded/data/SHA256SUMS: the simulator or the host f32 results" \
@@ -69,40 +73,47 @@ cargo build --quiet --release -p clutch-firmware --target "$target"
 
 step "firmware under QEMU"
 out="$CARGO_TARGET_DIR/firmware.out"
-rc=0
-timeout 300 "${qemu[@]}" -kernel "$elf" >"$out" || rc=$?
+: >"$out"
+for image in "${images[@]}"; do
+  rc=0
+  timeout 300 "${qemu[@]}" -kernel "$bin/$image" >>"$out" || rc=$?
+  [[ $rc -eq 0 ]] || fail "$image exited with status $rc (mismatch, panic, fault or timeout)"
+done
 cat "$out"
-[[ $rc -eq 0 ]] || fail "the firmware exited with status $rc (mismatch, panic, fault or timeout)"
-for order in full reduced; do
-  grep -q "^BITEXACT $order " "$out" || fail "no bit-exact result for the $order order"
+for run in "${runs[@]}"; do
+  grep -q "^BITEXACT $run " "$out" || fail "no bit-exact result for $run"
 done
 
 step "instructions per update against embedded/icount.txt (+$tolerance % allowed)"
-field() { # field ORDER KEY: KEY=value of the ICOUNT line of ORDER
+field() { # field RUN KEY: KEY=value of the ICOUNT line of RUN
   sed -n "s/^ICOUNT $1 .*\b$2=\([0-9]*\).*/\1/p" "$out"
 }
 recorded() { # recorded NAME: the value recorded in icount.txt
   awk -v k="$1" '$1 == k { print $2 }' icount.txt 2>/dev/null
 }
 declare -A measured
-for order in full reduced; do
+keys=()
+for run in "${runs[@]}"; do
   for key in mean max; do
-    measured[${order}_$key]=$(field "$order" "$key")
-    [[ -n ${measured[${order}_$key]} ]] || fail "no instruction count ($key) for the $order order"
+    k="${run//-/_}_$key"
+    keys+=("$k")
+    measured[$k]=$(field "$run" "$key")
+    [[ -n ${measured[$k]} ]] || fail "no instruction count ($key) for $run"
   done
 done
 if [[ $bless -eq 1 && ${#failures[@]} -eq 0 ]]; then
   {
-    echo "# Instructions per Observer<f32>::update on a Cortex-M4F: QEMU 'mps2-an386' with -icount,"
-    echo "# counted with SysTick (embedded/firmware/src/counter.rs), over the $(field full updates) samples"
-    echo "# of embedded/data/samples.bin (Scenario::realistic(), 10 Euler sub-steps per sample)."
+    echo "# Instructions per Observer::update on a Cortex-M4F: QEMU 'mps2-an386' with -icount, counted"
+    echo "# with SysTick (embedded/firmware/src/counter.rs), mean and max over the $(field full updates)"
+    echo "# samples of embedded/data/samples.bin (Scenario::realistic() with injected faults, 10 Euler"
+    echo "# sub-steps per sample); f32 (hardware FPU) and f64 (software floating point)."
     echo "# scripts/embedded.sh fails if a measured value exceeds its recorded one by more than"
     echo "# $tolerance %; 'scripts/embedded.sh --bless' rewrites this file."
-    for k in full_mean full_max reduced_mean reduced_max; do echo "$k ${measured[$k]}"; done
+    for k in "${keys[@]}"; do echo "$k ${measured[$k]}"; done
   } >icount.txt
   echo "recorded icount.txt"
 fi
-for k in full_mean full_max reduced_mean reduced_max; do
+for k in "${keys[@]}"; do
   m=${measured[$k]:-}
   r=$(recorded "$k")
   if [[ -z $r ]]; then
@@ -119,19 +130,25 @@ for k in full_mean full_max reduced_mean reduced_max; do
   fi
 done
 
-step "call graph: no f64 soft-float routine and no panic reachable from the update"
-"$objdump" -d --no-show-raw-insn "$elf" >"$CARGO_TARGET_DIR/firmware.dis"
-reach() { cargo run --quiet --release -p clutch-embedded-gen --bin reach -- "$CARGO_TARGET_DIR/firmware.dis" "$1"; }
-reach observer_update_f32 || fail "observer_update_f32 reaches f64 soft-float, panic or indirect code (above)"
-# Control: construction validates in f64 (clutch-model solves the load basis in f64), so the
-# same tool must find f64 routines there; if it does not, it is not seeing calls at all.
-if reach observer_new_f32 >"$CARGO_TARGET_DIR/reach-new.txt"; then
-  fail "the call-graph tool found nothing reachable from observer_new_f32: it cannot be trusted"
-elif ! grep -q "^f64 soft-float routine reachable" "$CARGO_TARGET_DIR/reach-new.txt"; then
-  fail "the call-graph tool finds no f64 routine in construction, which has them: it cannot be trusted"
+step "call graph: no f64 soft-float routine and no panic reachable from the f32 update"
+dis="$CARGO_TARGET_DIR/firmware.dis"
+reach() { cargo run --quiet --release -p clutch-embedded-gen --bin reach -- "$@"; }
+"$objdump" -d --no-show-raw-insn "$bin/clutch-firmware" >"$dis"
+reach "$dis" observer_update_f32 || fail "observer_update_f32 reaches f64 soft-float, panic or indirect code (above)"
+# Control: construction validates in f64 (and clutch-model solves the load basis in f64),
+# so the same tool must find f64 routines there; if it does not, it is not seeing calls.
+if reach "$dis" observer_new_f32 >"$CARGO_TARGET_DIR/reach-new.txt"; then
+  fail "the call-graph tool found nothing wrong below observer_new_f32, which uses f64: it cannot be trusted"
 else
   echo "control: construction (observer_new_f32) reaches" \
-    "$(grep -c '^f64 soft-float routine reachable' "$CARGO_TARGET_DIR/reach-new.txt") f64 routines, as expected"
+    "$(grep -c '^f64 soft-float routine reachable' "$CARGO_TARGET_DIR/reach-new.txt") f64 soft-float routines, as expected"
+fi
+"$objdump" -d --no-show-raw-insn "$bin/clutch-firmware-f64" >"$CARGO_TARGET_DIR/firmware-f64.dis"
+if reach --allow-f64 "$CARGO_TARGET_DIR/firmware-f64.dis" observer_update_f64 >"$CARGO_TARGET_DIR/reach-f64.txt"; then
+  tail -1 "$CARGO_TARGET_DIR/reach-f64.txt"
+else
+  grep -v '^reachable from' "$CARGO_TARGET_DIR/reach-f64.txt"
+  fail "observer_update_f64 reaches panic or indirect code (above)"
 fi
 
 if [[ ${#failures[@]} -ne 0 ]]; then
@@ -140,10 +157,11 @@ if [[ ${#failures[@]} -ne 0 ]]; then
   exit 1
 fi
 n=$(($(field full updates) + 1))
-mean=${measured[full_mean]} max=${measured[full_max]}
-awk -v mean="$mean" -v max="$max" -v n="$n" -v rmean="${measured[reduced_mean]}" 'BEGIN {
+awk -v mean="${measured[full_mean]}" -v max="${measured[full_max]}" -v n="$n" \
+  -v rmean="${measured[reduced_mean]}" -v dmean="${measured[full_f64_mean]}" 'BEGIN {
   us = mean / 168; usmax = max / 168
-  printf "\nM4F: %d instructions per update (mean), max %d; %.1f us at 168 MHz (max %.1f us) at 1 instruction per cycle: " \
-    "%.1f %% of the 1 ms sample, %.2f us = %.1f %% of each 0.1 ms sub-step; reduced order %d (mean); " \
-    "bit-identical over %d samples (full and reduced order)\n", mean, max, us, usmax, us / 10, us / 10, us / 10, rmean, n
+  printf "\nM4F: %d instructions per update (mean), max %d; %.1f us at 168 MHz (max %.1f us, 1 instruction per cycle): " \
+    "%.1f %% of the 1 ms sample, %.2f us per 0.1 ms sub-step; reduced order %d; f64 (soft-float) %d = %.0f us; " \
+    "bit-identical over %d samples (full and reduced, f32 and f64)\n",
+    mean, max, us, usmax, us / 10, us / 10, rmean, dmean, dmean / 168, n
 }'

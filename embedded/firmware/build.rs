@@ -10,7 +10,13 @@ fn main() {
     println!("cargo:rustc-link-search={}", out.display());
     println!("cargo:rustc-link-arg-bins=-Tlink.x");
     println!("cargo:rerun-if-changed=memory.x");
-    for f in ["samples.bin", "expected-full.bin", "expected-reduced.bin"] {
+    for f in [
+        "samples.bin",
+        "expected-full.bin",
+        "expected-reduced.bin",
+        "expected-full-f64.bin",
+        "expected-reduced-f64.bin",
+    ] {
         let p = Path::new("../data").join(f);
         assert!(
             p.exists(),

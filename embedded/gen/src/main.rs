@@ -4,13 +4,15 @@
 //! `gen [--seconds S] [--out DIR]`: `S` seconds of `Scenario::realistic()` (default 4:
 //! one whole 2.5 s clutch period and the opening of the next), with the faults of
 //! [`FAULTS`] injected so that the bad-input paths run on the target too, written to `DIR`
-//! (default `data`) as `samples.bin`, `expected-full.bin` and `expected-reduced.bin`.
+//! (default `data`) as `samples.bin` and, for `f32` and `f64`, the estimates of both orders:
+//! `expected-full.bin`, `expected-reduced.bin`, `expected-full-f64.bin`,
+//! `expected-reduced-f64.bin`.
 
 use std::fs;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-use clutch_embedded_record::{encode_estimate, encode_sample, samples};
+use clutch_embedded_record::{encode_estimate, encode_sample, estimate_bytes, samples, Stored};
 use clutch_model::{Duties, Scenario};
 use clutch_observer::{Config, Observer, Order, Sample};
 
@@ -94,25 +96,37 @@ fn run() -> Result<(), String> {
     fs::create_dir_all(&out).map_err(|e| format!("{}: {e}", out.display()))?;
     write(&out.join("samples.bin"), &image)?;
 
-    // The host f32 run of exactly those bits, as the firmware will run it.
-    let seq: Vec<Sample<f32>> = samples(&image).collect();
+    // The host runs of exactly those bits, as the firmware will run them.
+    expected::<f32>(&image, &out, "")?;
+    expected::<f64>(&image, &out, "-f64")?;
+    Ok(())
+}
+
+/// Run both orders in `T` over the samples of `image`; write `expected-<order><suffix>.bin`.
+fn expected<T: Stored>(image: &[u8], out: &Path, suffix: &str) -> Result<(), String>
+where
+    Config<T>: Default,
+{
+    let seq: Vec<Sample<T>> = samples(image).collect();
     let (first, rest) = seq.split_first().ok_or("empty sample sequence")?;
     for (order, name) in [(Order::Full, "full"), (Order::Reduced, "reduced")] {
-        let mut obs = Observer::new(Config::<f32> { order, ..Config::default() }, *first)
-            .map_err(|e| format!("observer: {e}"))?;
-        let mut expected = Vec::with_capacity(seq.len() * clutch_embedded_record::ESTIMATE_BYTES);
-        expected.extend_from_slice(&encode_estimate(&obs.estimate()));
+        let mut obs =
+            Observer::new(Config::<T> { order, ..Config::default() }, *first).map_err(|e| format!("observer: {e}"))?;
+        let mut bytes = Vec::with_capacity(seq.len() * estimate_bytes::<T>());
+        bytes.extend(encode_estimate(&obs.estimate()));
         let (mut adapting, mut flagged) = (0usize, 0usize);
         for s in rest {
             let est = obs.update(s);
             adapting += usize::from(est.adapting);
             flagged += usize::from(!est.status.is_ok());
-            expected.extend_from_slice(&encode_estimate(&est));
+            bytes.extend(encode_estimate(&est));
         }
         let last = obs.estimate();
-        write(&out.join(format!("expected-{name}.bin")), &expected)?;
+        write(&out.join(format!("expected-{name}{suffix}.bin")), &bytes)?;
         println!(
-            "{name}: {} samples, adapting in {adapting}, bad input flagged in {flagged}; final theta_hat = ({:.3}, {:.3}), D_hat = {:.2} N s/m, p_hat_A = {:.0} Pa",
+            "{} {name}: {} samples, adapting in {adapting}, bad input flagged in {flagged}; \
+             final theta_hat = ({:.3}, {:.3}), D_hat = {:.2} N s/m, p_hat_A = {:.0} Pa",
+            T::NAME,
             seq.len(),
             last.theta_hat[0],
             last.theta_hat[1],
@@ -123,6 +137,6 @@ fn run() -> Result<(), String> {
     Ok(())
 }
 
-fn write(path: &std::path::Path, bytes: &[u8]) -> Result<(), String> {
+fn write(path: &Path, bytes: &[u8]) -> Result<(), String> {
     fs::write(path, bytes).map_err(|e| format!("{}: {e}", path.display()))
 }

@@ -1,12 +1,12 @@
 //! Which functions of a firmware image can run when a given function is called: a call
-//! graph built from `llvm-objdump -d -C --no-show-raw-insn` output (Thumb-2).
+//! graph built from `llvm-objdump -d --no-show-raw-insn` output (Thumb-2, not demangled:
+//! `-C` would put `<` and `>` into names; legacy symbols are demangled for the messages).
 //!
-//! `reach DISASSEMBLY ROOT`: lists the reachable functions; prints every reachable
-//! double-precision soft-float routine and every reachable panic path with the chain of
-//! calls that leads to it, and every indirect branch (which a static graph cannot follow:
-//! it counts as a failure), and then exits non-zero. The last line is a summary the test
-//! script prints. The disassembly must not be demangled (`-C` would put `<` and `>` into
-//! names); this tool demangles legacy symbols for its messages.
+//! `reach [--allow-f64] DISASSEMBLY ROOT` lists the functions reachable from `ROOT`, then
+//! every reachable double-precision soft-float routine (unless `--allow-f64`: the f64
+//! image) and every reachable panic path, each with the chain of calls that leads to it,
+//! and every indirect branch (a static call graph cannot follow one, so it counts as a
+//! problem too). Exits non-zero if there is any problem. The last line is a summary.
 
 use std::collections::{BTreeMap, BTreeSet, VecDeque};
 use std::fs;
@@ -148,9 +148,13 @@ fn call_chain(parent: &BTreeMap<&str, &str>, f: &str) -> String {
 }
 
 fn main() -> ExitCode {
-    let args: Vec<String> = std::env::args().collect();
-    let (Some(path), Some(root)) = (args.get(1), args.get(2)) else {
-        eprintln!("usage: reach DISASSEMBLY ROOT");
+    let mut args: Vec<String> = std::env::args().skip(1).collect();
+    let allow_f64 = args.first().is_some_and(|a| a == "--allow-f64");
+    if allow_f64 {
+        args.remove(0);
+    }
+    let (Some(path), Some(root)) = (args.first(), args.get(1)) else {
+        eprintln!("usage: reach [--allow-f64] DISASSEMBLY ROOT");
         return ExitCode::FAILURE;
     };
     let text = match fs::read_to_string(path) {
@@ -182,7 +186,7 @@ fn main() -> ExitCode {
 
     let mut bad = 0usize;
     for f in &seen {
-        if is_f64_routine(f) {
+        if is_f64_routine(f) && !allow_f64 {
             println!("f64 soft-float routine reachable: {}", chain(f));
             bad += 1;
         }

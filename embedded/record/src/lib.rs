@@ -1,11 +1,13 @@
-//! The two files the host generator writes and the firmware reads, in one place.
+//! The files the host generator writes and the firmware reads, in one place.
 //!
 //! - `samples.bin`: one record per 1 ms sample, sample 0 first (the one the observer
 //!   starts from): `position`, `duties.supp`, `duties.ex`, each an `f32`, little-endian;
-//!   [`SAMPLE_BYTES`] bytes per sample.
-//! - `expected-full.bin`, `expected-reduced.bin`: the host `f32` estimates of that
-//!   sequence, one record per sample (the initial estimate first): the bits of every field
-//!   of [`Estimate`] as [`WORDS`] little-endian `u32`, in the order of [`FIELDS`].
+//!   [`SAMPLE_BYTES`] bytes per sample. The `f64` observer runs the same samples widened
+//!   (exactly) to `f64`.
+//! - `expected-{full,reduced}.bin` (`f32`) and `expected-{full,reduced}-f64.bin`: the host
+//!   estimates of that sequence, one record per sample (the initial estimate first): the
+//!   [`WORDS`] words of [`estimate_words`], in the order of [`FIELDS`], each stored in the
+//!   width of the float type (4 or 8 bytes, little-endian).
 //!
 //! Bit patterns, not values, are compared: `0.0` and `-0.0`, or two NaNs, must not pass
 //! for each other.
@@ -14,17 +16,14 @@
 #![forbid(unsafe_code)]
 #![deny(clippy::unwrap_used, clippy::expect_used, clippy::panic, clippy::indexing_slicing)]
 
-use clutch_model::Duties;
+use clutch_model::{Duties, Real};
 use clutch_observer::{DutyCheck, Estimate, PositionCheck, Sample};
 
 /// Bytes per sample in `samples.bin`.
 pub const SAMPLE_BYTES: usize = 12;
 
-/// Words per estimate in `expected-*.bin`.
+/// Words per estimate record.
 pub const WORDS: usize = 11;
-
-/// Bytes per estimate in `expected-*.bin`.
-pub const ESTIMATE_BYTES: usize = 4 * WORDS;
 
 /// Names of the words of an estimate record, for messages.
 pub const FIELDS: [&str; WORDS] = [
@@ -41,6 +40,45 @@ pub const FIELDS: [&str; WORDS] = [
     "status",
 ];
 
+/// The float types the observer runs in, as stored.
+pub trait Stored: Real {
+    /// Bytes per word in an estimate record.
+    const BYTES: usize;
+    /// Name for messages and file names.
+    const NAME: &'static str;
+    /// The bit pattern, zero-extended.
+    fn bits(self) -> u64;
+    /// A stored `f32` sample value in this type (exact).
+    fn widen(x: f32) -> Self;
+}
+
+impl Stored for f32 {
+    const BYTES: usize = 4;
+    const NAME: &'static str = "f32";
+    fn bits(self) -> u64 {
+        u64::from(self.to_bits())
+    }
+    fn widen(x: f32) -> Self {
+        x
+    }
+}
+
+impl Stored for f64 {
+    const BYTES: usize = 8;
+    const NAME: &'static str = "f64";
+    fn bits(self) -> u64 {
+        self.to_bits()
+    }
+    fn widen(x: f32) -> Self {
+        f64::from(x)
+    }
+}
+
+/// Bytes per estimate record of type `T`.
+pub const fn estimate_bytes<T: Stored>() -> usize {
+    WORDS * T::BYTES
+}
+
 /// One sample as it is stored.
 pub fn encode_sample(s: &Sample<f32>) -> [u8; SAMPLE_BYTES] {
     let mut out = [0; SAMPLE_BYTES];
@@ -50,11 +88,12 @@ pub fn encode_sample(s: &Sample<f32>) -> [u8; SAMPLE_BYTES] {
     out
 }
 
-/// The samples of a `samples.bin` image (a trailing partial record is ignored).
-pub fn samples(bytes: &[u8]) -> impl Iterator<Item = Sample<f32>> + '_ {
+/// The samples of a `samples.bin` image in type `T` (a trailing partial record is
+/// ignored).
+pub fn samples<T: Stored>(bytes: &[u8]) -> impl Iterator<Item = Sample<T>> + '_ {
     bytes.chunks_exact(SAMPLE_BYTES).map(|r| {
-        let mut w = r.chunks_exact(4).map(|b| f32::from_bits(word(b)));
-        let mut next = || w.next().unwrap_or(f32::NAN);
+        let mut w = r.chunks_exact(4).map(|b| T::widen(f32::from_bits(word(b) as u32)));
+        let mut next = || w.next().unwrap_or(T::ZERO);
         let position = next();
         let supp = next();
         let ex = next();
@@ -62,51 +101,47 @@ pub fn samples(bytes: &[u8]) -> impl Iterator<Item = Sample<f32>> + '_ {
     })
 }
 
-/// The stored words of one estimate.
-pub fn estimate_words(e: &Estimate<f32>) -> [u32; WORDS] {
+/// The words of one estimate: the bits of every float field, then [`status_word`].
+pub fn estimate_words<T: Stored>(e: &Estimate<T>) -> [u64; WORDS] {
     [
-        e.y_hat.to_bits(),
-        e.v_hat.to_bits(),
-        e.z_hat.to_bits(),
-        e.m_hat_a.to_bits(),
-        e.m_hat_b.to_bits(),
-        e.p_hat_a.to_bits(),
-        e.p_hat_b.to_bits(),
-        e.theta_hat[0].to_bits(),
-        e.theta_hat[1].to_bits(),
-        e.d_hat.to_bits(),
-        status_word(e),
+        e.y_hat.bits(),
+        e.v_hat.bits(),
+        e.z_hat.bits(),
+        e.m_hat_a.bits(),
+        e.m_hat_b.bits(),
+        e.p_hat_a.bits(),
+        e.p_hat_b.bits(),
+        e.theta_hat[0].bits(),
+        e.theta_hat[1].bits(),
+        e.d_hat.bits(),
+        u64::from(status_word(e)),
     ]
 }
 
-/// One estimate as it is stored.
-pub fn encode_estimate(e: &Estimate<f32>) -> [u8; ESTIMATE_BYTES] {
-    let mut out = [0; ESTIMATE_BYTES];
-    for (chunk, w) in out.chunks_exact_mut(4).zip(estimate_words(e)) {
-        chunk.copy_from_slice(&w.to_le_bytes());
-    }
-    out
+/// One estimate as it is stored, byte by byte.
+pub fn encode_estimate<T: Stored>(e: &Estimate<T>) -> impl Iterator<Item = u8> {
+    estimate_words(e).into_iter().flat_map(|w| w.to_le_bytes().into_iter().take(T::BYTES))
 }
 
-/// The estimate records of an `expected-*.bin` image.
-pub fn estimates(bytes: &[u8]) -> impl Iterator<Item = [u32; WORDS]> + '_ {
-    bytes.chunks_exact(ESTIMATE_BYTES).map(|r| {
+/// The estimate records of an `expected-*.bin` image of type `T`.
+pub fn estimates<T: Stored>(bytes: &[u8]) -> impl Iterator<Item = [u64; WORDS]> + '_ {
+    bytes.chunks_exact(estimate_bytes::<T>()).map(|r| {
         let mut out = [0; WORDS];
-        for (w, b) in out.iter_mut().zip(r.chunks_exact(4)) {
+        for (w, b) in out.iter_mut().zip(r.chunks_exact(T::BYTES)) {
             *w = word(b);
         }
         out
     })
 }
 
-/// A little-endian word from a 4-byte chunk.
-fn word(b: &[u8]) -> u32 {
-    b.try_into().map_or(0, u32::from_le_bytes)
+/// A little-endian word of up to 8 bytes.
+fn word(b: &[u8]) -> u64 {
+    b.iter().rev().fold(0, |acc, &x| acc << 8 | u64::from(x))
 }
 
 /// `adapting` (bit 0), the position check (bits 1-3), the duty check (bits 4-5), `stale`
 /// (bit 6), `fault` (bit 7) and `misses` (bits 8-31, saturated) in one word.
-pub fn status_word(e: &Estimate<f32>) -> u32 {
+pub fn status_word<T>(e: &Estimate<T>) -> u32 {
     let s = &e.status;
     let position = match s.position {
         PositionCheck::Accepted => 0,
