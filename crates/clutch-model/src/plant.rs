@@ -52,11 +52,15 @@ pub struct Model<T> {
     p: Params<T>,
     basis: LoadBasis<T>,
     rt: T,
+    /// `1 / M`, 1/kg.
+    inv_m: T,
+    /// `K_z / F`, 1/m.
+    kz_over_f: T,
 }
 
 impl<T: Real> Model<T> {
     pub(crate) fn from_validated(p: Params<T>, basis: LoadBasis<T>) -> Self {
-        Self { p, basis, rt: p.r * p.t_0 }
+        Self { p, basis, rt: p.r * p.t_0, inv_m: T::ONE / p.m, kz_over_f: p.k_z / p.f }
     }
 
     /// The parameters this model was built from.
@@ -75,6 +79,18 @@ impl<T: Real> Model<T> {
     #[inline]
     pub fn rt(&self) -> T {
         self.rt
+    }
+
+    /// `1 / M`, 1/kg.
+    #[inline]
+    pub fn inv_m(&self) -> T {
+        self.inv_m
+    }
+
+    /// `K_z / F` of (6), 1/m.
+    #[inline]
+    pub fn kz_over_f(&self) -> T {
+        self.kz_over_f
     }
 
     /// Chamber-A volume `V_A(y) = V_A,0 + A_A y`, m^3.
@@ -143,7 +159,11 @@ impl<T: Real> Model<T> {
     /// `w_v = w_c,supp(p_A) y_supp - w_c,ex(p_A) y_ex`.
     #[inline]
     pub fn valve_flow_opening(&self, p_a: T, o: Opening<T>) -> T {
-        self.supply_flow(p_a) * o.supp - self.exhaust_flow(p_a) * o.ex
+        // A closed valve contributes nothing: skip its square root (the controller rarely
+        // opens both).
+        let supply = if o.supp > T::ZERO { self.supply_flow(p_a) * o.supp } else { T::ZERO };
+        let exhaust = if o.ex > T::ZERO { self.exhaust_flow(p_a) * o.ex } else { T::ZERO };
+        supply - exhaust
     }
 
     /// Valve-set flow (11) into chamber A for PWM duties `u` (mean-value model), kg/s.
@@ -196,8 +216,8 @@ impl<T: Real> Model<T> {
         let force = -f_l - friction_force(p.d, p.f, x.v, x.z) + self.pressure_force(p_a, p_b);
         PlantState {
             y: x.v,
-            v: force / p.m,
-            z: z_rate(p.k_z, p.f, x.v, x.z),
+            v: force * self.inv_m,
+            z: z_rate(self.kz_over_f, x.v, x.z),
             m_a: self.valve_flow_opening(p_a, o),
             m_b: self.restriction_flow(p_b),
         }

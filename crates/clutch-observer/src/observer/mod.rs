@@ -65,16 +65,17 @@ fn shared_rhs<T: Real>(
     let innov = inp.dy_dt - x.v_hat;
     let phi = model.basis().phi(y_phi);
     // Pressures from the estimated masses at the measured volumes, (2)-(3).
-    let p_a = model.pressure_a(x.m_hat_a, inp.y);
+    let inv_va = T::ONE / model.volume_a(inp.y);
+    let p_a = model.rt() * x.m_hat_a * inv_va;
     let p_b = model.pressure_b(x.m_hat_b, inp.y);
     // (18b): M dv_hat/dt = -phi^T theta_hat - (D_hat v_hat + F z_hat) + pressure force + l_v (dy/dt - v_hat)
     let load = phi[0] * x.theta_hat[0] + phi[1] * x.theta_hat[1];
     let friction = clutch_model::friction::friction_force(x.d_hat, p.f, x.v_hat, x.z_hat);
     let force = -load - friction + model.pressure_force(p_a, p_b) + g.l_v * innov;
     // (18c): dz_hat/dt = (K_z/F)(v_hat - |dy/dt| z_hat); note |dy/dt|, not |v_hat|
-    let dz = (p.k_z / p.f) * (x.v_hat - inp.dy_dt.abs() * x.z_hat);
+    let dz = model.kz_over_f() * (x.v_hat - inp.dy_dt.abs() * x.z_hat);
     // (18d): dm_hat_A/dt = w_v(p_hat_A, u) + (l_m / V_A(y)) (dy/dt - v_hat)
-    let dm_a = model.valve_flow_opening(p_a, inp.opening) + g.l_m / model.volume_a(inp.y) * innov;
+    let dm_a = model.valve_flow_opening(p_a, inp.opening) + g.l_m * inv_va * innov;
     // (18e): dm_hat_B/dt = w_r(p_hat_B)
     let dm_b = model.restriction_flow(p_b);
     // (19): dtheta_hat/dt = -Gamma phi (dy/dt - v_hat)
@@ -84,7 +85,7 @@ fn shared_rhs<T: Real>(
     let dd = -g.gamma_d * x.v_hat * innov;
     ObserverVector {
         y_hat: T::ZERO,
-        v_hat: force / p.m,
+        v_hat: force * model.inv_m(),
         z_hat: dz,
         m_hat_a: dm_a,
         m_hat_b: dm_b,

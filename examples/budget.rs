@@ -1,0 +1,56 @@
+//! Timing of the observer update against the 0.1 ms sub-step budget of the ECU.
+//!
+//! `cargo run --release --example budget` prints ns per 1 ms sample and per 0.1 ms
+//! sub-step for f32 and f64, full and reduced order, with the default configuration
+//! (travel gating, Gamma schedule and projection on), on samples of a simulated realistic
+//! run. The criterion benches (`cargo bench`) measure the same with statistics.
+
+use std::hint::black_box;
+use std::time::Instant;
+
+use clutch_model::{Duties, Real, Scenario};
+use clutch_observer::{Config, Observer, Order, Sample};
+
+fn measure<T: Real>(order: Order, samples: &[Sample<T>], repeats: usize) -> f64
+where
+    Config<T>: Copy,
+{
+    let cfg: Config<T> = Config::<f64> { order, ..Config::default() }.cast();
+    let mut best = f64::INFINITY;
+    for _ in 0..repeats {
+        let mut obs = Observer::new(cfg, samples[0]).expect("valid configuration");
+        let start = Instant::now();
+        for s in &samples[1..] {
+            black_box(obs.update(black_box(s)));
+        }
+        best = best.min(start.elapsed().as_secs_f64() / (samples.len() - 1) as f64);
+    }
+    best * 1e9
+}
+
+fn main() {
+    let run: Vec<_> = Scenario { duration: 20.0, ..Scenario::realistic() }.simulate().expect("scenario").collect();
+    let s64: Vec<Sample<f64>> = run.iter().map(|s| Sample { position: s.y_meas, duties: s.duties }).collect();
+    let s32: Vec<Sample<f32>> = run
+        .iter()
+        .map(|s| Sample {
+            position: s.y_meas as f32,
+            duties: Duties { supp: s.duties.supp as f32, ex: s.duties.ex as f32 },
+        })
+        .collect();
+    let n = f64::from(clutch_observer::DEFAULT_SUBSTEPS);
+    println!("observer update on {} samples of the realistic scenario (best of 5)", run.len() - 1);
+    println!("{:<16} {:>12} {:>14} {:>22}", "", "ns/sample", "ns/sub-step", "of the 0.1 ms budget");
+    for order in [Order::Full, Order::Reduced] {
+        for (name, ns) in [("f64", measure(order, &s64, 5)), ("f32", measure(order, &s32, 5))] {
+            let per_step = ns / n;
+            println!(
+                "{:<16} {:>12.1} {:>14.1} {:>21.3}%",
+                format!("{order:?} {name}"),
+                ns,
+                per_step,
+                per_step / 1e5 * 100.0
+            );
+        }
+    }
+}
