@@ -135,6 +135,11 @@ dis="$CARGO_TARGET_DIR/firmware.dis"
 reach() { cargo run --quiet --release -p clutch-embedded-gen --bin reach -- "$@"; }
 "$objdump" -d --no-show-raw-insn "$bin/clutch-firmware" >"$dis"
 reach "$dis" observer_update_f32 || fail "observer_update_f32 reaches f64 soft-float, panic or indirect code (above)"
+# The host never fuses a multiply and an add; neither may the firmware (vmla/vmls are
+# not fused on the M4F: the product is rounded first).
+if grep -qE $'\tv(fma|fms|fnma|fnms)' "$dis"; then
+  fail "the f32 image contains fused multiply-add instructions (vfma/vfms): results can differ from the host"
+fi
 # Control: construction validates in f64 (and clutch-model solves the load basis in f64),
 # so the same tool must find f64 routines there; if it does not, it is not seeing calls.
 if reach "$dis" observer_new_f32 >"$CARGO_TARGET_DIR/reach-new.txt"; then
