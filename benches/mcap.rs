@@ -1,0 +1,50 @@
+//! MCAP write and read throughput: 20 s of a simulated run with measurements, truth and two
+//! estimate channels (80 000 messages).
+
+use std::hint::black_box;
+use std::io::Cursor;
+
+use clutch::experiment::{self, ObserverSpec};
+use clutch::recording::{MetadataMap, Reader, Recorder, RecorderOptions};
+use clutch::reproduce;
+use clutch_model::{Scenario, SimSample};
+use clutch_observer::{Config, Estimate, Order};
+use criterion::{criterion_group, criterion_main, Criterion, Throughput};
+
+fn benches(c: &mut Criterion) {
+    let sc = Scenario { duration: 20.0, ..Scenario::realistic() };
+    let specs: Vec<ObserverSpec> = [("full", Order::Full), ("reduced", Order::Reduced)]
+        .into_iter()
+        .map(|(n, order)| ObserverSpec { name: n.into(), config: Config { order, ..Config::default() } })
+        .collect();
+    let mut rows: Vec<(SimSample, Vec<Estimate<f64>>)> = Vec::new();
+    experiment::run(&sc, &specs, (0.0, 0.0), &[], |s, e| rows.push((*s, e.to_vec())), |_| {}).expect("run");
+    let write = |rows: &[(SimSample, Vec<Estimate<f64>>)]| {
+        let mut rec =
+            Recorder::new(Cursor::new(Vec::new()), &MetadataMap::new(), RecorderOptions::default()).expect("rec");
+        for (s, e) in rows {
+            reproduce::record_sample(&mut rec, &specs, s, e).expect("write");
+        }
+        rec.finish_into_inner().expect("finish").0.into_inner()
+    };
+    let bytes = write(&rows);
+    let messages = 4 * rows.len() as u64;
+
+    let mut g = c.benchmark_group("mcap");
+    g.sample_size(10);
+    g.throughput(Throughput::Elements(messages));
+    g.bench_function("write_messages", |b| b.iter(|| black_box(write(&rows).len())));
+    g.bench_function("read_messages", |b| {
+        b.iter(|| {
+            let n = Reader::new(&bytes[..]).expect("reader").filter(|i| i.is_ok()).count();
+            assert_eq!(n as u64, messages);
+            black_box(n)
+        })
+    });
+    g.throughput(Throughput::Bytes(bytes.len() as u64));
+    g.bench_function("read_bytes", |b| b.iter(|| black_box(Reader::new(&bytes[..]).expect("reader").count())));
+    g.finish();
+}
+
+criterion_group!(mcap, benches);
+criterion_main!(mcap);

@@ -1,0 +1,57 @@
+//! Observer update per 1 ms sample (10 sub-steps of 0.1 ms), f64 and f32, full and reduced
+//! order, default configuration (travel gating, Gamma schedule and projection on), on the
+//! samples of a simulated realistic run. The per-sub-step cost is the per-sample time over
+//! 10; `substeps = 1` isolates one sub-step plus the per-sample work.
+
+use std::hint::black_box;
+
+use clutch_model::{Duties, Real, Scenario};
+use clutch_observer::{Config, Discretisation, Observer, Order, Sample};
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
+
+fn samples() -> (Vec<Sample<f64>>, Vec<Sample<f32>>) {
+    let run: Vec<_> = Scenario { duration: 10.0, ..Scenario::realistic() }.simulate().expect("scenario").collect();
+    let s64 = run.iter().map(|s| Sample { position: s.y_meas, duties: s.duties }).collect();
+    let s32 = run
+        .iter()
+        .map(|s| Sample {
+            position: s.y_meas as f32,
+            duties: Duties { supp: s.duties.supp as f32, ex: s.duties.ex as f32 },
+        })
+        .collect();
+    (s64, s32)
+}
+
+fn bench_update<T: Real>(c: &mut Criterion, name: &str, samples: &[Sample<T>]) {
+    let mut g = c.benchmark_group(format!("observer_update_{name}"));
+    g.throughput(Throughput::Elements(1));
+    for (order, substeps) in [(Order::Full, 10), (Order::Reduced, 10), (Order::Full, 1)] {
+        let cfg: Config<T> =
+            Config::<f64> { order, discretisation: Discretisation::Interval { substeps }, ..Config::default() }.cast();
+        let id = BenchmarkId::new(format!("{order:?}"), format!("{substeps}_substeps"));
+        g.bench_function(id, |b| {
+            let mut obs = Observer::new(cfg, samples[0]).expect("config");
+            let mut i = 1;
+            b.iter(|| {
+                // Cycle through the recording; restart at the end so the state stays plausible.
+                if i == samples.len() {
+                    obs = Observer::new(cfg, samples[0]).expect("config");
+                    i = 1;
+                }
+                let e = obs.update(black_box(&samples[i]));
+                i += 1;
+                black_box(e)
+            });
+        });
+    }
+    g.finish();
+}
+
+fn benches(c: &mut Criterion) {
+    let (s64, s32) = samples();
+    bench_update(c, "f64", &s64);
+    bench_update(c, "f32", &s32);
+}
+
+criterion_group!(observer, benches);
+criterion_main!(observer);

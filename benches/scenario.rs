@@ -1,0 +1,53 @@
+//! The whole 150 s closed-loop scenario (PWM plant, controller, sensor, full- and
+//! reduced-order observers), without and with MCAP recording.
+
+use std::hint::black_box;
+
+use clutch::experiment::{self, ObserverSpec};
+use clutch::recording::{Recorder, RecorderOptions};
+use clutch::{records, reproduce};
+use clutch_model::Scenario;
+use clutch_observer::{Config, Order};
+use criterion::{criterion_group, criterion_main, Criterion};
+
+fn specs() -> Vec<ObserverSpec> {
+    [("full", Order::Full), ("reduced", Order::Reduced)]
+        .into_iter()
+        .map(|(n, order)| ObserverSpec { name: n.into(), config: Config { order, ..Config::default() } })
+        .collect()
+}
+
+fn benches(c: &mut Criterion) {
+    let sc = Scenario::realistic();
+    let specs = specs();
+    let mut g = c.benchmark_group("scenario_150s");
+    g.sample_size(10);
+    g.bench_function("simulate_and_observe", |b| {
+        b.iter(|| {
+            let r = experiment::run(&sc, &specs, (140.0, 150.0), &[], |_, _| {}, |_| {}).expect("run");
+            black_box(r)
+        })
+    });
+    g.bench_function("simulate_observe_record", |b| {
+        b.iter(|| {
+            let md = records::simulation_metadata("realistic", &sc, &specs);
+            let mut rec =
+                Recorder::new(std::io::Cursor::new(Vec::with_capacity(64 << 20)), &md, RecorderOptions::default())
+                    .expect("recorder");
+            experiment::run(
+                &sc,
+                &specs,
+                (140.0, 150.0),
+                &[],
+                |s, e| reproduce::record_sample(&mut rec, &specs, s, e).expect("write"),
+                |_| {},
+            )
+            .expect("run");
+            black_box(rec.finish_into_inner().expect("finish").0.into_inner().len())
+        })
+    });
+    g.finish();
+}
+
+criterion_group!(scenario, benches);
+criterion_main!(scenario);
