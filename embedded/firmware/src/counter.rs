@@ -4,8 +4,10 @@
 //! instruction, and SysTick (core clock, 25 MHz on mps2-an386) counts that clock. So the
 //! ticks between two reads are a fixed multiple of the instructions executed between them.
 //! The multiple is not assumed: [`Counter::new`] measures it on a block of exactly
-//! [`CAL_INSNS`] `nop`s and checks it on twice as many. On silicon (or without `-icount`) the same code measures core clock
-//! cycles instead, and the calibration check fails.
+//! [`CAL_INSNS`] `nop`s and checks it on twice as many. Without `-icount` the ticks follow
+//! host time and the check fails. On silicon the same code would count core clock cycles
+//! scaled by what the `nop`s cost (a Cortex-M4 may take them in fewer cycles than there
+//! are `nop`s), so numbers from hardware need a calibration of their own.
 
 use core::sync::atomic::{compiler_fence, Ordering};
 
