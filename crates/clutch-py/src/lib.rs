@@ -1,1 +1,49 @@
-//! Python bindings (in progress).
+//! Python bindings of `clutch` (the native module `clutch._clutch`): conversion and error
+//! mapping only, no physics. Every class is a newtype over the Rust type of the same name;
+//! constructors are keyword-only; numpy conversion lives in [`arrays`]; errors map to the
+//! exceptions of `clutch.errors` in [`errors`]. The Python package in `python/clutch`
+//! re-exports all of it with typed stubs.
+
+mod arrays;
+mod config;
+mod errors;
+mod experiment;
+mod lyapunov;
+mod observer;
+mod params;
+mod record;
+mod recording;
+mod scenario;
+
+use pyo3::prelude::*;
+
+/// Native part of the `clutch` package; import `clutch` instead.
+#[pymodule]
+fn _clutch(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<params::Params>()?;
+    m.add_class::<params::Gains>()?;
+    m.add_class::<config::Config>()?;
+    m.add_class::<config::TravelGating>()?;
+    m.add_class::<config::GammaSchedule>()?;
+    m.add_class::<config::ProjectionBox>()?;
+    m.add_class::<config::InputPolicy>()?;
+    m.add_class::<scenario::Scenario>()?;
+    m.add_class::<observer::Observer>()?;
+    m.add_class::<observer::Estimate>()?;
+    m.add_class::<observer::ObserverState>()?;
+    m.add_class::<lyapunov::GainCondition>()?;
+    m.add_function(wrap_pyfunction!(scenario::simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(observer::run_observer, m)?)?;
+    m.add_function(wrap_pyfunction!(observer::time_observer, m)?)?;
+    m.add_function(wrap_pyfunction!(recording::read_recording, m)?)?;
+    m.add_function(wrap_pyfunction!(recording::write_recording, m)?)?;
+    m.add_function(wrap_pyfunction!(recording::replay, m)?)?;
+    m.add_function(wrap_pyfunction!(lyapunov::gain_condition, m)?)?;
+    m.add_function(wrap_pyfunction!(lyapunov::lyapunov, m)?)?;
+    m.add_function(wrap_pyfunction!(lyapunov::load_basis, m)?)?;
+    m.add_function(wrap_pyfunction!(experiment::paper_observers, m)?)?;
+    m.add_function(wrap_pyfunction!(experiment::table_v, m)?)?;
+    m.add("STATUS_LABELS", observer::STATUS_LABELS)?;
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    Ok(())
+}

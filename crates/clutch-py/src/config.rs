@@ -1,0 +1,374 @@
+//! `Config`, the observer configuration, and the small classes it is made of:
+//! `TravelGating`, `GammaSchedule`, `ProjectionBox`, `InputPolicy`. Each is a newtype over
+//! the Rust type and is validated at construction (`clutch.ConfigError`).
+
+use clutch_observer::{
+    Config as RustConfig, Discretisation, GammaSchedule as RustSchedule, Gating, InputPolicy as RustPolicy, Order,
+    Projection, ValidConfig,
+};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use crate::errors::{config_error, config_option_error};
+use crate::params::{Gains, Params};
+use crate::record::{kwargs, record_methods, Record};
+
+fn base() -> RustConfig<f64> {
+    RustConfig::default()
+}
+
+/// Validate a configuration that differs from the default in one part, so that a part is
+/// checked by the Rust code when it is built.
+fn check(cfg: RustConfig<f64>) -> PyResult<()> {
+    cfg.validate().map(|_| ()).map_err(|e| config_error(&e))
+}
+
+/// Adaptation on while the measured position travels: the half-window means of the last
+/// `window` samples differ by at least `min_travel` (m). The default gating.
+#[pyclass(module = "clutch", frozen, eq, from_py_object)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TravelGating {
+    window: u16,
+    min_travel: f64,
+}
+
+fn travel_default() -> TravelGating {
+    match Gating::<f64>::default() {
+        Gating::Travel { window, min_travel } => TravelGating { window, min_travel },
+        _ => TravelGating { window: 60, min_travel: 0.05e-3 },
+    }
+}
+
+impl Record for TravelGating {
+    fn kwargs<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        kwargs!(py, { window: self.window, min_travel: self.min_travel })
+    }
+}
+
+record_methods!(TravelGating {
+    #[new]
+    #[pyo3(signature = (*, window = travel_default().window, min_travel = travel_default().min_travel))]
+    fn new(window: u16, min_travel: f64) -> PyResult<Self> {
+        check(RustConfig { gating: Gating::Travel { window, min_travel }, ..base() })?;
+        Ok(Self { window, min_travel })
+    }
+
+    /// Window length, samples (even, 2 to 64).
+    #[getter] fn window(&self) -> u16 { self.window }
+    /// Travel threshold between the half-window means, m.
+    #[getter] fn min_travel(&self) -> f64 { self.min_travel }
+});
+
+/// Gamma multiplied by `factor` while the position lies in `[lo, hi]` (m); the paper's
+/// schedule is x30 in 3-6 mm.
+#[pyclass(module = "clutch", frozen, eq, from_py_object)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GammaSchedule(pub RustSchedule<f64>);
+
+fn schedule_default() -> RustSchedule<f64> {
+    RustSchedule::default()
+}
+
+impl Record for GammaSchedule {
+    fn kwargs<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        kwargs!(py, { lo: self.0.lo, hi: self.0.hi, factor: self.0.factor })
+    }
+}
+
+record_methods!(GammaSchedule {
+    #[new]
+    #[pyo3(signature = (*, lo = schedule_default().lo, hi = schedule_default().hi, factor = schedule_default().factor))]
+    fn new(lo: f64, hi: f64, factor: f64) -> PyResult<Self> {
+        let s = RustSchedule { lo, hi, factor };
+        check(RustConfig { schedule: Some(s), ..base() })?;
+        Ok(Self(s))
+    }
+
+    /// Lower end of the region, m.
+    #[getter] fn lo(&self) -> f64 { self.0.lo }
+    /// Upper end of the region, m.
+    #[getter] fn hi(&self) -> f64 { self.0.hi }
+    /// Gain factor inside the region.
+    #[getter] fn factor(&self) -> f64 { self.0.factor }
+});
+
+/// Projection of `theta_hat` into `[theta_min, theta_max]` and of `D_hat` into
+/// `[d_min, d_max]` (N s/m) after every adaptation sub-step.
+#[pyclass(module = "clutch", frozen, eq, from_py_object)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ProjectionBox {
+    theta_min: (f64, f64),
+    theta_max: (f64, f64),
+    d_min: f64,
+    d_max: f64,
+}
+
+impl ProjectionBox {
+    fn rust(&self) -> Projection<f64> {
+        Projection::Box {
+            theta_min: [self.theta_min.0, self.theta_min.1],
+            theta_max: [self.theta_max.0, self.theta_max.1],
+            d_min: self.d_min,
+            d_max: self.d_max,
+        }
+    }
+
+    fn from_rust(p: Projection<f64>) -> Option<Self> {
+        match p {
+            Projection::Box { theta_min, theta_max, d_min, d_max } => Some(Self {
+                theta_min: (theta_min[0], theta_min[1]),
+                theta_max: (theta_max[0], theta_max[1]),
+                d_min,
+                d_max,
+            }),
+            _ => None,
+        }
+    }
+}
+
+fn box_default() -> ProjectionBox {
+    ProjectionBox::from_rust(Projection::default()).unwrap_or(ProjectionBox {
+        theta_min: (0.0, 0.0),
+        theta_max: (0.0, 0.0),
+        d_min: 0.0,
+        d_max: 0.0,
+    })
+}
+
+impl Record for ProjectionBox {
+    fn kwargs<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        kwargs!(py, { theta_min: self.theta_min, theta_max: self.theta_max, d_min: self.d_min, d_max: self.d_max })
+    }
+}
+
+record_methods!(ProjectionBox {
+    #[new]
+    #[pyo3(signature = (*, theta_min = box_default().theta_min, theta_max = box_default().theta_max,
+        d_min = box_default().d_min, d_max = box_default().d_max))]
+    fn new(theta_min: (f64, f64), theta_max: (f64, f64), d_min: f64, d_max: f64) -> PyResult<Self> {
+        let b = Self { theta_min, theta_max, d_min, d_max };
+        // Checked alone: the initial estimates are put at the box's lower corner.
+        check(RustConfig { projection: b.rust(), theta0: [theta_min.0, theta_min.1], d0: d_min, ..base() })?;
+        Ok(b)
+    }
+
+    /// Lower bounds of `theta_hat`.
+    #[getter] fn theta_min(&self) -> (f64, f64) { self.theta_min }
+    /// Upper bounds of `theta_hat`.
+    #[getter] fn theta_max(&self) -> (f64, f64) { self.theta_max }
+    /// Lower bound of `D_hat`, N s/m.
+    #[getter] fn d_min(&self) -> f64 { self.d_min }
+    /// Upper bound of `D_hat`, N s/m.
+    #[getter] fn d_max(&self) -> f64 { self.d_max }
+});
+
+/// What the observer does with samples it cannot trust: positions outside the stroke by
+/// more than `margin` (m) or `max_jump` (m) from the prediction are rejected; after
+/// `stale_after` misses the estimate is stale; adaptation is held for `settle` samples
+/// after re-anchoring.
+#[pyclass(module = "clutch", frozen, eq, from_py_object)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct InputPolicy(pub RustPolicy<f64>);
+
+fn policy_default() -> RustPolicy<f64> {
+    RustPolicy::default()
+}
+
+impl Record for InputPolicy {
+    fn kwargs<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let p = &self.0;
+        kwargs!(py, { margin: p.margin, max_jump: p.max_jump, stale_after: p.stale_after, settle: p.settle })
+    }
+}
+
+record_methods!(InputPolicy {
+    #[new]
+    #[pyo3(signature = (*, margin = policy_default().margin, max_jump = policy_default().max_jump,
+        stale_after = policy_default().stale_after, settle = policy_default().settle))]
+    fn new(margin: f64, max_jump: f64, stale_after: u32, settle: u32) -> PyResult<Self> {
+        let p = RustPolicy { margin, max_jump, stale_after, settle };
+        check(RustConfig { input: p, ..base() })?;
+        Ok(Self(p))
+    }
+
+    /// Tolerance outside the stroke `[0, y_max]`, m.
+    #[getter] fn margin(&self) -> f64 { self.0.margin }
+    /// Largest plausible change of position per sample beyond the prediction, m.
+    #[getter] fn max_jump(&self) -> f64 { self.0.max_jump }
+    /// Consecutive misses after which the estimate is stale.
+    #[getter] fn stale_after(&self) -> u32 { self.0.stale_after }
+    /// Samples after a re-anchoring during which adaptation stays held.
+    #[getter] fn settle(&self) -> u32 { self.0.settle }
+});
+
+/// The `gating` argument: `"always"`, `"never"` or a `TravelGating`.
+#[derive(Debug, Clone, FromPyObject, IntoPyObject)]
+pub enum GatingArg {
+    /// `"always"` or `"never"` (or `"travel"`, the default travel rule).
+    Name(String),
+    /// The travel rule with its settings.
+    Travel(TravelGating),
+}
+
+fn gating_rust(g: &GatingArg) -> PyResult<Gating<f64>> {
+    match g {
+        GatingArg::Name(s) if s == "always" => Ok(Gating::Always),
+        GatingArg::Name(s) if s == "never" => Ok(Gating::Never),
+        GatingArg::Name(s) if s == "travel" => Ok(Gating::default()),
+        GatingArg::Name(s) => Err(config_option_error(
+            "unknown_option",
+            "gating",
+            format!("gating = {s:?} is not \"always\", \"never\", \"travel\" or a TravelGating"),
+        )),
+        GatingArg::Travel(t) => Ok(Gating::Travel { window: t.window, min_travel: t.min_travel }),
+    }
+}
+
+fn gating_py(g: Gating<f64>) -> GatingArg {
+    match g {
+        Gating::Always => GatingArg::Name("always".into()),
+        Gating::Never => GatingArg::Name("never".into()),
+        Gating::Travel { window, min_travel } => GatingArg::Travel(TravelGating { window, min_travel }),
+    }
+}
+
+fn order_name(o: Order) -> &'static str {
+    match o {
+        Order::Full => "full",
+        Order::Reduced => "reduced",
+    }
+}
+
+fn discretisation_name(d: Discretisation) -> &'static str {
+    match d {
+        Discretisation::Interval { .. } => "interval",
+        Discretisation::PaperImpulse { .. } => "paper_impulse",
+    }
+}
+
+/// Everything the observer needs besides the samples: model parameters, gains, order,
+/// discretisation, gating, Gamma schedule, projection, bad-input policy, sampling period
+/// and initial estimates. Defaults: the paper's first initial condition,
+/// `theta0 = (10, 10)`, `d0 = 50`.
+///
+/// `order` is `"full"` or `"reduced"`; `discretisation` is `"interval"` (default) or
+/// `"paper_impulse"` (the literal Appendix B reading), with `substeps` Euler sub-steps per
+/// sample; `gating` is `"always"`, `"never"` or a `TravelGating`; `schedule` and
+/// `projection` may be `None`.
+#[pyclass(module = "clutch", frozen, eq, from_py_object)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Config(pub ValidConfig<f64>);
+
+impl Config {
+    /// The configuration.
+    pub fn rust(&self) -> &RustConfig<f64> {
+        self.0.config()
+    }
+
+    /// Wrap a Rust configuration, validating it.
+    ///
+    /// # Errors
+    /// `clutch.ConfigError` or `clutch.ParamError`.
+    pub fn from_rust(cfg: RustConfig<f64>) -> PyResult<Self> {
+        cfg.validate().map(Self).map_err(|e| config_error(&e))
+    }
+}
+
+impl Record for Config {
+    fn kwargs<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let c = self.rust();
+        kwargs!(py, {
+            params: Params(c.params),
+            gains: Gains(c.gains),
+            order: order_name(c.order),
+            discretisation: discretisation_name(c.discretisation),
+            substeps: c.discretisation.substeps(),
+            gating: gating_py(c.gating),
+            schedule: c.schedule.map(GammaSchedule),
+            projection: ProjectionBox::from_rust(c.projection),
+            input: InputPolicy(c.input),
+            sample_period: c.sample_period,
+            theta0: (c.theta0[0], c.theta0[1]),
+            d0: c.d0,
+        })
+    }
+}
+
+record_methods!(Config {
+    #[new]
+    #[pyo3(signature = (*, params = Params(base().params), gains = Gains(base().gains), order = "full",
+        discretisation = "interval", substeps = base().discretisation.substeps(),
+        gating = gating_py(base().gating), schedule = base().schedule.map(GammaSchedule),
+        projection = ProjectionBox::from_rust(base().projection), input = InputPolicy(base().input),
+        sample_period = base().sample_period, theta0 = (base().theta0[0], base().theta0[1]), d0 = base().d0))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        params: Params,
+        gains: Gains,
+        order: &str,
+        discretisation: &str,
+        substeps: u16,
+        gating: GatingArg,
+        schedule: Option<GammaSchedule>,
+        projection: Option<ProjectionBox>,
+        input: InputPolicy,
+        sample_period: f64,
+        theta0: (f64, f64),
+        d0: f64,
+    ) -> PyResult<Self> {
+        let order = match order {
+            "full" => Order::Full,
+            "reduced" => Order::Reduced,
+            other => {
+                let msg = format!("order = {other:?} is not \"full\" or \"reduced\"");
+                return Err(config_option_error("unknown_option", "order", msg));
+            }
+        };
+        let discretisation = match discretisation {
+            "interval" => Discretisation::Interval { substeps },
+            "paper_impulse" => Discretisation::PaperImpulse { substeps },
+            other => {
+                let msg = format!("discretisation = {other:?} is not \"interval\" or \"paper_impulse\"");
+                return Err(config_option_error("unknown_option", "discretisation", msg));
+            }
+        };
+        Self::from_rust(RustConfig {
+            params: params.0,
+            gains: gains.0,
+            order,
+            discretisation,
+            gating: gating_rust(&gating)?,
+            schedule: schedule.map(|s| s.0),
+            projection: projection.map_or(Projection::None, |b| b.rust()),
+            input: input.0,
+            sample_period,
+            theta0: [theta0.0, theta0.1],
+            d0,
+        })
+    }
+
+    /// Nominal physical parameters: the observer's model (its `theta` and `d` are not used).
+    #[getter] fn params(&self) -> Params { Params(self.rust().params) }
+    /// Injection and adaptation gains.
+    #[getter] fn gains(&self) -> Gains { Gains(self.rust().gains) }
+    /// `"full"` or `"reduced"`.
+    #[getter] fn order(&self) -> &'static str { order_name(self.rust().order) }
+    /// `"interval"` or `"paper_impulse"`.
+    #[getter] fn discretisation(&self) -> &'static str { discretisation_name(self.rust().discretisation) }
+    /// Euler sub-steps per sample.
+    #[getter] fn substeps(&self) -> u16 { self.rust().discretisation.substeps() }
+    /// `"always"`, `"never"` or a `TravelGating`.
+    #[getter] fn gating(&self) -> GatingArg { gating_py(self.rust().gating) }
+    /// The Gamma schedule, or `None` for a constant Gamma.
+    #[getter] fn schedule(&self) -> Option<GammaSchedule> { self.rust().schedule.map(GammaSchedule) }
+    /// The projection box, or `None`.
+    #[getter] fn projection(&self) -> Option<ProjectionBox> { ProjectionBox::from_rust(self.rust().projection) }
+    /// The bad-input policy.
+    #[getter] fn input(&self) -> InputPolicy { InputPolicy(self.rust().input) }
+    /// Sampling period `Ts`, s.
+    #[getter] fn sample_period(&self) -> f64 { self.rust().sample_period }
+    /// Initial `theta_hat`.
+    #[getter] fn theta0(&self) -> (f64, f64) { (self.rust().theta0[0], self.rust().theta0[1]) }
+    /// Initial `D_hat`, N s/m.
+    #[getter] fn d0(&self) -> f64 { self.rust().d0 }
+});

@@ -1,0 +1,117 @@
+//! Error mapping: every Rust error becomes one of the exceptions of `clutch.errors`
+//! (documented there), all `ValueError`s; operating-system failures become the builtin
+//! `OSError` subclass that fits.
+
+use clutch::experiment::ExperimentError;
+use clutch::recording::RecordingError;
+use clutch_model::ParamError;
+use clutch_observer::ConfigError;
+use pyo3::exceptions::PyOSError;
+use pyo3::prelude::*;
+
+mod py {
+    pyo3::import_exception!(clutch.errors, ParamError);
+    pyo3::import_exception!(clutch.errors, ConfigError);
+    pyo3::import_exception!(clutch.errors, RecordingError);
+    pyo3::import_exception!(clutch.errors, InputError);
+}
+
+/// `clutch.ParamError` for a parameter error.
+pub fn param_error(e: &ParamError) -> PyErr {
+    param_error_with_message(e, e.to_string())
+}
+
+fn param_error_with_message(e: &ParamError, message: String) -> PyErr {
+    let (kind, field) = match e {
+        ParamError::NotFinite { field, .. } => ("not_finite", Some(*field)),
+        ParamError::NotPositive { field, .. } => ("not_positive", Some(*field)),
+        ParamError::SupplyBelowAmbient { .. } => ("supply_below_ambient", Some("p_s")),
+        ParamError::ValveThresholds { .. } => ("valve_thresholds", Some("r_0")),
+        ParamError::KnotsOutOfOrder { .. } => ("knots_out_of_order", Some("knots")),
+        ParamError::VolumeBAtStroke { .. } => ("volume_b_at_stroke", Some("v_b0")),
+        ParamError::OutOfRange { field, .. } => ("out_of_range", Some(*field)),
+        _ => ("other", None),
+    };
+    py::ParamError::new_err((message, kind, field))
+}
+
+/// `clutch.ConfigError` for a configuration error (`clutch.ParamError` for its `Params`
+/// variant).
+pub fn config_error(e: &ConfigError) -> PyErr {
+    config_error_with_message(e, e.to_string())
+}
+
+fn config_error_with_message(e: &ConfigError, message: String) -> PyErr {
+    let (kind, field) = match e {
+        ConfigError::Params(p) => return param_error_with_message(p, message),
+        ConfigError::Gain { field, .. } => ("gain", Some(*field)),
+        ConfigError::GammaNotPositiveDefinite { .. } => ("gamma_not_positive_definite", Some("gamma")),
+        ConfigError::OutOfRange { field, .. } => ("out_of_range", Some(*field)),
+        ConfigError::InitialOutsideBox { field, .. } => ("initial_outside_box", Some(*field)),
+        ConfigError::FirstSample { .. } => ("first_sample", Some("position")),
+        _ => ("other", None),
+    };
+    py::ConfigError::new_err((message, kind, field))
+}
+
+/// `clutch.RecordingError`, or an `OSError` subclass (chosen by Python from the errno) for
+/// the variants that wrap an operating-system error.
+pub fn recording_error(e: &RecordingError) -> PyErr {
+    let os = |source: &std::io::Error, file: String| match source.raw_os_error() {
+        Some(errno) => PyOSError::new_err((errno, e.to_string(), file)),
+        None => PyOSError::new_err(e.to_string()),
+    };
+    let kind = match e {
+        RecordingError::Create { path, source } | RecordingError::Open { path, source } => {
+            return os(source, path.display().to_string())
+        }
+        RecordingError::Read { file, source, .. } => return os(source, file.clone()),
+        RecordingError::Write { .. } => return PyOSError::new_err(e.to_string()),
+        RecordingError::NotMcap { .. } => "not_mcap",
+        RecordingError::Truncated { .. } => "truncated",
+        RecordingError::Unfinished { .. } => "unfinished",
+        RecordingError::Damaged { .. } => "damaged",
+        RecordingError::UnsupportedCompression { .. } => "unsupported_compression",
+        RecordingError::WrongEncoding { .. } => "wrong_encoding",
+        RecordingError::Decode { .. } => "decode",
+        RecordingError::InvalidTime { .. } => "invalid_time",
+        RecordingError::InvalidEstimateName { .. } => "invalid_estimate_name",
+        RecordingError::Encode { .. } => "encode",
+        _ => "other",
+    };
+    py::RecordingError::new_err((e.to_string(), kind, None::<&str>, e.offset()))
+}
+
+/// An error of `clutch::experiment`, mapped through its source; the message names the
+/// observer.
+pub fn experiment_error(e: &ExperimentError) -> PyErr {
+    match e {
+        ExperimentError::Scenario(p) => param_error(p),
+        ExperimentError::Observer { source: ConfigError::Params(p), .. } => param_error_with_message(p, e.to_string()),
+        ExperimentError::Observer { source, .. } => config_error_with_message(source, e.to_string()),
+        _ => input_error("empty", "scenario", e.to_string()),
+    }
+}
+
+/// `clutch.InputError` about the array or argument `field`.
+pub fn input_error(kind: &'static str, field: &str, message: String) -> PyErr {
+    py::InputError::new_err((message, kind, Some(field.to_owned())))
+}
+
+/// `clutch.ParamError` for an option string (plant kind, integrator) that names nothing.
+pub fn unknown_param_option(field: &str, value: &str, allowed: &str) -> PyErr {
+    let msg = format!("{field} = {value:?} is not one of {allowed}");
+    py::ParamError::new_err((msg, "unknown_option", Some(field.to_owned())))
+}
+
+/// `clutch.ConfigError` for an option string (order, gating, ...) that names nothing, or a
+/// setting that does not fit.
+pub fn config_option_error(kind: &'static str, field: &str, message: String) -> PyErr {
+    py::ConfigError::new_err((message, kind, Some(field.to_owned())))
+}
+
+/// `clutch.RecordingError` of the given kind (for replay errors that are not recording
+/// errors of the reader or the writer).
+pub fn recording_kind_error(kind: &'static str, message: String) -> PyErr {
+    py::RecordingError::new_err((message, kind, None::<&str>, None::<u64>))
+}

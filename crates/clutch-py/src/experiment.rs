@@ -1,0 +1,62 @@
+//! The paper's experiment through `clutch::experiment`: its four observers and Table V, as
+//! the Rust program computes them.
+
+use clutch::experiment::{run, ObserverSpec};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use crate::arrays::Columns;
+use crate::config::Config;
+use crate::errors::experiment_error;
+use crate::observer::Estimate;
+use crate::scenario::Scenario;
+
+/// The four observers of the paper's comparison on top of `base`: `full_ic1`,
+/// `reduced_ic1` (`theta0 = (10, 10)`, `d0 = 50`), `full_ic2`, `reduced_ic2`
+/// (`theta0 = (1, 1)`, `d0 = 5000`), as `(name, Config)` pairs.
+#[pyfunction]
+#[pyo3(signature = (base = None))]
+pub fn paper_observers(base: Option<Config>) -> PyResult<Vec<(String, Config)>> {
+    let base = base.map_or_else(clutch_observer::Config::default, |c| *c.rust());
+    ObserverSpec::paper_set(&base).into_iter().map(|s| Ok((s.name, Config::from_rust(s.config)?))).collect()
+}
+
+/// Table V as `clutch::experiment::run` computes it in one streaming pass (the GIL
+/// released): for each `(name, Config)` in `observers` (default: `paper_observers()`), the
+/// max and mean of `|p_hat_A - p_A|` (Pa) over `window` (default: the last 10 s) against
+/// the true and the measured pressure, the last `Estimate`, and the samples with
+/// adaptation on and with a non-ok status. A list of `dict`s in the order given.
+#[pyfunction]
+#[pyo3(signature = (scenario, observers = None, window = None))]
+pub fn table_v<'py>(
+    py: Python<'py>,
+    scenario: &Scenario,
+    observers: Option<Vec<(String, Config)>>,
+    window: Option<(f64, f64)>,
+) -> PyResult<Vec<Bound<'py, PyDict>>> {
+    let sc = scenario.0.clone();
+    let specs: Vec<ObserverSpec> = match observers {
+        Some(o) => o.into_iter().map(|(name, c)| ObserverSpec { name, config: *c.rust() }).collect(),
+        None => ObserverSpec::paper_set(&clutch_observer::Config::default()),
+    };
+    let window = window.unwrap_or(((sc.duration - 10.0).max(0.0), sc.duration));
+    let results = py.detach(|| run(&sc, &specs, window, &[], |_, _| {}, |_| {})).map_err(|e| experiment_error(&e))?;
+    results
+        .into_iter()
+        .map(|r| {
+            let t = r.table_v;
+            Ok(Columns::new(py)
+                .item("name", r.spec.name)?
+                .item("window", window)?
+                .item("max_true", t.vs_true.max())?
+                .item("mean_true", t.vs_true.mean())?
+                .item("max_measured", t.vs_measured.max())?
+                .item("mean_measured", t.vs_measured.mean())?
+                .item("samples", t.vs_true.count())?
+                .item("last", Estimate(r.last))?
+                .item("adapting", r.adapting)?
+                .item("flagged", r.flagged)?
+                .finish())
+        })
+        .collect()
+}

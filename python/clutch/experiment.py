@@ -1,0 +1,48 @@
+"""The paper's experiment (Section IV) from Python: simulate a scenario, run observers over
+its samples, and Table V as the Rust program computes it."""
+
+from __future__ import annotations
+
+from typing import Dict, Mapping, Optional, Sequence, Tuple, Union
+
+from . import _clutch
+from ._clutch import Config, Scenario, paper_observers, table_v
+from .observer import Estimates, run_observer
+from .recording import Measurements, Recording, Truth, params_metadata
+from .simulation import Run, simulate
+
+__all__ = ["run_experiment", "paper_observers", "table_v", "recording_of"]
+
+
+def recording_of(run: Run, estimates: Optional[Mapping[str, Estimates]] = None) -> Recording:
+    """A :class:`Recording` of a simulated run and the estimates of observers on it (the
+    layout of a file: measurements, truth, ``/estimate/<name>``; the scenario's parameters
+    as ``params`` and ``truth_params`` metadata)."""
+    measurements = Measurements({"t": run.t, "position": run.y_meas, "u_supp": run.u_supp,
+                                 "u_ex": run.u_ex, "p_a_meas": run.p_a_meas})
+    truth = Truth({"t": run.t, "y": run.y, "v": run.v, "z": run.z, "m_a": run.m_a, "m_b": run.m_b,
+                   "p_a": run.p_a, "p_b": run.p_b})
+    metadata: Dict[str, Dict[str, str]] = {}
+    if run.scenario is not None:
+        metadata["scenario"] = {k: repr(v) for k, v in run.scenario.__getnewargs_ex__()[1].items()
+                                if k not in ("nominal", "truth")}
+        metadata["params"] = params_metadata(run.scenario.nominal)
+        metadata["truth_params"] = params_metadata(run.scenario.truth)
+    est = {}
+    for name, e in (estimates or {}).items():
+        est[name] = Estimates(e.as_dict(), t=run.t)
+    return Recording(measurements, truth, est, metadata)
+
+
+def run_experiment(
+    scenario: Optional[Scenario] = None,
+    observers: Union[Mapping[str, Config], Sequence[Tuple[str, Config]], None] = None,
+) -> Recording:
+    """Simulate ``scenario`` (default: the realistic 150 s run) and run each observer
+    (name -> ``Config``; default: the paper's four, :func:`paper_observers`) over its
+    measured samples: a :class:`Recording` with the measurements, the truth and every
+    observer's estimates, ready for :mod:`clutch.figures` or :meth:`Recording.write`."""
+    run = simulate(scenario)
+    obs = list(observers.items()) if isinstance(observers, Mapping) else list(observers or _clutch.paper_observers(None))
+    estimates = {name: run_observer(cfg, run.y_meas, run.u_supp, run.u_ex) for name, cfg in obs}
+    return recording_of(run, estimates)

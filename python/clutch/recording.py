@@ -1,0 +1,196 @@
+"""MCAP recordings through the Rust recording layer (``clutch::recording``): read a file
+into arrays, write arrays into a file, replay a file with observers.
+
+The layout of a file (topics ``/measurements``, ``/truth``, ``/estimate/<name>``, JSON
+messages with JSON Schemas, metadata records) is described in the Rust crate's
+``clutch::recording`` documentation.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from typing import Any, ClassVar, Dict, Mapping, Optional, Sequence, Tuple, Union
+
+import numpy as np
+import numpy.typing as npt
+
+from . import _clutch
+from ._clutch import Config, Params
+from ._columns import Columns
+from .observer import Estimates
+
+__all__ = ["Measurements", "Truth", "Recording", "read_recording", "write_recording", "replay"]
+
+F64 = npt.NDArray[np.float64]
+PathLike = Union[str, "os.PathLike[str]"]
+Metadata = Dict[str, Dict[str, str]]
+
+
+class Measurements(Columns):
+    """The ``/measurements`` channel: what an observer consumes.
+
+    Attributes:
+        t: sample times, s.
+        position: measured position, m.
+        u_supp, u_ex: PWM duties applied during the interval that ended at each sample.
+        p_a_meas: measured chamber-A pressure, Pa; NaN where not measured.
+    """
+
+    FIELDS: ClassVar[tuple[str, ...]] = ("t", "position", "u_supp", "u_ex", "p_a_meas")
+    t: F64
+    position: F64
+    u_supp: F64
+    u_ex: F64
+    p_a_meas: F64
+
+
+class Truth(Columns):
+    """The ``/truth`` channel of a simulated run: time (s), the true state ``y`` (m), ``v``
+    (m/s), ``z``, ``m_a``, ``m_b`` (kg) and pressures ``p_a``, ``p_b`` (Pa)."""
+
+    FIELDS: ClassVar[tuple[str, ...]] = ("t", "y", "v", "z", "m_a", "m_b", "p_a", "p_b")
+    t: F64
+    y: F64
+    v: F64
+    z: F64
+    m_a: F64
+    m_b: F64
+    p_a: F64
+    p_b: F64
+
+
+class Recording:
+    """A whole recording in memory: measurements, the truth (``None`` for real data), the
+    estimates of each observer by name, and the metadata records.
+
+    Build one with :func:`read_recording` or :func:`clutch.run_experiment`; save it with
+    :meth:`write`.
+    """
+
+    measurements: Measurements
+    truth: Optional[Truth]
+    estimates: Dict[str, Estimates]
+    metadata: Metadata
+
+    def __init__(
+        self,
+        measurements: Measurements,
+        truth: Optional[Truth] = None,
+        estimates: Optional[Mapping[str, Estimates]] = None,
+        metadata: Optional[Metadata] = None,
+    ) -> None:
+        self.measurements = measurements
+        self.truth = truth
+        self.estimates = dict(estimates or {})
+        self.metadata = dict(metadata or {})
+
+    @property
+    def t(self) -> F64:
+        """Sample times of the measurements, s."""
+        return self.measurements.t
+
+    def true_params(self) -> Params:
+        """The truth's parameters from the metadata (``truth_params``), else the nominal
+        ones (``params``), else the defaults: the ``theta`` of the true load curve."""
+        for name in ("truth_params", "params"):
+            p = params_from_metadata(self.metadata.get(name))
+            if p is not None:
+                return p
+        return Params()
+
+    def write(self, path: PathLike) -> Dict[str, Any]:
+        """Write this recording to ``path`` (see :func:`write_recording`)."""
+        return write_recording(path, self.measurements, self.truth, self.estimates, self.metadata)
+
+    def __repr__(self) -> str:
+        truth = "with truth" if self.truth is not None else "no truth"
+        return f"<Recording: {len(self.measurements)} samples, {truth}, estimates {sorted(self.estimates)}>"
+
+
+def params_from_metadata(record: Optional[Mapping[str, str]]) -> Optional[Params]:
+    """``Params`` from a metadata record whose values are the JSON text of each field (as
+    the Rust program writes ``params`` and ``truth_params``); ``None`` if it does not fit."""
+    if not record:
+        return None
+    kwargs: Dict[str, Any] = {}
+    for k, v in record.items():
+        try:
+            value = json.loads(v)
+        except (TypeError, ValueError):
+            continue
+        kwargs[k] = tuple(value) if isinstance(value, list) else value
+    try:
+        return Params(**kwargs)
+    except (TypeError, ValueError):
+        return None
+
+
+def params_metadata(params: Params) -> Dict[str, str]:
+    """A metadata record of ``params``: each field's value as JSON text."""
+    out: Dict[str, str] = {}
+    for k, v in params.__getnewargs_ex__()[1].items():
+        out[k] = json.dumps(list(v) if isinstance(v, tuple) else v)
+    return out
+
+
+def read_recording(path: PathLike) -> Recording:
+    """Read the whole recording at ``path`` into arrays (through the Rust reader, which
+    checks every CRC). A damaged file raises :class:`~clutch.RecordingError`, a missing one
+    ``FileNotFoundError``."""
+    d = _clutch.read_recording(os.fspath(path))
+    truth = Truth(d["truth"]) if d["truth"] is not None else None
+    estimates = {name: Estimates(cols, t=cols["t"]) for name, cols in d["estimates"].items()}
+    return Recording(Measurements(d["measurements"]), truth, estimates, d["metadata"])
+
+
+def _as_dict(x: Union[Columns, Mapping[str, Any], None]) -> Optional[Dict[str, Any]]:
+    if x is None:
+        return None
+    if isinstance(x, Columns):
+        return x.as_dict()
+    return dict(x)
+
+
+def write_recording(
+    path: PathLike,
+    measurements: Union[Measurements, Mapping[str, npt.ArrayLike]],
+    truth: Union[Truth, Mapping[str, npt.ArrayLike], None] = None,
+    estimates: Optional[Mapping[str, Union[Estimates, Mapping[str, npt.ArrayLike]]]] = None,
+    metadata: Optional[Metadata] = None,
+) -> Dict[str, Any]:
+    """Write arrays into a new recording at ``path`` through the Rust recorder (zstd
+    chunks of 1 s, indexes, summary), sample by sample: each measurement, then the truth
+    and every estimate at its time.
+
+    ``measurements`` needs ``t``, ``position``, ``u_supp``, ``u_ex`` (``p_a_meas``
+    optional, NaN = not measured); ``truth`` ``y``, ``v``, ``z``, ``m_a``, ``m_b``,
+    ``p_a``, ``p_b``; each estimate the fields of :class:`~clutch.Estimates`. All arrays
+    have the length of ``t``. Returns ``{"messages", "chunks", "topic_messages"}``.
+    """
+    m = _as_dict(measurements)
+    assert m is not None
+    est = None if estimates is None else {name: _as_dict(e) for name, e in estimates.items()}
+    return _clutch.write_recording(os.fspath(path), m, _as_dict(truth), est, metadata)
+
+
+Observers = Union[Mapping[str, Config], Sequence[Tuple[str, Config]]]
+
+
+def replay(input: PathLike, output: PathLike, observers: Optional[Observers] = None) -> Dict[str, Any]:
+    """Replay the measurements of the recording ``input`` with ``observers`` (name ->
+    ``Config``; default: the paper's four, :func:`clutch.paper_observers`) and write
+    ``output`` with the measurements, the truth if any and the new estimates, streaming,
+    in Rust (``clutch::replay``).
+
+    Any file whose ``/measurements`` channel follows the documented schema replays,
+    whoever wrote it. Returns ``samples``, ``messages``, ``chunks``, ``topic_messages``,
+    ``input_damage`` (text, or ``None``) and ``last`` (name -> last ``Estimate``).
+    """
+    if observers is None:
+        obs = _clutch.paper_observers(None)
+    elif isinstance(observers, Mapping):
+        obs = list(observers.items())
+    else:
+        obs = list(observers)
+    return _clutch.replay(os.fspath(input), os.fspath(output), obs)
