@@ -28,6 +28,9 @@ step "no reachable panic in Observer::update (link-time proof, f32 and f64)"
 cargo build --profile nopanic -p clutch-observer --features panic-proof --example no_panic
 ./target/nopanic/examples/no_panic
 
+step "embedded: f32 observer on an emulated Cortex-M4F (QEMU), bit-identical to the host"
+./scripts/embedded.sh
+
 step "tiers: the observer core depends on neither pyo3 nor mcap"
 if cargo tree -p clutch-observer -e normal | grep -E '\b(pyo3|mcap|std)\b'; then
   echo "clutch-observer pulls in a std-only dependency" >&2

@@ -414,7 +414,7 @@ pub struct EstimateColumns {
     pub y_hat: Vec<f64>,
     /// v̂, m/s.
     pub v_hat: Vec<f64>,
-    /// ẑ, m.
+    /// ẑ (normalised LuGre state, dimensionless).
     pub z_hat: Vec<f64>,
     /// m̂_A, kg.
     pub m_hat_a: Vec<f64>,
@@ -428,7 +428,7 @@ pub struct EstimateColumns {
     pub theta_hat_1: Vec<f64>,
     /// θ̂_2.
     pub theta_hat_2: Vec<f64>,
-    /// D̂, N.
+    /// D̂, viscous damping, N s/m.
     pub d_hat: Vec<f64>,
     /// Adaptation flags.
     pub adapting: Vec<bool>,

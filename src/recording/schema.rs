@@ -70,7 +70,7 @@ pub struct TruthRecord {
     /// Piston velocity v, m/s.
     #[serde(with = "nan_as_null")]
     pub v: f64,
-    /// Friction (bristle) state z, m.
+    /// Normalised LuGre friction state z (dimensionless; `F z / K_z` is the deflection).
     #[serde(with = "nan_as_null")]
     pub z: f64,
     /// Air mass in chamber A, kg.
@@ -99,7 +99,7 @@ pub struct EstimateRecord {
     /// Estimated velocity v̂, m/s.
     #[serde(with = "nan_as_null")]
     pub v_hat: f64,
-    /// Estimated friction state ẑ, m.
+    /// Estimated normalised LuGre friction state ẑ (dimensionless).
     #[serde(with = "nan_as_null")]
     pub z_hat: f64,
     /// Estimated air mass in chamber A, m̂_A, kg.
@@ -120,7 +120,7 @@ pub struct EstimateRecord {
     /// Second load parameter estimate θ̂_2.
     #[serde(with = "nan_as_null")]
     pub theta_hat_2: f64,
-    /// Disturbance force estimate D̂, N.
+    /// Viscous damping estimate D̂, N s/m.
     #[serde(with = "nan_as_null")]
     pub d_hat: f64,
     /// Whether the parameter adaptation ran on this step.
@@ -176,7 +176,7 @@ pub const TRUTH_SCHEMA: &str = r#"{
     "t": { "type": "number", "description": "time, s" },
     "y": { "type": "number", "description": "piston position, m" },
     "v": { "type": "number", "description": "piston velocity, m/s" },
-    "z": { "type": "number", "description": "friction bristle state, m" },
+    "z": { "type": "number", "description": "normalised LuGre friction state, dimensionless" },
     "m_a": { "type": "number", "description": "air mass in chamber A, kg" },
     "m_b": { "type": "number", "description": "air mass in chamber B, kg" },
     "p_a": { "type": "number", "description": "pressure in chamber A, Pa" },
@@ -195,14 +195,14 @@ pub const ESTIMATE_SCHEMA: &str = r#"{
     "t": { "type": "number", "description": "time, s" },
     "y_hat": { "type": "number", "description": "estimated position, m" },
     "v_hat": { "type": "number", "description": "estimated velocity, m/s" },
-    "z_hat": { "type": "number", "description": "estimated friction state, m" },
+    "z_hat": { "type": "number", "description": "estimated normalised LuGre friction state, dimensionless" },
     "m_hat_a": { "type": "number", "description": "estimated air mass in chamber A, kg" },
     "m_hat_b": { "type": "number", "description": "estimated air mass in chamber B, kg" },
     "p_hat_a": { "type": "number", "description": "estimated pressure in chamber A, Pa" },
     "p_hat_b": { "type": "number", "description": "estimated pressure in chamber B, Pa" },
     "theta_hat_1": { "type": "number", "description": "first load parameter estimate" },
     "theta_hat_2": { "type": "number", "description": "second load parameter estimate" },
-    "d_hat": { "type": "number", "description": "disturbance force estimate, N" },
+    "d_hat": { "type": "number", "description": "viscous damping estimate, N s/m" },
     "adapting": { "type": "boolean", "description": "whether parameter adaptation ran on this step" },
     "status": { "type": "string", "description": "step status: ok, rejected, stale, duty_clamped, ..." }
   },

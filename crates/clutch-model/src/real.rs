@@ -113,13 +113,23 @@ macro_rules! impl_real {
             fn is_finite(self) -> bool {
                 <$t>::is_finite(self)
             }
+            // Plain comparisons: `f32::max` is a library call (`fmaxf`) on a Cortex-M4F,
+            // which has no max instruction. Same results except the sign of a zero.
             #[inline]
             fn max(self, other: Self) -> Self {
-                <$t>::max(self, other)
+                if other > self || self != self {
+                    other
+                } else {
+                    self
+                }
             }
             #[inline]
             fn min(self, other: Self) -> Self {
-                <$t>::min(self, other)
+                if other < self || self != self {
+                    other
+                } else {
+                    self
+                }
             }
             #[inline]
             fn round_i32(self) -> i32 {

@@ -109,11 +109,10 @@ pub fn observer_rhs<T: Real>(
     }
 }
 
-/// The complete, `Copy` state of an observer: save it with [`Observer::state`] and
-/// restore it with [`Observer::restore`].
+/// The integrated quantities: what a sub-step changes, and what a fault rolls back.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-pub struct ObserverState<T> {
+struct Core<T> {
     y_hat: Acc<T>,
     v_hat: T,
     z_hat: T,
@@ -126,16 +125,10 @@ pub struct ObserverState<T> {
     y_prev: T,
     /// Displacement of the last interval (used by `PaperImpulse`).
     delta_prev: T,
-    history: History,
-    /// Samples left during which adaptation stays held after a re-anchoring.
-    settle_left: u32,
-    last: Estimate<T>,
-    samples: u64,
 }
 
-impl<T: Real> ObserverState<T> {
-    /// The continuous state vector.
-    pub fn vector(&self) -> ObserverVector<T> {
+impl<T: Real> Core<T> {
+    fn vector(&self) -> ObserverVector<T> {
         ObserverVector {
             y_hat: self.y_hat.get(),
             v_hat: self.v_hat,
@@ -145,16 +138,6 @@ impl<T: Real> ObserverState<T> {
             theta_hat: [self.theta_hat[0].get(), self.theta_hat[1].get()],
             d_hat: self.d_hat.get(),
         }
-    }
-
-    /// The estimate after the last sample.
-    pub fn estimate(&self) -> Estimate<T> {
-        self.last
-    }
-
-    /// Samples processed, the first one included.
-    pub fn samples(&self) -> u64 {
-        self.samples
     }
 
     fn is_finite(&self) -> bool {
@@ -173,6 +156,36 @@ impl<T: Real> ObserverState<T> {
         ]
         .iter()
         .all(|x| x.is_finite())
+    }
+}
+
+/// The complete, `Copy` state of an observer: save it with [`Observer::state`] and
+/// restore it with [`Observer::restore`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct ObserverState<T> {
+    core: Core<T>,
+    history: History,
+    /// Samples left during which adaptation stays held after a re-anchoring.
+    settle_left: u32,
+    last: Estimate<T>,
+    samples: u64,
+}
+
+impl<T: Real> ObserverState<T> {
+    /// The continuous state vector.
+    pub fn vector(&self) -> ObserverVector<T> {
+        self.core.vector()
+    }
+
+    /// The estimate after the last sample.
+    pub fn estimate(&self) -> Estimate<T> {
+        self.last
+    }
+
+    /// Samples processed, the first one included.
+    pub fn samples(&self) -> u64 {
+        self.samples
     }
 }
 
@@ -255,7 +268,7 @@ impl<T: Real> Observer<T> {
         }
         let mut history = History::default();
         history.push(y0);
-        let mut st = ObserverState {
+        let core = Core {
             y_hat: Acc::new(y0),
             v_hat: T::ZERO,
             z_hat: T::ZERO,
@@ -265,13 +278,10 @@ impl<T: Real> Observer<T> {
             d_hat: Acc::new(cfg.d0),
             y_prev: y0,
             delta_prev: T::ZERO,
-            history,
-            settle_left: 0,
-            last: Estimate::default(),
-            samples: 1,
         };
+        let mut st = ObserverState { core, history, settle_left: 0, last: Estimate::default(), samples: 1 };
         let mut obs = Self { cfg, model, k, st };
-        st.last = obs.make_estimate(&st, y0, false, Status::default());
+        st.last = obs.make_estimate(&st.core, y0, false, Status::default());
         obs.st = st;
         Ok(obs)
     }
@@ -301,8 +311,8 @@ impl<T: Real> Observer<T> {
         self.st.last
     }
 
-    fn make_estimate(&self, st: &ObserverState<T>, y: T, adapting: bool, status: Status) -> Estimate<T> {
-        let v = st.vector();
+    fn make_estimate(&self, core: &Core<T>, y: T, adapting: bool, status: Status) -> Estimate<T> {
+        let v = core.vector();
         Estimate {
             y_hat: match self.cfg.order {
                 Order::Full => v.y_hat,
@@ -347,14 +357,16 @@ impl<T: Real> Observer<T> {
     /// applied during it. Bad input never panics and never makes the state non-finite: see
     /// [`InputPolicy`](crate::InputPolicy) for what is rejected and what the status says.
     pub fn update(&mut self, sample: &Sample<T>) -> Estimate<T> {
-        let before = self.st;
+        // Only the integrated quantities are copied: the rest is updated in place.
+        let before = self.st.core;
+        let mut core = before;
         let (duties, duty_check) = Self::check_duties(sample.duties);
         let opening = self.model.mean_opening(duties);
         let y = sample.position;
         let policy = self.cfg.input;
-        let prev_misses = before.last.status.misses;
-        let was_stale = before.last.status.stale;
-        let predicted = before.y_prev + before.v_hat * self.cfg.sample_period;
+        let prev_misses = self.st.last.status.misses;
+        let was_stale = self.st.last.status.stale;
+        let predicted = core.y_prev + core.v_hat * self.cfg.sample_period;
         let allowed_jump = policy.max_jump * T::from_u32(prev_misses.saturating_add(1));
         let check = if !y.is_finite() {
             PositionCheck::NonFinite
@@ -368,37 +380,36 @@ impl<T: Real> Observer<T> {
             PositionCheck::Accepted
         };
 
-        let mut st = before;
         let (adapting, y_report) = match check {
             PositionCheck::Accepted => {
-                let y0 = st.y_prev;
+                let y0 = core.y_prev;
                 let delta = y - y0;
-                st.history.push(y);
-                let adapt = self.gate(&st.history) && st.settle_left == 0;
-                st.settle_left = st.settle_left.saturating_sub(1);
-                self.integrate(&mut st, y0, delta, opening, adapt);
-                st.delta_prev = delta;
-                st.y_prev = y;
+                self.st.history.push(y);
+                let adapt = self.gate(&self.st.history) && self.st.settle_left == 0;
+                self.st.settle_left = self.st.settle_left.saturating_sub(1);
+                self.integrate(&mut core, y0, delta, opening, adapt);
+                core.delta_prev = delta;
+                core.y_prev = y;
                 (adapt, y)
             }
             PositionCheck::Reanchored => {
                 // After a long dropout the displacement since the last good sample is
                 // unknown: predict this interval open-loop and restart from y.
-                self.integrate_open_loop(&mut st, y, opening);
+                self.integrate_open_loop(&mut core, y, opening);
                 if self.cfg.order == Order::Full {
-                    st.y_hat.set(y);
+                    core.y_hat.set(y);
                 }
-                st.history.clear();
-                st.history.push(y);
-                st.settle_left = policy.settle;
-                st.delta_prev = T::ZERO;
-                st.y_prev = y;
+                self.st.history.clear();
+                self.st.history.push(y);
+                self.st.settle_left = policy.settle;
+                core.delta_prev = T::ZERO;
+                core.y_prev = y;
                 (false, y)
             }
             PositionCheck::NonFinite | PositionCheck::OutOfRange | PositionCheck::Jump => {
-                let y0 = st.y_prev;
-                self.integrate_open_loop(&mut st, y0, opening);
-                (false, st.y_prev)
+                let y0 = core.y_prev;
+                self.integrate_open_loop(&mut core, y0, opening);
+                (false, core.y_prev)
             }
         };
         let misses = if matches!(check, PositionCheck::Accepted | PositionCheck::Reanchored) {
@@ -408,19 +419,17 @@ impl<T: Real> Observer<T> {
         };
         let mut status =
             Status { position: check, duties: duty_check, misses, stale: misses >= policy.stale_after, fault: false };
-        if !st.is_finite() {
-            st = before;
+        let y_report = if core.is_finite() {
+            y_report
+        } else {
+            core = before;
             status.fault = true;
-        }
-        st.samples = st.samples.saturating_add(1);
-        let est = self.make_estimate(
-            &st,
-            if status.fault { before.y_prev } else { y_report },
-            adapting && !status.fault,
-            status,
-        );
-        st.last = est;
-        self.st = st;
+            before.y_prev
+        };
+        self.st.core = core;
+        self.st.samples = self.st.samples.saturating_add(1);
+        let est = self.make_estimate(&core, y_report, adapting && !status.fault, status);
+        self.st.last = est;
         est
     }
 
@@ -444,7 +453,7 @@ impl<T: Real> Observer<T> {
     /// of the `|dy/dt| z_hat` part of (18c): `z' = z exp(-(K_z/F)|dy/dt| h) + (K_z/F) h v_hat`.
     /// Plain Euler of that term is unstable once `(K_z/F)|dy/dt| h > 2`.
     #[inline]
-    fn substep(&self, st: &mut ObserverState<T>, gains: &Gains<T>, step: Substep<T>, adapt: bool) {
+    fn substep(&self, st: &mut Core<T>, gains: &Gains<T>, step: Substep<T>, adapt: bool) {
         let Substep { y, dy_dt, z_decay, opening } = step;
         let h = self.k.h;
         let x = st.vector();
@@ -478,7 +487,7 @@ impl<T: Real> Observer<T> {
 
     /// Integrate the interval `[t_(k-1), t_k]` that started at measured position `y0` and
     /// moved by `delta`.
-    fn integrate(&self, st: &mut ObserverState<T>, y0: T, delta: T, opening: Opening<T>, adapt: bool) {
+    fn integrate(&self, st: &mut Core<T>, y0: T, delta: T, opening: Opening<T>, adapt: bool) {
         let gains = self.cfg.gains;
         let (n, h) = (self.k.n, self.k.h);
         match self.cfg.discretisation {
@@ -508,7 +517,7 @@ impl<T: Real> Observer<T> {
     /// Predict an interval without a measurement: no injection (`l_y = 0` and
     /// `dy/dt = v_hat`, so every `l (dy/dt - v_hat)` vanishes), no adaptation, and the
     /// position for the volumes extrapolated with `v_hat` from `y0`.
-    fn integrate_open_loop(&self, st: &mut ObserverState<T>, y0: T, opening: Opening<T>) {
+    fn integrate_open_loop(&self, st: &mut Core<T>, y0: T, opening: Opening<T>) {
         let gains = Gains { l_y: T::ZERO, ..self.cfg.gains };
         let h = self.k.h;
         let mut y = y0;
