@@ -56,8 +56,14 @@ impl Default for Discretisation {
     }
 }
 
-/// Default Euler sub-steps per sample. Ten sub-steps of 0.1 ms match the paper's target;
-/// the consistency test (tests/observer.rs) measures what more sub-steps buy.
+/// Default Euler sub-steps per sample: ten sub-steps of 0.1 ms, as on the paper's target.
+///
+/// The choice is deliberate. On the clean 150 s recording with the observer started at the
+/// truth (tests/observer.rs), the largest drift of (theta_hat, D_hat) is 1.3 % / 7.6 % with
+/// 10 sub-steps, 0.6 % / 3.8 % with 20 and 0.3 % / 1.9 % with 40: the first-order error of
+/// Euler, halving with the step, while the cost grows linearly with the count. Ten keeps
+/// inside the 2 % / 10 % consistency bound at the paper's cost; the literal Appendix B
+/// reading drifts 13.6 % / 93 % at the same cost. Raise it where the budget allows.
 pub const DEFAULT_SUBSTEPS: u16 = 10;
 
 /// What the observer does with samples it cannot trust.
