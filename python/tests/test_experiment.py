@@ -1,0 +1,45 @@
+"""The Python path (simulate + run_observer) against the Rust experiment
+(clutch::experiment::run, a separate streaming pass in Rust): Table V and the final
+estimates agree bit for bit."""
+
+from __future__ import annotations
+
+import numpy as np
+
+import clutch
+
+
+def window_stats(t: np.ndarray, estimate: np.ndarray, reference: np.ndarray, window: tuple[float, float]) -> tuple:
+    # The window rule of clutch::metrics::ErrorWindow, written out independently:
+    # inclusive bounds widened by 1 ns for the rounding of sample times, finite values only,
+    # the mean summed in sample order.
+    sel = (t >= window[0] - 1e-9) & (t <= window[1] + 1e-9) & np.isfinite(estimate) & np.isfinite(reference)
+    err = np.abs(estimate[sel] - reference[sel])
+    return float(err.max()), float(np.cumsum(err)[-1] / err.size), int(err.size)
+
+
+def test_table_v_equals_the_rust_experiment_bit_for_bit(realistic: clutch.Scenario, run: clutch.Run) -> None:
+    observers = clutch.paper_observers()
+    assert [n for n, _ in observers] == ["full_ic1", "reduced_ic1", "full_ic2", "reduced_ic2"]
+    window = (realistic.duration - 2.0, realistic.duration)
+    rust = clutch.table_v(realistic, observers, window)
+    assert [r["name"] for r in rust] == [n for n, _ in observers]
+    for (name, cfg), r in zip(observers, rust):
+        est = clutch.run_observer(cfg, run.y_meas, run.u_supp, run.u_ex)
+        max_true, mean_true, n = window_stats(run.t, est.p_hat_a, run.p_a, window)
+        max_meas, mean_meas, _ = window_stats(run.t, est.p_hat_a, run.p_a_meas, window)
+        assert (r["max_true"], r["mean_true"], r["samples"]) == (max_true, mean_true, n), name
+        assert (r["max_measured"], r["mean_measured"]) == (max_meas, mean_meas), name
+        last = r["last"]
+        assert (last.p_hat_a, last.theta_hat, last.d_hat) == (
+            est.p_hat_a[-1], (est.theta_hat_1[-1], est.theta_hat_2[-1]), est.d_hat[-1]), name
+        assert r["adapting"] == int(est.adapting[1:].sum())
+        # Sanity of the numbers themselves: tens of kPa at most, as in the paper's Table V.
+        assert 0.0 < mean_true < max_true < 150e3
+
+
+def test_run_experiment_holds_every_observer(realistic: clutch.Scenario) -> None:
+    rec = clutch.run_experiment(realistic.replace(duration=1.0))
+    assert sorted(rec.estimates) == ["full_ic1", "full_ic2", "reduced_ic1", "reduced_ic2"]
+    assert rec.truth is not None and len(rec.truth) == len(rec.measurements) == 1001
+    assert rec.true_params() == realistic.truth

@@ -1,0 +1,174 @@
+"""MCAP through the Rust recording layer: round trips, interoperability with the official
+`mcap` package both ways, replay, damaged files."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from mcap.reader import make_reader
+from mcap.writer import Writer
+
+import clutch
+
+# Start of simulated time on the Unix epoch (2026-01-01T00:00:00Z), as documented for the
+# recording layout: a record at t has log time EPOCH_NS + round(t * 1e9).
+EPOCH_NS = 1_767_225_600_000_000_000
+
+MEASUREMENT_SCHEMA = {
+    "$schema": "https://json-schema.org/draft/2020-12/schema",
+    "title": "clutch.Measurement",
+    "type": "object",
+    "properties": {
+        "t": {"type": "number"},
+        "position": {"type": "number"},
+        "u_supp": {"type": "number"},
+        "u_ex": {"type": "number"},
+        "p_a_meas": {"type": "number"},
+    },
+    "required": ["t", "position", "u_supp", "u_ex"],
+}
+
+
+@pytest.fixture(scope="module")
+def recording(realistic: clutch.Scenario) -> clutch.Recording:
+    observers = {"full": clutch.Config(), "reduced": clutch.Config(order="reduced")}
+    return clutch.run_experiment(realistic.replace(duration=2.5), observers)
+
+
+@pytest.fixture(scope="module")
+def written(recording: clutch.Recording, tmp_path_factory: pytest.TempPathFactory) -> Path:
+    path = tmp_path_factory.mktemp("rec") / "run.mcap"
+    summary = recording.write(path)
+    n = len(recording.measurements)
+    assert summary["topic_messages"] == {"/measurements": n, "/truth": n, "/estimate/full": n, "/estimate/reduced": n}
+    assert summary["chunks"] >= 3  # about one chunk per second of samples
+    return path
+
+
+def test_round_trip_is_exact(recording: clutch.Recording, written: Path) -> None:
+    back = clutch.read_recording(written)
+    assert back.measurements == recording.measurements
+    assert back.truth == recording.truth
+    assert sorted(back.estimates) == ["full", "reduced"]
+    for name, est in recording.estimates.items():
+        assert back.estimates[name] == est, name
+        assert back.estimates[name].t is not None and np.array_equal(back.estimates[name].t, recording.t)
+    assert back.metadata["truth_params"] == recording.metadata["truth_params"]
+    assert back.metadata["clutch"]["schema_version"] == "1"
+    assert back.true_params() == recording.true_params()
+
+
+def test_the_official_reader_decodes_every_message(recording: clutch.Recording, written: Path) -> None:
+    counts: dict[str, int] = {}
+    positions = []
+    with open(written, "rb") as f:
+        reader = make_reader(f)
+        for schema, channel, message in reader.iter_messages():
+            assert channel.message_encoding == "json" and schema is not None and schema.encoding == "jsonschema"
+            record = json.loads(message.data)
+            counts[channel.topic] = counts.get(channel.topic, 0) + 1
+            assert message.log_time == EPOCH_NS + round(record["t"] * 1e9)
+            required = json.loads(schema.data)["required"]
+            assert set(required) <= set(record), channel.topic
+            if channel.topic == "/measurements":
+                assert schema.name == "clutch.Measurement"
+                positions.append(record["position"])
+        metadata = {m.name: dict(m.metadata) for m in reader.iter_metadata()}
+    n = len(recording.measurements)
+    assert counts == {"/measurements": n, "/truth": n, "/estimate/full": n, "/estimate/reduced": n}
+    assert np.array_equal(np.array(positions), recording.measurements.position)  # JSON floats round-trip
+    assert metadata["params"] == recording.metadata["params"]
+
+
+def foreign_file(path: Path, run: clutch.Run, n: int) -> None:
+    """A recording made by another program: the official writer, our measurement schema,
+    an unrelated topic in between, no p_a_meas."""
+    with open(path, "wb") as f:
+        w = Writer(f)
+        w.start(profile="", library="someone-else 1.0")
+        sid = w.register_schema("clutch.Measurement", "jsonschema", json.dumps(MEASUREMENT_SCHEMA).encode())
+        cid = w.register_channel("/measurements", "json", sid)
+        other = w.register_channel("/camera/status", "cbor", 0)
+        for i in range(n):
+            t = float(run.t[i])
+            rec = {"t": t, "position": float(run.y_meas[i]), "u_supp": float(run.u_supp[i]), "u_ex": float(run.u_ex[i])}
+            log = EPOCH_NS + round(t * 1e9)
+            w.add_message(cid, log_time=log, data=json.dumps(rec).encode(), publish_time=log)
+            if i % 100 == 0:
+                w.add_message(other, log_time=log, data=b"\xa0", publish_time=log)
+        w.finish()
+
+
+def test_a_file_from_the_official_writer_replays(run: clutch.Run, tmp_path: Path) -> None:
+    n = 3000
+    src, out = tmp_path / "foreign.mcap", tmp_path / "replayed.mcap"
+    foreign_file(src, run, n)
+    read = clutch.read_recording(src)
+    assert np.array_equal(read.measurements.position, run.y_meas[:n]) and np.isnan(read.measurements.p_a_meas).all()
+    assert read.truth is None and read.estimates == {}
+    cfg = clutch.Config()
+    report = clutch.replay(src, out, {"full": cfg})
+    assert report["samples"] == n and report["input_damage"] is None
+    replayed = clutch.read_recording(out)
+    direct = clutch.run_observer(cfg, run.y_meas[:n], run.u_supp[:n], run.u_ex[:n])
+    assert replayed.estimates["full"] == direct  # the Rust replay and the batch agree bit for bit
+    assert report["last"]["full"].p_hat_a == direct.p_hat_a[-1]
+
+
+def test_replaying_a_simulated_recording_gives_the_live_estimates(
+    recording: clutch.Recording, written: Path, tmp_path: Path
+) -> None:
+    out = tmp_path / "replay.mcap"
+    clutch.replay(written, out, [("full", clutch.Config()), ("reduced", clutch.Config(order="reduced"))])
+    back = clutch.read_recording(out)
+    assert back.truth == recording.truth
+    for name in ("full", "reduced"):
+        assert back.estimates[name] == recording.estimates[name], name
+    # The default observers are the paper's four.
+    assert sorted(clutch.replay(written, out)["last"]) == ["full_ic1", "full_ic2", "reduced_ic1", "reduced_ic2"]
+
+
+def test_damaged_and_missing_files(written: Path, tmp_path: Path) -> None:
+    data = written.read_bytes()
+    cut = tmp_path / "cut.mcap"
+    cut.write_bytes(data[: len(data) // 2])
+    with pytest.raises(clutch.RecordingError) as info:
+        clutch.read_recording(cut)
+    assert isinstance(info.value, ValueError)
+    assert info.value.kind in ("truncated", "unfinished") and isinstance(info.value.offset, int)
+    assert 0 < info.value.offset < len(data) // 2
+    # A replay of the cut file uses everything before the damage and says where it was.
+    report = clutch.replay(cut, tmp_path / "partial.mcap", {"full": clutch.Config()})
+    assert report["input_damage"] is not None and 0 < report["samples"] < 2501
+    junk = tmp_path / "junk.mcap"
+    junk.write_bytes(b"not an mcap file at all")
+    with pytest.raises(clutch.RecordingError) as info:
+        clutch.read_recording(junk)
+    assert info.value.kind == "not_mcap"
+    with pytest.raises(FileNotFoundError) as missing:
+        clutch.read_recording(tmp_path / "nope.mcap")
+    assert missing.value.filename == str(tmp_path / "nope.mcap")
+    with pytest.raises(FileNotFoundError):
+        clutch.replay(tmp_path / "nope.mcap", tmp_path / "x.mcap", {"full": clutch.Config()})
+
+
+def test_write_checks_its_arrays(tmp_path: Path) -> None:
+    m = {"t": [0.0, 0.001], "position": [0.0, 1e-5], "u_supp": [0.0, 0.5], "u_ex": [0.0]}
+    with pytest.raises(clutch.InputError) as info:
+        clutch.write_recording(tmp_path / "a.mcap", m)
+    assert info.value.kind == "length" and info.value.field == "u_ex"
+    with pytest.raises(clutch.InputError) as info:
+        clutch.write_recording(tmp_path / "a.mcap", {"t": [0.0]})
+    assert info.value.kind == "missing"
+    m["u_ex"] = [0.0, 0.0]
+    est = clutch.run_observer(clutch.Config(), m["position"], m["u_supp"], m["u_ex"])
+    with pytest.raises(clutch.RecordingError) as rinfo:
+        clutch.write_recording(tmp_path / "b.mcap", m, estimates={"bad name!": est})
+    assert rinfo.value.kind == "invalid_estimate_name"
+    summary = clutch.write_recording(tmp_path / "c.mcap", m, estimates={"full": est}, metadata={"note": {"a": "b"}})
+    assert summary["messages"] == 4
+    back = clutch.read_recording(tmp_path / "c.mcap")
+    assert back.metadata["note"] == {"a": "b"} and back.estimates["full"] == est
