@@ -40,7 +40,7 @@ class Columns:
     def to_pandas(self) -> Any:
         """The columns as a ``pandas.DataFrame`` (needs pandas)."""
         try:
-            import pandas as pd
+            import pandas as pd  # type: ignore[import-untyped,unused-ignore]
         except ImportError as e:  # pragma: no cover - depends on the environment
             raise ImportError("to_pandas() needs pandas: pip install pandas") from e
         return pd.DataFrame(self.as_dict())

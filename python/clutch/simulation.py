@@ -3,7 +3,7 @@
 
 from __future__ import annotations
 
-from typing import ClassVar, Optional
+from typing import ClassVar, Mapping, Optional
 
 import numpy as np
 import numpy.typing as npt
@@ -50,7 +50,7 @@ class Run(Columns):
     p_b: F64
     scenario: Optional[Scenario]
 
-    def __init__(self, columns: "dict[str, npt.ArrayLike]", scenario: Optional[Scenario] = None) -> None:
+    def __init__(self, columns: "Mapping[str, npt.ArrayLike]", scenario: Optional[Scenario] = None) -> None:
         super().__init__(columns)
         self.scenario = scenario
 

@@ -1,0 +1,44 @@
+#!/usr/bin/env bash
+# The Python package from a fresh machine: a virtual environment at .venv (created if
+# missing), the pinned tools, the package built from crates/clutch-py and installed with
+# maturin, then the stubs checked against the compiled module (mypy.stubtest), the
+# package type-checked (mypy --strict) and the pytest suite run. Exits non-zero on any
+# failure, including a pytest run that collected no tests. scripts/test.sh calls it.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+step() { printf '\n==> %s\n' "$*"; }
+
+PYTHON=${PYTHON:-python3}
+VENV=.venv
+
+step "python: virtual environment $VENV"
+if [ ! -x "$VENV/bin/python" ]; then
+  "$PYTHON" -m venv "$VENV"
+fi
+PY="$VENV/bin/python"
+
+step "python: tools (pinned)"
+"$PY" -m pip install --quiet --disable-pip-version-check \
+  "maturin==1.16.0" "numpy==2.4.6" "pytest==9.2.0" "mypy==2.4.1" "mcap==1.6.0" "matplotlib==3.11.2"
+
+step "python: build and install the package (maturin develop --release)"
+# maturin reads pyproject.toml at the root: crates/clutch-py, python-source = python.
+"$VENV/bin/maturin" develop --release --quiet
+
+step "python: stubs against the compiled module (mypy.stubtest)"
+"$PY" -m mypy.stubtest clutch._clutch
+
+step "python: mypy --strict on the package"
+(cd python && "../$PY" -m mypy --strict clutch)
+
+step "python: pytest"
+set +e
+"$PY" -m pytest -q python/tests
+status=$?
+set -e
+if [ "$status" -eq 5 ]; then
+  echo "pytest collected no tests" >&2
+  exit 1
+fi
+exit "$status"
