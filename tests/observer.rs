@@ -483,3 +483,22 @@ fn both_orders_accept_every_duty_and_position_combination_on_a_grid() {
         let _ = Opening::<f64>::default();
     }
 }
+
+#[test]
+fn state_round_trips_through_serde() {
+    let samples = &realistic()[..3000];
+    let mut obs = Observer::new(Config::default(), sample(&samples[0])).unwrap();
+    for s in &samples[1..1500] {
+        obs.update(&sample(s));
+    }
+    let json = serde_json::to_string(&obs.state()).unwrap();
+    let mut other = Observer::new(Config::default(), sample(&samples[0])).unwrap();
+    other.restore(serde_json::from_str(&json).unwrap());
+    assert_eq!(other.state(), obs.state());
+    for s in &samples[1500..] {
+        assert_eq!(obs.update(&sample(s)), other.update(&sample(s)));
+    }
+    // The configuration too.
+    let cfg: Config<f64> = serde_json::from_str(&serde_json::to_string(obs.config()).unwrap()).unwrap();
+    assert_eq!(&cfg, obs.config());
+}

@@ -74,17 +74,25 @@ impl<T: Real> Gating<T> {
     }
 }
 
-/// The last accepted positions in units of [`GATE_QUANTUM`], newest at `head - 1`.
+/// The last accepted positions in units of [`GATE_QUANTUM`], newest at `head - 1`, with
+/// running sums of the newer and the older half of the travel window.
+///
+/// The sums are integers, so keeping them running is exact: the same as summing the window
+/// anew at every sample, at a constant cost.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct History {
     buf: [i32; MAX_WINDOW],
     len: u16,
     head: u16,
+    /// Half the travel window, samples (0: no running sums).
+    half: u16,
+    newer: i64,
+    older: i64,
 }
 
 impl Default for History {
     fn default() -> Self {
-        Self { buf: [0; MAX_WINDOW], len: 0, head: 0 }
+        Self::new(0)
     }
 }
 
@@ -95,10 +103,27 @@ fn quantise<T: Real>(y: T) -> i32 {
 }
 
 impl History {
+    /// An empty history for a travel window of `window` samples (even, at most
+    /// [`MAX_WINDOW`]; other values keep no sums).
+    pub fn new(window: u16) -> Self {
+        let half = if window >= 2 && usize::from(window) <= MAX_WINDOW { window / 2 } else { 0 };
+        Self { buf: [0; MAX_WINDOW], len: 0, head: 0, half, newer: 0, older: 0 }
+    }
+
     /// Append an accepted position (m).
     pub fn push<T: Real>(&mut self, y: T) {
+        let q = quantise(y);
+        let half = usize::from(self.half);
+        if half > 0 {
+            // The sample entering the newer half pushes one from the newer into the older
+            // half and one out of the window.
+            let moving = if self.len() >= half { self.back(half - 1) } else { 0 };
+            let leaving = if self.len() >= 2 * half { self.back(2 * half - 1) } else { 0 };
+            self.newer += i64::from(q) - moving;
+            self.older += moving - leaving;
+        }
         if let Some(slot) = self.buf.get_mut(usize::from(self.head) % MAX_WINDOW) {
-            *slot = quantise(y);
+            *slot = q;
         }
         self.head = ((usize::from(self.head) + 1) % MAX_WINDOW) as u16;
         self.len = self.len.saturating_add(1).min(MAX_WINDOW as u16);
@@ -106,7 +131,7 @@ impl History {
 
     /// Forget everything (after a long dropout).
     pub fn clear(&mut self) {
-        self.len = 0;
+        *self = Self::new(2 * self.half);
     }
 
     /// Number of positions held.
@@ -127,11 +152,14 @@ impl History {
 
     /// `|sum(newer half) - sum(older half)|` over the last `window` positions, in quanta
     /// (divide by `window / 2` for the difference of the means), or `None` while fewer
-    /// are held.
+    /// are held. Constant time for the window the history was made for.
     pub fn travel_sum(&self, window: u16) -> Option<i64> {
         let w = usize::from(window);
         if w < 2 || self.len() < w {
             return None;
+        }
+        if window == 2 * self.half {
+            return Some((self.newer - self.older).abs());
         }
         let half = w / 2;
         let (mut newer, mut older) = (0i64, 0i64);
@@ -145,9 +173,24 @@ impl History {
     /// The travel rule: the half-window means differ by at least `min_travel` (m).
     pub fn travelled<T: Real>(&self, window: u16, min_travel: T) -> bool {
         let half = i64::from(window / 2);
-        // Threshold on the sum difference, in quanta, rounded once per call.
+        // Threshold on the sum difference, in quanta.
         let threshold = i64::from(quantise(min_travel)) * half;
         self.travel_sum(window).is_some_and(|d| d >= threshold)
+    }
+
+    /// Recompute the running sums from the buffer (after deserialising).
+    #[cfg_attr(not(feature = "serde"), allow(dead_code))]
+    fn resum(&mut self) {
+        let half = usize::from(self.half);
+        let (mut newer, mut older) = (0i64, 0i64);
+        for i in 0..half.min(self.len()) {
+            newer += self.back(i);
+        }
+        for i in half..(2 * half).min(self.len()) {
+            older += self.back(i);
+        }
+        self.newer = newer;
+        self.older = older;
     }
 }
 
@@ -160,9 +203,10 @@ mod serde_impl {
 
     impl Serialize for History {
         fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
-            let mut t = s.serialize_tuple(2 + MAX_WINDOW)?;
+            let mut t = s.serialize_tuple(3 + MAX_WINDOW)?;
             t.serialize_element(&self.len)?;
             t.serialize_element(&self.head)?;
+            t.serialize_element(&self.half)?;
             for v in &self.buf {
                 t.serialize_element(v)?;
             }
@@ -175,23 +219,26 @@ mod serde_impl {
     impl<'de> Visitor<'de> for V {
         type Value = History;
         fn expecting(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-            write!(f, "a tuple of {} values", 2 + MAX_WINDOW)
+            write!(f, "a tuple of {} values", 3 + MAX_WINDOW)
         }
         fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<History, A::Error> {
             let len: u16 = seq.next_element()?.ok_or_else(|| A::Error::invalid_length(0, &self))?;
             let head: u16 = seq.next_element()?.ok_or_else(|| A::Error::invalid_length(1, &self))?;
-            let mut h =
-                History { len: len.min(MAX_WINDOW as u16), head: head % MAX_WINDOW as u16, ..History::default() };
+            let half: u16 = seq.next_element()?.ok_or_else(|| A::Error::invalid_length(2, &self))?;
+            let mut h = History::new(2 * half.min(MAX_WINDOW as u16 / 2));
+            h.len = len.min(MAX_WINDOW as u16);
+            h.head = head % MAX_WINDOW as u16;
             for (i, slot) in h.buf.iter_mut().enumerate() {
-                *slot = seq.next_element()?.ok_or_else(|| A::Error::invalid_length(i + 2, &self))?;
+                *slot = seq.next_element()?.ok_or_else(|| A::Error::invalid_length(i + 3, &self))?;
             }
+            h.resum();
             Ok(h)
         }
     }
 
     impl<'de> Deserialize<'de> for History {
         fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-            d.deserialize_tuple(2 + MAX_WINDOW, V)
+            d.deserialize_tuple(3 + MAX_WINDOW, V)
         }
     }
 }
@@ -202,7 +249,7 @@ mod tests {
 
     #[test]
     fn travel_of_a_ramp_and_of_a_constant() {
-        let mut h = History::default();
+        let mut h = History::new(60);
         for i in 0..59 {
             h.push(1e-3 + f64::from(i) * 1e-5);
         }
@@ -218,5 +265,25 @@ mod tests {
         assert!(!h.travelled(60, 0.0f64) || h.travel_sum(60) == Some(0));
         h.clear();
         assert!(h.is_empty() && h.travel_sum(2).is_none());
+    }
+
+    #[test]
+    fn running_sums_equal_summing_anew() {
+        // Brute force over random positions and every window the rule allows.
+        let mut rng = clutch_model::Rng::new(5, 0);
+        for window in (2..=64).step_by(2) {
+            let mut running = History::new(window);
+            let mut plain = History::new(0);
+            for k in 0..300 {
+                let y = 1e-3 * rng.normal();
+                running.push(y);
+                plain.push(y);
+                assert_eq!(running.travel_sum(window), plain.travel_sum(window), "window {window}, sample {k}");
+                if k == 150 {
+                    running.clear();
+                    plain.clear();
+                }
+            }
+        }
     }
 }

@@ -266,7 +266,11 @@ impl<T: Real> Observer<T> {
         if !(y0.is_finite() && y0 >= k.y_lo && y0 <= k.y_hi) {
             return Err(ConfigError::FirstSample { value: y0.to_f64(), min: k.y_lo.to_f64(), max: k.y_hi.to_f64() });
         }
-        let mut history = History::default();
+        let window = match cfg.gating {
+            Gating::Travel { window, .. } => window,
+            Gating::Always | Gating::Never => 0,
+        };
+        let mut history = History::new(window);
         history.push(y0);
         let core = Core {
             y_hat: Acc::new(y0),
