@@ -51,14 +51,13 @@ fn one_hour_recording_is_written_and_replayed_streaming() {
     assert!(last.is_finite() && last.theta_hat[0] > 0.4 && last.theta_hat[0] < 40.0);
 
     // The replay's output streams back: count its estimates without holding them.
-    let n = Reader::open(&output).unwrap().filter(|i| matches!(i, Ok(clutch::recording::Item::Estimate { .. }))).count();
+    let n =
+        Reader::open(&output).unwrap().filter(|i| matches!(i, Ok(clutch::recording::Item::Estimate { .. }))).count();
     assert_eq!(n, 3_600_001);
 
     let peak = peak_rss().unwrap_or(0);
-    let (in_mb, out_mb) = (
-        std::fs::metadata(&input).unwrap().len() as f64 / 1e6,
-        std::fs::metadata(&output).unwrap().len() as f64 / 1e6,
-    );
+    let (in_mb, out_mb) =
+        (std::fs::metadata(&input).unwrap().len() as f64 / 1e6, std::fs::metadata(&output).unwrap().len() as f64 / 1e6);
     println!(
         "1 h: simulate + record {t_write:.1} s ({in_mb:.0} MB), replay {t_replay:.1} s ({out_mb:.0} MB), peak RSS {:.1} MB",
         peak as f64 / 1e6
