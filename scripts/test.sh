@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # The whole test suite, from a fresh machine: installs what it needs (Rust components and
-# targets; later steps add their own), then runs formatting, lints, every test and the
-# no_std target builds. CI (.ci/run) calls exactly this.
+# the thumbv7em target here; scripts/embedded.sh installs QEMU, scripts/python.sh creates
+# .venv with its tools), then runs formatting, lints, every Rust test, the no_std builds,
+# the no-panic proof, the firmware under QEMU and the Python suite. CI (.ci/run) calls
+# exactly this.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -30,6 +32,9 @@ cargo build --profile nopanic -p clutch-observer --features panic-proof --exampl
 
 step "embedded: f32 observer on an emulated Cortex-M4F (QEMU), bit-identical to the host"
 ./scripts/embedded.sh
+
+step "python: the package in its own virtual environment (.venv), stubtest, pytest"
+./scripts/python.sh
 
 step "tiers: the observer core depends on neither pyo3 nor mcap"
 if cargo tree -p clutch-observer -e normal | grep -E '\b(pyo3|mcap|std)\b'; then
