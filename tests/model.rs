@@ -367,3 +367,30 @@ fn scenario_errors_are_reported() {
     bad.truth.a_a = 0.0;
     assert!(matches!(bad.simulate(), Err(ParamError::NotPositive { field: "a_a", .. })));
 }
+
+#[test]
+fn a_true_load_other_than_the_basis_changes_the_plant() {
+    // Mismatch study: the truth's clutch spring 20 % stiffer than the basis says, as a
+    // closure and as a table. In the open hold at 9 mm the pressure carries the load:
+    // about 0.2 * 3725 N / A_A = 61 kPa more, within the friction hysteresis of +-27 kPa.
+    use std::sync::Arc;
+    let basis = model();
+    let hold_p_a = |load: TrueLoad| {
+        let sc = Scenario { duration: 1.2, load, ..Scenario::clean() };
+        sc.simulate().unwrap().last().unwrap().truth.p_a
+    };
+    let nominal = hold_p_a(TrueLoad::Basis);
+    let stiffer = hold_p_a(TrueLoad::Custom(Arc::new(move |y| 1.2 * basis.load(y))));
+    let ys: Vec<f64> = (0..=160).map(|i| f64::from(i) * 1e-4).collect();
+    let table = clutch_model::LoadTable::new(ys.clone(), ys.iter().map(|&y| 1.2 * basis.load(y)).collect()).unwrap();
+    let tabulated = hold_p_a(TrueLoad::Table(table));
+    let expect = 0.2 * basis.load(9e-3) / basis.params().a_a;
+    println!(
+        "hold p_A: nominal {:.1} kPa, +20 % load {:.1} kPa (closure), {:.1} kPa (table)",
+        nominal / 1e3,
+        stiffer / 1e3,
+        tabulated / 1e3
+    );
+    assert!((stiffer - nominal - expect).abs() < 30e3, "{}", stiffer - nominal);
+    assert!((tabulated - stiffer).abs() < 5e3);
+}
