@@ -4,6 +4,8 @@
 from __future__ import annotations
 
 import json
+import os
+import subprocess
 from pathlib import Path
 
 import numpy as np
@@ -172,3 +174,34 @@ def test_write_checks_its_arrays(tmp_path: Path) -> None:
     assert summary["messages"] == 4
     back = clutch.read_recording(tmp_path / "c.mcap")
     assert back.metadata["note"] == {"a": "b"} and back.estimates["full"] == est
+
+
+def rust_program() -> "Path | None":
+    """The `clutch` program of the Rust workspace, if built (scripts/test.sh builds it
+    before the Python suite runs); $CLUTCH_BIN overrides."""
+    env = os.environ.get("CLUTCH_BIN")
+    if env:
+        return Path(env)
+    root = Path(__file__).resolve().parents[2]
+    target = Path(os.environ.get("CARGO_TARGET_DIR", root / "target"))
+    for profile in ("release", "debug"):
+        exe = target / profile / "clutch"
+        if exe.is_file():
+            return exe
+    return None
+
+
+@pytest.mark.skipif(rust_program() is None, reason="the Rust `clutch` program is not built")
+def test_batch_equals_the_recording_of_the_rust_program(tmp_path: Path) -> None:
+    # `clutch reproduce` runs the paper's four observers live in Rust and records them;
+    # the batch run from Python over the recorded measurements gives the same bits.
+    exe = rust_program()
+    assert exe is not None
+    subprocess.run([str(exe), "reproduce", "--duration", "4", "--out-dir", str(tmp_path), "--quiet"], check=True,
+                   capture_output=True, timeout=300)
+    rec = clutch.read_recording(tmp_path / "realistic.mcap")
+    m = rec.measurements
+    assert len(m) == 4001 and rec.truth is not None
+    for name, cfg in clutch.paper_observers():
+        recorded = rec.estimates[name]
+        assert clutch.run_observer(cfg, m.position, m.u_supp, m.u_ex) == clutch.Estimates(recorded.as_dict()), name
