@@ -205,3 +205,12 @@ def test_batch_equals_the_recording_of_the_rust_program(tmp_path: Path) -> None:
     for name, cfg in clutch.paper_observers():
         recorded = rec.estimates[name]
         assert clutch.run_observer(cfg, m.position, m.u_supp, m.u_ex) == clutch.Estimates(recorded.as_dict()), name
+
+
+@pytest.mark.skipif(rust_program() is None, reason="the Rust `clutch` program is not built")
+def test_the_rust_doctor_passes_a_file_written_from_python(written: Path) -> None:
+    exe = rust_program()
+    assert exe is not None
+    r = subprocess.run([str(exe), "doctor", str(written)], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert "every check passed" in r.stdout

@@ -1,8 +1,5 @@
-//! Python bindings of `clutch` (the native module `clutch._clutch`): conversion and error
-//! mapping only, no physics. Every class is a newtype over the Rust type of the same name;
-//! constructors are keyword-only; numpy conversion lives in [`arrays`]; errors map to the
-//! exceptions of `clutch.errors` in [`errors`]. The Python package in `python/clutch`
-//! re-exports all of it with typed stubs.
+#![doc = include_str!("../README.md")]
+#![deny(missing_docs)]
 
 mod arrays;
 mod config;
