@@ -98,3 +98,13 @@ __all__ = [
     "RecordingError",
     "InputError",
 ]
+
+
+def __getattr__(name: str) -> object:
+    # `clutch.figures` without an explicit import; matplotlib is loaded only when a figure
+    # is drawn.
+    if name == "figures":
+        import importlib
+
+        return importlib.import_module(".figures", __name__)
+    raise AttributeError(f"module 'clutch' has no attribute {name!r}")
