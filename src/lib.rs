@@ -1,5 +1,14 @@
-//! clutch: simulation, recording and replay around the adaptive observer.
+//! clutch: simulation, recording and replay around the adaptive observer of
+//! `clutch-observer`, on the plant model of `clutch-model`.
+//!
+//! - [`experiment`]: several observers over one streamed scenario, Table V metrics.
+//! - [`recording`]: MCAP files (writer, damage-tolerant reader, doctor).
+//! - [`replay`], [`report`], [`reproduce`]: what the `clutch` program does.
+//! - [`records`]: conversions between simulator/observer types and recorded messages.
+#![deny(missing_docs)]
+/// The plant model crate.
 pub use clutch_model as model;
+/// The observer crate.
 pub use clutch_observer as observer;
 
 pub mod experiment;
