@@ -16,7 +16,7 @@ pub enum Order {
     /// The full-order observer (18)-(20), with the position estimate `y_hat`.
     #[default]
     Full,
-    /// The reduced-order baseline (the paper's reference [24]): no `y_hat` state, `phi`
+    /// The reduced-order baseline (the paper's reference \[24\]): no `y_hat` state, `phi`
     /// evaluated at the measured (interpolated) position.
     Reduced,
 }

@@ -22,13 +22,13 @@ pub enum ConfigError {
     /// The adaptation gain matrix Gamma is not symmetric positive definite.
     #[error("gamma = [[{g11}, {g12}], [{g21}, {g22}]] must be symmetric positive definite")]
     GammaNotPositiveDefinite {
-        /// Gamma[0][0].
+        /// `Gamma[0][0]`.
         g11: f64,
-        /// Gamma[0][1].
+        /// `Gamma[0][1]`.
         g12: f64,
-        /// Gamma[1][0].
+        /// `Gamma[1][0]`.
         g21: f64,
-        /// Gamma[1][1].
+        /// `Gamma[1][1]`.
         g22: f64,
     },
     /// A setting is outside its allowed range.

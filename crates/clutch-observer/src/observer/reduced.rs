@@ -1,4 +1,4 @@
-//! The reduced-order baseline (the paper's reference [24]), continuous time.
+//! The reduced-order baseline (the paper's reference \[24\]), continuous time.
 
 use clutch_model::{Model, Real};
 
