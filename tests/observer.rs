@@ -502,3 +502,36 @@ fn state_round_trips_through_serde() {
     let cfg: Config<f64> = serde_json::from_str(&serde_json::to_string(obs.config()).unwrap()).unwrap();
     assert_eq!(&cfg, obs.config());
 }
+
+#[test]
+fn travel_gating_is_on_in_slow_motion_and_off_at_standstill_with_noise() {
+    // Realistic sensor (noise, quantisation, vibration). Judge the gate against the true
+    // motion over its own 60 ms window (difference of the half-window means of the true
+    // position): clearly moving slowly (0.1-0.3 mm, i.e. 3-10 mm/s, the slip speeds) must
+    // adapt; standing still (under 0.01 mm) must not, whatever the sensor noise does.
+    let samples = realistic();
+    let est = run(samples, Config::default());
+    let y: Vec<f64> = samples.iter().map(|s| s.truth.y).collect();
+    let (mut slow, mut slow_on, mut still, mut still_on) = (0u32, 0u32, 0u32, 0u32);
+    for k in 60..samples.len() {
+        let newer: f64 = y[k - 29..=k].iter().sum::<f64>() / 30.0;
+        let older: f64 = y[k - 59..k - 29].iter().sum::<f64>() / 30.0;
+        let travel = (newer - older).abs();
+        if (0.1e-3..0.3e-3).contains(&travel) {
+            slow += 1;
+            slow_on += u32::from(est[k].adapting);
+        } else if travel < 0.01e-3 {
+            still += 1;
+            still_on += u32::from(est[k].adapting);
+        }
+    }
+    let (on_slow, on_still) = (f64::from(slow_on) / f64::from(slow), f64::from(still_on) / f64::from(still));
+    println!(
+        "travel gating: on {:.2} % of {slow} slowly moving samples, {:.3} % of {still} standing ones",
+        100.0 * on_slow,
+        100.0 * on_still
+    );
+    assert!(slow > 10_000 && still > 40_000);
+    assert!(on_slow > 0.99, "{on_slow}");
+    assert!(on_still < 0.005, "{on_still}");
+}
