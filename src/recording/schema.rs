@@ -125,7 +125,7 @@ pub struct EstimateRecord {
     pub d_hat: f64,
     /// Whether the parameter adaptation ran on this step.
     pub adapting: bool,
-    /// Status of the step: "ok", "rejected", "stale", "duty_clamped", ...
+    /// Status of the step: "ok", "duty_clamped", "rejected_jump", "stale", ... (`clutch_observer::Status::LABELS`)
     pub status: String,
 }
 
@@ -204,7 +204,7 @@ pub const ESTIMATE_SCHEMA: &str = r#"{
     "theta_hat_2": { "type": "number", "description": "second load parameter estimate" },
     "d_hat": { "type": "number", "description": "viscous damping estimate, N s/m" },
     "adapting": { "type": "boolean", "description": "whether parameter adaptation ran on this step" },
-    "status": { "type": "string", "description": "step status: ok, rejected, stale, duty_clamped, ..." }
+    "status": { "type": "string", "description": "step status: ok, duty_clamped, duty_non_finite, reanchored, rejected_jump, rejected_out_of_range, rejected_non_finite, stale or fault" }
   },
   "required": ["t", "y_hat", "v_hat", "z_hat", "m_hat_a", "m_hat_b", "p_hat_a", "p_hat_b",
                "theta_hat_1", "theta_hat_2", "d_hat", "adapting", "status"]

@@ -62,6 +62,20 @@ pub struct Status {
 }
 
 impl Status {
+    /// Every label [`Status::label`] can return. Bindings and recordings encode a status as
+    /// its index here, so the order is part of the interface: append, never reorder.
+    pub const LABELS: [&'static str; 9] = [
+        "ok",
+        "duty_clamped",
+        "duty_non_finite",
+        "reanchored",
+        "rejected_jump",
+        "rejected_out_of_range",
+        "rejected_non_finite",
+        "stale",
+        "fault",
+    ];
+
     /// True if the sample was used as it came.
     pub fn is_ok(&self) -> bool {
         self.position == PositionCheck::Accepted && self.duties == DutyCheck::Ok && !self.stale && !self.fault
@@ -139,5 +153,36 @@ impl<T: Real> Estimate<T> {
         ]
         .iter()
         .all(|x| x.is_finite())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_label_is_listed() {
+        let positions = [
+            PositionCheck::Accepted,
+            PositionCheck::NonFinite,
+            PositionCheck::OutOfRange,
+            PositionCheck::Jump,
+            PositionCheck::Reanchored,
+        ];
+        let duties = [DutyCheck::Ok, DutyCheck::Clamped, DutyCheck::NonFinite];
+        let mut seen = [false; 9];
+        for position in positions {
+            for d in duties {
+                for (stale, fault) in [(false, false), (true, false), (false, true)] {
+                    let st = Status { position, duties: d, misses: 0, stale, fault };
+                    let i = Status::LABELS.iter().position(|l| *l == st.label());
+                    assert!(i.is_some(), "{} not in LABELS", st.label());
+                    if let Some(i) = i {
+                        seen[i] = true;
+                    }
+                }
+            }
+        }
+        assert!(seen.iter().all(|&s| s), "a listed label is never produced: {seen:?}");
     }
 }

@@ -14,18 +14,9 @@ use crate::arrays::{floats, same_length, Columns};
 use crate::config::Config;
 use crate::errors::{config_error, config_option_error};
 
-/// Status labels in the order of their codes (`Estimates.status` holds the code).
-pub const STATUS_LABELS: [&str; 9] = [
-    "ok",
-    "duty_clamped",
-    "duty_non_finite",
-    "reanchored",
-    "rejected_jump",
-    "rejected_out_of_range",
-    "rejected_non_finite",
-    "stale",
-    "fault",
-];
+/// Status labels in the order of their codes (`Estimates.status` holds the code): the
+/// observer crate's list.
+pub const STATUS_LABELS: [&str; 9] = clutch_observer::Status::LABELS;
 
 /// Code of a status label that is not one of [`STATUS_LABELS`] (from another writer).
 pub const STATUS_OTHER: u8 = 255;
