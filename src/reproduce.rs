@@ -151,8 +151,9 @@ pub fn reproduce(out_dir: &Path, duration: f64, seed: u64, quiet: bool) -> Resul
         "\nThe paper compares its estimates with a production pressure sensor on the truck; \"vs measured\" is the same comparison here (sensor noise 2 kPa). \"vs true\" uses the simulated pressure.\n"
     );
     // Parameters, load curves from the recording.
-    if let Some(i) = file_report.to_markdown().find("### Parameter estimates") {
-        md_text.push_str(&file_report.to_markdown()[i..]);
+    let file_md = file_report.to_markdown();
+    if let Some(i) = file_md.find("### Parameter estimates") {
+        md_text.push_str(&file_md[i..]);
     }
     let _ = writeln!(
         md_text,

@@ -4,7 +4,7 @@
 
 mod common;
 
-use clutch_model::{Duties, Opening, Params, Rng, Scenario};
+use clutch_model::{Duties, Params, Rng, Scenario};
 use clutch_observer::{
     full_order_rhs, reduced_order_rhs, Config, ConfigError, Discretisation, DutyCheck, Gains, Gating, Observer,
     ObserverVector, Order, PositionCheck, Projection, RhsInput, Sample,
@@ -480,7 +480,6 @@ fn both_orders_accept_every_duty_and_position_combination_on_a_grid() {
             let e = obs.update(&Sample { position: y, duties: u });
             assert!(e.is_finite());
         }
-        let _ = Opening::<f64>::default();
     }
 }
 

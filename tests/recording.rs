@@ -470,8 +470,10 @@ const CHILD_ENV: &str = "CLUTCH_RECORDING_TEST_CHILD_OUT";
 const CHILD_SEED: u64 = 77;
 
 /// Not a test on its own: run by `killed_recorder_leaves_all_but_the_last_chunk` as a child
-/// process that records a long run until it is killed.
+/// process that records a long run until it is killed. Ignored in normal runs, so it does
+/// not count as a passing test; the parent runs it with `--include-ignored`.
 #[test]
+#[ignore = "child process of killed_recorder_leaves_all_but_the_last_chunk"]
 fn killed_recorder_child() {
     let Ok(path) = std::env::var(CHILD_ENV) else {
         return;
@@ -498,7 +500,7 @@ fn killed_recorder_child() {
 fn killed_recorder_leaves_all_but_the_last_chunk() {
     let path = temp_path("killed.mcap");
     let mut child = Command::new(std::env::current_exe().unwrap())
-        .args(["--exact", "killed_recorder_child", "--nocapture", "--test-threads=1"])
+        .args(["--exact", "killed_recorder_child", "--include-ignored", "--nocapture", "--test-threads=1"])
         .env(CHILD_ENV, &path)
         .stdout(Stdio::piped())
         .stderr(Stdio::null())
