@@ -4,9 +4,9 @@
 use std::hint::black_box;
 use std::io::Cursor;
 
-use clutch::experiment::{self, ObserverSpec};
-use clutch::recording::{MetadataMap, Reader, Recorder, RecorderOptions};
-use clutch::reproduce;
+use clutch_lab::experiment::{self, ObserverSpec};
+use clutch_lab::recording::{MetadataMap, Reader, Recorder, RecorderOptions};
+use clutch_lab::reproduce;
 use clutch_model::{Scenario, SimSample};
 use clutch_observer::{Config, Estimate, Order};
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};

@@ -3,9 +3,9 @@
 
 use std::hint::black_box;
 
-use clutch::experiment::{self, ObserverSpec};
-use clutch::recording::{Recorder, RecorderOptions};
-use clutch::{records, reproduce};
+use clutch_lab::experiment::{self, ObserverSpec};
+use clutch_lab::recording::{Recorder, RecorderOptions};
+use clutch_lab::{records, reproduce};
 use clutch_model::Scenario;
 use clutch_observer::{Config, Order};
 use criterion::{criterion_group, criterion_main, Criterion};

@@ -5,11 +5,11 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
-use clutch::experiment::{self, ObserverSpec};
-use clutch::recording::{self, Recorder};
-use clutch::replay::replay_file;
-use clutch::report::{report_file, FileReport, ReportOptions};
-use clutch::{records, reproduce};
+use clutch_lab::experiment::{self, ObserverSpec};
+use clutch_lab::recording::{self, Recorder};
+use clutch_lab::replay::replay_file;
+use clutch_lab::report::{report_file, FileReport, ReportOptions};
+use clutch_lab::{records, reproduce};
 use clutch_model::{PlantKind, RunSummary, Scenario, SensorConfig};
 use clutch_observer::{Config, Order};
 

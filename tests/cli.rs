@@ -143,7 +143,7 @@ fn error_paths_exit_non_zero_with_a_clear_message() {
     }
     // MCAP without our channels.
     let empty = d.join("empty.mcap");
-    clutch::recording::Recorder::create(&empty, &Default::default()).unwrap().finish().unwrap();
+    clutch_lab::recording::Recorder::create(&empty, &Default::default()).unwrap().finish().unwrap();
     assert_clean_failure(
         &clutch(&["replay", empty.to_str().unwrap(), "--out", d.join("o2.mcap").to_str().unwrap()]),
         1,

@@ -4,10 +4,10 @@
 
 use std::time::Instant;
 
-use clutch::experiment::ObserverSpec;
-use clutch::recording::{Reader, Recorder};
-use clutch::records;
-use clutch::replay::replay_file;
+use clutch_lab::experiment::ObserverSpec;
+use clutch_lab::recording::{Reader, Recorder};
+use clutch_lab::records;
+use clutch_lab::replay::replay_file;
 use clutch_model::Scenario;
 use clutch_observer::Config;
 
@@ -52,7 +52,7 @@ fn one_hour_recording_is_written_and_replayed_streaming() {
 
     // The replay's output streams back: count its estimates without holding them.
     let n =
-        Reader::open(&output).unwrap().filter(|i| matches!(i, Ok(clutch::recording::Item::Estimate { .. }))).count();
+        Reader::open(&output).unwrap().filter(|i| matches!(i, Ok(clutch_lab::recording::Item::Estimate { .. }))).count();
     assert_eq!(n, 3_600_001);
 
     let peak = peak_rss().unwrap_or(0);

@@ -7,8 +7,8 @@ use std::path::PathBuf;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-use clutch::model::Rng;
-use clutch::recording::{
+use clutch_model::Rng;
+use clutch_lab::recording::{
     doctor, read_columns, EstimateRecord, Item, Measurement, MetadataMap, Reader, Recorder, RecorderOptions,
     RecordingError, TruthRecord, SIMULATION_EPOCH_NS,
 };

@@ -2,10 +2,10 @@
 
 use std::path::PathBuf;
 
-use clutch::experiment::{self, ObserverSpec};
-use clutch::recording::{read_columns, Recorder};
-use clutch::replay::{replay_file, ReplayError};
-use clutch::{records, reproduce};
+use clutch_lab::experiment::{self, ObserverSpec};
+use clutch_lab::recording::{read_columns, Recorder};
+use clutch_lab::replay::{replay_file, ReplayError};
+use clutch_lab::{records, reproduce};
 use clutch_model::Scenario;
 use clutch_observer::{Config, Order};
 
@@ -100,7 +100,7 @@ fn a_truncated_input_replays_up_to_the_damage() {
     assert!(r.samples > 2000 && r.samples < 5001, "{}", r.samples);
     // The output itself is complete and healthy.
     assert_eq!(read_columns(&out).unwrap().measurements.t.len() as u64, r.samples);
-    assert!(clutch::recording::doctor(&out).is_healthy());
+    assert!(clutch_lab::recording::doctor(&out).is_healthy());
 }
 
 #[test]

@@ -2,8 +2,8 @@
 //! (documented there), all `ValueError`s; operating-system failures become the builtin
 //! `OSError` subclass that fits.
 
-use clutch::experiment::ExperimentError;
-use clutch::recording::RecordingError;
+use clutch_lab::experiment::ExperimentError;
+use clutch_lab::recording::RecordingError;
 use clutch_model::ParamError;
 use clutch_observer::ConfigError;
 use pyo3::exceptions::PyOSError;
@@ -82,7 +82,7 @@ pub fn recording_error(e: &RecordingError) -> PyErr {
     py::RecordingError::new_err((e.to_string(), kind, None::<&str>, e.offset()))
 }
 
-/// An error of `clutch::experiment`, mapped through its source; the message names the
+/// An error of `clutch_lab::experiment`, mapped through its source; the message names the
 /// observer.
 pub fn experiment_error(e: &ExperimentError) -> PyErr {
     match e {

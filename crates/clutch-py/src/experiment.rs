@@ -1,7 +1,7 @@
-//! The paper's experiment through `clutch::experiment`: its four observers and Table V, as
+//! The paper's experiment through `clutch_lab::experiment`: its four observers and Table V, as
 //! the Rust program computes them.
 
-use clutch::experiment::{run, ObserverSpec};
+use clutch_lab::experiment::{run, ObserverSpec};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
@@ -21,7 +21,7 @@ pub fn paper_observers(base: Option<Config>) -> PyResult<Vec<(String, Config)>> 
     ObserverSpec::paper_set(&base).into_iter().map(|s| Ok((s.name, Config::from_rust(s.config)?))).collect()
 }
 
-/// Table V as `clutch::experiment::run` computes it in one streaming pass (the GIL
+/// Table V as `clutch_lab::experiment::run` computes it in one streaming pass (the GIL
 /// released): for each `(name, Config)` in `observers` (default: `paper_observers()`), the
 /// max and mean of `|p_hat_A - p_A|` (Pa) over `window` (default: the last 10 s) against
 /// the true and the measured pressure, the last `Estimate`, and the samples with

@@ -1,11 +1,11 @@
-//! MCAP recordings through `clutch::recording` and `clutch::replay`: read a file into
+//! MCAP recordings through `clutch_lab::recording` and `clutch_lab::replay`: read a file into
 //! arrays, write arrays into a file, replay a file with observers.
 
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 
-use clutch::experiment::ObserverSpec;
-use clutch::recording::{
+use clutch_lab::experiment::ObserverSpec;
+use clutch_lab::recording::{
     read_columns, EstimateRecord, Measurement, MetadataMap, Recorder, RecordingSummary, TruthRecord,
 };
 use pyo3::prelude::*;
@@ -222,7 +222,7 @@ pub fn write_recording<'py>(
 
 /// Replay the measurements of the recording `input` with `observers` (pairs of a name and
 /// a `Config`) and write `output`: the measurements, the truth if the input has one, and
-/// every observer's estimates (`clutch::replay`, the GIL released). Returns `samples`,
+/// every observer's estimates (`clutch_lab::replay`, the GIL released). Returns `samples`,
 /// `messages`, `chunks`, `topic_messages`, `input_damage` (the error text if the input
 /// was damaged part-way: everything before it was replayed) and `last` (name -> the last
 /// `Estimate`).
@@ -236,7 +236,7 @@ pub fn replay<'py>(
     let specs: Vec<ObserverSpec> =
         observers.into_iter().map(|(name, c)| ObserverSpec { name, config: *c.rust() }).collect();
     let report =
-        py.detach(|| clutch::replay::replay_file(&input, &output, &specs, |_| {})).map_err(|e| replay_error(&e))?;
+        py.detach(|| clutch_lab::replay::replay_file(&input, &output, &specs, |_| {})).map_err(|e| replay_error(&e))?;
     let last: BTreeMap<String, Estimate> = report.last.into_iter().map(|(n, e)| (n, Estimate(e))).collect();
     Ok(Columns::new(py)
         .item("samples", report.samples)?
@@ -248,8 +248,8 @@ pub fn replay<'py>(
         .finish())
 }
 
-fn replay_error(e: &clutch::replay::ReplayError) -> PyErr {
-    use clutch::replay::ReplayError;
+fn replay_error(e: &clutch_lab::replay::ReplayError) -> PyErr {
+    use clutch_lab::replay::ReplayError;
     match e {
         ReplayError::Input(r) | ReplayError::Output(r) => recording_error(r),
         ReplayError::Observer(x) => experiment_error(x),
@@ -257,8 +257,8 @@ fn replay_error(e: &clutch::replay::ReplayError) -> PyErr {
     }
 }
 
-fn replay_kind(e: &clutch::replay::ReplayError) -> &'static str {
-    use clutch::replay::ReplayError;
+fn replay_kind(e: &clutch_lab::replay::ReplayError) -> &'static str {
+    use clutch_lab::replay::ReplayError;
     match e {
         ReplayError::NoMeasurements { .. } => "no_measurements",
         ReplayError::OutOfOrder { .. } => "out_of_order",

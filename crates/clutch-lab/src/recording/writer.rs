@@ -19,6 +19,9 @@ use super::MetadataMap;
 /// Name of the metadata record the recorder writes itself.
 pub const CLUTCH_METADATA: &str = "clutch";
 
+/// The `crate` value of the `clutch` metadata record: the project whose recorder wrote the file.
+const PROJECT: &str = "clutch";
+
 /// Prefix of the MCAP header's `library` field in files this crate writes. The reader is
 /// stricter with such files (see [`Reader`](super::Reader)).
 pub const LIBRARY_PREFIX: &str = "clutch/";
@@ -160,7 +163,8 @@ impl<W: Write + Seek> Recorder<W> {
         let mut writer = write_options.create(writer).map_err(err)?;
         let mut all = metadata.clone();
         let ours = all.entry(CLUTCH_METADATA.to_owned()).or_default();
-        ours.insert("crate".to_owned(), env!("CARGO_PKG_NAME").to_owned());
+        // The project that wrote the file (every crate of the workspace shares its version).
+        ours.insert("crate".to_owned(), PROJECT.to_owned());
         ours.insert("crate_version".to_owned(), env!("CARGO_PKG_VERSION").to_owned());
         ours.insert("schema_version".to_owned(), SCHEMA_VERSION.to_owned());
         ours.insert("epoch_ns".to_owned(), options.epoch_ns.to_string());

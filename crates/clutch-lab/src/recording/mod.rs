@@ -46,8 +46,8 @@
 //! the mcap crate's `MessageStream`; see [`Reader`] for the exact guarantees.
 //!
 //! ```
-//! use clutch::recording::{Item, Measurement, MetadataMap, Reader, Recorder, RecorderOptions};
-//! # fn main() -> Result<(), clutch::recording::RecordingError> {
+//! use clutch_lab::recording::{Item, Measurement, MetadataMap, Reader, Recorder, RecorderOptions};
+//! # fn main() -> Result<(), clutch_lab::recording::RecordingError> {
 //! let mut rec = Recorder::new(std::io::Cursor::new(Vec::new()), &MetadataMap::new(), RecorderOptions::default())?;
 //! rec.write_measurement(&Measurement { t: 0.001, position: 0.002, u_supp: 0.5, u_ex: 0.0, p_a_meas: None })?;
 //! let (file, _summary) = rec.finish_into_inner()?;

@@ -1,9 +1,9 @@
-//! clutch: simulation, recording and replay around the adaptive observer of
+//! clutch-lab: the std library around the adaptive observer of
 //! `clutch-observer`, on the plant model of `clutch-model`.
 //!
 //! - [`experiment`]: several observers over one streamed scenario, Table V metrics.
 //! - [`recording`]: MCAP files (writer, damage-tolerant reader, doctor).
-//! - [`replay`], [`report`], [`reproduce`]: what the `clutch` program does.
+//! - [`replay`], [`report`], [`reproduce`]: what the `clutch` program runs.
 //! - [`records`]: conversions between simulator/observer types and recorded messages.
 #![deny(missing_docs)]
 /// The plant model crate.
