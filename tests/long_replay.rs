@@ -51,8 +51,10 @@ fn one_hour_recording_is_written_and_replayed_streaming() {
     assert!(last.is_finite() && last.theta_hat[0] > 0.4 && last.theta_hat[0] < 40.0);
 
     // The replay's output streams back: count its estimates without holding them.
-    let n =
-        Reader::open(&output).unwrap().filter(|i| matches!(i, Ok(clutch_lab::recording::Item::Estimate { .. }))).count();
+    let n = Reader::open(&output)
+        .unwrap()
+        .filter(|i| matches!(i, Ok(clutch_lab::recording::Item::Estimate { .. })))
+        .count();
     assert_eq!(n, 3_600_001);
 
     let peak = peak_rss().unwrap_or(0);

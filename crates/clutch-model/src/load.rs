@@ -1,5 +1,7 @@
 //! Clutch load (4) and the B-spline basis of Appendix A.
 
+use nalgebra::{Matrix3, RowVector3, Vector3};
+
 use crate::error::{finite, ParamError};
 use crate::real::Real;
 
@@ -38,40 +40,14 @@ pub struct LoadBasis<T> {
     k_max: T,
 }
 
-/// Solve the 3x3 system `a x = b` by Gaussian elimination with partial pivoting.
-/// Returns `None` if the matrix is singular or the result is not finite.
-// Constant loop bounds over fixed 3-element arrays: every index is in range. Used only when
-// a basis is built, never in an update.
-#[allow(clippy::indexing_slicing, clippy::needless_range_loop)]
-fn solve3(mut a: [[f64; 3]; 3], mut b: [f64; 3]) -> Option<[f64; 3]> {
-    for col in 0..3 {
-        let mut pivot = col;
-        for row in col + 1..3 {
-            if a[row][col].abs() > a[pivot][col].abs() {
-                pivot = row;
-            }
-        }
-        if a[pivot][col] == 0.0 {
-            return None;
-        }
-        a.swap(col, pivot);
-        b.swap(col, pivot);
-        for row in col + 1..3 {
-            let factor = a[row][col] / a[col][col];
-            for k in col..3 {
-                a[row][k] -= factor * a[col][k];
-            }
-            b[row] -= factor * b[col];
-        }
-    }
-    let mut x = [0.0; 3];
-    for row in (0..3).rev() {
-        let mut s = b[row];
-        for k in row + 1..3 {
-            s -= a[row][k] * x[k];
-        }
-        x[row] = s / a[row][row];
-    }
+/// Solve the 3x3 system `a x = b` (rows of `a`) by LU decomposition with partial pivoting.
+/// Returns `None` if the matrix is singular or the result is not finite. Used only when a
+/// basis is built, never in an update.
+fn solve3(a: [[f64; 3]; 3], b: [f64; 3]) -> Option<[f64; 3]> {
+    let [r0, r1, r2] = a;
+    let m = Matrix3::from_rows(&[RowVector3::from(r0), RowVector3::from(r1), RowVector3::from(r2)]);
+    let x = m.lu().solve(&Vector3::from(b))?;
+    let x = [x.x, x.y, x.z];
     x.iter().all(|v| v.is_finite()).then_some(x)
 }
 

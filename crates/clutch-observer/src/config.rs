@@ -3,9 +3,12 @@
 
 use clutch_model::{Model, Params, Real};
 
+use core::str::FromStr;
+
 use crate::error::{check_range, ConfigError};
 use crate::gains::Gains;
 use crate::gating::Gating;
+use crate::input::InputPolicy;
 use crate::projection::Projection;
 use crate::schedule::GammaSchedule;
 
@@ -19,6 +22,33 @@ pub enum Order {
     /// The reduced-order baseline (the paper's reference \[24\]): no `y_hat` state, `phi`
     /// evaluated at the measured (interpolated) position.
     Reduced,
+}
+
+impl Order {
+    /// The names of the orders, as the command line, the Python binding and the study files
+    /// spell them.
+    pub const NAMES: [&'static str; 2] = ["full", "reduced"];
+
+    /// This order's name (one of [`NAMES`](Self::NAMES)).
+    pub fn name(&self) -> &'static str {
+        match self {
+            Self::Full => "full",
+            Self::Reduced => "reduced",
+        }
+    }
+}
+
+impl FromStr for Order {
+    type Err = ConfigError;
+
+    /// `full` or `reduced`.
+    fn from_str(name: &str) -> Result<Self, ConfigError> {
+        match name {
+            "full" => Ok(Self::Full),
+            "reduced" => Ok(Self::Reduced),
+            _ => Err(ConfigError::UnknownName { kind: "order", expected: "full, reduced" }),
+        }
+    }
 }
 
 /// How the continuous observer is discretised between 1 ms samples (design ref. 5).
@@ -50,6 +80,48 @@ impl Discretisation {
     }
 }
 
+impl Discretisation {
+    /// The names of the schemes, as the command line and the Python binding spell them.
+    pub const NAMES: [&'static str; 2] = ["interval", "paper_impulse"];
+
+    /// This scheme's name (one of [`NAMES`](Self::NAMES)).
+    pub fn name(&self) -> &'static str {
+        match self {
+            Self::Interval { .. } => "interval",
+            Self::PaperImpulse { .. } => "paper_impulse",
+        }
+    }
+
+    /// The scheme called `name` with `substeps` sub-steps per sample.
+    ///
+    /// # Errors
+    /// A name that is not one of [`NAMES`](Self::NAMES).
+    pub fn from_name(name: &str, substeps: u16) -> Result<Self, ConfigError> {
+        match name {
+            "interval" => Ok(Self::Interval { substeps }),
+            "paper_impulse" => Ok(Self::PaperImpulse { substeps }),
+            _ => Err(ConfigError::UnknownName { kind: "discretisation", expected: "interval, paper_impulse" }),
+        }
+    }
+
+    /// Check the number of sub-steps: 1 to 1000.
+    ///
+    /// # Errors
+    /// A count outside that range.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        check_range("discretisation.substeps", f64::from(self.substeps()), 1.0, 1000.0).map(|_| ())
+    }
+}
+
+impl FromStr for Discretisation {
+    type Err = ConfigError;
+
+    /// `interval` or `paper_impulse`, with [`DEFAULT_SUBSTEPS`].
+    fn from_str(name: &str) -> Result<Self, ConfigError> {
+        Self::from_name(name, DEFAULT_SUBSTEPS)
+    }
+}
+
 impl Default for Discretisation {
     fn default() -> Self {
         Self::Interval { substeps: DEFAULT_SUBSTEPS }
@@ -65,41 +137,6 @@ impl Default for Discretisation {
 /// inside the 2 % / 10 % consistency bound at the paper's cost; the literal Appendix B
 /// reading drifts 13.6 % / 93 % at the same cost. Raise it where the budget allows.
 pub const DEFAULT_SUBSTEPS: u16 = 10;
-
-/// What the observer does with samples it cannot trust.
-///
-/// A position that is not finite, lies outside `[-margin, y_max + margin]`, or jumps more
-/// than `max_jump` (per sample since the last accepted one) from the predicted position
-/// is rejected: the observer predicts the interval open-loop (no injection, adaptation
-/// held) and counts the miss. After `stale_after` consecutive misses the status says
-/// `stale`, and the next in-range sample is accepted whatever its jump, restarting the
-/// position history from it; adaptation then stays held for `settle` samples, while the
-/// injections pull the states back, so that the transient after a long dropout does not
-/// go into `theta_hat` and `D_hat`.
-#[derive(Debug, Clone, Copy, PartialEq)]
-#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-#[cfg_attr(
-    feature = "serde",
-    serde(default, bound(deserialize = "T: serde::Deserialize<'de>, InputPolicy<T>: Default"))
-)]
-pub struct InputPolicy<T> {
-    /// Tolerance outside the stroke `[0, y_max]`, m. Default 1 mm.
-    pub margin: T,
-    /// Largest plausible change of position in one sample beyond the predicted one, m.
-    /// Default 1 mm (1 m/s, several times the fastest stroke).
-    pub max_jump: T,
-    /// Consecutive misses after which the estimate is reported stale. Default 20 (20 ms).
-    pub stale_after: u32,
-    /// Samples after a re-anchoring during which adaptation stays held. Default 200
-    /// (0.2 s: several time constants of the velocity and pressure injections).
-    pub settle: u32,
-}
-
-impl Default for InputPolicy<f64> {
-    fn default() -> Self {
-        Self { margin: 1e-3, max_jump: 1e-3, stale_after: 20, settle: 200 }
-    }
-}
 
 /// Everything the observer needs besides the samples.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -140,7 +177,19 @@ pub struct Config<T> {
 }
 
 impl Default for Config<f64> {
+    /// The paper's observer, [`Config::paper`].
     fn default() -> Self {
+        Self::paper()
+    }
+}
+
+impl Config<f64> {
+    /// The paper's observer exactly (Section IV): Table I parameters, Table IV gains, full
+    /// order, 10 Euler sub-steps per 1 ms sample, adaptation gated at standstill, Gamma x30
+    /// in 3-6 mm, projection onto a wide box, the first initial condition of Fig. 5
+    /// (`theta0 = (10, 10)`, `D0 = 50`). Kept beside any improved default so that the
+    /// comparison with the paper's Table V stays reproducible.
+    pub fn paper() -> Self {
         Self {
             params: Params::default(),
             gains: Gains::default(),
@@ -163,15 +212,10 @@ impl Default for Config<f32> {
     }
 }
 
-impl<T: Real> InputPolicy<T> {
-    /// The same policy in another float type.
-    pub fn cast<U: Real>(&self) -> InputPolicy<U> {
-        InputPolicy {
-            margin: U::from_f64(self.margin.to_f64()),
-            max_jump: U::from_f64(self.max_jump.to_f64()),
-            stale_after: self.stale_after,
-            settle: self.settle,
-        }
+impl Config<f32> {
+    /// [`Config::<f64>::paper`] in `f32`.
+    pub fn paper() -> Self {
+        Config::<f64>::paper().cast()
     }
 }
 
@@ -201,16 +245,13 @@ impl<T: Real> Config<T> {
     pub fn validate(&self) -> Result<ValidConfig<T>, ConfigError> {
         let model = self.params.validate()?;
         self.gains.validate()?;
-        check_range("discretisation.substeps", T::from_f64(f64::from(self.discretisation.substeps())), 1.0, 1000.0)?;
+        self.discretisation.validate()?;
         self.gating.validate()?;
         if let Some(s) = &self.schedule {
             s.validate()?;
         }
         self.projection.validate()?;
-        check_range("input.margin", self.input.margin, 0.0, 1.0)?;
-        check_range("input.max_jump", self.input.max_jump, 1e-6, 1.0)?;
-        check_range("input.stale_after", T::from_f64(f64::from(self.input.stale_after)), 1.0, 1e9)?;
-        check_range("input.settle", T::from_f64(f64::from(self.input.settle)), 0.0, 1e9)?;
+        self.input.validate()?;
         check_range("sample_period", self.sample_period, 1e-6, 1.0)?;
         for (field, value) in [("theta0[0]", self.theta0[0]), ("theta0[1]", self.theta0[1]), ("d0", self.d0)] {
             check_range(field, value, -1e12, 1e12)?;

@@ -55,6 +55,14 @@ pub enum ConfigError {
         /// Box upper bound.
         max: f64,
     },
+    /// A name that does not denote any choice of its kind.
+    #[error("unknown {kind} (expected one of: {expected})")]
+    UnknownName {
+        /// What was named: `order`, `discretisation`, `gating`.
+        kind: &'static str,
+        /// The names there are.
+        expected: &'static str,
+    },
     /// The first sample, from which the observer starts, is not a usable position.
     #[error("first position sample {value} m is not finite or outside [{min}, {max}] m")]
     FirstSample {

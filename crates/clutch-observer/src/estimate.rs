@@ -2,6 +2,8 @@
 
 use clutch_model::{Duties, Real};
 
+use crate::input::{DutyCheck, PositionCheck};
+
 /// One 1 ms sample: the measured position and the duties applied since the previous
 /// sample.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -11,36 +13,6 @@ pub struct Sample<T> {
     pub position: T,
     /// PWM duties applied during the interval that ended at this sample.
     pub duties: Duties<T>,
-}
-
-/// What happened to the position of a sample.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-pub enum PositionCheck {
-    /// Used.
-    #[default]
-    Accepted,
-    /// Rejected: NaN or infinite.
-    NonFinite,
-    /// Rejected: outside the stroke by more than the margin.
-    OutOfRange,
-    /// Rejected: implausibly far from the predicted position.
-    Jump,
-    /// Accepted after the estimate went stale: the position history restarts from it.
-    Reanchored,
-}
-
-/// What happened to the duties of a sample.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-pub enum DutyCheck {
-    /// Both duties were in `[0, 1]`.
-    #[default]
-    Ok,
-    /// At least one duty was outside `[0, 1]` and was clamped.
-    Clamped,
-    /// At least one duty was NaN or infinite and counted as a closed valve.
-    NonFinite,
 }
 
 /// Status of an estimate.

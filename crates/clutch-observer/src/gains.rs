@@ -2,7 +2,15 @@
 
 use clutch_model::Real;
 
+use nalgebra::Matrix2;
+
 use crate::error::ConfigError;
+
+/// A 2x2 matrix from its rows.
+fn matrix<T: Real>(rows: [[T; 2]; 2]) -> Matrix2<T> {
+    let [[a, b], [c, d]] = rows;
+    Matrix2::new(a, b, c, d)
+}
 
 /// Gains of the observer (18)-(20). Defaults: Table IV.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -65,19 +73,24 @@ impl<T: Real> Gains<T> {
         if !(gd.is_finite() && gd > 0.0) {
             return Err(ConfigError::Gain { field: "gamma_d", value: gd, requirement: "finite and > 0" });
         }
-        let [[a, b], [c, d]] = self.gamma;
-        let (a, b, c, d) = (a.to_f64(), b.to_f64(), c.to_f64(), d.to_f64());
-        let finite = a.is_finite() && b.is_finite() && c.is_finite() && d.is_finite();
-        if !(finite && b == c && a > 0.0 && a * d - b * c > 0.0) {
-            return Err(ConfigError::GammaNotPositiveDefinite { g11: a, g12: b, g21: c, g22: d });
+        let g = matrix(self.gamma).map(|x| x.to_f64());
+        let finite = g.iter().all(|x| x.is_finite());
+        // Symmetric positive definite: symmetric, and its Cholesky factor exists.
+        if !(finite && g[(0, 1)] == g[(1, 0)] && g.cholesky().is_some()) {
+            return Err(ConfigError::GammaNotPositiveDefinite {
+                g11: g[(0, 0)],
+                g12: g[(0, 1)],
+                g21: g[(1, 0)],
+                g22: g[(1, 1)],
+            });
         }
         Ok(())
     }
 
-    /// `Gamma^-1`, for the Lyapunov function (26). Gamma must be valid.
-    pub fn gamma_inverse(&self) -> [[T; 2]; 2] {
-        let [[a, b], [c, d]] = self.gamma;
-        let det = a * d - b * c;
-        [[d / det, -b / det], [-c / det, a / det]]
+    /// `Gamma^-1` in `f64`, for the Lyapunov function (26) (an analysis quantity, never
+    /// used in an update); `None` if Gamma is singular or the inverse is not finite.
+    pub fn gamma_inverse(&self) -> Option<Matrix2<f64>> {
+        let inv = matrix(self.gamma).map(|x| x.to_f64()).try_inverse()?;
+        inv.iter().all(|x| x.is_finite()).then_some(inv)
     }
 }

@@ -46,6 +46,18 @@ impl Default for Gating<f64> {
 }
 
 impl<T: Real> Gating<T> {
+    /// The names of the rules, as the command line and the Python binding spell them.
+    pub const NAMES: [&'static str; 3] = ["always", "never", "travel"];
+
+    /// This rule's name (one of [`NAMES`](Self::NAMES)).
+    pub fn name(&self) -> &'static str {
+        match self {
+            Self::Always => "always",
+            Self::Never => "never",
+            Self::Travel { .. } => "travel",
+        }
+    }
+
     /// The same gating in another float type.
     pub fn cast<U: Real>(&self) -> Gating<U> {
         match *self {
@@ -57,7 +69,31 @@ impl<T: Real> Gating<T> {
         }
     }
 
-    pub(crate) fn validate(&self) -> Result<(), ConfigError> {
+    /// Whether the adaptation laws run for the sample just added to `history` (the
+    /// accepted positions so far).
+    #[inline]
+    pub fn allows(&self, history: &History) -> bool {
+        match *self {
+            Self::Always => true,
+            Self::Never => false,
+            Self::Travel { window, min_travel } => history.travelled(window, min_travel),
+        }
+    }
+
+    /// The travel window this gating keeps a position history for, samples (0: none).
+    pub fn window(&self) -> u16 {
+        match *self {
+            Self::Travel { window, .. } => window,
+            Self::Always | Self::Never => 0,
+        }
+    }
+
+    /// Check the gating: an even window of 2 to [`MAX_WINDOW`] samples and a travel
+    /// threshold in `[0, 1]` m.
+    ///
+    /// # Errors
+    /// The first setting outside its range.
+    pub fn validate(&self) -> Result<(), ConfigError> {
         if let Self::Travel { window, min_travel } = *self {
             check_range("gating.window", T::from_f64(f64::from(window)), 2.0, MAX_WINDOW as f64)?;
             if window % 2 != 0 {
@@ -71,6 +107,20 @@ impl<T: Real> Gating<T> {
             check_range("gating.min_travel", min_travel, 0.0, 1.0)?;
         }
         Ok(())
+    }
+}
+
+impl<T: Real> core::str::FromStr for Gating<T> {
+    type Err = ConfigError;
+
+    /// `always`, `never` or `travel` (with the default window and threshold).
+    fn from_str(name: &str) -> Result<Self, ConfigError> {
+        match name {
+            "always" => Ok(Self::Always),
+            "never" => Ok(Self::Never),
+            "travel" => Ok(Gating::<f64>::default().cast()),
+            _ => Err(ConfigError::UnknownName { kind: "gating", expected: "always, never, travel" }),
+        }
     }
 }
 
@@ -262,7 +312,8 @@ mod tests {
             h.push(2e-3f32);
         }
         assert_eq!(h.travel_sum(60), Some(0));
-        assert!(!h.travelled(60, 0.0f64) || h.travel_sum(60) == Some(0));
+        // At standstill the sums are equal: a zero threshold is met, any positive one is not.
+        assert!(h.travelled(60, 0.0f64) && !h.travelled(60, 1e-6f64));
         h.clear();
         assert!(h.is_empty() && h.travel_sum(2).is_none());
     }

@@ -12,16 +12,18 @@ pub mod error;
 pub mod estimate;
 pub mod gains;
 pub mod gating;
+pub mod input;
 pub mod lyapunov;
 pub mod observer;
 pub mod projection;
 pub mod schedule;
 
-pub use config::{Config, Discretisation, InputPolicy, Order, ValidConfig, DEFAULT_SUBSTEPS};
+pub use config::{Config, Discretisation, Order, ValidConfig, DEFAULT_SUBSTEPS};
 pub use error::ConfigError;
-pub use estimate::{DutyCheck, Estimate, PositionCheck, Sample, Status};
+pub use estimate::{Estimate, Sample, Status};
 pub use gains::Gains;
 pub use gating::Gating;
+pub use input::{DutyCheck, InputPolicy, PositionCheck};
 pub use lyapunov::{gain_condition, lyapunov, lyapunov_rate, Domain, GainCondition, Weights};
 pub use observer::{
     full_order_rhs, observer_rhs, reduced_order_rhs, Observer, ObserverState, ObserverVector, RhsInput,

@@ -7,6 +7,7 @@
 //! for any gains, and the property tests use gains that satisfy it.
 
 use clutch_model::{Duties, Model, PlantState, Real};
+use nalgebra::Vector2;
 
 use crate::gains::Gains;
 use crate::observer::{full_order_rhs, ObserverVector, RhsInput};
@@ -81,30 +82,100 @@ impl<T: Real> Weights<T> {
     }
 }
 
-/// The error `x - x_hat` of every state, truth minus estimate; `theta` and `D` from the
-/// truth model's parameters.
-fn errors<T: Real>(model: &Model<T>, x: &PlantState<T>, e: &ObserverVector<T>) -> ObserverVector<T> {
-    let p = model.params();
-    ObserverVector {
-        y_hat: x.y - e.y_hat,
-        v_hat: x.v - e.v_hat,
-        z_hat: x.z - e.z_hat,
-        m_hat_a: x.m_a - e.m_hat_a,
-        m_hat_b: x.m_b - e.m_hat_b,
-        theta_hat: [p.theta[0] - e.theta_hat[0], p.theta[1] - e.theta_hat[1]],
-        d_hat: p.d - e.d_hat,
+/// The estimation error `x~ = x - x_hat` of every state, truth minus estimate (or the
+/// rate of that error), with `theta~` and `D~` against the truth model's parameters.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ErrorVector<T> {
+    /// `y~`, m.
+    pub y: T,
+    /// `v~`, m/s.
+    pub v: T,
+    /// `z~`.
+    pub z: T,
+    /// `m~_A`, kg.
+    pub m_a: T,
+    /// `m~_B`, kg.
+    pub m_b: T,
+    /// `theta~ = theta - theta_hat`.
+    pub theta: [T; 2],
+    /// `D~ = D - D_hat`, N s/m.
+    pub d: T,
+}
+
+impl<T: Real> ErrorVector<T> {
+    /// `x - e`: the truth `x` (with `theta` and `D` from `model`'s parameters) minus the
+    /// estimate `e`.
+    pub fn between(model: &Model<T>, x: &PlantState<T>, e: &ObserverVector<T>) -> Self {
+        let p = model.params();
+        Self {
+            y: x.y - e.y_hat,
+            v: x.v - e.v_hat,
+            z: x.z - e.z_hat,
+            m_a: x.m_a - e.m_hat_a,
+            m_b: x.m_b - e.m_hat_b,
+            theta: [p.theta[0] - e.theta_hat[0], p.theta[1] - e.theta_hat[1]],
+            d: p.d - e.d_hat,
+        }
+    }
+
+    /// The rate of the error: the truth's rate `dx` (17) minus the estimate's rate `de`;
+    /// the truth's `theta` and `D` are constant.
+    pub fn rate(dx: &PlantState<T>, de: &ObserverVector<T>) -> Self {
+        Self {
+            y: dx.y - de.y_hat,
+            v: dx.v - de.v_hat,
+            z: dx.z - de.z_hat,
+            m_a: dx.m_a - de.m_hat_a,
+            m_b: dx.m_b - de.m_hat_b,
+            theta: [-de.theta_hat[0], -de.theta_hat[1]],
+            d: -de.d_hat,
+        }
     }
 }
 
-/// Coefficients `c_i` of `V = sum c_i e_i^2 / 2` (26), except the `theta` block.
-fn coefficients<T: Real>(model: &Model<T>, g: &Gains<T>, w: &Weights<T>) -> Option<[T; 7]> {
-    let p = model.params();
-    let rt = model.rt();
-    if !(g.l_m > T::ZERO && w.b0 > T::ZERO && w.v_b_min > T::ZERO) {
-        return None;
+/// The weights `c` of `V = sum c e^2 / 2` (26) for each scalar error; the `theta~` block
+/// is weighted by `Gamma^-1`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Coefficients<T> {
+    /// `alpha`.
+    y: T,
+    /// `M`.
+    v: T,
+    /// `F^2 / K_z`.
+    z: T,
+    /// `1 / gamma_D`.
+    d: T,
+    /// `A_A R T_0 / l_m`.
+    m_a: T,
+    /// `(A_B R T_0 / V_B,min)^2 / (D b_0)`.
+    m_b: T,
+}
+
+impl<T: Real> Coefficients<T> {
+    /// `None` if `l_m = 0` or `b_0 <= 0` or `V_B,min <= 0` (V is then undefined).
+    fn new(model: &Model<T>, g: &Gains<T>, w: &Weights<T>) -> Option<Self> {
+        let p = model.params();
+        let rt = model.rt();
+        if !(g.l_m > T::ZERO && w.b0 > T::ZERO && w.v_b_min > T::ZERO) {
+            return None;
+        }
+        Some(Self {
+            y: w.alpha,
+            v: p.m,
+            z: p.f * p.f / p.k_z,
+            d: T::ONE / g.gamma_d,
+            m_a: p.a_a * rt / g.l_m,
+            m_b: (p.a_b * rt / w.v_b_min).sq() / (p.d * w.b0),
+        })
     }
-    let cb = (p.a_b * rt / w.v_b_min).sq() / (p.d * w.b0);
-    Some([w.alpha, p.m, p.f * p.f / p.k_z, T::ONE / g.gamma_d, p.a_a * rt / g.l_m, cb, T::ZERO])
+}
+
+/// `a^T Gamma^-1 b` for two `theta` vectors, in `f64` (an analysis quantity, never in an
+/// update). `None` if Gamma is singular.
+fn theta_form<T: Real>(g: &Gains<T>, a: [T; 2], b: [T; 2]) -> Option<T> {
+    let gi = g.gamma_inverse()?;
+    let (a, b) = (Vector2::new(a[0].to_f64(), a[1].to_f64()), Vector2::new(b[0].to_f64(), b[1].to_f64()));
+    Some(T::from_f64(a.dot(&(gi * b))))
 }
 
 /// Lyapunov function (26) for true state `x` (with the truth's `theta`, `D` in `model`)
@@ -123,18 +194,16 @@ pub fn lyapunov<T: Real>(
     x: &PlantState<T>,
     e: &ObserverVector<T>,
 ) -> Option<T> {
-    let c = coefficients(model, g, w)?;
-    let er = errors(model, x, e);
-    let gi = g.gamma_inverse();
-    let th = er.theta_hat;
-    let theta_term = th[0] * (gi[0][0] * th[0] + gi[0][1] * th[1]) + th[1] * (gi[1][0] * th[0] + gi[1][1] * th[1]);
-    let sum = c[0] * er.y_hat.sq()
-        + c[1] * er.v_hat.sq()
-        + c[2] * er.z_hat.sq()
+    let c = Coefficients::new(model, g, w)?;
+    let er = ErrorVector::between(model, x, e);
+    let theta_term = theta_form(g, er.theta, er.theta)?;
+    let sum = c.y * er.y.sq()
+        + c.v * er.v.sq()
+        + c.z * er.z.sq()
         + theta_term
-        + c[3] * er.d_hat.sq()
-        + c[4] * er.m_hat_a.sq()
-        + c[5] * er.m_hat_b.sq();
+        + c.d * er.d.sq()
+        + c.m_a * er.m_a.sq()
+        + c.m_b * er.m_b.sq();
     Some(T::HALF * sum)
 }
 
@@ -152,28 +221,17 @@ pub fn lyapunov_rate_from<T: Real>(
     e: &ObserverVector<T>,
     de: &ObserverVector<T>,
 ) -> Option<(T, T)> {
-    let c = coefficients(model, g, w)?;
-    let er = errors(model, x, e);
-    // Error rates: truth rate minus estimate rate; theta and D of the truth are constant.
-    let rate = ObserverVector {
-        y_hat: dx.y - de.y_hat,
-        v_hat: dx.v - de.v_hat,
-        z_hat: dx.z - de.z_hat,
-        m_hat_a: dx.m_a - de.m_hat_a,
-        m_hat_b: dx.m_b - de.m_hat_b,
-        theta_hat: [-de.theta_hat[0], -de.theta_hat[1]],
-        d_hat: -de.d_hat,
-    };
-    let gi = g.gamma_inverse();
-    let (th, dth) = (er.theta_hat, rate.theta_hat);
+    let c = Coefficients::new(model, g, w)?;
+    let er = ErrorVector::between(model, x, e);
+    let rate = ErrorVector::rate(dx, de);
     let terms = [
-        c[0] * er.y_hat * rate.y_hat,
-        c[1] * er.v_hat * rate.v_hat,
-        c[2] * er.z_hat * rate.z_hat,
-        th[0] * (gi[0][0] * dth[0] + gi[0][1] * dth[1]) + th[1] * (gi[1][0] * dth[0] + gi[1][1] * dth[1]),
-        c[3] * er.d_hat * rate.d_hat,
-        c[4] * er.m_hat_a * rate.m_hat_a,
-        c[5] * er.m_hat_b * rate.m_hat_b,
+        c.y * er.y * rate.y,
+        c.v * er.v * rate.v,
+        c.z * er.z * rate.z,
+        theta_form(g, er.theta, rate.theta)?,
+        c.d * er.d * rate.d,
+        c.m_a * er.m_a * rate.m_a,
+        c.m_b * er.m_b * rate.m_b,
     ];
     let (mut sum, mut scale) = (T::ZERO, T::ZERO);
     for t in terms {

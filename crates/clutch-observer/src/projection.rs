@@ -67,7 +67,11 @@ impl<T: Real> Projection<T> {
         }
     }
 
-    pub(crate) fn validate(&self) -> Result<(), ConfigError> {
+    /// Check the box: finite bounds, each lower bound at most its upper bound, `d_min >= 0`.
+    ///
+    /// # Errors
+    /// The first bound outside its range.
+    pub fn validate(&self) -> Result<(), ConfigError> {
         if let Self::Box { theta_min, theta_max, d_min, d_max } = *self {
             for i in 0..2 {
                 let (lo, hi) =

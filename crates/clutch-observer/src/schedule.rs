@@ -43,7 +43,20 @@ impl<T: Real> GammaSchedule<T> {
         }
     }
 
-    pub(crate) fn validate(&self) -> Result<(), ConfigError> {
+    /// The Gamma in force at position `y` (m): `gamma` times [`factor_at`](Self::factor_at).
+    #[inline]
+    pub fn gamma_at(&self, gamma: [[T; 2]; 2], y: T) -> [[T; 2]; 2] {
+        let f = self.factor_at(y);
+        let [[a, b], [c, d]] = gamma;
+        [[a * f, b * f], [c * f, d * f]]
+    }
+
+    /// Check the schedule: the region inside `[-1, 1]` m and increasing, the factor in
+    /// `[1e-6, 1e6]`.
+    ///
+    /// # Errors
+    /// The first setting outside its range.
+    pub fn validate(&self) -> Result<(), ConfigError> {
         check_range("schedule.lo", self.lo, -1.0, 1.0)?;
         check_range("schedule.hi", self.hi, self.lo.to_f64(), 1.0)?;
         check_range("schedule.factor", self.factor, 1e-6, 1e6)?;

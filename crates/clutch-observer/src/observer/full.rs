@@ -2,7 +2,8 @@
 
 use clutch_model::{Model, Real};
 
-use super::{shared_rhs, ObserverVector, RhsInput};
+use super::shared::{shared_rhs, RhsInput};
+use super::state::ObserverVector;
 use crate::gains::Gains;
 
 /// Right-hand side of the full-order observer (18)-(20) (design ref. 4):

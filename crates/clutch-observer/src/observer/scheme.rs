@@ -1,0 +1,163 @@
+//! The discrete-time scheme of design ref. 5: how one sample interval is integrated in `N`
+//! explicit Euler sub-steps, in the default `Interval` reading, in the literal Appendix B
+//! reading (`PaperImpulse`), and open-loop when the sample cannot be used.
+
+use clutch_model::{Model, Opening, Real};
+
+use super::shared::{observer_rhs, RhsInput};
+use super::state::Integrated;
+use crate::config::{Config, Discretisation, Order};
+use crate::gains::Gains;
+
+/// Constants of the discrete scheme, computed once at construction.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Scheme<T> {
+    /// Sub-steps per sample `N`.
+    substeps: u16,
+    /// Sub-step `h = Ts / N`, s.
+    h: T,
+    /// `1 / Ts`, 1/s.
+    inv_ts: T,
+    /// `1 / N`.
+    inv_n: T,
+    /// `K_z / F`, 1/m.
+    kz_over_f: T,
+}
+
+/// The signals of one sub-step: measured position, `dy/dt`, the exact decay factor of
+/// `z_hat` over the sub-step, and the valve openings.
+#[derive(Debug, Clone, Copy)]
+struct Substep<T> {
+    y: T,
+    dy_dt: T,
+    z_decay: T,
+    opening: Opening<T>,
+}
+
+impl<T: Real> Scheme<T> {
+    /// The constants for `cfg` on `model`.
+    pub(crate) fn new(cfg: &Config<T>, model: &Model<T>) -> Self {
+        let p = model.params();
+        let n = cfg.discretisation.substeps();
+        Self {
+            substeps: n,
+            h: cfg.sample_period / T::from_u32(u32::from(n)),
+            inv_ts: T::ONE / cfg.sample_period,
+            inv_n: T::ONE / T::from_u32(u32::from(n)),
+            kz_over_f: p.k_z / p.f,
+        }
+    }
+
+    /// One explicit Euler sub-step of length `h` (design ref. 5), with the exact update
+    /// of the `|dy/dt| z_hat` part of (18c): `z' = z exp(-(K_z/F)|dy/dt| h) + (K_z/F) h v_hat`.
+    /// Plain Euler of that term is unstable once `(K_z/F)|dy/dt| h > 2`.
+    #[inline]
+    fn substep(
+        &self,
+        cfg: &Config<T>,
+        model: &Model<T>,
+        gains: &Gains<T>,
+        x: &mut Integrated<T>,
+        step: Substep<T>,
+        adapt: bool,
+    ) {
+        let Substep { y, dy_dt, z_decay, opening } = step;
+        let h = self.h;
+        let v = x.vector();
+        let y_phi = match cfg.order {
+            Order::Full => v.y_hat,
+            Order::Reduced => y,
+        };
+        let gamma = match &cfg.schedule {
+            Some(s) => s.gamma_at(gains.gamma, y_phi),
+            None => gains.gamma,
+        };
+        let input = RhsInput { y, dy_dt, opening, gamma };
+        let d = observer_rhs(cfg.order, model, gains, &v, &input);
+        if cfg.order == Order::Full {
+            x.y_hat.add(h * d.y_hat);
+        }
+        x.v_hat = v.v_hat + h * d.v_hat;
+        // Deviation from plain Euler of (18c), see above.
+        x.z_hat = v.z_hat * z_decay + self.kz_over_f * h * v.v_hat;
+        x.m_hat_a.add(h * d.m_hat_a);
+        x.m_hat_b.add(h * d.m_hat_b);
+        if adapt {
+            let proj = &cfg.projection;
+            // (19)-(20), Euler, then projected onto the box.
+            for (acc, rate) in x.theta_hat.iter_mut().zip(d.theta_hat) {
+                acc.add(h * rate);
+            }
+            let th = proj.theta([x.theta_hat[0].get(), x.theta_hat[1].get()]);
+            x.theta_hat[0].set(th[0]);
+            x.theta_hat[1].set(th[1]);
+            x.d_hat.add(h * d.d_hat);
+            x.d_hat.set(proj.d(x.d_hat.get()));
+        }
+    }
+
+    /// Integrate the interval `[t_(k-1), t_k]` that started at measured position `y0` and
+    /// moved by `delta`, with the duties' `opening`; adapt if `adapt`.
+    pub(crate) fn integrate(
+        &self,
+        cfg: &Config<T>,
+        model: &Model<T>,
+        x: &mut Integrated<T>,
+        (y0, delta): (T, T),
+        opening: Opening<T>,
+        adapt: bool,
+    ) {
+        let gains = cfg.gains;
+        let h = self.h;
+        match cfg.discretisation {
+            Discretisation::Interval { .. } => {
+                // dy/dt = (y_k - y_(k-1)) / Ts, constant on the interval; y interpolated at
+                // the middle of each sub-step.
+                let dy_dt = delta * self.inv_ts;
+                let z_decay = (-(self.kz_over_f * dy_dt.abs() * h)).exp();
+                for i in 0..self.substeps {
+                    let frac = (T::from_u32(u32::from(i)) + T::HALF) * self.inv_n;
+                    let step = Substep { y: y0 + frac * delta, dy_dt, z_decay, opening };
+                    self.substep(cfg, model, &gains, x, step, adapt);
+                }
+            }
+            Discretisation::PaperImpulse { .. } => {
+                // Appendix B read literally: the increment of the previous interval enters
+                // the first sub-step, y_(k-1) is held for all of them.
+                let impulse = x.delta_prev / h;
+                let z_first = (-(self.kz_over_f * x.delta_prev.abs())).exp();
+                for i in 0..self.substeps {
+                    let (dy_dt, z_decay) = if i == 0 { (impulse, z_first) } else { (T::ZERO, T::ONE) };
+                    self.substep(cfg, model, &gains, x, Substep { y: y0, dy_dt, z_decay, opening }, adapt);
+                }
+            }
+        }
+    }
+
+    /// Predict an interval without a measurement: no injection (`l_y = 0` and
+    /// `dy/dt = v_hat`, so every `l (dy/dt - v_hat)` vanishes), no adaptation, and the
+    /// position for the volumes extrapolated with `v_hat` from `y0`. Leaves the
+    /// extrapolated position, clamped into `range`, as the start of the next interval.
+    pub(crate) fn integrate_open_loop(
+        &self,
+        cfg: &Config<T>,
+        model: &Model<T>,
+        x: &mut Integrated<T>,
+        y0: T,
+        opening: Opening<T>,
+        range: (T, T),
+    ) {
+        let gains = Gains { l_y: T::ZERO, ..cfg.gains };
+        let h = self.h;
+        let mut y = y0;
+        for _ in 0..self.substeps {
+            let v = x.v_hat;
+            let z_decay = (-(self.kz_over_f * v.abs() * h)).exp();
+            self.substep(cfg, model, &gains, x, Substep { y: y + T::HALF * h * v, dy_dt: v, z_decay, opening }, false);
+            y += h * v;
+        }
+        // Keep the extrapolated position inside the accepted range.
+        x.y_prev = y.max(range.0).min(range.1);
+        x.delta_prev = T::ZERO;
+    }
+}

@@ -1,0 +1,84 @@
+//! The part of the continuous observer that both orders share: (18b)-(18e), (19) and (20),
+//! and the dispatch to the right-hand side of an order.
+
+use clutch_model::{Model, Opening, Real};
+
+use super::state::ObserverVector;
+use super::{full_order_rhs, reduced_order_rhs};
+use crate::config::Order;
+use crate::gains::Gains;
+
+/// The measured signals the continuous observer is driven by at one instant.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RhsInput<T> {
+    /// Measured position `y`, m (used in the volumes and in (18a)).
+    pub y: T,
+    /// Measured velocity `dy/dt`, m/s. The discrete observer never differentiates `y`:
+    /// it passes the displacement of a sub-step divided by the sub-step, so that
+    /// `h l (dy/dt - v_hat)` is the increment of Appendix B.
+    pub dy_dt: T,
+    /// Valve openings (12)-(13) of the applied duties.
+    pub opening: Opening<T>,
+    /// Gamma in force (schedule applied).
+    pub gamma: [[T; 2]; 2],
+}
+
+/// Everything of (18b)-(20) that the two orders share; `y_phi` is where `phi` is evaluated
+/// (`y_hat` in the full order, the measured `y` in the reduced one). The returned `y_hat`
+/// rate is zero: each order sets its own.
+#[inline]
+pub(crate) fn shared_rhs<T: Real>(
+    model: &Model<T>,
+    g: &Gains<T>,
+    x: &ObserverVector<T>,
+    inp: &RhsInput<T>,
+    y_phi: T,
+) -> ObserverVector<T> {
+    let p = model.params();
+    // The injection factor (dy/dt - v_hat) of every correction term.
+    let innov = inp.dy_dt - x.v_hat;
+    let phi = model.basis().phi(y_phi);
+    // Pressures from the estimated masses at the measured volumes, (2)-(3).
+    let inv_va = T::ONE / model.volume_a(inp.y);
+    let p_a = model.rt() * x.m_hat_a * inv_va;
+    let p_b = model.pressure_b(x.m_hat_b, inp.y);
+    // (18b): M dv_hat/dt = -phi^T theta_hat - (D_hat v_hat + F z_hat) + pressure force + l_v (dy/dt - v_hat)
+    let load = phi[0] * x.theta_hat[0] + phi[1] * x.theta_hat[1];
+    let friction = clutch_model::friction::friction_force(x.d_hat, p.f, x.v_hat, x.z_hat);
+    let force = -load - friction + model.pressure_force(p_a, p_b) + g.l_v * innov;
+    // (18c): dz_hat/dt = (K_z/F)(v_hat - |dy/dt| z_hat); note |dy/dt|, not |v_hat|
+    let dz = model.kz_over_f() * (x.v_hat - inp.dy_dt.abs() * x.z_hat);
+    // (18d): dm_hat_A/dt = w_v(p_hat_A, u) + (l_m / V_A(y)) (dy/dt - v_hat)
+    let dm_a = model.valve_flow_opening(p_a, inp.opening) + g.l_m * inv_va * innov;
+    // (18e): dm_hat_B/dt = w_r(p_hat_B)
+    let dm_b = model.restriction_flow(p_b);
+    // (19): dtheta_hat/dt = -Gamma phi (dy/dt - v_hat)
+    let [[g11, g12], [g21, g22]] = inp.gamma;
+    let dtheta = [-(g11 * phi[0] + g12 * phi[1]) * innov, -(g21 * phi[0] + g22 * phi[1]) * innov];
+    // (20): dD_hat/dt = -gamma_D v_hat (dy/dt - v_hat); (21g) then reads dD~/dt = gamma_D v_hat v~
+    let dd = -g.gamma_d * x.v_hat * innov;
+    ObserverVector {
+        y_hat: T::ZERO,
+        v_hat: force * model.inv_m(),
+        z_hat: dz,
+        m_hat_a: dm_a,
+        m_hat_b: dm_b,
+        theta_hat: dtheta,
+        d_hat: dd,
+    }
+}
+
+/// Right-hand side of the chosen order (section 4 of the design reference).
+#[inline]
+pub fn observer_rhs<T: Real>(
+    order: Order,
+    model: &Model<T>,
+    gains: &Gains<T>,
+    x: &ObserverVector<T>,
+    input: &RhsInput<T>,
+) -> ObserverVector<T> {
+    match order {
+        Order::Full => full_order_rhs(model, gains, x, input),
+        Order::Reduced => reduced_order_rhs(model, gains, x, input),
+    }
+}
