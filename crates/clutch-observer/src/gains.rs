@@ -76,13 +76,8 @@ impl<T: Real> Gains<T> {
         let g = matrix(self.gamma).map(|x| x.to_f64());
         let finite = g.iter().all(|x| x.is_finite());
         // Symmetric positive definite: symmetric, and its Cholesky factor exists.
-        if !(finite && g[(0, 1)] == g[(1, 0)] && g.cholesky().is_some()) {
-            return Err(ConfigError::GammaNotPositiveDefinite {
-                g11: g[(0, 0)],
-                g12: g[(0, 1)],
-                g21: g[(1, 0)],
-                g22: g[(1, 1)],
-            });
+        if !(finite && g.m12 == g.m21 && g.cholesky().is_some()) {
+            return Err(ConfigError::GammaNotPositiveDefinite { g11: g.m11, g12: g.m12, g21: g.m21, g22: g.m22 });
         }
         Ok(())
     }
