@@ -4,9 +4,9 @@
 use std::hint::black_box;
 use std::io::Cursor;
 
-use clutch_lab::experiment::{self, ObserverSpec};
+use clutch_lab::experiment::ObservedRun;
+use clutch_lab::observers::ObserverSpec;
 use clutch_lab::recording::{MetadataMap, Reader, Recorder, RecorderOptions};
-use clutch_lab::reproduce;
 use clutch_model::{Scenario, SimSample};
 use clutch_observer::{Config, Estimate, Order};
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
@@ -15,15 +15,18 @@ fn benches(c: &mut Criterion) {
     let sc = Scenario { duration: 20.0, ..Scenario::realistic() };
     let specs: Vec<ObserverSpec> = [("full", Order::Full), ("reduced", Order::Reduced)]
         .into_iter()
-        .map(|(n, order)| ObserverSpec { name: n.into(), config: Config { order, ..Config::default() } })
+        .map(|(n, order)| ObserverSpec::new(n, Config { order, ..Config::default() }))
         .collect();
     let mut rows: Vec<(SimSample, Vec<Estimate<f64>>)> = Vec::new();
-    experiment::run(&sc, &specs, (0.0, 0.0), &[], |s, e| rows.push((*s, e.to_vec())), |_| {}).expect("run");
+    let mut run = ObservedRun::start(&sc, &specs).expect("run");
+    while let Some((s, e)) = run.next_sample() {
+        rows.push((s, e.to_vec()));
+    }
     let write = |rows: &[(SimSample, Vec<Estimate<f64>>)]| {
         let mut rec =
             Recorder::new(Cursor::new(Vec::new()), &MetadataMap::new(), RecorderOptions::default()).expect("rec");
         for (s, e) in rows {
-            reproduce::record_sample(&mut rec, &specs, s, e).expect("write");
+            rec.write_simulated(s, specs.iter().map(|o| o.name.as_str()).zip(e)).expect("write");
         }
         rec.finish_into_inner().expect("finish").0.into_inner()
     };

@@ -3,9 +3,10 @@
 
 use std::hint::black_box;
 
-use clutch_lab::experiment::{self, ObserverSpec};
+use clutch_lab::experiment::{self, ObservedRun, Scoring};
+use clutch_lab::metadata;
+use clutch_lab::observers::ObserverSpec;
 use clutch_lab::recording::{Recorder, RecorderOptions};
-use clutch_lab::{records, reproduce};
 use clutch_model::Scenario;
 use clutch_observer::{Config, Order};
 use criterion::{criterion_group, criterion_main, Criterion};
@@ -13,7 +14,7 @@ use criterion::{criterion_group, criterion_main, Criterion};
 fn specs() -> Vec<ObserverSpec> {
     [("full", Order::Full), ("reduced", Order::Reduced)]
         .into_iter()
-        .map(|(n, order)| ObserverSpec { name: n.into(), config: Config { order, ..Config::default() } })
+        .map(|(n, order)| ObserverSpec::new(n, Config { order, ..Config::default() }))
         .collect()
 }
 
@@ -24,25 +25,20 @@ fn benches(c: &mut Criterion) {
     g.sample_size(10);
     g.bench_function("simulate_and_observe", |b| {
         b.iter(|| {
-            let r = experiment::run(&sc, &specs, (140.0, 150.0), &[], |_, _| {}, |_| {}).expect("run");
+            let r = experiment::run(&sc, &specs, &Scoring::paper(sc.duration), |_, _| {}).expect("run");
             black_box(r)
         })
     });
     g.bench_function("simulate_observe_record", |b| {
         b.iter(|| {
-            let md = records::simulation_metadata("realistic", &sc, &specs);
+            let md = metadata::simulation_metadata("realistic", &sc, &specs);
             let mut rec =
                 Recorder::new(std::io::Cursor::new(Vec::with_capacity(64 << 20)), &md, RecorderOptions::default())
                     .expect("recorder");
-            experiment::run(
-                &sc,
-                &specs,
-                (140.0, 150.0),
-                &[],
-                |s, e| reproduce::record_sample(&mut rec, &specs, s, e).expect("write"),
-                |_| {},
-            )
-            .expect("run");
+            let mut run = ObservedRun::start(&sc, &specs).expect("run");
+            while let Some((s, _)) = run.next_sample() {
+                rec.write_simulated(&s, run.observers().named()).expect("write");
+            }
             black_box(rec.finish_into_inner().expect("finish").0.into_inner().len())
         })
     });

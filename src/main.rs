@@ -5,11 +5,13 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
-use clutch_lab::experiment::{self, ObserverSpec};
+use clutch_lab::experiment::ObservedRun;
+use clutch_lab::metadata;
+use clutch_lab::observers::ObserverSpec;
 use clutch_lab::recording::{self, Recorder};
 use clutch_lab::replay::replay_file;
 use clutch_lab::report::{report_file, FileReport, ReportOptions};
-use clutch_lab::{records, reproduce};
+use clutch_lab::reproduce;
 use clutch_model::{PlantKind, RunSummary, Scenario, SensorConfig};
 use clutch_observer::{Config, Order};
 
@@ -250,25 +252,18 @@ fn simulate(quiet: bool, sa: &ScenarioArgs, oa: &ObserverArgs, out: Option<&Path
         }
         Some(path) => {
             let specs = observer_specs(oa)?;
-            let md = records::simulation_metadata(&sa.scenario, &sc, &specs);
+            let md = metadata::simulation_metadata(&sa.scenario, &sc, &specs);
             let mut rec = Recorder::create(path, &md).map_err(|e| e.to_string())?;
-            let mut err = None;
-            experiment::run(
-                &sc,
-                &specs,
-                (f64::INFINITY, f64::INFINITY),
-                &[],
-                |s, est| {
-                    summary.add(s);
-                    if err.is_none() {
-                        err = reproduce::record_sample(&mut rec, &specs, s, est).err();
-                    }
-                },
-                progress(quiet, "simulate"),
-            )
-            .map_err(|e| e.to_string())?;
-            if let Some(e) = err {
-                return Err(e.to_string());
+            let mut run = ObservedRun::start(&sc, &specs).map_err(|e| e.to_string())?;
+            let total = run.len_total() as f64;
+            let mut pr = progress(quiet, "simulate");
+            while let Some((s, est)) = run.next_sample() {
+                summary.add(&s);
+                let named = specs.iter().map(|o| o.name.as_str()).zip(est);
+                rec.write_simulated(&s, named).map_err(|e| e.to_string())?;
+                if s.k % 1000 == 0 {
+                    pr(s.k as f64 / total);
+                }
             }
             let s = rec.finish().map_err(|e| e.to_string())?;
             println!("recording          {} ({} messages, {} chunks)", path.display(), s.messages, s.chunks);

@@ -4,9 +4,9 @@
 
 use std::time::Instant;
 
-use clutch_lab::experiment::ObserverSpec;
-use clutch_lab::recording::{Reader, Recorder};
-use clutch_lab::records;
+use clutch_lab::metadata;
+use clutch_lab::observers::ObserverSpec;
+use clutch_lab::recording::{Measurement, Reader, Recorder};
 use clutch_lab::replay::replay_file;
 use clutch_model::Scenario;
 use clutch_observer::Config;
@@ -33,16 +33,16 @@ fn one_hour_recording_is_written_and_replayed_streaming() {
     let sc = Scenario { duration: 3600.0, ..Scenario::realistic() };
 
     let t0 = Instant::now();
-    let mut rec = Recorder::create(&input, &records::simulation_metadata("realistic", &sc, &[])).unwrap();
+    let mut rec = Recorder::create(&input, &metadata::simulation_metadata("realistic", &sc, &[])).unwrap();
     for s in sc.simulate().unwrap() {
-        rec.write_measurement(&records::measurement(&s)).unwrap();
+        rec.write_measurement(&Measurement::of(&s)).unwrap();
     }
     let written = rec.finish().unwrap();
     let t_write = t0.elapsed().as_secs_f64();
     assert_eq!(written.messages, 3_600_001);
 
     let t1 = Instant::now();
-    let specs = vec![ObserverSpec { name: "full".into(), config: Config::default() }];
+    let specs = vec![ObserverSpec::new("full", Config::default())];
     let report = replay_file(&input, &output, &specs, |_| {}).unwrap();
     let t_replay = t1.elapsed().as_secs_f64();
     assert_eq!(report.samples, 3_600_001);

@@ -41,7 +41,7 @@ impl Synth {
             u_supp: (0.5 + 0.5 * s(2.0, 0.3)).clamp(0.0, 1.0),
             u_ex: r.uniform(),
             // Pressure measured on roughly two samples in three.
-            p_a_meas: (r.next_u64() % 3 != 0).then(|| 3e5 + 1e5 * s(0.5, 1.0) + 500.0 * r.normal()),
+            p_a_meas: (!r.next_u64().is_multiple_of(3)).then(|| 3e5 + 1e5 * s(0.5, 1.0) + 500.0 * r.normal()),
         };
         let truth = TruthRecord {
             t,
@@ -65,7 +65,7 @@ impl Synth {
             theta_hat_1: 1500.0 + 10.0 * (-t).exp() * r.normal(),
             theta_hat_2: -3.2e5 * (1.0 - (-t).exp()),
             d_hat: 5.0 * s(0.1, 0.0),
-            adapting: r.next_u64() % 2 == 0,
+            adapting: r.next_u64().is_multiple_of(2),
             status: status.to_owned(),
         };
         let full = estimate(r, 1.0, "ok");

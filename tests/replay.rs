@@ -2,10 +2,11 @@
 
 use std::path::PathBuf;
 
-use clutch_lab::experiment::{self, ObserverSpec};
+use clutch_lab::experiment::ObservedRun;
+use clutch_lab::metadata;
+use clutch_lab::observers::ObserverSpec;
 use clutch_lab::recording::{read_columns, Recorder};
 use clutch_lab::replay::{replay_file, ReplayError};
-use clutch_lab::{records, reproduce};
 use clutch_model::Scenario;
 use clutch_observer::{Config, Order};
 
@@ -17,8 +18,8 @@ fn dir(name: &str) -> PathBuf {
 
 fn specs() -> Vec<ObserverSpec> {
     vec![
-        ObserverSpec { name: "full".into(), config: Config { order: Order::Full, ..Config::default() } },
-        ObserverSpec { name: "reduced".into(), config: Config { order: Order::Reduced, ..Config::default() } },
+        ObserverSpec::new("full", Config { order: Order::Full, ..Config::default() }),
+        ObserverSpec::new("reduced", Config { order: Order::Reduced, ..Config::default() }),
     ]
 }
 
@@ -26,16 +27,11 @@ fn specs() -> Vec<ObserverSpec> {
 fn simulate_to(path: &std::path::Path, duration: f64) {
     let sc = Scenario { duration, ..Scenario::realistic() };
     let specs = specs();
-    let mut rec = Recorder::create(path, &records::simulation_metadata("realistic", &sc, &specs)).unwrap();
-    experiment::run(
-        &sc,
-        &specs,
-        (0.0, 0.0),
-        &[],
-        |s, e| reproduce::record_sample(&mut rec, &specs, s, e).unwrap(),
-        |_| {},
-    )
-    .unwrap();
+    let mut rec = Recorder::create(path, &metadata::simulation_metadata("realistic", &sc, &specs)).unwrap();
+    let mut run = ObservedRun::start(&sc, &specs).unwrap();
+    while let Some((s, _)) = run.next_sample() {
+        rec.write_simulated(&s, run.observers().named()).unwrap();
+    }
     rec.finish().unwrap();
 }
 

@@ -25,17 +25,28 @@ __all__ = [
     "read_recording",
     "write_recording",
     "replay",
+    "simulation_metadata",
+    "params_metadata",
+    "params_from_metadata",
     "gain_condition",
     "lyapunov",
     "load_basis",
     "paper_observers",
     "table_v",
     "STATUS_LABELS",
+    "ESTIMATE_FIELDS",
+    "MEASUREMENT_FIELDS",
+    "TRUTH_FIELDS",
+    "RUN_FIELDS",
     "__version__",
 ]
 
 __version__: str
 STATUS_LABELS: List[str]
+ESTIMATE_FIELDS: List[str]
+MEASUREMENT_FIELDS: List[str]
+TRUTH_FIELDS: List[str]
+RUN_FIELDS: List[str]
 
 _F64 = npt.NDArray[np.float64]
 _Matrix = Tuple[Tuple[float, float], Tuple[float, float]]
@@ -222,8 +233,8 @@ class Config:
         *,
         params: Params = ...,
         gains: Gains = ...,
-        order: str = "full",
-        discretisation: str = "interval",
+        order: str = ...,
+        discretisation: str = ...,
         substeps: int = ...,
         gating: _Gating = ...,
         schedule: Optional[GammaSchedule] = ...,
@@ -233,6 +244,8 @@ class Config:
         theta0: Tuple[float, float] = ...,
         d0: float = ...,
     ) -> Config: ...
+    @staticmethod
+    def paper() -> Config: ...
     @property
     def params(self) -> Params: ...
     @property
@@ -371,7 +384,7 @@ class Observer:
     """The observer, one sample at a time."""
 
     def __new__(cls, config: Config, position: float, u_supp: float = 0.0, u_ex: float = 0.0) -> Observer: ...
-    def update(self, position: float, supply: float, exhaust: float) -> Estimate: ...
+    def update(self, position: float, u_supp: float, u_ex: float) -> Estimate: ...
     def estimate(self) -> Estimate: ...
     def state(self) -> ObserverState: ...
     def restore(self, state: ObserverState) -> None: ...
@@ -411,6 +424,11 @@ def write_recording(
     metadata: Optional[Dict[str, Dict[str, str]]] = None,
 ) -> Dict[str, Any]: ...
 def replay(input: _Path, output: _Path, observers: Sequence[Tuple[str, Config]]) -> Dict[str, Any]: ...
+def simulation_metadata(
+    scenario: Scenario, observers: Sequence[Tuple[str, Config]] = ..., name: str = "custom"
+) -> Dict[str, Dict[str, str]]: ...
+def params_metadata(params: Params) -> Dict[str, str]: ...
+def params_from_metadata(record: Dict[str, str]) -> Optional[Params]: ...
 def gain_condition(params: Params, gains: Gains, alpha: Optional[float] = None) -> GainCondition: ...
 def lyapunov(
     params: Params, gains: Gains, truth: Dict[str, Any], estimate: Dict[str, Any], alpha: Optional[float] = None

@@ -23,7 +23,7 @@ exception                 raised for (Rust type)                     ``kind`` va
                                                                      ``first_sample``,
                                                                      ``unknown_option``,
                                                                      ``state_mismatch``
-:class:`RecordingError`   ``clutch::recording::RecordingError``: a   ``not_mcap``, ``truncated``,
+:class:`RecordingError`   ``clutch_lab::recording::RecordingError``: a   ``not_mcap``, ``truncated``,
                           file that is not a valid recording; has    ``unfinished``, ``damaged``,
                           ``offset``, the byte where damage starts   ``unsupported_compression``,
                           (or ``None``)                              ``wrong_encoding``,
@@ -72,7 +72,7 @@ class ConfigError(ClutchError):
 
 
 class RecordingError(ClutchError):
-    """A file is not a valid recording, or a record cannot be written (``clutch::recording::RecordingError``).
+    """A file is not a valid recording, or a record cannot be written (``clutch_lab::recording::RecordingError``).
 
     Attributes:
         offset: byte offset where the damage starts, when the error has one.

@@ -8,26 +8,29 @@ from typing import Dict, Mapping, Optional, Sequence, Tuple, Union
 from . import _clutch
 from ._clutch import Config, Scenario, paper_observers, table_v
 from .observer import Estimates, run_observer
-from .recording import Measurements, Recording, Truth, params_metadata
+from .recording import Measurements, Recording, Truth
 from .simulation import Run, simulate
 
 __all__ = ["run_experiment", "paper_observers", "table_v", "recording_of"]
 
 
-def recording_of(run: Run, estimates: Optional[Mapping[str, Estimates]] = None) -> Recording:
+def recording_of(
+    run: Run,
+    estimates: Optional[Mapping[str, Estimates]] = None,
+    configs: Optional[Mapping[str, Config]] = None,
+    name: str = "custom",
+) -> Recording:
     """A :class:`Recording` of a simulated run and the estimates of observers on it (the
-    layout of a file: measurements, truth, ``/estimate/<name>``; the scenario's parameters
-    as ``params`` and ``truth_params`` metadata)."""
+    layout of a file: measurements, truth, ``/estimate/<name>``), with the metadata the Rust
+    program writes: the scenario (called ``name``), its nominal and true parameters
+    (``params``, ``truth_params``) and the configuration of each observer in ``configs``."""
     measurements = Measurements({"t": run.t, "position": run.y_meas, "u_supp": run.u_supp,
                                  "u_ex": run.u_ex, "p_a_meas": run.p_a_meas})
     truth = Truth({"t": run.t, "y": run.y, "v": run.v, "z": run.z, "m_a": run.m_a, "m_b": run.m_b,
                    "p_a": run.p_a, "p_b": run.p_b})
     metadata: Dict[str, Dict[str, str]] = {}
     if run.scenario is not None:
-        metadata["scenario"] = {k: repr(v) for k, v in run.scenario.__getnewargs_ex__()[1].items()
-                                if k not in ("nominal", "truth")}
-        metadata["params"] = params_metadata(run.scenario.nominal)
-        metadata["truth_params"] = params_metadata(run.scenario.truth)
+        metadata = _clutch.simulation_metadata(run.scenario, list((configs or {}).items()), name)
     est = {}
     for name, e in (estimates or {}).items():
         est[name] = Estimates(e.as_dict(), t=run.t)
@@ -45,4 +48,4 @@ def run_experiment(
     run = simulate(scenario)
     obs = list(observers.items()) if isinstance(observers, Mapping) else list(observers or _clutch.paper_observers(None))
     estimates = {name: run_observer(cfg, run.y_meas, run.u_supp, run.u_ex) for name, cfg in obs}
-    return recording_of(run, estimates)
+    return recording_of(run, estimates, dict(obs))

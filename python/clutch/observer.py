@@ -3,16 +3,16 @@ the stepping :class:`~clutch.Observer` for one sample at a time."""
 
 from __future__ import annotations
 
-from typing import Any, ClassVar, Optional
+from typing import TYPE_CHECKING, Any, ClassVar, Optional
 
 import numpy as np
 import numpy.typing as npt
 
 from . import _clutch
-from ._clutch import STATUS_LABELS, Config, Estimate, Observer, ObserverState
+from ._clutch import ESTIMATE_FIELDS, STATUS_LABELS, Config, Estimate, Observer, ObserverState
 from ._columns import Columns
 
-__all__ = ["Estimates", "run_observer", "Observer", "Estimate", "ObserverState", "STATUS_LABELS"]
+__all__ = ["Estimates", "run_observer", "Observer", "Estimate", "ObserverState", "STATUS_LABELS", "ESTIMATE_FIELDS"]
 
 F64 = npt.NDArray[np.float64]
 
@@ -33,23 +33,15 @@ class Estimates(Columns):
         t: sample times, s, when known (from a recording), else ``None``.
     """
 
-    FIELDS: ClassVar[tuple[str, ...]] = (
-        "y_hat", "v_hat", "z_hat", "m_hat_a", "m_hat_b", "p_hat_a", "p_hat_b",
-        "theta_hat_1", "theta_hat_2", "d_hat", "adapting", "status",
-    )
-    y_hat: F64
-    v_hat: F64
-    z_hat: F64
-    m_hat_a: F64
-    m_hat_b: F64
-    p_hat_a: F64
-    p_hat_b: F64
-    theta_hat_1: F64
-    theta_hat_2: F64
-    d_hat: F64
+    # The scalar fields come from the Rust field table (``ESTIMATE_FIELDS``); their arrays
+    # are float64 attributes of the same names.
+    FIELDS: ClassVar[tuple[str, ...]] = (*ESTIMATE_FIELDS, "adapting", "status")
     adapting: npt.NDArray[np.bool_]
     status: npt.NDArray[np.uint8]
     t: Optional[F64]
+
+    if TYPE_CHECKING:
+        def __getattr__(self, name: str) -> F64: ...
 
     def __init__(self, columns: "dict[str, Any]", t: Optional[npt.ArrayLike] = None) -> None:
         super().__init__(columns)

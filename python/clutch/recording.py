@@ -1,22 +1,21 @@
-"""MCAP recordings through the Rust recording layer (``clutch::recording``): read a file
+"""MCAP recordings through the Rust recording layer (``clutch_lab::recording``): read a file
 into arrays, write arrays into a file, replay a file with observers.
 
 The layout of a file (topics ``/measurements``, ``/truth``, ``/estimate/<name>``, JSON
 messages with JSON Schemas, metadata records) is described in the Rust crate's
-``clutch::recording`` documentation.
+``clutch_lab::recording`` documentation.
 """
 
 from __future__ import annotations
 
-import json
 import os
-from typing import Any, ClassVar, Dict, Mapping, Optional, Sequence, Tuple, Union
+from typing import TYPE_CHECKING, Any, ClassVar, Dict, Mapping, Optional, Sequence, Tuple, Union
 
 import numpy as np
 import numpy.typing as npt
 
 from . import _clutch
-from ._clutch import Config, Params
+from ._clutch import MEASUREMENT_FIELDS, TRUTH_FIELDS, Config, Params
 from ._columns import Columns
 from .observer import Estimates
 
@@ -37,27 +36,22 @@ class Measurements(Columns):
         p_a_meas: measured chamber-A pressure, Pa; NaN where not measured.
     """
 
-    FIELDS: ClassVar[tuple[str, ...]] = ("t", "position", "u_supp", "u_ex", "p_a_meas")
-    t: F64
-    position: F64
-    u_supp: F64
-    u_ex: F64
-    p_a_meas: F64
+    # The fields come from the Rust record (``MEASUREMENT_FIELDS``): float64 arrays.
+    FIELDS: ClassVar[tuple[str, ...]] = tuple(MEASUREMENT_FIELDS)
+
+    if TYPE_CHECKING:
+        def __getattr__(self, name: str) -> F64: ...
 
 
 class Truth(Columns):
     """The ``/truth`` channel of a simulated run: time (s), the true state ``y`` (m), ``v``
     (m/s), ``z``, ``m_a``, ``m_b`` (kg) and pressures ``p_a``, ``p_b`` (Pa)."""
 
-    FIELDS: ClassVar[tuple[str, ...]] = ("t", "y", "v", "z", "m_a", "m_b", "p_a", "p_b")
-    t: F64
-    y: F64
-    v: F64
-    z: F64
-    m_a: F64
-    m_b: F64
-    p_a: F64
-    p_b: F64
+    # The fields come from the Rust record (``TRUTH_FIELDS``): float64 arrays.
+    FIELDS: ClassVar[tuple[str, ...]] = tuple(TRUTH_FIELDS)
+
+    if TYPE_CHECKING:
+        def __getattr__(self, name: str) -> F64: ...
 
 
 class Recording:
@@ -110,28 +104,17 @@ class Recording:
 
 def params_from_metadata(record: Optional[Mapping[str, str]]) -> Optional[Params]:
     """``Params`` from a metadata record whose values are the JSON text of each field (as
-    the Rust program writes ``params`` and ``truth_params``); ``None`` if it does not fit."""
+    the Rust program writes ``params`` and ``truth_params``); ``None`` if it does not fit.
+    Read by the Rust code (``clutch_lab::metadata::params_from_record``)."""
     if not record:
         return None
-    kwargs: Dict[str, Any] = {}
-    for k, v in record.items():
-        try:
-            value = json.loads(v)
-        except (TypeError, ValueError):
-            continue
-        kwargs[k] = tuple(value) if isinstance(value, list) else value
-    try:
-        return Params(**kwargs)
-    except (TypeError, ValueError):
-        return None
+    return _clutch.params_from_metadata(dict(record))
 
 
 def params_metadata(params: Params) -> Dict[str, str]:
-    """A metadata record of ``params``: each field's value as JSON text."""
-    out: Dict[str, str] = {}
-    for k, v in params.__getnewargs_ex__()[1].items():
-        out[k] = json.dumps(list(v) if isinstance(v, tuple) else v)
-    return out
+    """A metadata record of ``params``: each field's value as JSON text, as the Rust program
+    writes it."""
+    return _clutch.params_metadata(params)
 
 
 def read_recording(path: PathLike) -> Recording:
@@ -168,8 +151,7 @@ def write_recording(
     ``p_a``, ``p_b``; each estimate the fields of :class:`~clutch.Estimates`. All arrays
     have the length of ``t``. Returns ``{"messages", "chunks", "topic_messages"}``.
     """
-    m = _as_dict(measurements)
-    assert m is not None
+    m = dict(measurements.as_dict() if isinstance(measurements, Columns) else measurements)
     est = None if estimates is None else {name: _as_dict(e) for name, e in estimates.items()}
     return _clutch.write_recording(os.fspath(path), m, _as_dict(truth), est, metadata)
 
@@ -181,7 +163,7 @@ def replay(input: PathLike, output: PathLike, observers: Optional[Observers] = N
     """Replay the measurements of the recording ``input`` with ``observers`` (name ->
     ``Config``; default: the paper's four, :func:`clutch.paper_observers`) and write
     ``output`` with the measurements, the truth if any and the new estimates, streaming,
-    in Rust (``clutch::replay``).
+    in Rust (``clutch_lab::replay``).
 
     Any file whose ``/measurements`` channel follows the documented schema replays,
     whoever wrote it. Returns ``samples``, ``messages``, ``chunks``, ``topic_messages``,

@@ -3,13 +3,13 @@
 
 from __future__ import annotations
 
-from typing import ClassVar, Mapping, Optional
+from typing import TYPE_CHECKING, ClassVar, Mapping, Optional
 
 import numpy as np
 import numpy.typing as npt
 
 from . import _clutch
-from ._clutch import Scenario
+from ._clutch import RUN_FIELDS, Scenario
 from ._columns import Columns
 
 __all__ = ["Run", "simulate"]
@@ -32,23 +32,12 @@ class Run(Columns):
         scenario: the scenario that produced the run (``None`` if unknown).
     """
 
-    FIELDS: ClassVar[tuple[str, ...]] = (
-        "t", "y_meas", "u_supp", "u_ex", "p_a_meas", "reference", "y", "v", "z", "m_a", "m_b", "p_a", "p_b",
-    )
-    t: F64
-    y_meas: F64
-    u_supp: F64
-    u_ex: F64
-    p_a_meas: F64
-    reference: F64
-    y: F64
-    v: F64
-    z: F64
-    m_a: F64
-    m_b: F64
-    p_a: F64
-    p_b: F64
+    # The columns come from the Rust simulator's table (``RUN_FIELDS``): float64 arrays.
+    FIELDS: ClassVar[tuple[str, ...]] = tuple(RUN_FIELDS)
     scenario: Optional[Scenario]
+
+    if TYPE_CHECKING:
+        def __getattr__(self, name: str) -> F64: ...
 
     def __init__(self, columns: "Mapping[str, npt.ArrayLike]", scenario: Optional[Scenario] = None) -> None:
         super().__init__(columns)

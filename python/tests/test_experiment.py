@@ -1,5 +1,5 @@
 """The Python path (simulate + run_observer) against the Rust experiment
-(clutch::experiment::run, a separate streaming pass in Rust): Table V and the final
+(clutch_lab::experiment::run, a separate streaming pass in Rust): Table V and the final
 estimates agree bit for bit."""
 
 from __future__ import annotations
@@ -10,7 +10,7 @@ import clutch
 
 
 def window_stats(t: np.ndarray, estimate: np.ndarray, reference: np.ndarray, window: tuple[float, float]) -> tuple:
-    # The window rule of clutch::metrics::ErrorWindow, written out independently:
+    # The window rule of clutch_lab::metrics::ErrorWindow, written out independently:
     # inclusive bounds widened by 1 ns for the rounding of sample times, finite values only,
     # the mean summed in sample order.
     sel = (t >= window[0] - 1e-9) & (t <= window[1] + 1e-9) & np.isfinite(estimate) & np.isfinite(reference)

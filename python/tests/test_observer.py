@@ -129,7 +129,8 @@ def test_state_snapshot_restore_and_pickle(run: clutch.Run, config: Config) -> N
 
 def test_estimate_object() -> None:
     obs = Observer(Config(), 1e-3)
-    est = obs.update(1.01e-3, 0.5, 0.0)
+    # The constructor's keyword names work in update too.
+    est = obs.update(position=1.01e-3, u_supp=0.5, u_ex=0.0)
     d = est.to_dict()
     assert set(d) == set(clutch.Estimates.FIELDS)
     assert est.theta_hat == (d["theta_hat_1"], d["theta_hat_2"])

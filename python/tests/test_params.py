@@ -108,3 +108,12 @@ def test_invalid_values_raise_the_documented_exception(build: Any, exc: type, ki
     if kind is not None:
         assert (err.kind, err.field) == (kind, field)
     assert str(err)  # the Rust message, naming the value
+
+
+def test_the_paper_configuration_is_table_iv() -> None:
+    # Config.paper() is the paper's observer: Table IV gains, the first initial condition.
+    p = clutch.Config.paper()
+    g = p.gains
+    assert (g.l_y, g.l_v, g.l_m, g.gamma, g.gamma_d) == (10.0, 2000.0, 1e-5, ((0.1, 0.0), (0.0, 0.1)), 4e5)
+    assert (p.order, p.theta0, p.d0, p.substeps) == ("full", (10.0, 10.0), 50.0, 10)
+    assert p.schedule == clutch.GammaSchedule(lo=3e-3, hi=6e-3, factor=30.0)

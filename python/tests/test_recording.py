@@ -208,6 +208,24 @@ def test_batch_equals_the_recording_of_the_rust_program(tmp_path: Path) -> None:
 
 
 @pytest.mark.skipif(rust_program() is None, reason="the Rust `clutch` program is not built")
+def test_recording_of_writes_the_metadata_of_the_rust_program(tmp_path: Path) -> None:
+    # The same scenario and observers give the same metadata records from Python as from
+    # `clutch reproduce` (both come from clutch_lab::metadata).
+    exe = rust_program()
+    assert exe is not None
+    subprocess.run([str(exe), "reproduce", "--duration", "2", "--out-dir", str(tmp_path), "--quiet"], check=True,
+                   capture_output=True, timeout=300)
+    rust = clutch.read_recording(tmp_path / "realistic.mcap").metadata
+    ours = clutch.run_experiment(clutch.Scenario.realistic(duration=2.0), clutch.paper_observers())
+    python = clutch.recording_of(
+        clutch.simulate(clutch.Scenario.realistic(duration=2.0)), ours.estimates,
+        dict(clutch.paper_observers()), name="realistic").metadata
+    for record in ("scenario", "params", "truth_params", "observer.full_ic1", "gains.reduced_ic2"):
+        assert python[record] == rust[record], record
+    assert ours.metadata["params"] == rust["params"]
+
+
+@pytest.mark.skipif(rust_program() is None, reason="the Rust `clutch` program is not built")
 def test_the_rust_doctor_passes_a_file_written_from_python(written: Path) -> None:
     exe = rust_program()
     assert exe is not None

@@ -1,62 +1,12 @@
-//! The paper's experiment in simulation (Section IV): one scenario, several observers fed
-//! the same samples in a single streaming pass, Table V and the parameter trajectories.
+//! The paper's experiment in simulation (Section IV): one scenario streamed through a set of
+//! observers, each sample with every observer's estimate; Table V and the parameter
+//! trajectories from [`Scores`].
 
-use clutch_model::{ParamError, Scenario, SimSample};
-use clutch_observer::{Config, ConfigError, Estimate, Observer, Order, Sample};
+use clutch_model::{ParamError, Scenario, SimSample, Simulator};
+use clutch_observer::{Estimate, Sample};
 
-use crate::metrics::TableV;
-
-/// One observer of an experiment.
-#[derive(Debug, Clone)]
-pub struct ObserverSpec {
-    /// Name, used as the channel name of its estimates (`/estimate/<name>`).
-    pub name: String,
-    /// Configuration (order, gains, initial estimates, ...).
-    pub config: Config<f64>,
-}
-
-impl ObserverSpec {
-    /// The four observers of the paper's comparison: full and reduced order, each from the
-    /// two initial conditions of Fig. 5 (`theta0 = (10, 10), D0 = 50` and
-    /// `theta0 = (1, 1), D0 = 5000`), on top of `base`.
-    pub fn paper_set(base: &Config<f64>) -> Vec<Self> {
-        let mut v = Vec::new();
-        for (tag, theta0, d0) in [("ic1", [10.0, 10.0], 50.0), ("ic2", [1.0, 1.0], 5000.0)] {
-            for (order_name, order) in [("full", Order::Full), ("reduced", Order::Reduced)] {
-                v.push(Self { name: format!("{order_name}_{tag}"), config: Config { order, theta0, d0, ..*base } });
-            }
-        }
-        v
-    }
-}
-
-/// Parameter estimates of one observer at a time.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ParamPoint {
-    /// Time, s.
-    pub t: f64,
-    /// `theta_hat`.
-    pub theta_hat: [f64; 2],
-    /// `D_hat`, N s/m.
-    pub d_hat: f64,
-}
-
-/// What one observer achieved.
-#[derive(Debug, Clone)]
-pub struct ObserverResult {
-    /// The observer.
-    pub spec: ObserverSpec,
-    /// Table V metrics.
-    pub table_v: TableV,
-    /// Parameters at the requested times.
-    pub params_at: Vec<ParamPoint>,
-    /// The last estimate.
-    pub last: Estimate<f64>,
-    /// Samples with adaptation on.
-    pub adapting: u64,
-    /// Samples with a non-ok status.
-    pub flagged: u64,
-}
+use crate::metrics::{Score, Scores};
+use crate::observers::{ObserverError, ObserverSet, ObserverSpec};
 
 /// Errors of an experiment.
 #[derive(Debug, thiserror::Error)]
@@ -66,129 +16,121 @@ pub enum ExperimentError {
     #[error("scenario: {0}")]
     Scenario(#[from] ParamError),
     /// An observer configuration is invalid.
-    #[error("observer {name}: {source}")]
-    Observer {
-        /// Observer name.
-        name: String,
-        /// What is wrong.
-        source: ConfigError,
-    },
+    #[error(transparent)]
+    Observer(#[from] ObserverError),
     /// The run produced no samples.
     #[error("the scenario produced no samples")]
     Empty,
 }
 
-/// A running bank of observers over one stream of samples.
-#[derive(Debug)]
-pub struct Bank {
-    observers: Vec<(Observer<f64>, ObserverResult)>,
-    times: Vec<f64>,
-}
-
-/// Convert a simulator sample into an observer sample.
+/// The observer sample of a simulated sample: what the sensor measured and the duties
+/// applied during the interval that ended at it.
 pub fn observer_sample(s: &SimSample) -> Sample<f64> {
     Sample { position: s.y_meas, duties: s.duties }
 }
 
-impl Bank {
-    /// Start every observer from the first sample.
+/// A simulation streamed through a set of observers.
+///
+/// ```
+/// # use clutch_lab::experiment::ObservedRun;
+/// # use clutch_lab::observers::ObserverSpec;
+/// let sc = clutch_model::Scenario { duration: 0.1, ..clutch_model::Scenario::clean() };
+/// let mut run = ObservedRun::start(&sc, &[ObserverSpec::new("full", Default::default())])?;
+/// let mut n = 0;
+/// while let Some((s, estimates)) = run.next_sample() {
+///     assert_eq!(estimates.len(), 1);
+///     n += 1;
+/// }
+/// assert_eq!(n, 101);
+/// # Ok::<(), clutch_lab::experiment::ExperimentError>(())
+/// ```
+#[derive(Debug)]
+pub struct ObservedRun {
+    sim: Simulator,
+    observers: ObserverSet,
+    /// The first sample, not yet handed out.
+    first: Option<SimSample>,
+}
+
+impl ObservedRun {
+    /// Start the simulation of `scenario` and every observer of `specs` from its first
+    /// sample.
     ///
     /// # Errors
-    /// The first observer whose configuration or first sample is invalid.
-    pub fn new(
-        specs: &[ObserverSpec],
-        first: Sample<f64>,
-        window: (f64, f64),
-        times: &[f64],
-    ) -> Result<Self, ExperimentError> {
-        let mut observers = Vec::with_capacity(specs.len());
-        for spec in specs {
-            let obs = Observer::new(spec.config, first)
-                .map_err(|source| ExperimentError::Observer { name: spec.name.clone(), source })?;
-            let result = ObserverResult {
-                spec: spec.clone(),
-                table_v: TableV::new(window.0, window.1),
-                params_at: Vec::new(),
-                last: obs.estimate(),
-                adapting: 0,
-                flagged: 0,
-            };
-            observers.push((obs, result));
+    /// An invalid scenario or observer configuration.
+    pub fn start(scenario: &Scenario, specs: &[ObserverSpec]) -> Result<Self, ExperimentError> {
+        let mut sim = scenario.simulate()?;
+        let first = sim.next().ok_or(ExperimentError::Empty)?;
+        let observers = ObserverSet::start(specs, &observer_sample(&first))?;
+        Ok(Self { sim, observers, first: Some(first) })
+    }
+
+    /// Samples the run yields in all, the first one included.
+    pub fn len_total(&self) -> u64 {
+        self.sim.len_total()
+    }
+
+    /// The observers.
+    pub fn observers(&self) -> &ObserverSet {
+        &self.observers
+    }
+
+    /// The next sample with every observer's estimate at its time (the initial estimates
+    /// with the first sample); `None` at the end of the run.
+    pub fn next_sample(&mut self) -> Option<(SimSample, &[Estimate<f64>])> {
+        if let Some(first) = self.first.take() {
+            return Some((first, self.observers.estimates()));
         }
-        Ok(Self { observers, times: times.to_vec() })
-    }
-
-    /// Feed one sample at time `t`; `truth_p_a` and `measured_p_a` (Pa) feed Table V when
-    /// known. Returns the estimates in the order of the specs.
-    pub fn update(
-        &mut self,
-        t: f64,
-        sample: &Sample<f64>,
-        truth_p_a: Option<f64>,
-        measured_p_a: Option<f64>,
-        out: &mut Vec<Estimate<f64>>,
-    ) {
-        out.clear();
-        for (obs, r) in &mut self.observers {
-            let e = obs.update(sample);
-            if let Some(p) = truth_p_a {
-                r.table_v.vs_true.add(t, e.p_hat_a, p);
-            }
-            if let Some(p) = measured_p_a {
-                r.table_v.vs_measured.add(t, e.p_hat_a, p);
-            }
-            for &ti in &self.times {
-                if (t - ti).abs() < 0.5e-3 {
-                    r.params_at.push(ParamPoint { t, theta_hat: e.theta_hat, d_hat: e.d_hat });
-                }
-            }
-            r.adapting += u64::from(e.adapting);
-            r.flagged += u64::from(!e.status.is_ok());
-            r.last = e;
-            out.push(e);
-        }
-    }
-
-    /// The initial estimates, in the order of the specs.
-    pub fn initial(&self) -> Vec<Estimate<f64>> {
-        self.observers.iter().map(|(o, _)| o.estimate()).collect()
-    }
-
-    /// Finish: the results in the order of the specs.
-    pub fn finish(self) -> Vec<ObserverResult> {
-        self.observers.into_iter().map(|(_, r)| r).collect()
+        let s = self.sim.next()?;
+        Some((s, self.observers.update(&observer_sample(&s))))
     }
 }
 
-/// Default times at which parameter values are reported, s.
-pub const REPORT_TIMES: [f64; 6] = [0.0, 10.0, 30.0, 60.0, 100.0, 150.0];
+/// What one observer achieved.
+#[derive(Debug, Clone)]
+pub struct ObserverResult {
+    /// The observer.
+    pub spec: ObserverSpec,
+    /// Its score.
+    pub score: Score,
+}
 
-/// Run `specs` over `scenario` in one streaming pass; `on_sample` sees every sample with
-/// the estimates (for recording), `progress` the fraction done.
+/// How a run is scored: the Table V window and the times at which parameters are reported.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scoring {
+    /// Table V window `[start, end]`, s.
+    pub window: (f64, f64),
+    /// Times at which parameter values are kept, s.
+    pub times: Vec<f64>,
+}
+
+impl Scoring {
+    /// The paper's: Table V over the last 10 s of a run of `duration` s, parameters at
+    /// [`REPORT_TIMES`](crate::metrics::REPORT_TIMES).
+    pub fn paper(duration: f64) -> Self {
+        Self { window: crate::metrics::table_v_window(duration), times: crate::metrics::REPORT_TIMES.to_vec() }
+    }
+}
+
+/// Run `specs` over `scenario` in one streaming pass and score them; `on_sample` sees every
+/// sample with the estimates (for recording and progress).
 ///
 /// # Errors
 /// An invalid scenario or observer configuration.
 pub fn run(
     scenario: &Scenario,
     specs: &[ObserverSpec],
-    window: (f64, f64),
-    times: &[f64],
+    scoring: &Scoring,
     mut on_sample: impl FnMut(&SimSample, &[Estimate<f64>]),
-    mut progress: impl FnMut(f64),
 ) -> Result<Vec<ObserverResult>, ExperimentError> {
-    let mut sim = scenario.simulate()?;
-    let total = sim.len_total() as f64;
-    let first = sim.next().ok_or(ExperimentError::Empty)?;
-    let mut bank = Bank::new(specs, observer_sample(&first), window, times)?;
-    let init = bank.initial();
-    on_sample(&first, &init);
-    let mut out = Vec::with_capacity(specs.len());
-    for s in sim {
-        bank.update(s.t, &observer_sample(&s), Some(s.truth.p_a), Some(s.p_a_meas), &mut out);
-        on_sample(&s, &out);
-        if s.k % 1000 == 0 {
-            progress(s.k as f64 / total);
+    let mut run = ObservedRun::start(scenario, specs)?;
+    let mut scores = Scores::new(run.observers().estimates(), scoring.window, &scoring.times);
+    while let Some((s, estimates)) = run.next_sample() {
+        // The initial estimates are not scored: they are the configuration's.
+        if s.k > 0 {
+            scores.add(s.t, estimates, Some(s.truth.p_a), Some(s.p_a_meas));
         }
+        on_sample(&s, estimates);
     }
-    Ok(bank.finish())
+    Ok(specs.iter().cloned().zip(scores.finish()).map(|(spec, score)| ObserverResult { spec, score }).collect())
 }

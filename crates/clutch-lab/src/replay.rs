@@ -9,14 +9,13 @@ use std::fs::File;
 use std::io::{BufWriter, Read, Seek, Write};
 use std::path::Path;
 
-use clutch_model::Duties;
-use clutch_observer::{Estimate, Sample};
+use clutch_observer::Estimate;
 
-use crate::experiment::{Bank, ExperimentError, ObserverSpec};
+use crate::metadata;
+use crate::observers::{ObserverError, ObserverSet, ObserverSpec};
 use crate::recording::{
-    Item, Measurement, MetadataMap, Reader, Recorder, RecorderOptions, RecordingError, RecordingSummary,
+    EstimateRecord, Item, MetadataMap, Reader, Recorder, RecorderOptions, RecordingError, RecordingSummary,
 };
-use crate::records;
 
 /// Errors of a replay.
 #[derive(Debug, thiserror::Error)]
@@ -46,7 +45,7 @@ pub enum ReplayError {
     },
     /// An observer cannot start.
     #[error(transparent)]
-    Observer(#[from] ExperimentError),
+    Observer(#[from] ObserverError),
 }
 
 /// What a replay did.
@@ -61,10 +60,6 @@ pub struct ReplayReport {
     pub input_damage: Option<RecordingError>,
     /// The last estimate of each observer, in the order given.
     pub last: Vec<(String, Estimate<f64>)>,
-}
-
-fn sample(m: &Measurement) -> Sample<f64> {
-    Sample { position: m.position, duties: Duties { supp: m.u_supp, ex: m.u_ex } }
 }
 
 /// Replay `input` into `output` with the observers `specs`; `progress` sees the number of
@@ -109,7 +104,7 @@ fn output_metadata(input: &MetadataMap, file: &str, specs: &[ObserverSpec]) -> M
     replay.insert("source".to_string(), file.to_string());
     replay.insert("observers".to_string(), specs.iter().map(|s| s.name.as_str()).collect::<Vec<_>>().join(","));
     md.insert("replay".into(), replay);
-    records::add_observers(&mut md, specs);
+    metadata::add_observers(&mut md, specs);
     md
 }
 
@@ -133,8 +128,7 @@ pub fn replay<R: Read, W: Write + Seek>(
         .unwrap_or(crate::recording::SIMULATION_EPOCH_NS);
     let mut rec = Recorder::new(writer, &md, RecorderOptions { epoch_ns, ..RecorderOptions::default() })
         .map_err(ReplayError::Output)?;
-    let mut bank: Option<Bank> = None;
-    let mut out = Vec::with_capacity(specs.len());
+    let mut observers: Option<ObserverSet> = None;
     let mut samples = 0u64;
     let mut previous = f64::NEG_INFINITY;
     let mut input_damage = None;
@@ -145,20 +139,19 @@ pub fn replay<R: Read, W: Write + Seek>(
                     return Err(ReplayError::OutOfOrder { file: file.to_string(), previous, t: m.t });
                 }
                 previous = m.t;
-                match bank.as_mut() {
-                    None => {
-                        let b = Bank::new(specs, sample(&m), (f64::INFINITY, f64::INFINITY), &[])?;
-                        out = b.initial();
-                        bank = Some(b);
+                let set = match observers.as_mut() {
+                    None => observers.insert(ObserverSet::start(specs, &m.sample())?),
+                    Some(set) => {
+                        set.update(&m.sample());
+                        set
                     }
-                    Some(b) => b.update(m.t, &sample(&m), None, m.p_a_meas, &mut out),
-                }
+                };
                 rec.write_measurement(&m).map_err(ReplayError::Output)?;
-                for (spec, e) in specs.iter().zip(&out) {
-                    rec.write_estimate(&spec.name, &records::estimate(m.t, e)).map_err(ReplayError::Output)?;
+                for (name, e) in set.named() {
+                    rec.write_estimate(name, &EstimateRecord::new(m.t, e)).map_err(ReplayError::Output)?;
                 }
                 samples += 1;
-                if samples % 10_000 == 0 {
+                if samples.is_multiple_of(10_000) {
                     progress(samples);
                 }
             }
@@ -177,7 +170,6 @@ pub fn replay<R: Read, W: Write + Seek>(
         };
     }
     let output = rec.finish().map_err(ReplayError::Output)?;
-    let last =
-        bank.map(|b| b.finish().into_iter().map(|r| (r.spec.name.clone(), r.last)).collect()).unwrap_or_default();
+    let last = observers.map(|set| set.named().map(|(n, e)| (n.to_owned(), *e)).collect()).unwrap_or_default();
     Ok(ReplayReport { samples, output, input_damage, last })
 }

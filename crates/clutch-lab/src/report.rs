@@ -9,9 +9,9 @@ use std::path::Path;
 use clutch_model::{LoadBasis, Params};
 use serde::Serialize;
 
-use crate::metrics::{ErrorWindow, PAPER_TABLE_V};
+use crate::metadata;
+use crate::metrics::{at_time, table_v_window, ErrorWindow, PAPER_TABLE_V};
 use crate::recording::{EstimateRecord, Item, Reader, RecordingError};
-use crate::records;
 
 /// What to report.
 #[derive(Debug, Clone, PartialEq, Default)]
@@ -115,10 +115,7 @@ struct Acc {
 pub fn report_file(path: &Path, opts: &ReportOptions) -> Result<FileReport, RecordingError> {
     let window = match opts.window {
         Some(w) => w,
-        None => {
-            let t_end = last_measurement_time(path)?;
-            ((t_end - 10.0).max(0.0), t_end)
-        }
+        None => table_v_window(last_measurement_time(path)?),
     };
     let in_window = |t: f64| t >= window.0 - 1e-9 && t <= window.1 + 1e-9;
     let mut reader = Reader::open(path)?;
@@ -148,7 +145,7 @@ pub fn report_file(path: &Path, opts: &ReportOptions) -> Result<FileReport, Reco
                 if in_window(record.t) {
                     acc.window.push((key(record.t), record.p_hat_a));
                 }
-                if opts.times.iter().any(|&ti| (record.t - ti).abs() < 0.5e-3) {
+                if opts.times.iter().any(|&ti| at_time(record.t, ti)) {
                     acc.params_at.push((record.t, record.theta_hat_1, record.theta_hat_2, record.d_hat));
                 }
                 acc.last = Some(record);
@@ -160,8 +157,8 @@ pub fn report_file(path: &Path, opts: &ReportOptions) -> Result<FileReport, Reco
         }
     }
     let md = reader.metadata().clone();
-    let true_theta = records::true_theta(&md);
-    let params = records::recorded_params(&md).unwrap_or_default();
+    let true_theta = metadata::true_theta(&md);
+    let params = metadata::recorded_params(&md).unwrap_or_default();
     let basis = LoadBasis::<f64>::from_knots(params.knots).or_else(|_| LoadBasis::from_knots(Params::default().knots));
     let mut load_curve = Vec::new();
     if let Ok(basis) = basis {

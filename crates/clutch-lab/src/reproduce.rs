@@ -2,17 +2,17 @@
 //! reported.
 
 use std::fmt::Write as _;
-use std::io::{Seek, Write};
 use std::path::Path;
 use std::time::Instant;
 
-use clutch_model::{Scenario, SimSample};
-use clutch_observer::{Config, Estimate};
+use clutch_model::Scenario;
+use clutch_observer::Config;
 
-use crate::experiment::{self, ExperimentError, ObserverResult, ObserverSpec, REPORT_TIMES};
+use crate::experiment::{self, ExperimentError, ObserverResult, Scoring};
+use crate::metadata;
 use crate::metrics::PAPER_TABLE_V;
+use crate::observers::ObserverSpec;
 use crate::recording::{Recorder, RecordingError};
-use crate::records;
 use crate::report::{report_file, ReportOptions};
 
 /// Errors of `reproduce`.
@@ -38,24 +38,6 @@ pub enum ReproduceError {
     Argument(String),
 }
 
-/// Write one simulated sample: measurement, truth and every observer's estimate.
-///
-/// # Errors
-/// The recorder's error.
-pub fn record_sample<W: Write + Seek>(
-    rec: &mut Recorder<W>,
-    specs: &[ObserverSpec],
-    s: &SimSample,
-    est: &[Estimate<f64>],
-) -> Result<(), RecordingError> {
-    rec.write_measurement(&records::measurement(s))?;
-    rec.write_truth(&records::truth(s))?;
-    for (spec, e) in specs.iter().zip(est) {
-        rec.write_estimate(&spec.name, &records::estimate(s.t, e))?;
-    }
-    Ok(())
-}
-
 fn kpa(x: Option<f64>) -> String {
     x.map_or_else(|| "-".to_string(), |v| format!("{:.2}", v / 1e3))
 }
@@ -68,7 +50,7 @@ fn table_v(results: &[ObserverResult], window: (f64, f64)) -> String {
     let _ = writeln!(s, "|---|---|---:|---:|---:|---:|");
     for r in results {
         let c = &r.spec.config;
-        let t = &r.table_v;
+        let t = &r.score.table_v;
         let _ = writeln!(
             s,
             "| {} | ({}, {}), {} | {} | {} | {} | {} |",
@@ -103,30 +85,25 @@ pub fn reproduce(out_dir: &Path, duration: f64, seed: u64, quiet: bool) -> Resul
         .map_err(|source| ReproduceError::Io { path: out_dir.display().to_string(), source })?;
     let sc = Scenario { duration, seed, ..Scenario::realistic() };
     let specs = ObserverSpec::paper_set(&Config::default());
-    let md = records::simulation_metadata("realistic", &sc, &specs);
+    let md = metadata::simulation_metadata("realistic", &sc, &specs);
     let path = out_dir.join("realistic.mcap");
     let mut rec = Recorder::create(&path, &md)?;
-    let window = ((duration - 10.0).max(0.0), duration);
+    let scoring = Scoring::paper(duration);
+    let window = scoring.window;
     let mut write_err = None;
     let mut last_print = 0.0;
-    let results = experiment::run(
-        &sc,
-        &specs,
-        window,
-        &REPORT_TIMES,
-        |s, est| {
-            if write_err.is_none() {
-                write_err = record_sample(&mut rec, &specs, s, est).err();
-            }
-        },
-        |f| {
-            let el = start.elapsed().as_secs_f64();
-            if !quiet && el > 1.0 && el - last_print > 0.5 {
-                last_print = el;
-                eprint!("\rreproduce: {:5.1} %", 100.0 * f);
-            }
-        },
-    )?;
+    let total = (sc.sample_count() + 1) as f64;
+    let results = experiment::run(&sc, &specs, &scoring, |s, est| {
+        if write_err.is_none() {
+            let named = specs.iter().map(|o| o.name.as_str()).zip(est);
+            write_err = rec.write_simulated(s, named).err();
+        }
+        let el = start.elapsed().as_secs_f64();
+        if s.k % 1000 == 0 && !quiet && el > 1.0 && el - last_print > 0.5 {
+            last_print = el;
+            eprint!("\rreproduce: {:5.1} %", 100.0 * s.k as f64 / total);
+        }
+    })?;
     if let Some(e) = write_err {
         return Err(e.into());
     }
@@ -136,7 +113,7 @@ pub fn reproduce(out_dir: &Path, duration: f64, seed: u64, quiet: bool) -> Resul
         eprintln!("\rreproduce: done in {wall:.1} s");
     }
     let size = std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0);
-    let file_report = report_file(&path, &ReportOptions { window: Some(window), times: REPORT_TIMES.to_vec() })?;
+    let file_report = report_file(&path, &ReportOptions { window: Some(window), times: scoring.times.clone() })?;
 
     let mut md_text = String::new();
     let _ = writeln!(md_text, "# The paper's experiment in simulation\n");
@@ -176,7 +153,7 @@ pub fn reproduce(out_dir: &Path, duration: f64, seed: u64, quiet: bool) -> Resul
         let _ = writeln!(
             out,
             "{:<12} final theta_hat = ({:.3}, {:.3}), D_hat = {:.0}   (truth (4, 5), 2000)",
-            r.spec.name, r.last.theta_hat[0], r.last.theta_hat[1], r.last.d_hat
+            r.spec.name, r.score.last.theta_hat[0], r.score.last.theta_hat[1], r.score.last.d_hat
         );
     }
     let _ = writeln!(

@@ -2,7 +2,6 @@
 
 use crate::error::{finite, positive, ParamError};
 use crate::load::LoadBasis;
-use crate::plant::Model;
 use crate::real::Real;
 
 /// Physical parameters of the clutch actuator (Table I), SI units throughout.
@@ -131,11 +130,12 @@ impl<T: Real> Params<T> {
         }
     }
 
-    /// Check every field once and build the model the physics functions use.
+    /// Check every field and solve the load basis from the knots (the work of
+    /// [`Params::validate`], which wraps the result in a [`Model`](crate::Model)).
     ///
     /// # Errors
     /// The first field that cannot describe a physical actuator, with its value.
-    pub fn validate(&self) -> Result<Model<T>, ParamError> {
+    pub(crate) fn check(&self) -> Result<LoadBasis<T>, ParamError> {
         let g = |x: T| x.to_f64();
         for (field, value) in [
             ("m", self.m),
@@ -172,7 +172,6 @@ impl<T: Real> Params<T> {
         if v_b_end <= 0.0 {
             return Err(ParamError::VolumeBAtStroke { volume: v_b_end });
         }
-        let basis = LoadBasis::from_knots(self.knots)?;
-        Ok(Model::from_validated(*self, basis))
+        LoadBasis::from_knots(self.knots)
     }
 }

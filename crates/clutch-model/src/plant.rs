@@ -1,5 +1,6 @@
 //! The validated model and the plant right-hand side (17).
 
+use crate::error::ParamError;
 use crate::friction::{friction_force, z_rate};
 use crate::load::LoadBasis;
 use crate::params::Params;
@@ -56,6 +57,16 @@ pub struct Model<T> {
     inv_m: T,
     /// `K_z / F`, 1/m.
     kz_over_f: T,
+}
+
+impl<T: Real> Params<T> {
+    /// Check every field once and build the model the physics functions use.
+    ///
+    /// # Errors
+    /// The first field that cannot describe a physical actuator, with its value.
+    pub fn validate(&self) -> Result<Model<T>, ParamError> {
+        Ok(Model::from_validated(*self, self.check()?))
+    }
 }
 
 impl<T: Real> Model<T> {

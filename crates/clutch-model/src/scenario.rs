@@ -6,7 +6,6 @@ use crate::integrator::Integrator;
 use crate::params::Params;
 use crate::reference::ReferenceConfig;
 use crate::sensor::SensorConfig;
-use crate::simulator::Simulator;
 use crate::truth::{PlantKind, TrueLoad, ValveTiming};
 
 /// Everything a simulated run depends on. Two runs of equal scenarios are bit-identical.
@@ -111,13 +110,5 @@ impl Scenario {
             });
         }
         Ok(())
-    }
-
-    /// Start a streaming simulation of this scenario.
-    ///
-    /// # Errors
-    /// Any parameter or setting that cannot describe a physical run.
-    pub fn simulate(&self) -> Result<Simulator, ParamError> {
-        Simulator::new(self)
     }
 }

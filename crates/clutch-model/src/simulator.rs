@@ -34,7 +34,7 @@ pub struct TruthSample {
 /// One 1 ms sample of a simulated run.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct SimSample {
-    /// SimSample index, 0 for the initial sample.
+    /// Sample index, 0 for the initial sample.
     pub k: u64,
     /// Time, s.
     pub t: f64,
@@ -63,6 +63,16 @@ pub struct Simulator {
     per_period: u64,
     k: u64,
     n: u64,
+}
+
+impl Scenario {
+    /// Start a streaming simulation of this scenario.
+    ///
+    /// # Errors
+    /// Any parameter or setting that cannot describe a physical run.
+    pub fn simulate(&self) -> Result<Simulator, ParamError> {
+        Simulator::new(self)
+    }
 }
 
 impl Simulator {
@@ -141,7 +151,7 @@ impl Iterator for Simulator {
         // Duties are latched at the start of each PWM period from the true state.
         let period_index = j / self.per_period;
         let period_start = (period_index * self.per_period) as f64 * self.ts;
-        if j % self.per_period == 0 {
+        if j.is_multiple_of(self.per_period) {
             let (r, r_dot) = self.reference.at(t_a);
             self.duties = self.controller.duties(&self.state.x, r, r_dot);
         }
@@ -158,62 +168,57 @@ impl Iterator for Simulator {
     }
 }
 
-/// A whole run in columns (one `Vec` per field of [`SimSample`]).
-#[derive(Debug, Clone, Default, PartialEq)]
-#[allow(missing_docs)]
-pub struct Run {
-    pub t: Vec<f64>,
-    pub y_meas: Vec<f64>,
-    pub u_supp: Vec<f64>,
-    pub u_ex: Vec<f64>,
-    pub p_a_meas: Vec<f64>,
-    pub reference: Vec<f64>,
-    pub y: Vec<f64>,
-    pub v: Vec<f64>,
-    pub z: Vec<f64>,
-    pub m_a: Vec<f64>,
-    pub m_b: Vec<f64>,
-    pub p_a: Vec<f64>,
-    pub p_b: Vec<f64>,
+/// The columns of a [`Run`]: `(name, unit, description, |s| value of a sample)`, one line
+/// per column (the Python `Run` takes its names from here).
+macro_rules! run_columns {
+    ($(($name:ident, $unit:literal, $doc:literal, |$s:ident| $get:expr)),* $(,)?) => {
+        /// A whole run in columns, one `Vec` per signal of [`SimSample`].
+        #[derive(Debug, Clone, Default, PartialEq)]
+        pub struct Run {
+            $(
+                #[doc = concat!($doc, " (", $unit, ").")]
+                pub $name: Vec<f64>,
+            )*
+        }
+
+        impl Run {
+            /// The column names, in order.
+            pub const FIELDS: &'static [&'static str] = &[$(stringify!($name)),*];
+
+            fn with_capacity(n: usize) -> Self {
+                Self { $($name: Vec::with_capacity(n)),* }
+            }
+
+            /// Append one sample.
+            pub fn push(&mut self, sample: &SimSample) {
+                $(self.$name.push((|$s: &SimSample| $get)(sample));)*
+            }
+
+            /// The columns by name, in the order of [`FIELDS`](Self::FIELDS).
+            pub fn into_named(self) -> Vec<(&'static str, Vec<f64>)> {
+                vec![$((stringify!($name), self.$name)),*]
+            }
+        }
+    };
+}
+
+run_columns! {
+    (t, "s", "sample time", |s| s.t),
+    (y_meas, "m", "measured position", |s| s.y_meas),
+    (u_supp, "-", "supply duty applied during the interval that ended at the sample", |s| s.duties.supp),
+    (u_ex, "-", "exhaust duty applied during the interval that ended at the sample", |s| s.duties.ex),
+    (p_a_meas, "Pa", "measured chamber-A pressure (validation only)", |s| s.p_a_meas),
+    (reference, "m", "reference position", |s| s.reference),
+    (y, "m", "true position", |s| s.truth.y),
+    (v, "m/s", "true velocity", |s| s.truth.v),
+    (z, "-", "true LuGre state", |s| s.truth.z),
+    (m_a, "kg", "true chamber-A air mass", |s| s.truth.m_a),
+    (m_b, "kg", "true chamber-B air mass", |s| s.truth.m_b),
+    (p_a, "Pa", "true chamber-A pressure", |s| s.truth.p_a),
+    (p_b, "Pa", "true chamber-B pressure", |s| s.truth.p_b),
 }
 
 impl Run {
-    fn with_capacity(n: usize) -> Self {
-        let v = || Vec::with_capacity(n);
-        Self {
-            t: v(),
-            y_meas: v(),
-            u_supp: v(),
-            u_ex: v(),
-            p_a_meas: v(),
-            reference: v(),
-            y: v(),
-            v: v(),
-            z: v(),
-            m_a: v(),
-            m_b: v(),
-            p_a: v(),
-            p_b: v(),
-        }
-    }
-
-    /// Append one sample.
-    pub fn push(&mut self, s: &SimSample) {
-        self.t.push(s.t);
-        self.y_meas.push(s.y_meas);
-        self.u_supp.push(s.duties.supp);
-        self.u_ex.push(s.duties.ex);
-        self.p_a_meas.push(s.p_a_meas);
-        self.reference.push(s.reference);
-        self.y.push(s.truth.y);
-        self.v.push(s.truth.v);
-        self.z.push(s.truth.z);
-        self.m_a.push(s.truth.m_a);
-        self.m_b.push(s.truth.m_b);
-        self.p_a.push(s.truth.p_a);
-        self.p_b.push(s.truth.p_b);
-    }
-
     /// Number of samples.
     pub fn len(&self) -> usize {
         self.t.len()

@@ -183,39 +183,37 @@ impl Default for Config<f64> {
     }
 }
 
-impl Config<f64> {
+/// The paper's observer in `f64`: see [`Config::paper`].
+fn paper_f64() -> Config<f64> {
+    Config {
+        params: Params::default(),
+        gains: Gains::default(),
+        order: Order::Full,
+        discretisation: Discretisation::default(),
+        gating: Gating::default(),
+        schedule: Some(GammaSchedule::default()),
+        projection: Projection::default(),
+        input: InputPolicy::default(),
+        sample_period: 1e-3,
+        theta0: [10.0, 10.0],
+        d0: 50.0,
+    }
+}
+
+impl<T: Real> Config<T> {
     /// The paper's observer exactly (Section IV): Table I parameters, Table IV gains, full
     /// order, 10 Euler sub-steps per 1 ms sample, adaptation gated at standstill, Gamma x30
     /// in 3-6 mm, projection onto a wide box, the first initial condition of Fig. 5
     /// (`theta0 = (10, 10)`, `D0 = 50`). Kept beside any improved default so that the
     /// comparison with the paper's Table V stays reproducible.
     pub fn paper() -> Self {
-        Self {
-            params: Params::default(),
-            gains: Gains::default(),
-            order: Order::Full,
-            discretisation: Discretisation::default(),
-            gating: Gating::default(),
-            schedule: Some(GammaSchedule::default()),
-            projection: Projection::default(),
-            input: InputPolicy::default(),
-            sample_period: 1e-3,
-            theta0: [10.0, 10.0],
-            d0: 50.0,
-        }
+        paper_f64().cast()
     }
 }
 
 impl Default for Config<f32> {
     fn default() -> Self {
         Config::<f64>::default().cast()
-    }
-}
-
-impl Config<f32> {
-    /// [`Config::<f64>::paper`] in `f32`.
-    pub fn paper() -> Self {
-        Config::<f64>::paper().cast()
     }
 }
 

@@ -108,29 +108,114 @@ pub struct Estimate<T> {
     pub status: Status,
 }
 
+/// One scalar field of an estimate as recordings, the Python binding and the firmware
+/// carry it: its record name, SI unit (`""` for a dimensionless one) and description.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct EstimateField {
+    /// Name in records and arrays (`p_hat_a`, `theta_hat_1`, ...).
+    pub name: &'static str,
+    /// SI unit, `""` for a dimensionless field.
+    pub unit: &'static str,
+    /// What the field is.
+    pub description: &'static str,
+}
+
+/// The one list of the scalar fields of an [`Estimate`], in record order: every
+/// representation (the MCAP record and its JSON Schema, columns, the Python binding, the
+/// firmware's record) is derived from it. Each entry is
+/// `(name, unit, description, |e| accessor)`, the unit `""` for a dimensionless field;
+/// `adapting` and `status` are not scalars and follow the list in every record.
+///
+/// The argument names a macro that receives the list, for code that needs one item per
+/// field (struct fields, getters); tokens after the macro name are passed through to it in
+/// brackets, before the list:
+///
+/// ```
+/// macro_rules! names {
+///     ([$prefix:literal] $(($name:ident, $unit:tt, $doc:literal, |$e:ident| $get:expr)),* $(,)?) => {
+///         [$(concat!($prefix, stringify!($name))),*]
+///     };
+/// }
+/// let names = clutch_observer::estimate_fields!(names, "estimate.");
+/// assert_eq!(names[5], "estimate.p_hat_a");
+/// assert_eq!(names.len(), clutch_observer::ESTIMATE_FIELD_COUNT);
+/// ```
+#[macro_export]
+macro_rules! estimate_fields {
+    ($callback:ident $(, $($pass:tt)*)?) => {
+        $callback! {
+            [$($($pass)*)?]
+            (y_hat, "m", "estimated position", |e| e.y_hat),
+            (v_hat, "m/s", "estimated velocity", |e| e.v_hat),
+            (z_hat, "", "estimated normalised LuGre friction state, dimensionless", |e| e.z_hat),
+            (m_hat_a, "kg", "estimated air mass in chamber A", |e| e.m_hat_a),
+            (m_hat_b, "kg", "estimated air mass in chamber B", |e| e.m_hat_b),
+            (p_hat_a, "Pa", "estimated pressure in chamber A", |e| e.p_hat_a),
+            (p_hat_b, "Pa", "estimated pressure in chamber B", |e| e.p_hat_b),
+            (theta_hat_1, "", "first load parameter estimate", |e| e.theta_hat[0]),
+            (theta_hat_2, "", "second load parameter estimate", |e| e.theta_hat[1]),
+            (d_hat, "N s/m", "viscous damping estimate", |e| e.d_hat),
+        }
+    };
+}
+
+macro_rules! field_table {
+    ([] $(($name:ident, $unit:tt, $doc:literal, |$e:ident| $get:expr)),* $(,)?) => {
+        /// Number of scalar fields of an [`Estimate`].
+        pub const ESTIMATE_FIELD_COUNT: usize = [$(stringify!($name)),*].len();
+
+        /// The scalar fields of an [`Estimate`] in record order
+        /// ([`estimate_fields!`](crate::estimate_fields)).
+        pub const ESTIMATE_FIELDS: [EstimateField; ESTIMATE_FIELD_COUNT] =
+            [$(EstimateField { name: stringify!($name), unit: $unit, description: $doc }),*];
+
+        impl<T: Real> Estimate<T> {
+            /// The scalar fields in record order, [`ESTIMATE_FIELDS`].
+            pub const FIELDS: [EstimateField; ESTIMATE_FIELD_COUNT] = ESTIMATE_FIELDS;
+
+            /// The scalar fields' values, in the order of [`FIELDS`](Self::FIELDS).
+            #[inline]
+            pub fn values(&self) -> [T; ESTIMATE_FIELD_COUNT] {
+                [$((|$e: &Self| $get)(self)),*]
+            }
+        }
+    };
+}
+
+estimate_fields!(field_table);
+
 impl<T: Real> Estimate<T> {
     /// True if every number is finite.
     pub fn is_finite(&self) -> bool {
-        [
-            self.y_hat,
-            self.v_hat,
-            self.z_hat,
-            self.m_hat_a,
-            self.m_hat_b,
-            self.p_hat_a,
-            self.p_hat_b,
-            self.theta_hat[0],
-            self.theta_hat[1],
-            self.d_hat,
-        ]
-        .iter()
-        .all(|x| x.is_finite())
+        self.values().iter().all(|x| x.is_finite())
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn values_follow_the_field_list() {
+        let e = Estimate {
+            y_hat: 1.0,
+            v_hat: 2.0,
+            z_hat: 3.0,
+            m_hat_a: 4.0,
+            m_hat_b: 5.0,
+            p_hat_a: 6.0,
+            p_hat_b: 7.0,
+            theta_hat: [8.0, 9.0],
+            d_hat: 10.0,
+            adapting: false,
+            status: Status::default(),
+        };
+        assert_eq!(e.values(), [1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0]);
+        let names = Estimate::<f64>::FIELDS.map(|f| f.name);
+        assert_eq!(names[5], "p_hat_a");
+        assert_eq!(names[7], "theta_hat_1");
+        assert!(!Estimate { d_hat: f64::NAN, ..e }.is_finite());
+    }
 
     #[test]
     fn every_label_is_listed() {

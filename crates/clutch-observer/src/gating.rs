@@ -39,9 +39,15 @@ pub enum Gating<T> {
     },
 }
 
+/// Default travel window, samples (see [`Gating::Travel`]).
+pub const DEFAULT_TRAVEL_WINDOW: u16 = 60;
+
+/// Default travel threshold between the half-window means, m (see [`Gating::Travel`]).
+pub const DEFAULT_MIN_TRAVEL: f64 = 0.05e-3;
+
 impl Default for Gating<f64> {
     fn default() -> Self {
-        Self::Travel { window: 60, min_travel: 0.05e-3 }
+        Self::Travel { window: DEFAULT_TRAVEL_WINDOW, min_travel: DEFAULT_MIN_TRAVEL }
     }
 }
 

@@ -20,7 +20,7 @@ pub mod schedule;
 
 pub use config::{Config, Discretisation, Order, ValidConfig, DEFAULT_SUBSTEPS};
 pub use error::ConfigError;
-pub use estimate::{Estimate, Sample, Status};
+pub use estimate::{Estimate, EstimateField, Sample, Status, ESTIMATE_FIELDS, ESTIMATE_FIELD_COUNT};
 pub use gains::Gains;
 pub use gating::Gating;
 pub use input::{DutyCheck, InputPolicy, PositionCheck};

@@ -24,11 +24,25 @@ pub enum Projection<T> {
     },
 }
 
+/// Default lower bounds of `theta_hat`.
+pub const DEFAULT_THETA_MIN: [f64; 2] = [0.01, 0.01];
+/// Default upper bounds of `theta_hat`.
+pub const DEFAULT_THETA_MAX: [f64; 2] = [100.0, 100.0];
+/// Default lower bound of `D_hat`, N s/m.
+pub const DEFAULT_D_MIN: f64 = 1.0;
+/// Default upper bound of `D_hat`, N s/m.
+pub const DEFAULT_D_MAX: f64 = 1e5;
+
 impl Default for Projection<f64> {
     /// `theta_hat` in `[0.01, 100]^2`, `D_hat` in `[1, 1e5]` N s/m: wide enough for both
     /// of the paper's initial conditions and far from the truth (4, 5), 2000.
     fn default() -> Self {
-        Self::Box { theta_min: [0.01, 0.01], theta_max: [100.0, 100.0], d_min: 1.0, d_max: 1e5 }
+        Self::Box {
+            theta_min: DEFAULT_THETA_MIN,
+            theta_max: DEFAULT_THETA_MAX,
+            d_min: DEFAULT_D_MIN,
+            d_max: DEFAULT_D_MAX,
+        }
     }
 }
 

@@ -2,9 +2,11 @@
 //! `TravelGating`, `GammaSchedule`, `ProjectionBox`, `InputPolicy`. Each is a newtype over
 //! the Rust type and is validated at construction (`clutch.ConfigError`).
 
+use clutch_observer::gating::{DEFAULT_MIN_TRAVEL, DEFAULT_TRAVEL_WINDOW};
+use clutch_observer::projection::{DEFAULT_D_MAX, DEFAULT_D_MIN, DEFAULT_THETA_MAX, DEFAULT_THETA_MIN};
 use clutch_observer::{
-    Config as RustConfig, Discretisation, GammaSchedule as RustSchedule, Gating, InputPolicy as RustPolicy, Order,
-    Projection, ValidConfig,
+    Config as RustConfig, ConfigError, Discretisation, GammaSchedule as RustSchedule, Gating,
+    InputPolicy as RustPolicy, Order, Projection, ValidConfig,
 };
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -17,10 +19,9 @@ fn base() -> RustConfig<f64> {
     RustConfig::default()
 }
 
-/// Validate a configuration that differs from the default in one part, so that a part is
-/// checked by the Rust code when it is built.
-fn check(cfg: RustConfig<f64>) -> PyResult<()> {
-    cfg.validate().map(|_| ()).map_err(|e| config_error(&e))
+/// A part's own validation, as a Python exception.
+fn check(result: Result<(), ConfigError>) -> PyResult<()> {
+    result.map_err(|e| config_error(&e))
 }
 
 /// Adaptation on while the measured position travels: the half-window means of the last
@@ -32,13 +33,6 @@ pub struct TravelGating {
     min_travel: f64,
 }
 
-fn travel_default() -> TravelGating {
-    match Gating::<f64>::default() {
-        Gating::Travel { window, min_travel } => TravelGating { window, min_travel },
-        _ => TravelGating { window: 60, min_travel: 0.05e-3 },
-    }
-}
-
 impl Record for TravelGating {
     fn kwargs<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         kwargs!(py, { window: self.window, min_travel: self.min_travel })
@@ -47,9 +41,9 @@ impl Record for TravelGating {
 
 record_methods!(TravelGating {
     #[new]
-    #[pyo3(signature = (*, window = travel_default().window, min_travel = travel_default().min_travel))]
+    #[pyo3(signature = (*, window = DEFAULT_TRAVEL_WINDOW, min_travel = DEFAULT_MIN_TRAVEL))]
     fn new(window: u16, min_travel: f64) -> PyResult<Self> {
-        check(RustConfig { gating: Gating::Travel { window, min_travel }, ..base() })?;
+        check(Gating::Travel { window, min_travel }.validate())?;
         Ok(Self { window, min_travel })
     }
 
@@ -80,7 +74,7 @@ record_methods!(GammaSchedule {
     #[pyo3(signature = (*, lo = schedule_default().lo, hi = schedule_default().hi, factor = schedule_default().factor))]
     fn new(lo: f64, hi: f64, factor: f64) -> PyResult<Self> {
         let s = RustSchedule { lo, hi, factor };
-        check(RustConfig { schedule: Some(s), ..base() })?;
+        check(s.validate())?;
         Ok(Self(s))
     }
 
@@ -126,15 +120,6 @@ impl ProjectionBox {
     }
 }
 
-fn box_default() -> ProjectionBox {
-    ProjectionBox::from_rust(Projection::default()).unwrap_or(ProjectionBox {
-        theta_min: (0.0, 0.0),
-        theta_max: (0.0, 0.0),
-        d_min: 0.0,
-        d_max: 0.0,
-    })
-}
-
 impl Record for ProjectionBox {
     fn kwargs<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         kwargs!(py, { theta_min: self.theta_min, theta_max: self.theta_max, d_min: self.d_min, d_max: self.d_max })
@@ -143,12 +128,11 @@ impl Record for ProjectionBox {
 
 record_methods!(ProjectionBox {
     #[new]
-    #[pyo3(signature = (*, theta_min = box_default().theta_min, theta_max = box_default().theta_max,
-        d_min = box_default().d_min, d_max = box_default().d_max))]
+    #[pyo3(signature = (*, theta_min = (DEFAULT_THETA_MIN[0], DEFAULT_THETA_MIN[1]),
+        theta_max = (DEFAULT_THETA_MAX[0], DEFAULT_THETA_MAX[1]), d_min = DEFAULT_D_MIN, d_max = DEFAULT_D_MAX))]
     fn new(theta_min: (f64, f64), theta_max: (f64, f64), d_min: f64, d_max: f64) -> PyResult<Self> {
         let b = Self { theta_min, theta_max, d_min, d_max };
-        // Checked alone: the initial estimates are put at the box's lower corner.
-        check(RustConfig { projection: b.rust(), theta0: [theta_min.0, theta_min.1], d0: d_min, ..base() })?;
+        check(b.rust().validate())?;
         Ok(b)
     }
 
@@ -187,7 +171,7 @@ record_methods!(InputPolicy {
         stale_after = policy_default().stale_after, settle = policy_default().settle))]
     fn new(margin: f64, max_jump: f64, stale_after: u32, settle: u32) -> PyResult<Self> {
         let p = RustPolicy { margin, max_jump, stale_after, settle };
-        check(RustConfig { input: p, ..base() })?;
+        check(p.validate())?;
         Ok(Self(p))
     }
 
@@ -210,39 +194,23 @@ pub enum GatingArg {
     Travel(TravelGating),
 }
 
+/// A choice by name (`order`, `discretisation`, `gating`), as the Rust names parse it; the
+/// message names the argument and the value given.
+fn by_name<T>(argument: &str, value: &str, parsed: Result<T, ConfigError>) -> PyResult<T> {
+    parsed.map_err(|e| config_option_error("unknown_option", argument, format!("{argument} = {value:?}: {e}")))
+}
+
 fn gating_rust(g: &GatingArg) -> PyResult<Gating<f64>> {
     match g {
-        GatingArg::Name(s) if s == "always" => Ok(Gating::Always),
-        GatingArg::Name(s) if s == "never" => Ok(Gating::Never),
-        GatingArg::Name(s) if s == "travel" => Ok(Gating::default()),
-        GatingArg::Name(s) => Err(config_option_error(
-            "unknown_option",
-            "gating",
-            format!("gating = {s:?} is not \"always\", \"never\", \"travel\" or a TravelGating"),
-        )),
+        GatingArg::Name(s) => by_name("gating", s, s.parse()),
         GatingArg::Travel(t) => Ok(Gating::Travel { window: t.window, min_travel: t.min_travel }),
     }
 }
 
 fn gating_py(g: Gating<f64>) -> GatingArg {
     match g {
-        Gating::Always => GatingArg::Name("always".into()),
-        Gating::Never => GatingArg::Name("never".into()),
         Gating::Travel { window, min_travel } => GatingArg::Travel(TravelGating { window, min_travel }),
-    }
-}
-
-fn order_name(o: Order) -> &'static str {
-    match o {
-        Order::Full => "full",
-        Order::Reduced => "reduced",
-    }
-}
-
-fn discretisation_name(d: Discretisation) -> &'static str {
-    match d {
-        Discretisation::Interval { .. } => "interval",
-        Discretisation::PaperImpulse { .. } => "paper_impulse",
+        other => GatingArg::Name(other.name().into()),
     }
 }
 
@@ -280,8 +248,8 @@ impl Record for Config {
         kwargs!(py, {
             params: Params(c.params),
             gains: Gains(c.gains),
-            order: order_name(c.order),
-            discretisation: discretisation_name(c.discretisation),
+            order: c.order.name(),
+            discretisation: c.discretisation.name(),
             substeps: c.discretisation.substeps(),
             gating: gating_py(c.gating),
             schedule: c.schedule.map(GammaSchedule),
@@ -296,8 +264,8 @@ impl Record for Config {
 
 record_methods!(Config {
     #[new]
-    #[pyo3(signature = (*, params = Params(base().params), gains = Gains(base().gains), order = "full",
-        discretisation = "interval", substeps = base().discretisation.substeps(),
+    #[pyo3(signature = (*, params = Params(base().params), gains = Gains(base().gains), order = base().order.name(),
+        discretisation = base().discretisation.name(), substeps = base().discretisation.substeps(),
         gating = gating_py(base().gating), schedule = base().schedule.map(GammaSchedule),
         projection = ProjectionBox::from_rust(base().projection), input = InputPolicy(base().input),
         sample_period = base().sample_period, theta0 = (base().theta0[0], base().theta0[1]), d0 = base().d0))]
@@ -316,22 +284,8 @@ record_methods!(Config {
         theta0: (f64, f64),
         d0: f64,
     ) -> PyResult<Self> {
-        let order = match order {
-            "full" => Order::Full,
-            "reduced" => Order::Reduced,
-            other => {
-                let msg = format!("order = {other:?} is not \"full\" or \"reduced\"");
-                return Err(config_option_error("unknown_option", "order", msg));
-            }
-        };
-        let discretisation = match discretisation {
-            "interval" => Discretisation::Interval { substeps },
-            "paper_impulse" => Discretisation::PaperImpulse { substeps },
-            other => {
-                let msg = format!("discretisation = {other:?} is not \"interval\" or \"paper_impulse\"");
-                return Err(config_option_error("unknown_option", "discretisation", msg));
-            }
-        };
+        let order: Order = by_name("order", order, order.parse())?;
+        let discretisation = by_name("discretisation", discretisation, Discretisation::from_name(discretisation, substeps))?;
         Self::from_rust(RustConfig {
             params: params.0,
             gains: gains.0,
@@ -347,14 +301,21 @@ record_methods!(Config {
         })
     }
 
+    /// The paper's observer exactly: Table IV gains and the settings of its Section IV
+    /// (`clutch_observer::Config::paper`), beside any improved default.
+    #[staticmethod]
+    fn paper() -> PyResult<Self> {
+        Self::from_rust(RustConfig::<f64>::paper())
+    }
+
     /// Nominal physical parameters: the observer's model (its `theta` and `d` are not used).
     #[getter] fn params(&self) -> Params { Params(self.rust().params) }
     /// Injection and adaptation gains.
     #[getter] fn gains(&self) -> Gains { Gains(self.rust().gains) }
     /// `"full"` or `"reduced"`.
-    #[getter] fn order(&self) -> &'static str { order_name(self.rust().order) }
+    #[getter] fn order(&self) -> &'static str { self.rust().order.name() }
     /// `"interval"` or `"paper_impulse"`.
-    #[getter] fn discretisation(&self) -> &'static str { discretisation_name(self.rust().discretisation) }
+    #[getter] fn discretisation(&self) -> &'static str { self.rust().discretisation.name() }
     /// Euler sub-steps per sample.
     #[getter] fn substeps(&self) -> u16 { self.rust().discretisation.substeps() }
     /// `"always"`, `"never"` or a `TravelGating`.

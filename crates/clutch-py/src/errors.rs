@@ -3,6 +3,7 @@
 //! `OSError` subclass that fits.
 
 use clutch_lab::experiment::ExperimentError;
+use clutch_lab::observers::ObserverError;
 use clutch_lab::recording::RecordingError;
 use clutch_model::ParamError;
 use clutch_observer::ConfigError;
@@ -87,9 +88,17 @@ pub fn recording_error(e: &RecordingError) -> PyErr {
 pub fn experiment_error(e: &ExperimentError) -> PyErr {
     match e {
         ExperimentError::Scenario(p) => param_error(p),
-        ExperimentError::Observer { source: ConfigError::Params(p), .. } => param_error_with_message(p, e.to_string()),
-        ExperimentError::Observer { source, .. } => config_error_with_message(source, e.to_string()),
+        ExperimentError::Observer(o) => observer_error(o),
         _ => input_error("empty", "scenario", e.to_string()),
+    }
+}
+
+/// An observer of a set that cannot start, mapped through its source; the message names the
+/// observer.
+pub fn observer_error(e: &ObserverError) -> PyErr {
+    match &e.source {
+        ConfigError::Params(p) => param_error_with_message(p, e.to_string()),
+        source => config_error_with_message(source, e.to_string()),
     }
 }
 

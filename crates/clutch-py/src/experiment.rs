@@ -1,7 +1,9 @@
 //! The paper's experiment through `clutch_lab::experiment`: its four observers and Table V, as
 //! the Rust program computes them.
 
-use clutch_lab::experiment::{run, ObserverSpec};
+use clutch_lab::experiment::{run, Scoring};
+use clutch_lab::metrics::table_v_window;
+use clutch_lab::observers::ObserverSpec;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
@@ -36,15 +38,16 @@ pub fn table_v<'py>(
 ) -> PyResult<Vec<Bound<'py, PyDict>>> {
     let sc = scenario.0.clone();
     let specs: Vec<ObserverSpec> = match observers {
-        Some(o) => o.into_iter().map(|(name, c)| ObserverSpec { name, config: *c.rust() }).collect(),
+        Some(o) => o.into_iter().map(|(name, c)| ObserverSpec::new(name, *c.rust())).collect(),
         None => ObserverSpec::paper_set(&clutch_observer::Config::default()),
     };
-    let window = window.unwrap_or(((sc.duration - 10.0).max(0.0), sc.duration));
-    let results = py.detach(|| run(&sc, &specs, window, &[], |_, _| {}, |_| {})).map_err(|e| experiment_error(&e))?;
+    let window = window.unwrap_or_else(|| table_v_window(sc.duration));
+    let scoring = Scoring { window, times: Vec::new() };
+    let results = py.detach(|| run(&sc, &specs, &scoring, |_, _| {})).map_err(|e| experiment_error(&e))?;
     results
         .into_iter()
         .map(|r| {
-            let t = r.table_v;
+            let t = r.score.table_v;
             Ok(Columns::new(py)
                 .item("name", r.spec.name)?
                 .item("window", window)?
@@ -53,9 +56,9 @@ pub fn table_v<'py>(
                 .item("max_measured", t.vs_measured.max())?
                 .item("mean_measured", t.vs_measured.mean())?
                 .item("samples", t.vs_true.count())?
-                .item("last", Estimate(r.last))?
-                .item("adapting", r.adapting)?
-                .item("flagged", r.flagged)?
+                .item("last", Estimate(r.score.last))?
+                .item("adapting", r.score.adapting)?
+                .item("flagged", r.score.flagged)?
                 .finish())
         })
         .collect()

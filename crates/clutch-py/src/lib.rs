@@ -35,12 +35,19 @@ fn _clutch(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(recording::read_recording, m)?)?;
     m.add_function(wrap_pyfunction!(recording::write_recording, m)?)?;
     m.add_function(wrap_pyfunction!(recording::replay, m)?)?;
+    m.add_function(wrap_pyfunction!(recording::simulation_metadata, m)?)?;
+    m.add_function(wrap_pyfunction!(recording::params_metadata, m)?)?;
+    m.add_function(wrap_pyfunction!(recording::params_from_metadata, m)?)?;
     m.add_function(wrap_pyfunction!(lyapunov::gain_condition, m)?)?;
     m.add_function(wrap_pyfunction!(lyapunov::lyapunov, m)?)?;
     m.add_function(wrap_pyfunction!(lyapunov::load_basis, m)?)?;
     m.add_function(wrap_pyfunction!(experiment::paper_observers, m)?)?;
     m.add_function(wrap_pyfunction!(experiment::table_v, m)?)?;
     m.add("STATUS_LABELS", observer::STATUS_LABELS)?;
+    m.add("ESTIMATE_FIELDS", clutch_observer::ESTIMATE_FIELDS.map(|f| f.name))?;
+    m.add("MEASUREMENT_FIELDS", clutch_lab::recording::Measurement::FIELDS)?;
+    m.add("TRUTH_FIELDS", clutch_lab::recording::TruthRecord::FIELDS)?;
+    m.add("RUN_FIELDS", clutch_model::Run::FIELDS)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

@@ -6,6 +6,7 @@ use std::time::Instant;
 use clutch_model::Duties;
 use clutch_observer::{
     Config as RustConfig, Estimate as RustEstimate, Observer as RustObserver, ObserverState as RustState, Sample,
+    ESTIMATE_FIELDS, ESTIMATE_FIELD_COUNT,
 };
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -31,73 +32,39 @@ pub fn status_label(code: u8) -> &'static str {
     STATUS_LABELS.get(usize::from(code)).copied().unwrap_or("other")
 }
 
-/// Every field of a run of estimates, one vector each.
-#[derive(Debug, Default)]
+/// Every field of a run of estimates, one vector each: the scalar fields in the order of
+/// `clutch_observer::ESTIMATE_FIELDS`, then `adapting` and the status codes.
+#[derive(Debug)]
 pub struct EstimateColumns {
-    pub y_hat: Vec<f64>,
-    pub v_hat: Vec<f64>,
-    pub z_hat: Vec<f64>,
-    pub m_hat_a: Vec<f64>,
-    pub m_hat_b: Vec<f64>,
-    pub p_hat_a: Vec<f64>,
-    pub p_hat_b: Vec<f64>,
-    pub theta_hat_1: Vec<f64>,
-    pub theta_hat_2: Vec<f64>,
-    pub d_hat: Vec<f64>,
-    pub adapting: Vec<bool>,
-    pub status: Vec<u8>,
+    scalars: [Vec<f64>; ESTIMATE_FIELD_COUNT],
+    adapting: Vec<bool>,
+    status: Vec<u8>,
 }
 
 impl EstimateColumns {
     pub fn with_capacity(n: usize) -> Self {
-        let f = || Vec::with_capacity(n);
         Self {
-            y_hat: f(),
-            v_hat: f(),
-            z_hat: f(),
-            m_hat_a: f(),
-            m_hat_b: f(),
-            p_hat_a: f(),
-            p_hat_b: f(),
-            theta_hat_1: f(),
-            theta_hat_2: f(),
-            d_hat: f(),
+            scalars: core::array::from_fn(|_| Vec::with_capacity(n)),
             adapting: Vec::with_capacity(n),
             status: Vec::with_capacity(n),
         }
     }
 
     pub fn push(&mut self, e: &RustEstimate<f64>) {
-        self.y_hat.push(e.y_hat);
-        self.v_hat.push(e.v_hat);
-        self.z_hat.push(e.z_hat);
-        self.m_hat_a.push(e.m_hat_a);
-        self.m_hat_b.push(e.m_hat_b);
-        self.p_hat_a.push(e.p_hat_a);
-        self.p_hat_b.push(e.p_hat_b);
-        self.theta_hat_1.push(e.theta_hat[0]);
-        self.theta_hat_2.push(e.theta_hat[1]);
-        self.d_hat.push(e.d_hat);
+        for (column, value) in self.scalars.iter_mut().zip(e.values()) {
+            column.push(value);
+        }
         self.adapting.push(e.adapting);
         self.status.push(status_code(e.status.label()));
     }
 
     /// The columns as a `dict` of numpy arrays (no copy).
     pub fn into_dict(self, py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
-        Ok(Columns::new(py)
-            .f64("y_hat", self.y_hat)?
-            .f64("v_hat", self.v_hat)?
-            .f64("z_hat", self.z_hat)?
-            .f64("m_hat_a", self.m_hat_a)?
-            .f64("m_hat_b", self.m_hat_b)?
-            .f64("p_hat_a", self.p_hat_a)?
-            .f64("p_hat_b", self.p_hat_b)?
-            .f64("theta_hat_1", self.theta_hat_1)?
-            .f64("theta_hat_2", self.theta_hat_2)?
-            .f64("d_hat", self.d_hat)?
-            .bool("adapting", self.adapting)?
-            .u8("status", self.status)?
-            .finish())
+        let mut cols = Columns::new(py);
+        for (field, column) in ESTIMATE_FIELDS.iter().zip(self.scalars) {
+            cols = cols.f64(field.name, column)?;
+        }
+        Ok(cols.bool("adapting", self.adapting)?.u8("status", self.status)?.finish())
     }
 }
 
@@ -192,62 +159,30 @@ pub fn time_observer(
 #[derive(Debug, Clone, PartialEq)]
 pub struct Estimate(pub RustEstimate<f64>);
 
-#[pymethods]
-impl Estimate {
-    /// Position estimate `y_hat`, m (the reduced order reports the position it used).
-    #[getter]
-    fn y_hat(&self) -> f64 {
-        self.0.y_hat
-    }
-    /// Velocity estimate `v_hat`, m/s.
-    #[getter]
-    fn v_hat(&self) -> f64 {
-        self.0.v_hat
-    }
-    /// LuGre state estimate `z_hat`.
-    #[getter]
-    fn z_hat(&self) -> f64 {
-        self.0.z_hat
-    }
-    /// Chamber-A air mass estimate `m_hat_A`, kg.
-    #[getter]
-    fn m_hat_a(&self) -> f64 {
-        self.0.m_hat_a
-    }
-    /// Chamber-B air mass estimate `m_hat_B`, kg.
-    #[getter]
-    fn m_hat_b(&self) -> f64 {
-        self.0.m_hat_b
-    }
-    /// Chamber-A pressure estimate `p_hat_A`, Pa.
-    #[getter]
-    fn p_hat_a(&self) -> f64 {
-        self.0.p_hat_a
-    }
-    /// Chamber-B pressure estimate `p_hat_B`, Pa.
-    #[getter]
-    fn p_hat_b(&self) -> f64 {
-        self.0.p_hat_b
-    }
+/// The methods of `Estimate`: a getter per entry of the field table, then the methods
+/// passed in brackets.
+macro_rules! estimate_methods {
+    ([$($methods:tt)*] $(($name:ident, $unit:tt, $doc:literal, |$e:ident| $get:expr)),* $(,)?) => {
+        #[pymethods]
+        impl Estimate {
+            $(
+                #[doc = concat!($doc, " (", $unit, ").")]
+                #[getter]
+                fn $name(&self) -> f64 {
+                    (|$e: &RustEstimate<f64>| $get)(&self.0)
+                }
+            )*
+
+            $($methods)*
+        }
+    };
+}
+
+clutch_observer::estimate_fields! { estimate_methods,
     /// `theta_hat`, the load-parameter estimate.
     #[getter]
     fn theta_hat(&self) -> (f64, f64) {
         (self.0.theta_hat[0], self.0.theta_hat[1])
-    }
-    /// `theta_hat[0]`.
-    #[getter]
-    fn theta_hat_1(&self) -> f64 {
-        self.0.theta_hat[0]
-    }
-    /// `theta_hat[1]`.
-    #[getter]
-    fn theta_hat_2(&self) -> f64 {
-        self.0.theta_hat[1]
-    }
-    /// Damping estimate `D_hat`, N s/m.
-    #[getter]
-    fn d_hat(&self) -> f64 {
-        self.0.d_hat
     }
     /// Whether adaptation ran during this sample's interval.
     #[getter]
@@ -269,41 +204,22 @@ impl Estimate {
     fn misses(&self) -> u32 {
         self.0.status.misses
     }
-
     /// Every field as a `dict` (the keys of the arrays of `run_observer`).
     fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let e = &self.0;
-        Columns::new(py)
-            .item("y_hat", e.y_hat)?
-            .item("v_hat", e.v_hat)?
-            .item("z_hat", e.z_hat)?
-            .item("m_hat_a", e.m_hat_a)?
-            .item("m_hat_b", e.m_hat_b)?
-            .item("p_hat_a", e.p_hat_a)?
-            .item("p_hat_b", e.p_hat_b)?
-            .item("theta_hat_1", e.theta_hat[0])?
-            .item("theta_hat_2", e.theta_hat[1])?
-            .item("d_hat", e.d_hat)?
-            .item("adapting", e.adapting)?
-            .item("status", status_code(e.status.label()))
-            .map(Columns::finish)
+        let mut cols = Columns::new(py);
+        for (field, value) in ESTIMATE_FIELDS.iter().zip(e.values()) {
+            cols = cols.item(field.name, value)?;
+        }
+        Ok(cols.item("adapting", e.adapting)?.item("status", status_code(e.status.label()))?.finish())
     }
-
     fn __repr__(&self) -> String {
         let e = &self.0;
+        let fields: Vec<String> =
+            ESTIMATE_FIELDS.iter().zip(e.values()).map(|(f, v)| format!("{}={v:?}", f.name)).collect();
         format!(
-            "Estimate(y_hat={:?}, v_hat={:?}, z_hat={:?}, m_hat_a={:?}, m_hat_b={:?}, p_hat_a={:?}, p_hat_b={:?}, \
-             theta_hat=({:?}, {:?}), d_hat={:?}, adapting={}, status={:?})",
-            e.y_hat,
-            e.v_hat,
-            e.z_hat,
-            e.m_hat_a,
-            e.m_hat_b,
-            e.p_hat_a,
-            e.p_hat_b,
-            e.theta_hat[0],
-            e.theta_hat[1],
-            e.d_hat,
+            "Estimate({}, adapting={}, status={:?})",
+            fields.join(", "),
             if e.adapting { "True" } else { "False" },
             e.status.label()
         )
@@ -363,7 +279,7 @@ impl ObserverState {
 /// The observer, one sample at a time, for notebooks and for driving it from other code.
 ///
 /// `Observer(config, position, u_supp=0, u_ex=0)` starts from the first sample;
-/// `update(position, supply, exhaust)` consumes the next one (the duties applied since the
+/// `update(position, u_supp, u_ex)` consumes the next one (the duties applied since the
 /// previous sample) and returns its `Estimate`.
 #[pyclass(module = "clutch")]
 #[derive(Debug)]
@@ -377,9 +293,10 @@ impl Observer {
         RustObserver::from_valid(config.0, sample(position, u_supp, u_ex)).map(Self).map_err(|e| config_error(&e))
     }
 
-    /// Consume one sample and return the estimate at its time.
-    fn update(&mut self, position: f64, supply: f64, exhaust: f64) -> Estimate {
-        Estimate(self.0.update(&sample(position, supply, exhaust)))
+    /// Consume one sample (the measured position and the duties applied since the previous
+    /// sample) and return the estimate at its time.
+    fn update(&mut self, position: f64, u_supp: f64, u_ex: f64) -> Estimate {
+        Estimate(self.0.update(&sample(position, u_supp, u_ex)))
     }
 
     /// The estimate after the last sample.

@@ -4,17 +4,30 @@
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 
-use clutch_lab::experiment::ObserverSpec;
+use clutch_lab::metadata;
+use clutch_lab::observers::ObserverSpec;
 use clutch_lab::recording::{
-    read_columns, EstimateRecord, Measurement, MetadataMap, Recorder, RecordingSummary, TruthRecord,
+    read_columns, EstimateRecord, MeasurementColumns, MetadataMap, Recorder, RecordingSummary, TruthColumns,
 };
+use clutch_observer::ESTIMATE_FIELDS;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use crate::arrays::{bools, column, labels, required_column, same_length, Columns};
 use crate::config::Config;
-use crate::errors::{experiment_error, input_error, recording_error};
+use crate::errors::{input_error, observer_error, recording_error};
 use crate::observer::{status_code, status_label, Estimate};
+use crate::params::Params;
+use crate::scenario::Scenario;
+
+/// Named float columns as a `dict` of numpy arrays.
+fn float_dict<'py>(py: Python<'py>, columns: Vec<(&'static str, Vec<f64>)>) -> PyResult<Bound<'py, PyDict>> {
+    let mut cols = Columns::new(py);
+    for (name, column) in columns {
+        cols = cols.f64(name, column)?;
+    }
+    Ok(cols.finish())
+}
 
 /// Read a whole recording into arrays (the GIL released): a `dict` with `metadata`
 /// (record name -> key -> value), `measurements` (`t`, `position`, `u_supp`, `u_ex`,
@@ -24,50 +37,16 @@ use crate::observer::{status_code, status_label, Estimate};
 #[pyfunction]
 pub fn read_recording(py: Python<'_>, path: PathBuf) -> PyResult<Bound<'_, PyDict>> {
     let c = py.detach(|| read_columns(&path)).map_err(|e| recording_error(&e))?;
-    let m = c.measurements;
-    let measurements = Columns::new(py)
-        .f64("t", m.t)?
-        .f64("position", m.position)?
-        .f64("u_supp", m.u_supp)?
-        .f64("u_ex", m.u_ex)?
-        .f64("p_a_meas", m.p_a_meas)?
-        .finish();
-    let truth = if c.truth.t.is_empty() {
-        None
-    } else {
-        let t = c.truth;
-        Some(
-            Columns::new(py)
-                .f64("t", t.t)?
-                .f64("y", t.y)?
-                .f64("v", t.v)?
-                .f64("z", t.z)?
-                .f64("m_a", t.m_a)?
-                .f64("m_b", t.m_b)?
-                .f64("p_a", t.p_a)?
-                .f64("p_b", t.p_b)?
-                .finish(),
-        )
-    };
+    let measurements = float_dict(py, c.measurements.into_named())?;
+    let truth = if c.truth.t.is_empty() { None } else { Some(float_dict(py, c.truth.into_named())?) };
     let estimates = PyDict::new(py);
-    for (name, e) in c.estimates {
+    for (name, mut e) in c.estimates {
         let status: Vec<u8> = e.status.iter().map(|s| status_code(s)).collect();
-        let cols = Columns::new(py)
-            .f64("t", e.t)?
-            .f64("y_hat", e.y_hat)?
-            .f64("v_hat", e.v_hat)?
-            .f64("z_hat", e.z_hat)?
-            .f64("m_hat_a", e.m_hat_a)?
-            .f64("m_hat_b", e.m_hat_b)?
-            .f64("p_hat_a", e.p_hat_a)?
-            .f64("p_hat_b", e.p_hat_b)?
-            .f64("theta_hat_1", e.theta_hat_1)?
-            .f64("theta_hat_2", e.theta_hat_2)?
-            .f64("d_hat", e.d_hat)?
-            .bool("adapting", e.adapting)?
-            .u8("status", status)?
-            .item("status_labels", e.status)?
-            .finish();
+        let mut cols = Columns::new(py).f64("t", std::mem::take(&mut e.t))?;
+        for (field, column) in e.scalars() {
+            cols = cols.f64(field, column)?;
+        }
+        let cols = cols.bool("adapting", e.adapting)?.u8("status", status)?.item("status_labels", e.status)?.finish();
         estimates.set_item(name, cols)?;
     }
     Ok(Columns::new(py)
@@ -86,13 +65,40 @@ fn summary_dict<'py>(py: Python<'py>, s: RecordingSummary) -> PyResult<Bound<'py
         .finish())
 }
 
+/// The float columns of `d` that the `from_named` constructors ask for, converted; a
+/// conversion error is kept and reported after the constructor returns.
+fn named_columns<T>(
+    d: &Bound<'_, PyDict>,
+    what: &str,
+    build: impl FnOnce(&mut dyn FnMut(&str) -> Option<Vec<f64>>) -> Result<T, &'static str>,
+) -> PyResult<T> {
+    let mut failure = None;
+    let mut get = |name: &str| match column(d, name) {
+        Ok(c) => c,
+        Err(e) => {
+            failure.get_or_insert(e);
+            None
+        }
+    };
+    let built = build(&mut get);
+    if let Some(e) = failure {
+        return Err(e);
+    }
+    built.map_err(|name| input_error("missing", name, format!("{what} needs a column {name:?}")))
+}
+
+/// Check that every named length equals `t`'s.
+fn check_lengths(lengths: &[(&str, usize)]) -> PyResult<usize> {
+    same_length(lengths)
+}
+
 /// The estimate columns of one observer, as records to write.
 fn estimate_records(name: &str, t: &[f64], d: &Bound<'_, PyDict>) -> PyResult<Vec<EstimateRecord>> {
     let what = format!("estimates[{name:?}]");
-    let f = |field: &str| required_column(d, field, &what);
-    let (y_hat, v_hat, z_hat, m_hat_a, m_hat_b) = (f("y_hat")?, f("v_hat")?, f("z_hat")?, f("m_hat_a")?, f("m_hat_b")?);
-    let (p_hat_a, p_hat_b, th1, th2, d_hat) =
-        (f("p_hat_a")?, f("p_hat_b")?, f("theta_hat_1")?, f("theta_hat_2")?, f("d_hat")?);
+    let mut scalars = Vec::with_capacity(ESTIMATE_FIELDS.len());
+    for field in ESTIMATE_FIELDS {
+        scalars.push(required_column(d, field.name, &what)?);
+    }
     let adapting = match d.get_item("adapting")? {
         Some(a) => bools("adapting", &a)?,
         None => vec![false; t.len()],
@@ -101,36 +107,14 @@ fn estimate_records(name: &str, t: &[f64], d: &Bound<'_, PyDict>) -> PyResult<Ve
         Some(s) => labels("status", &s, status_label)?,
         None => vec!["ok".to_owned(); t.len()],
     };
-    same_length(&[
-        ("t", t.len()),
-        ("y_hat", y_hat.len()),
-        ("v_hat", v_hat.len()),
-        ("z_hat", z_hat.len()),
-        ("m_hat_a", m_hat_a.len()),
-        ("m_hat_b", m_hat_b.len()),
-        ("p_hat_a", p_hat_a.len()),
-        ("p_hat_b", p_hat_b.len()),
-        ("theta_hat_1", th1.len()),
-        ("theta_hat_2", th2.len()),
-        ("d_hat", d_hat.len()),
-        ("adapting", adapting.len()),
-        ("status", status.len()),
-    ])?;
+    let mut lengths = vec![("t", t.len())];
+    lengths.extend(ESTIMATE_FIELDS.iter().zip(&scalars).map(|(f, c)| (f.name, c.len())));
+    lengths.extend([("adapting", adapting.len()), ("status", status.len())]);
+    check_lengths(&lengths)?;
     Ok((0..t.len())
-        .map(|i| EstimateRecord {
-            t: t[i],
-            y_hat: y_hat[i],
-            v_hat: v_hat[i],
-            z_hat: z_hat[i],
-            m_hat_a: m_hat_a[i],
-            m_hat_b: m_hat_b[i],
-            p_hat_a: p_hat_a[i],
-            p_hat_b: p_hat_b[i],
-            theta_hat_1: th1[i],
-            theta_hat_2: th2[i],
-            d_hat: d_hat[i],
-            adapting: adapting[i],
-            status: status[i].clone(),
+        .map(|i| {
+            let values = core::array::from_fn(|k| scalars[k][i]);
+            EstimateRecord::from_values(t[i], values, adapting[i], status[i].clone())
         })
         .collect())
 }
@@ -153,25 +137,16 @@ pub fn write_recording<'py>(
     estimates: Option<&Bound<'py, PyDict>>,
     metadata: Option<MetadataMap>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let m = |f: &str| required_column(measurements, f, "measurements");
-    let (t, position, u_supp, u_ex) = (m("t")?, m("position")?, m("u_supp")?, m("u_ex")?);
-    let p_a_meas = column(measurements, "p_a_meas")?;
-    let n = same_length(&[
-        ("t", t.len()),
-        ("position", position.len()),
-        ("u_supp", u_supp.len()),
-        ("u_ex", u_ex.len()),
-        ("p_a_meas", p_a_meas.as_ref().map_or(t.len(), Vec::len)),
-    ])?;
+    let m = named_columns(measurements, "measurements", |get| MeasurementColumns::from_named(get))?;
+    let n = check_lengths(&m.lengths())?;
     let truth = match truth {
         None => None,
         Some(d) => {
-            let f = |field: &str| required_column(d, field, "truth");
-            let cols = [f("y")?, f("v")?, f("z")?, f("m_a")?, f("m_b")?, f("p_a")?, f("p_b")?];
-            let names = ["y", "v", "z", "m_a", "m_b", "p_a", "p_b"];
-            let mut lens = vec![("t", n)];
-            lens.extend(names.iter().zip(&cols).map(|(name, c)| (*name, c.len())));
-            same_length(&lens)?;
+            // The truth's times are the measurements'.
+            let cols = named_columns(d, "truth", |get| {
+                TruthColumns::from_named(|name| if name == "t" { Some(m.t.clone()) } else { get(name) })
+            })?;
+            check_lengths(&cols.lengths())?;
             Some(cols)
         }
     };
@@ -182,7 +157,7 @@ pub fn write_recording<'py>(
             let d = d
                 .cast::<PyDict>()
                 .map_err(|_| input_error("dtype", &name, format!("estimates[{name:?}] must be a dict of arrays")))?;
-            est.push((name.clone(), estimate_records(&name, &t, d)?));
+            est.push((name.clone(), estimate_records(&name, &m.t, d)?));
         }
     }
     let metadata = metadata.unwrap_or_default();
@@ -190,25 +165,11 @@ pub fn write_recording<'py>(
         .detach(|| {
             let mut rec = Recorder::create(&path, &metadata)?;
             for i in 0..n {
-                let p_a = p_a_meas.as_ref().map(|p| p[i]).filter(|p| p.is_finite());
-                rec.write_measurement(&Measurement {
-                    t: t[i],
-                    position: position[i],
-                    u_supp: u_supp[i],
-                    u_ex: u_ex[i],
-                    p_a_meas: p_a,
-                })?;
-                if let Some([y, v, z, m_a, m_b, p_a, p_b]) = &truth {
-                    rec.write_truth(&TruthRecord {
-                        t: t[i],
-                        y: y[i],
-                        v: v[i],
-                        z: z[i],
-                        m_a: m_a[i],
-                        m_b: m_b[i],
-                        p_a: p_a[i],
-                        p_b: p_b[i],
-                    })?;
+                if let Some(measurement) = m.get(i) {
+                    rec.write_measurement(&measurement)?;
+                }
+                if let Some(record) = truth.as_ref().and_then(|c| c.get(i)) {
+                    rec.write_truth(&record)?;
                 }
                 for (name, records) in &est {
                     rec.write_estimate(name, &records[i])?;
@@ -218,6 +179,30 @@ pub fn write_recording<'py>(
         })
         .map_err(|e| recording_error(&e))?;
     summary_dict(py, summary)
+}
+
+/// The metadata records of a simulated run, as the Rust program writes them: `scenario`
+/// (named `name`), `params` and `truth_params` (the nominal and the true parameters) and,
+/// for each `(name, Config)` of `observers`, `observer.<name>` and `gains.<name>`.
+#[pyfunction]
+#[pyo3(signature = (scenario, observers = Vec::new(), name = "custom"))]
+pub fn simulation_metadata(scenario: &Scenario, observers: Vec<(String, Config)>, name: &str) -> MetadataMap {
+    let specs: Vec<ObserverSpec> = observers.into_iter().map(|(n, c)| ObserverSpec::new(n, *c.rust())).collect();
+    metadata::simulation_metadata(name, &scenario.0, &specs)
+}
+
+/// A metadata record of `params`: each field's value as JSON text (as the Rust program
+/// writes `params` and `truth_params`).
+#[pyfunction]
+pub fn params_metadata(params: &Params) -> BTreeMap<String, String> {
+    metadata::params_metadata(&params.0)
+}
+
+/// `Params` from a metadata record written as `params_metadata` writes it (missing fields
+/// take the defaults); `None` if it does not describe valid parameters.
+#[pyfunction]
+pub fn params_from_metadata(record: BTreeMap<String, String>) -> Option<Params> {
+    metadata::params_from_record(&record).map(Params)
 }
 
 /// Replay the measurements of the recording `input` with `observers` (pairs of a name and
@@ -233,8 +218,7 @@ pub fn replay<'py>(
     output: PathBuf,
     observers: Vec<(String, Config)>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let specs: Vec<ObserverSpec> =
-        observers.into_iter().map(|(name, c)| ObserverSpec { name, config: *c.rust() }).collect();
+    let specs: Vec<ObserverSpec> = observers.into_iter().map(|(name, c)| ObserverSpec::new(name, *c.rust())).collect();
     let report =
         py.detach(|| clutch_lab::replay::replay_file(&input, &output, &specs, |_| {})).map_err(|e| replay_error(&e))?;
     let last: BTreeMap<String, Estimate> = report.last.into_iter().map(|(n, e)| (n, Estimate(e))).collect();
@@ -252,7 +236,7 @@ fn replay_error(e: &clutch_lab::replay::ReplayError) -> PyErr {
     use clutch_lab::replay::ReplayError;
     match e {
         ReplayError::Input(r) | ReplayError::Output(r) => recording_error(r),
-        ReplayError::Observer(x) => experiment_error(x),
+        ReplayError::Observer(x) => observer_error(x),
         other => crate::errors::recording_kind_error(replay_kind(other), other.to_string()),
     }
 }

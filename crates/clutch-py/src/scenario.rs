@@ -176,25 +176,15 @@ record_methods!(Scenario {
 });
 
 /// Run `scenario` in Rust (the GIL released) and return its columns as named float64
-/// arrays: `t`, `y_meas`, `u_supp`, `u_ex`, `p_a_meas`, `reference`, `y`, `v`, `z`, `m_a`,
-/// `m_b`, `p_a`, `p_b`.
+/// arrays (`RUN_FIELDS`: `t`, `y_meas`, `u_supp`, `u_ex`, `p_a_meas`, `reference`, then the
+/// true `y`, `v`, `z`, `m_a`, `m_b`, `p_a`, `p_b`).
 #[pyfunction]
 pub fn simulate<'py>(py: Python<'py>, scenario: &Scenario) -> PyResult<Bound<'py, PyDict>> {
     let sc = scenario.0.clone();
     let run = py.detach(move || sc.simulate().map(|s| s.collect_run())).map_err(|e| param_error(&e))?;
-    Ok(Columns::new(py)
-        .f64("t", run.t)?
-        .f64("y_meas", run.y_meas)?
-        .f64("u_supp", run.u_supp)?
-        .f64("u_ex", run.u_ex)?
-        .f64("p_a_meas", run.p_a_meas)?
-        .f64("reference", run.reference)?
-        .f64("y", run.y)?
-        .f64("v", run.v)?
-        .f64("z", run.z)?
-        .f64("m_a", run.m_a)?
-        .f64("m_b", run.m_b)?
-        .f64("p_a", run.p_a)?
-        .f64("p_b", run.p_b)?
-        .finish())
+    let mut cols = Columns::new(py);
+    for (name, column) in run.into_named() {
+        cols = cols.f64(name, column)?;
+    }
+    Ok(cols.finish())
 }

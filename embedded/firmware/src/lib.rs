@@ -18,7 +18,7 @@
 
 pub mod counter;
 
-use clutch_embedded_record::{estimate_words, estimates, samples, Stored, FIELDS, WORDS};
+use clutch_embedded_record::{estimate_words, estimates, field_name, samples, Stored, WORDS};
 use clutch_observer::{ConfigError, Estimate, Observer, Order, Sample};
 use cortex_m::peripheral::scb::FpuAccessMode;
 use cortex_m::peripheral::{Peripherals, SCB};
@@ -190,9 +190,9 @@ fn same<T: Stored>(name: &str, k: u32, est: &Estimate<T>, want: Option<[u64; WOR
     if got == want {
         return true;
     }
-    for ((field, g), w) in FIELDS.iter().zip(got).zip(want) {
-        if g != w {
-            hprintln!("MISMATCH {} sample {} {}: firmware 0x{:x} host 0x{:x}", name, k, field, g, w);
+    for (i, (g, w)) in got.iter().zip(want).enumerate() {
+        if *g != w {
+            hprintln!("MISMATCH {} sample {} {}: firmware 0x{:x} host 0x{:x}", name, k, field_name(i), g, w);
         }
     }
     false

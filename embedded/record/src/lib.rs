@@ -6,7 +6,7 @@
 //!   (exactly) to `f64`.
 //! - `expected-{full,reduced}.bin` (`f32`) and `expected-{full,reduced}-f64.bin`: the host
 //!   estimates of that sequence, one record per sample (the initial estimate first): the
-//!   [`WORDS`] words of [`estimate_words`], in the order of [`FIELDS`], each stored in the
+//!   [`WORDS`] words of [`estimate_words`] (named by [`field_name`]), each stored in the
 //!   width of the float type (4 or 8 bytes, little-endian).
 //!
 //! Bit patterns, not values, are compared: `0.0` and `-0.0`, or two NaNs, must not pass
@@ -17,28 +17,19 @@
 #![deny(clippy::unwrap_used, clippy::expect_used, clippy::panic, clippy::indexing_slicing)]
 
 use clutch_model::{Duties, Real};
-use clutch_observer::{DutyCheck, Estimate, PositionCheck, Sample};
+use clutch_observer::{DutyCheck, Estimate, PositionCheck, Sample, ESTIMATE_FIELDS, ESTIMATE_FIELD_COUNT};
 
 /// Bytes per sample in `samples.bin`.
 pub const SAMPLE_BYTES: usize = 12;
 
-/// Words per estimate record.
-pub const WORDS: usize = 11;
+/// Words per estimate record: the scalar fields of the observer's field table, then the
+/// status word.
+pub const WORDS: usize = ESTIMATE_FIELD_COUNT + 1;
 
-/// Names of the words of an estimate record, for messages.
-pub const FIELDS: [&str; WORDS] = [
-    "y_hat",
-    "v_hat",
-    "z_hat",
-    "m_hat_a",
-    "m_hat_b",
-    "p_hat_a",
-    "p_hat_b",
-    "theta_hat[0]",
-    "theta_hat[1]",
-    "d_hat",
-    "status",
-];
+/// Name of word `i` of an estimate record, for messages.
+pub fn field_name(i: usize) -> &'static str {
+    ESTIMATE_FIELDS.get(i).map_or("status", |f| f.name)
+}
 
 /// The float types the observer runs in, as stored.
 pub trait Stored: Real {
@@ -101,21 +92,14 @@ pub fn samples<T: Stored>(bytes: &[u8]) -> impl Iterator<Item = Sample<T>> + '_ 
     })
 }
 
-/// The words of one estimate: the bits of every float field, then [`status_word`].
+/// The words of one estimate: the bits of every scalar field in the order of the field
+/// table, then [`status_word`].
 pub fn estimate_words<T: Stored>(e: &Estimate<T>) -> [u64; WORDS] {
-    [
-        e.y_hat.bits(),
-        e.v_hat.bits(),
-        e.z_hat.bits(),
-        e.m_hat_a.bits(),
-        e.m_hat_b.bits(),
-        e.p_hat_a.bits(),
-        e.p_hat_b.bits(),
-        e.theta_hat[0].bits(),
-        e.theta_hat[1].bits(),
-        e.d_hat.bits(),
-        u64::from(status_word(e)),
-    ]
+    let mut words = [u64::from(status_word(e)); WORDS];
+    for (w, v) in words.iter_mut().zip(e.values()) {
+        *w = v.bits();
+    }
+    words
 }
 
 /// One estimate as it is stored, byte by byte.

@@ -7,8 +7,8 @@ use std::path::Path;
 
 use super::error::RecordingError;
 use super::schema::{
-    EstimateRecord, Measurement, Topic, TruthRecord, ESTIMATE_SCHEMA_NAME, MEASUREMENT_SCHEMA_NAME, MESSAGE_ENCODING,
-    TRUTH_SCHEMA_NAME,
+    EstimateColumns, EstimateRecord, Measurement, MeasurementColumns, Topic, TruthColumns, TruthRecord,
+    ESTIMATE_SCHEMA_NAME, MEASUREMENT_SCHEMA_NAME, MESSAGE_ENCODING, TRUTH_SCHEMA_NAME,
 };
 use super::walk::{Event, Walker};
 use super::wire;
@@ -369,73 +369,6 @@ impl<R: Read> Iterator for Reader<R> {
     }
 }
 
-/// The measurement channel as columns (for tests and Python).
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct MeasurementColumns {
-    /// Sample times, s.
-    pub t: Vec<f64>,
-    /// Positions, m.
-    pub position: Vec<f64>,
-    /// Supply duties.
-    pub u_supp: Vec<f64>,
-    /// Exhaust duties.
-    pub u_ex: Vec<f64>,
-    /// Measured p_A, Pa; NaN where not measured.
-    pub p_a_meas: Vec<f64>,
-}
-
-/// The truth channel as columns.
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct TruthColumns {
-    /// Times, s.
-    pub t: Vec<f64>,
-    /// Position, m.
-    pub y: Vec<f64>,
-    /// Velocity, m/s.
-    pub v: Vec<f64>,
-    /// Friction state, m.
-    pub z: Vec<f64>,
-    /// Chamber A air mass, kg.
-    pub m_a: Vec<f64>,
-    /// Chamber B air mass, kg.
-    pub m_b: Vec<f64>,
-    /// Chamber A pressure, Pa.
-    pub p_a: Vec<f64>,
-    /// Chamber B pressure, Pa.
-    pub p_b: Vec<f64>,
-}
-
-/// One estimate channel as columns.
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct EstimateColumns {
-    /// Times, s.
-    pub t: Vec<f64>,
-    /// ŷ, m.
-    pub y_hat: Vec<f64>,
-    /// v̂, m/s.
-    pub v_hat: Vec<f64>,
-    /// ẑ (normalised LuGre state, dimensionless).
-    pub z_hat: Vec<f64>,
-    /// m̂_A, kg.
-    pub m_hat_a: Vec<f64>,
-    /// m̂_B, kg.
-    pub m_hat_b: Vec<f64>,
-    /// p̂_A, Pa.
-    pub p_hat_a: Vec<f64>,
-    /// p̂_B, Pa.
-    pub p_hat_b: Vec<f64>,
-    /// θ̂_1.
-    pub theta_hat_1: Vec<f64>,
-    /// θ̂_2.
-    pub theta_hat_2: Vec<f64>,
-    /// D̂, viscous damping, N s/m.
-    pub d_hat: Vec<f64>,
-    /// Adaptation flags.
-    pub adapting: Vec<bool>,
-    /// Step statuses.
-    pub status: Vec<String>,
-}
-
 /// A whole recording as columns.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Columns {
@@ -453,41 +386,9 @@ impl Columns {
     /// Appends one item.
     pub fn push(&mut self, item: Item) {
         match item {
-            Item::Measurement(m) => {
-                let c = &mut self.measurements;
-                c.t.push(m.t);
-                c.position.push(m.position);
-                c.u_supp.push(m.u_supp);
-                c.u_ex.push(m.u_ex);
-                c.p_a_meas.push(m.p_a_meas.unwrap_or(f64::NAN));
-            }
-            Item::Truth(r) => {
-                let c = &mut self.truth;
-                c.t.push(r.t);
-                c.y.push(r.y);
-                c.v.push(r.v);
-                c.z.push(r.z);
-                c.m_a.push(r.m_a);
-                c.m_b.push(r.m_b);
-                c.p_a.push(r.p_a);
-                c.p_b.push(r.p_b);
-            }
-            Item::Estimate { name, record: e } => {
-                let c = self.estimates.entry(name).or_default();
-                c.t.push(e.t);
-                c.y_hat.push(e.y_hat);
-                c.v_hat.push(e.v_hat);
-                c.z_hat.push(e.z_hat);
-                c.m_hat_a.push(e.m_hat_a);
-                c.m_hat_b.push(e.m_hat_b);
-                c.p_hat_a.push(e.p_hat_a);
-                c.p_hat_b.push(e.p_hat_b);
-                c.theta_hat_1.push(e.theta_hat_1);
-                c.theta_hat_2.push(e.theta_hat_2);
-                c.d_hat.push(e.d_hat);
-                c.adapting.push(e.adapting);
-                c.status.push(e.status);
-            }
+            Item::Measurement(m) => self.measurements.push(&m),
+            Item::Truth(r) => self.truth.push(&r),
+            Item::Estimate { name, record } => self.estimates.entry(name).or_default().push(record),
         }
     }
 }

@@ -7,6 +7,8 @@
 //! values round-trip bit-exactly (serde_json with `float_roundtrip`: shortest round-trip
 //! formatting on write, correctly rounded parsing on read).
 
+use clutch_model::{Duties, SimSample, TruthSample};
+use clutch_observer::{Estimate, Sample, ESTIMATE_FIELD_COUNT};
 use serde::{Deserialize, Serialize};
 
 use super::error::RecordingError;
@@ -38,96 +40,352 @@ pub const SCHEMA_VERSION: &str = "1";
 /// `SIMULATION_EPOCH_NS + round(t * 1e9)`.
 pub const SIMULATION_EPOCH_NS: u64 = 1_767_225_600_000_000_000;
 
-/// One sample as the observer consumes it.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Measurement {
-    /// Sample time, s.
-    #[serde(with = "nan_as_null")]
-    pub t: f64,
-    /// Measured piston position y, m.
-    #[serde(with = "nan_as_null")]
-    pub position: f64,
-    /// Supply valve PWM duty applied during the interval that ended at this sample, 0..1.
-    #[serde(with = "nan_as_null")]
-    pub u_supp: f64,
-    /// Exhaust valve PWM duty applied during the interval that ended at this sample, 0..1.
-    #[serde(with = "nan_as_null")]
-    pub u_ex: f64,
-    /// Measured chamber A pressure, Pa; `None` (absent in the JSON) when not measured.
-    #[serde(default, skip_serializing_if = "not_finite")]
-    pub p_a_meas: Option<f64>,
+// Each record is generated from one field table: the struct (with serde), its columns, its
+// JSON Schema and the conversions from the simulator and observer types. Adding a field is
+// one line in its table (for estimates, `clutch_observer::estimate_fields!`).
+
+/// The JSON Schema line of one number field: `,` and the property, with the unit after the
+/// description unless the field is dimensionless (unit `""`).
+macro_rules! schema_number {
+    ($name:ident, "", $doc:literal) => {
+        concat!(",\n    \"", stringify!($name), "\": { \"type\": \"number\", \"description\": \"", $doc, "\" }")
+    };
+    ($name:ident, $unit:tt, $doc:literal) => {
+        concat!(
+            ",\n    \"",
+            stringify!($name),
+            "\": { \"type\": \"number\", \"description\": \"",
+            $doc,
+            ", ",
+            $unit,
+            "\" }"
+        )
+    };
 }
 
-/// The simulated plant state at a sample time (simulation only), SI units.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct TruthRecord {
-    /// Time, s.
-    #[serde(with = "nan_as_null")]
-    pub t: f64,
-    /// Piston position y, m.
-    #[serde(with = "nan_as_null")]
-    pub y: f64,
-    /// Piston velocity v, m/s.
-    #[serde(with = "nan_as_null")]
-    pub v: f64,
-    /// Normalised LuGre friction state z (dimensionless; `F z / K_z` is the deflection).
-    #[serde(with = "nan_as_null")]
-    pub z: f64,
-    /// Air mass in chamber A, kg.
-    #[serde(with = "nan_as_null")]
-    pub m_a: f64,
-    /// Air mass in chamber B, kg.
-    #[serde(with = "nan_as_null")]
-    pub m_b: f64,
-    /// Pressure in chamber A, Pa.
-    #[serde(with = "nan_as_null")]
-    pub p_a: f64,
-    /// Pressure in chamber B, Pa.
-    #[serde(with = "nan_as_null")]
-    pub p_b: f64,
+/// The opening of a JSON Schema (draft 2020-12) up to and including the `t` property.
+macro_rules! schema_head {
+    ($title:literal, $description:literal, $t_doc:literal) => {
+        concat!(
+            "{\n  \"$schema\": \"https://json-schema.org/draft/2020-12/schema\",\n  \"title\": \"",
+            $title,
+            "\",\n  \"description\": \"",
+            $description,
+            "\",\n  \"type\": \"object\",\n  \"properties\": {\n    \"t\": { \"type\": \"number\", \"description\": \"",
+            $t_doc,
+            "\" }"
+        )
+    };
 }
 
-/// One observer's estimate at a sample time, SI units.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct EstimateRecord {
-    /// Time, s.
-    #[serde(with = "nan_as_null")]
-    pub t: f64,
-    /// Estimated position ŷ, m.
-    #[serde(with = "nan_as_null")]
-    pub y_hat: f64,
-    /// Estimated velocity v̂, m/s.
-    #[serde(with = "nan_as_null")]
-    pub v_hat: f64,
-    /// Estimated normalised LuGre friction state ẑ (dimensionless).
-    #[serde(with = "nan_as_null")]
-    pub z_hat: f64,
-    /// Estimated air mass in chamber A, m̂_A, kg.
-    #[serde(with = "nan_as_null")]
-    pub m_hat_a: f64,
-    /// Estimated air mass in chamber B, m̂_B, kg.
-    #[serde(with = "nan_as_null")]
-    pub m_hat_b: f64,
-    /// Estimated pressure in chamber A, p̂_A, Pa.
-    #[serde(with = "nan_as_null")]
-    pub p_hat_a: f64,
-    /// Estimated pressure in chamber B, p̂_B, Pa.
-    #[serde(with = "nan_as_null")]
-    pub p_hat_b: f64,
-    /// First load parameter estimate θ̂_1 (units of the load basis, see the model docs).
-    #[serde(with = "nan_as_null")]
-    pub theta_hat_1: f64,
-    /// Second load parameter estimate θ̂_2.
-    #[serde(with = "nan_as_null")]
-    pub theta_hat_2: f64,
-    /// Viscous damping estimate D̂, N s/m.
-    #[serde(with = "nan_as_null")]
-    pub d_hat: f64,
-    /// Whether the parameter adaptation ran on this step.
-    pub adapting: bool,
-    /// Status of the step: "ok", "duty_clamped", "rejected_jump", "stale", ... (`clutch_observer::Status::LABELS`)
-    pub status: String,
+/// The field docs of the Rust structs: the description and the unit.
+macro_rules! field_doc {
+    ("", $doc:literal) => {
+        concat!($doc, ".")
+    };
+    ($unit:tt, $doc:literal) => {
+        concat!($doc, ", ", $unit, ".")
+    };
 }
+
+/// The measurement table: `(name, unit, description, |s| value of a simulated sample)`,
+/// after `t` and before the optional `p_a_meas`.
+macro_rules! measurement_fields {
+    ($callback:ident) => {
+        $callback! {
+            (position, "m", "measured piston position y", |s| s.y_meas),
+            (u_supp, "", "supply valve PWM duty applied during the interval that ended at this sample, 0..1", |s| s.duties.supp),
+            (u_ex, "", "exhaust valve PWM duty applied during the interval that ended at this sample, 0..1", |s| s.duties.ex),
+        }
+    };
+}
+
+/// The truth table: `(name, unit, description, |x| value of the simulator's truth)`, after `t`.
+macro_rules! truth_fields {
+    ($callback:ident) => {
+        $callback! {
+            (y, "m", "piston position", |x| x.y),
+            (v, "m/s", "piston velocity", |x| x.v),
+            (z, "", "normalised LuGre friction state, dimensionless", |x| x.z),
+            (m_a, "kg", "air mass in chamber A", |x| x.m_a),
+            (m_b, "kg", "air mass in chamber B", |x| x.m_b),
+            (p_a, "Pa", "pressure in chamber A", |x| x.p_a),
+            (p_b, "Pa", "pressure in chamber B", |x| x.p_b),
+        }
+    };
+}
+
+macro_rules! measurement_record {
+    ($(($name:ident, $unit:tt, $doc:literal, |$s:ident| $get:expr)),* $(,)?) => {
+        /// One sample as the observer consumes it.
+        #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+        pub struct Measurement {
+            /// Sample time, s.
+            #[serde(with = "nan_as_null")]
+            pub t: f64,
+            $(
+                #[doc = field_doc!($unit, $doc)]
+                #[serde(with = "nan_as_null")]
+                pub $name: f64,
+            )*
+            /// Measured chamber A pressure, Pa; `None` (absent in the JSON) when not measured.
+            #[serde(default, skip_serializing_if = "not_finite")]
+            pub p_a_meas: Option<f64>,
+        }
+
+        impl Measurement {
+            /// The column names, in record order.
+            pub const FIELDS: &'static [&'static str] = &["t", $(stringify!($name),)* "p_a_meas"];
+
+            /// The measurement of a simulated sample.
+            pub fn of(sample: &SimSample) -> Self {
+                Self { t: sample.t, $($name: (|$s: &SimSample| $get)(sample),)* p_a_meas: Some(sample.p_a_meas) }
+            }
+
+            /// The observer sample: the position and the duties applied during the interval
+            /// that ended at this measurement.
+            pub fn sample(&self) -> Sample<f64> {
+                Sample { position: self.position, duties: Duties { supp: self.u_supp, ex: self.u_ex } }
+            }
+        }
+
+        /// The measurement channel as columns (`p_a_meas` NaN where not measured).
+        #[derive(Debug, Clone, Default, PartialEq)]
+        pub struct MeasurementColumns {
+            /// Sample times, s.
+            pub t: Vec<f64>,
+            $(
+                #[doc = field_doc!($unit, $doc)]
+                pub $name: Vec<f64>,
+            )*
+            /// Measured chamber A pressure, Pa; NaN where not measured.
+            pub p_a_meas: Vec<f64>,
+        }
+
+        impl MeasurementColumns {
+            /// Append one measurement.
+            pub fn push(&mut self, m: &Measurement) {
+                self.t.push(m.t);
+                $(self.$name.push(m.$name);)*
+                self.p_a_meas.push(m.p_a_meas.unwrap_or(f64::NAN));
+            }
+
+            /// The columns by name, in record order ([`Measurement::FIELDS`]).
+            pub fn into_named(self) -> Vec<(&'static str, Vec<f64>)> {
+                vec![("t", self.t), $((stringify!($name), self.$name),)* ("p_a_meas", self.p_a_meas)]
+            }
+
+            /// Columns from named vectors of equal length; `p_a_meas` may be missing.
+            ///
+            /// # Errors
+            /// The name of the first required column that is missing.
+            pub fn from_named(mut get: impl FnMut(&str) -> Option<Vec<f64>>) -> Result<Self, &'static str> {
+                let t = get("t").ok_or("t")?;
+                $(let $name = get(stringify!($name)).ok_or(stringify!($name))?;)*
+                let p_a_meas = get("p_a_meas").unwrap_or_else(|| vec![f64::NAN; t.len()]);
+                Ok(Self { t, $($name,)* p_a_meas })
+            }
+
+            /// The lengths of the columns by name, in record order.
+            pub fn lengths(&self) -> Vec<(&'static str, usize)> {
+                vec![("t", self.t.len()), $((stringify!($name), self.$name.len()),)* ("p_a_meas", self.p_a_meas.len())]
+            }
+
+            /// Measurement `i` (`p_a_meas` `None` where NaN); `None` past the end.
+            pub fn get(&self, i: usize) -> Option<Measurement> {
+                Some(Measurement {
+                    t: *self.t.get(i)?,
+                    $($name: *self.$name.get(i)?,)*
+                    p_a_meas: self.p_a_meas.get(i).copied().filter(|p| p.is_finite()),
+                })
+            }
+        }
+
+        /// JSON Schema (draft 2020-12) of [`Measurement`], as stored in the file.
+        pub const MEASUREMENT_SCHEMA: &str = concat!(
+            schema_head!(
+                "clutch.Measurement",
+                "One sample of the clutch actuator as the observer consumes it. Non-finite numbers are written as null.",
+                "sample time, s"
+            ),
+            $(schema_number!($name, $unit, $doc),)*
+            ",\n    \"p_a_meas\": { \"type\": \"number\", \"description\": \"measured chamber A pressure, Pa; absent (or null) when not measured\" }",
+            "\n  },\n  \"required\": [\"t\"",
+            $(", \"", stringify!($name), "\"",)*
+            "]\n}"
+        );
+    };
+}
+
+macro_rules! truth_record {
+    ($(($name:ident, $unit:tt, $doc:literal, |$x:ident| $get:expr)),* $(,)?) => {
+        /// The simulated plant state at a sample time (simulation only), SI units.
+        #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+        pub struct TruthRecord {
+            /// Time, s.
+            #[serde(with = "nan_as_null")]
+            pub t: f64,
+            $(
+                #[doc = field_doc!($unit, $doc)]
+                #[serde(with = "nan_as_null")]
+                pub $name: f64,
+            )*
+        }
+
+        impl TruthRecord {
+            /// The column names, in record order.
+            pub const FIELDS: &'static [&'static str] = &["t", $(stringify!($name)),*];
+
+            /// The truth of a simulated sample.
+            pub fn of(sample: &SimSample) -> Self {
+                Self { t: sample.t, $($name: (|$x: &TruthSample| $get)(&sample.truth),)* }
+            }
+        }
+
+        /// The truth channel as columns.
+        #[derive(Debug, Clone, Default, PartialEq)]
+        pub struct TruthColumns {
+            /// Times, s.
+            pub t: Vec<f64>,
+            $(
+                #[doc = field_doc!($unit, $doc)]
+                pub $name: Vec<f64>,
+            )*
+        }
+
+        impl TruthColumns {
+            /// Append one record.
+            pub fn push(&mut self, r: &TruthRecord) {
+                self.t.push(r.t);
+                $(self.$name.push(r.$name);)*
+            }
+
+            /// The columns by name, in record order ([`TruthRecord::FIELDS`]).
+            pub fn into_named(self) -> Vec<(&'static str, Vec<f64>)> {
+                vec![("t", self.t), $((stringify!($name), self.$name)),*]
+            }
+
+            /// Columns from named vectors.
+            ///
+            /// # Errors
+            /// The name of the first column that is missing.
+            pub fn from_named(mut get: impl FnMut(&str) -> Option<Vec<f64>>) -> Result<Self, &'static str> {
+                let t = get("t").ok_or("t")?;
+                $(let $name = get(stringify!($name)).ok_or(stringify!($name))?;)*
+                Ok(Self { t, $($name),* })
+            }
+
+            /// The lengths of the columns by name, in record order.
+            pub fn lengths(&self) -> Vec<(&'static str, usize)> {
+                vec![("t", self.t.len()), $((stringify!($name), self.$name.len())),*]
+            }
+
+            /// Record `i`; `None` past the end.
+            pub fn get(&self, i: usize) -> Option<TruthRecord> {
+                Some(TruthRecord { t: *self.t.get(i)?, $($name: *self.$name.get(i)?),* })
+            }
+        }
+
+        /// JSON Schema (draft 2020-12) of [`TruthRecord`].
+        pub const TRUTH_SCHEMA: &str = concat!(
+            schema_head!("clutch.Truth", "Simulated plant state at a sample time (simulation only), SI units.", "time, s"),
+            $(schema_number!($name, $unit, $doc),)*
+            "\n  },\n  \"required\": [\"t\"",
+            $(", \"", stringify!($name), "\"",)*
+            "]\n}"
+        );
+    };
+}
+
+macro_rules! estimate_record {
+    ([] $(($name:ident, $unit:tt, $doc:literal, |$e:ident| $get:expr)),* $(,)?) => {
+        /// One observer's estimate at a sample time, SI units: `t`, the scalar fields of
+        /// [`clutch_observer::ESTIMATE_FIELDS`], `adapting` and `status`.
+        #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+        pub struct EstimateRecord {
+            /// Time, s.
+            #[serde(with = "nan_as_null")]
+            pub t: f64,
+            $(
+                #[doc = field_doc!($unit, $doc)]
+                #[serde(with = "nan_as_null")]
+                pub $name: f64,
+            )*
+            /// Whether the parameter adaptation ran on this step.
+            pub adapting: bool,
+            /// Status of the step: "ok", "duty_clamped", "rejected_jump", "stale", ... (`clutch_observer::Status::LABELS`)
+            pub status: String,
+        }
+
+        impl EstimateRecord {
+            /// The column names, in record order.
+            pub const FIELDS: &'static [&'static str] = &["t", $(stringify!($name),)* "adapting", "status"];
+
+            /// The recorded form of `estimate` at time `t`.
+            pub fn new(t: f64, estimate: &Estimate<f64>) -> Self {
+                Self::from_values(t, estimate.values(), estimate.adapting, estimate.status.label().to_owned())
+            }
+
+            /// A record from the scalar values in the order of [`ESTIMATE_FIELDS`](clutch_observer::ESTIMATE_FIELDS).
+            pub fn from_values(t: f64, values: [f64; ESTIMATE_FIELD_COUNT], adapting: bool, status: String) -> Self {
+                let [$($name),*] = values;
+                Self { t, $($name,)* adapting, status }
+            }
+
+            /// The scalar values in the order of [`ESTIMATE_FIELDS`](clutch_observer::ESTIMATE_FIELDS).
+            pub fn values(&self) -> [f64; ESTIMATE_FIELD_COUNT] {
+                [$(self.$name),*]
+            }
+        }
+
+        /// One estimate channel as columns.
+        #[derive(Debug, Clone, Default, PartialEq)]
+        pub struct EstimateColumns {
+            /// Times, s.
+            pub t: Vec<f64>,
+            $(
+                #[doc = field_doc!($unit, $doc)]
+                pub $name: Vec<f64>,
+            )*
+            /// Adaptation flags.
+            pub adapting: Vec<bool>,
+            /// Step statuses.
+            pub status: Vec<String>,
+        }
+
+        impl EstimateColumns {
+            /// Append one record.
+            pub fn push(&mut self, r: EstimateRecord) {
+                self.t.push(r.t);
+                $(self.$name.push(r.$name);)*
+                self.adapting.push(r.adapting);
+                self.status.push(r.status);
+            }
+
+            /// The scalar columns by name, in the order of
+            /// [`ESTIMATE_FIELDS`](clutch_observer::ESTIMATE_FIELDS) (`t`,
+            /// `adapting` and `status` are fields of their own).
+            pub fn scalars(&mut self) -> [(&'static str, Vec<f64>); ESTIMATE_FIELD_COUNT] {
+                [$((stringify!($name), std::mem::take(&mut self.$name))),*]
+            }
+        }
+
+        /// JSON Schema (draft 2020-12) of [`EstimateRecord`].
+        pub const ESTIMATE_SCHEMA: &str = concat!(
+            schema_head!("clutch.Estimate", "One observer's estimate at a sample time, SI units.", "time, s"),
+            $(schema_number!($name, $unit, $doc),)*
+            ",\n    \"adapting\": { \"type\": \"boolean\", \"description\": \"whether parameter adaptation ran on this step\" }",
+            ",\n    \"status\": { \"type\": \"string\", \"description\": \"step status: ok, duty_clamped, duty_non_finite, reanchored, rejected_jump, rejected_out_of_range, rejected_non_finite, stale or fault\" }",
+            "\n  },\n  \"required\": [\"t\"",
+            $(", \"", stringify!($name), "\"",)*
+            ", \"adapting\", \"status\"]\n}"
+        );
+    };
+}
+
+measurement_fields!(measurement_record);
+truth_fields!(truth_record);
+clutch_observer::estimate_fields!(estimate_record);
 
 fn not_finite(x: &Option<f64>) -> bool {
     !x.is_some_and(f64::is_finite)
@@ -149,66 +407,6 @@ mod nan_as_null {
         Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
     }
 }
-
-/// JSON Schema (draft 2020-12) of [`Measurement`], as stored in the file.
-pub const MEASUREMENT_SCHEMA: &str = r#"{
-  "$schema": "https://json-schema.org/draft/2020-12/schema",
-  "title": "clutch.Measurement",
-  "description": "One sample of the clutch actuator as the observer consumes it. Non-finite numbers are written as null.",
-  "type": "object",
-  "properties": {
-    "t": { "type": "number", "description": "sample time, s" },
-    "position": { "type": "number", "description": "measured piston position y, m" },
-    "u_supp": { "type": "number", "description": "supply valve PWM duty applied during the interval that ended at this sample, 0..1" },
-    "u_ex": { "type": "number", "description": "exhaust valve PWM duty applied during the interval that ended at this sample, 0..1" },
-    "p_a_meas": { "type": "number", "description": "measured chamber A pressure, Pa; absent (or null) when not measured" }
-  },
-  "required": ["t", "position", "u_supp", "u_ex"]
-}"#;
-
-/// JSON Schema (draft 2020-12) of [`TruthRecord`].
-pub const TRUTH_SCHEMA: &str = r#"{
-  "$schema": "https://json-schema.org/draft/2020-12/schema",
-  "title": "clutch.Truth",
-  "description": "Simulated plant state at a sample time (simulation only), SI units.",
-  "type": "object",
-  "properties": {
-    "t": { "type": "number", "description": "time, s" },
-    "y": { "type": "number", "description": "piston position, m" },
-    "v": { "type": "number", "description": "piston velocity, m/s" },
-    "z": { "type": "number", "description": "normalised LuGre friction state, dimensionless" },
-    "m_a": { "type": "number", "description": "air mass in chamber A, kg" },
-    "m_b": { "type": "number", "description": "air mass in chamber B, kg" },
-    "p_a": { "type": "number", "description": "pressure in chamber A, Pa" },
-    "p_b": { "type": "number", "description": "pressure in chamber B, Pa" }
-  },
-  "required": ["t", "y", "v", "z", "m_a", "m_b", "p_a", "p_b"]
-}"#;
-
-/// JSON Schema (draft 2020-12) of [`EstimateRecord`].
-pub const ESTIMATE_SCHEMA: &str = r#"{
-  "$schema": "https://json-schema.org/draft/2020-12/schema",
-  "title": "clutch.Estimate",
-  "description": "One observer's estimate at a sample time, SI units.",
-  "type": "object",
-  "properties": {
-    "t": { "type": "number", "description": "time, s" },
-    "y_hat": { "type": "number", "description": "estimated position, m" },
-    "v_hat": { "type": "number", "description": "estimated velocity, m/s" },
-    "z_hat": { "type": "number", "description": "estimated normalised LuGre friction state, dimensionless" },
-    "m_hat_a": { "type": "number", "description": "estimated air mass in chamber A, kg" },
-    "m_hat_b": { "type": "number", "description": "estimated air mass in chamber B, kg" },
-    "p_hat_a": { "type": "number", "description": "estimated pressure in chamber A, Pa" },
-    "p_hat_b": { "type": "number", "description": "estimated pressure in chamber B, Pa" },
-    "theta_hat_1": { "type": "number", "description": "first load parameter estimate" },
-    "theta_hat_2": { "type": "number", "description": "second load parameter estimate" },
-    "d_hat": { "type": "number", "description": "viscous damping estimate, N s/m" },
-    "adapting": { "type": "boolean", "description": "whether parameter adaptation ran on this step" },
-    "status": { "type": "string", "description": "step status: ok, duty_clamped, duty_non_finite, reanchored, rejected_jump, rejected_out_of_range, rejected_non_finite, stale or fault" }
-  },
-  "required": ["t", "y_hat", "v_hat", "z_hat", "m_hat_a", "m_hat_b", "p_hat_a", "p_hat_b",
-               "theta_hat_1", "theta_hat_2", "d_hat", "adapting", "status"]
-}"#;
 
 /// Which of our channels a topic is, if any.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -272,39 +470,73 @@ pub(crate) fn log_time_ns(epoch_ns: u64, t: f64, topic: &str) -> Result<u64, Rec
 mod tests {
     use super::*;
 
+    /// The properties of `schema` with their types, and its required names.
+    fn schema_fields(schema: &str) -> (Vec<(String, String)>, Vec<String>) {
+        let v: serde_json::Value = serde_json::from_str(schema).unwrap();
+        let props = v["properties"].as_object().unwrap();
+        let mut fields: Vec<(String, String)> =
+            props.iter().map(|(k, p)| (k.clone(), p["type"].as_str().unwrap().to_owned())).collect();
+        fields.sort();
+        let mut required: Vec<String> =
+            v["required"].as_array().unwrap().iter().map(|x| x.as_str().unwrap().to_owned()).collect();
+        required.sort();
+        (fields, required)
+    }
+
+    /// The fields of a serialised record with the JSON Schema type of each value.
+    fn record_fields<T: Serialize>(record: &T) -> Vec<(String, String)> {
+        let v = serde_json::to_value(record).unwrap();
+        let mut fields: Vec<(String, String)> = v
+            .as_object()
+            .unwrap()
+            .iter()
+            .map(|(k, x)| {
+                let ty = match x {
+                    serde_json::Value::Number(_) => "number",
+                    serde_json::Value::Bool(_) => "boolean",
+                    serde_json::Value::String(_) => "string",
+                    other => panic!("{k}: {other} is not a scalar"),
+                };
+                (k.clone(), ty.to_owned())
+            })
+            .collect();
+        fields.sort();
+        fields
+    }
+
     #[test]
-    fn schemas_are_json_listing_every_field() {
-        for (schema, fields) in [
-            (MEASUREMENT_SCHEMA, &["t", "position", "u_supp", "u_ex", "p_a_meas"][..]),
-            (TRUTH_SCHEMA, &["t", "y", "v", "z", "m_a", "m_b", "p_a", "p_b"][..]),
-            (
-                ESTIMATE_SCHEMA,
-                &[
-                    "t",
-                    "y_hat",
-                    "v_hat",
-                    "z_hat",
-                    "m_hat_a",
-                    "m_hat_b",
-                    "p_hat_a",
-                    "p_hat_b",
-                    "theta_hat_1",
-                    "theta_hat_2",
-                    "d_hat",
-                    "adapting",
-                    "status",
-                ][..],
-            ),
+    fn schemas_describe_the_serialised_records() {
+        // Every field written is in the schema with its type, and the schema lists nothing
+        // else; every field is required except the optional measured pressure.
+        let sim = SimSample { t: 0.5, y_meas: 1e-3, p_a_meas: 2e5, ..SimSample::default() };
+        let m = Measurement::of(&sim);
+        let truth = TruthRecord::of(&sim);
+        let e = EstimateRecord::new(0.5, &Estimate { p_hat_a: 2e5, theta_hat: [4.0, 5.0], ..Estimate::default() });
+        for (schema, fields, optional) in [
+            (MEASUREMENT_SCHEMA, record_fields(&m), &["p_a_meas"][..]),
+            (TRUTH_SCHEMA, record_fields(&truth), &[][..]),
+            (ESTIMATE_SCHEMA, record_fields(&e), &[][..]),
         ] {
-            let v: serde_json::Value = serde_json::from_str(schema).unwrap();
-            let props = v["properties"].as_object().unwrap();
-            let names: Vec<&str> = props.keys().map(String::as_str).collect();
-            let mut want = fields.to_vec();
-            want.sort_unstable();
-            let mut got = names.clone();
-            got.sort_unstable();
-            assert_eq!(got, want);
+            let (props, required) = schema_fields(schema);
+            assert_eq!(props, fields);
+            let mut want: Vec<String> =
+                fields.iter().map(|(k, _)| k.clone()).filter(|k| !optional.contains(&k.as_str())).collect();
+            want.sort();
+            assert_eq!(required, want);
         }
+        // The column names of each record are its serialised field names, in record order.
+        let names = |v: serde_json::Value| v.as_object().unwrap().keys().cloned().collect::<Vec<_>>();
+        let sorted = |f: &[&str]| {
+            let mut v: Vec<String> = f.iter().map(|s| s.to_string()).collect();
+            v.sort();
+            v
+        };
+        assert_eq!(sorted(Measurement::FIELDS), names(serde_json::to_value(&m).unwrap()));
+        assert_eq!(sorted(TruthRecord::FIELDS), names(serde_json::to_value(&truth).unwrap()));
+        assert_eq!(sorted(EstimateRecord::FIELDS), names(serde_json::to_value(&e).unwrap()));
+        // The scalars of an estimate record are the observer's, in its order.
+        assert_eq!(e.values()[5], 2e5);
+        assert_eq!(EstimateRecord::FIELDS[1..=ESTIMATE_FIELD_COUNT], clutch_observer::ESTIMATE_FIELDS.map(|f| f.name));
     }
 
     #[test]

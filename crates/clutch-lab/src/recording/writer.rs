@@ -5,6 +5,8 @@ use std::fs::File;
 use std::io::{BufWriter, Seek, Write};
 use std::path::Path;
 
+use clutch_model::SimSample;
+use clutch_observer::Estimate;
 use mcap::records::{MessageHeader, Metadata};
 use mcap::{Compression, WriteOptions, Writer};
 
@@ -231,6 +233,21 @@ impl<W: Write + Seek> Recorder<W> {
         let r = self.write_record(&mut ch, estimate.t, estimate);
         self.estimates.insert(name.to_owned(), ch);
         r
+    }
+
+    /// Writes one simulated sample: its measurement, its truth and each named estimate at
+    /// its time.
+    pub fn write_simulated<'a>(
+        &mut self,
+        sample: &SimSample,
+        estimates: impl IntoIterator<Item = (&'a str, &'a Estimate<f64>)>,
+    ) -> Result<(), RecordingError> {
+        self.write_measurement(&Measurement::of(sample))?;
+        self.write_truth(&TruthRecord::of(sample))?;
+        for (name, e) in estimates {
+            self.write_estimate(name, &EstimateRecord::new(sample.t, e))?;
+        }
+        Ok(())
     }
 
     fn add_channel(

@@ -1,44 +1,14 @@
-//! Conversions between the simulator and observer types and the recorded messages, and
-//! the metadata that makes a recording describe itself.
+//! The metadata that makes a recording describe itself: the scenario, the parameters of the
+//! truth and of the observers' model, each observer's configuration; and reading them back.
 
 use std::collections::BTreeMap;
 
-use clutch_model::{Params, Scenario, SimSample};
-use clutch_observer::{Config, Estimate};
+use clutch_model::{Params, Scenario};
+use clutch_observer::Config;
 use serde::Serialize;
 
-use crate::experiment::ObserverSpec;
-use crate::recording::{EstimateRecord, Measurement, MetadataMap, TruthRecord};
-
-/// The measurement of a simulated sample.
-pub fn measurement(s: &SimSample) -> Measurement {
-    Measurement { t: s.t, position: s.y_meas, u_supp: s.duties.supp, u_ex: s.duties.ex, p_a_meas: Some(s.p_a_meas) }
-}
-
-/// The truth of a simulated sample.
-pub fn truth(s: &SimSample) -> TruthRecord {
-    let x = &s.truth;
-    TruthRecord { t: s.t, y: x.y, v: x.v, z: x.z, m_a: x.m_a, m_b: x.m_b, p_a: x.p_a, p_b: x.p_b }
-}
-
-/// The recorded form of an estimate at time `t`.
-pub fn estimate(t: f64, e: &Estimate<f64>) -> EstimateRecord {
-    EstimateRecord {
-        t,
-        y_hat: e.y_hat,
-        v_hat: e.v_hat,
-        z_hat: e.z_hat,
-        m_hat_a: e.m_hat_a,
-        m_hat_b: e.m_hat_b,
-        p_hat_a: e.p_hat_a,
-        p_hat_b: e.p_hat_b,
-        theta_hat_1: e.theta_hat[0],
-        theta_hat_2: e.theta_hat[1],
-        d_hat: e.d_hat,
-        adapting: e.adapting,
-        status: e.status.label().to_string(),
-    }
-}
+use crate::observers::ObserverSpec;
+use crate::recording::MetadataMap;
 
 /// A serialisable value as a flat string map: each top-level field becomes a key, nested
 /// values are JSON text.
@@ -90,8 +60,8 @@ pub fn simulation_metadata(name: &str, sc: &Scenario, observers: &[ObserverSpec]
         scenario.insert(format!("controller.{k}"), v);
     }
     md.insert("scenario".into(), scenario);
-    md.insert("truth_params".into(), flatten(&sc.truth));
-    md.insert("params".into(), flatten(&sc.nominal));
+    md.insert("truth_params".into(), params_metadata(&sc.truth));
+    md.insert("params".into(), params_metadata(&sc.nominal));
     add_observers(&mut md, observers);
     md
 }
@@ -115,15 +85,27 @@ pub fn true_theta(md: &MetadataMap) -> Option<[f64; 2]> {
     }
 }
 
-/// The nominal parameters recorded in a file (`params`), or the defaults.
-pub fn recorded_params(md: &MetadataMap) -> Option<Params<f64>> {
-    let map = md.get("params")?;
+/// A parameter set as a metadata record: each field's value as JSON text (as `params` and
+/// `truth_params` are written).
+pub fn params_metadata(params: &Params<f64>) -> BTreeMap<String, String> {
+    flatten(params)
+}
+
+/// The parameters of a metadata record written by [`params_metadata`] (missing fields take
+/// the defaults); `None` if the record does not describe valid parameters.
+pub fn params_from_record(record: &BTreeMap<String, String>) -> Option<Params<f64>> {
     let mut obj = serde_json::Map::new();
-    for (k, v) in map {
+    for (k, v) in record {
         let value = serde_json::from_str(v).unwrap_or_else(|_| serde_json::Value::String(v.clone()));
         obj.insert(k.clone(), value);
     }
-    serde_json::from_value(serde_json::Value::Object(obj)).ok()
+    let params: Params<f64> = serde_json::from_value(serde_json::Value::Object(obj)).ok()?;
+    params.validate().ok().map(|_| params)
+}
+
+/// The nominal parameters recorded in a file (`params`), if valid.
+pub fn recorded_params(md: &MetadataMap) -> Option<Params<f64>> {
+    params_from_record(md.get("params")?)
 }
 
 /// Parse an observer configuration from JSON text (fields as in [`Config`]; missing fields
