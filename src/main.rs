@@ -201,11 +201,7 @@ fn observer_specs(a: &ObserverArgs) -> Result<Vec<ObserverSpec>> {
     }
     let mut specs = Vec::new();
     for name in &a.observers {
-        let order = match name.as_str() {
-            "full" => Order::Full,
-            "reduced" => Order::Reduced,
-            other => return Err(format!("unknown observer {other:?} (expected full or reduced)")),
-        };
+        let order: Order = name.parse().map_err(|e| format!("observer {name:?}: {e}"))?;
         specs.push(ObserverSpec { name: name.clone(), config: Config { order, ..base } });
     }
     for s in &specs {
