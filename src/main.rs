@@ -201,7 +201,9 @@ fn observer_specs(a: &ObserverArgs) -> Result<Vec<ObserverSpec>> {
     }
     let mut specs = Vec::new();
     for name in &a.observers {
-        let order: Order = name.parse().map_err(|e| format!("observer {name:?}: {e}"))?;
+        let order: Order = name
+            .parse()
+            .map_err(|_| format!("unknown observer {name:?} (expected one of: {})", Order::NAMES.join(", ")))?;
         specs.push(ObserverSpec { name: name.clone(), config: Config { order, ..base } });
     }
     for s in &specs {
