@@ -36,7 +36,7 @@ pub use sensor::{Sensor, SensorConfig, Vibration};
 pub use valve::{Duties, Opening};
 
 #[cfg(feature = "std")]
-pub use scenario::{Scenario, DEFAULT_TRUTH_SUBSTEPS};
+pub use scenario::{Scenario, UnknownScenario, DEFAULT_TRUTH_SUBSTEPS, SCENARIO_MODIFIERS};
 #[cfg(feature = "std")]
 pub use simulator::{Run, RunSummary, SimSample, Simulator, TruthSample};
 #[cfg(feature = "std")]

@@ -7,6 +7,8 @@ use crate::params::Params;
 use crate::reference::ReferenceConfig;
 use crate::sensor::SensorConfig;
 use crate::truth::{PlantKind, TrueLoad, ValveTiming};
+use std::borrow::ToOwned;
+use std::string::String;
 
 /// Everything a simulated run depends on. Two runs of equal scenarios are bit-identical.
 #[derive(Debug, Clone)]
@@ -37,6 +39,22 @@ pub struct Scenario {
     pub integrator: Integrator,
     /// Seed of every random draw (sensor noise, vibration phase, reference jitter).
     pub seed: u64,
+}
+
+/// The modifiers of [`Scenario::parse`].
+pub const SCENARIO_MODIFIERS: [&str; 8] =
+    ["pwm", "noise", "quantisation", "vibration", "sensor", "conductances", "friction", "mismatch"];
+
+/// A scenario name that [`Scenario::parse`] does not know.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error(
+    "unknown scenario part {part:?} in {spec:?}: expected clean or realistic, then +/- any of pwm, noise, quantisation, vibration, sensor, conductances, friction, mismatch"
+)]
+pub struct UnknownScenario {
+    /// The part that is not known.
+    pub part: String,
+    /// The whole name.
+    pub spec: String,
 }
 
 /// Truth integration steps per 1 ms sample by default: 20 (50 us). Halving the step
@@ -90,6 +108,58 @@ impl Scenario {
         }
     }
 
+    /// A named scenario with imperfections switched on (`+`) or off (`-`), for error
+    /// budgets: `clean+pwm`, `clean+noise+quantisation`, `realistic-sensor`,
+    /// `realistic-pwm-mismatch`, ... The base is `clean` or `realistic`; each modifier is
+    /// one of [`SCENARIO_MODIFIERS`]:
+    ///
+    /// | modifier | on | off |
+    /// |---|---|---|
+    /// | `pwm` | the `Pwm` truth | the `MeanValue` truth |
+    /// | `noise`, `quantisation`, `vibration` | that position-sensor imperfection of the realistic sensor | a perfect reading in that respect |
+    /// | `sensor` | all three, and the 2 kPa noise of the validation pressure | none of them |
+    /// | `conductances` | true valve conductances +5 % (supply) and -5 % (exhaust) of nominal | the nominal ones |
+    /// | `friction` | true Coulomb friction +10 % and `K_z` -10 % of nominal | the nominal ones |
+    /// | `mismatch` | both of the above | neither |
+    ///
+    /// # Errors
+    /// The text of the first part that is not a base or a modifier.
+    pub fn parse(spec: &str) -> Result<Self, UnknownScenario> {
+        let unknown = |part: &str| UnknownScenario { part: part.to_owned(), spec: spec.to_owned() };
+        let split = spec.find(['+', '-']).unwrap_or(spec.len());
+        let (base, mut rest) = spec.split_at(split);
+        let mut sc = Self::by_name(base).ok_or_else(|| unknown(base))?;
+        let realistic = Self::realistic();
+        while let Some(sign) = rest.chars().next() {
+            let tail = &rest[1..];
+            let end = tail.find(['+', '-']).unwrap_or(tail.len());
+            let (modifier, next) = tail.split_at(end);
+            let on = sign == '+';
+            let sensor = |real: SensorConfig| if on { real } else { SensorConfig::ideal() };
+            match modifier {
+                "pwm" => sc.plant = if on { PlantKind::Pwm } else { PlantKind::MeanValue },
+                "noise" => sc.sensor.noise_std = sensor(realistic.sensor).noise_std,
+                "quantisation" => sc.sensor.quantum = sensor(realistic.sensor).quantum,
+                "vibration" => sc.sensor.vibration = sensor(realistic.sensor).vibration,
+                "sensor" => sc.sensor = sensor(realistic.sensor),
+                "conductances" | "friction" | "mismatch" => {
+                    let from = if on { realistic.truth } else { sc.nominal };
+                    if modifier != "friction" {
+                        sc.truth.c_supp = from.c_supp;
+                        sc.truth.c_ex = from.c_ex;
+                    }
+                    if modifier != "conductances" {
+                        sc.truth.f = from.f;
+                        sc.truth.k_z = from.k_z;
+                    }
+                }
+                _ => return Err(unknown(&rest[..=end])),
+            }
+            rest = next;
+        }
+        Ok(sc)
+    }
+
     /// Number of samples after the initial one: `duration / sample_period`, rounded.
     pub fn sample_count(&self) -> u64 {
         // Validated finite and positive before use; a saturating cast otherwise.
@@ -110,5 +180,41 @@ impl Scenario {
             });
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sensor::SensorConfig;
+
+    #[test]
+    fn modifiers_switch_single_imperfections() {
+        let (clean, realistic) = (Scenario::clean(), Scenario::realistic());
+        let pwm = Scenario::parse("clean+pwm").unwrap();
+        assert_eq!((pwm.plant, pwm.sensor, pwm.truth), (PlantKind::Pwm, clean.sensor, clean.truth));
+        let noise = Scenario::parse("clean+noise").unwrap();
+        assert_eq!(noise.sensor, SensorConfig { noise_std: realistic.sensor.noise_std, ..SensorConfig::ideal() });
+        let q = Scenario::parse("clean+quantisation+vibration").unwrap();
+        assert_eq!((q.sensor.noise_std, q.sensor.quantum), (None, realistic.sensor.quantum));
+        assert_eq!(q.sensor.vibration, realistic.sensor.vibration);
+        let c = Scenario::parse("clean+conductances").unwrap();
+        assert_eq!((c.truth.c_supp, c.truth.f), (realistic.truth.c_supp, clean.truth.f));
+        let f = Scenario::parse("clean+friction").unwrap();
+        assert_eq!((f.truth.c_ex, f.truth.k_z), (clean.truth.c_ex, realistic.truth.k_z));
+        // Switching everything on is the realistic scenario; off again is the clean one.
+        let all = Scenario::parse("clean+pwm+sensor+mismatch").unwrap();
+        assert_eq!((all.plant, all.sensor, all.truth), (realistic.plant, realistic.sensor, realistic.truth));
+        let none = Scenario::parse("realistic-pwm-sensor-mismatch").unwrap();
+        assert_eq!((none.plant, none.sensor, none.truth), (clean.plant, clean.sensor, clean.truth));
+        assert_eq!(Scenario::parse("realistic").unwrap().truth, realistic.truth);
+    }
+
+    #[test]
+    fn unknown_parts_are_named() {
+        assert_eq!(Scenario::parse("moon").unwrap_err().part, "moon");
+        assert_eq!(Scenario::parse("clean+rain").unwrap_err().part, "+rain");
+        assert_eq!(Scenario::parse("clean+").unwrap_err().part, "+");
+        assert!(Scenario::parse("").is_err());
     }
 }

@@ -1,0 +1,482 @@
+//! Studies: a grid of scenarios x seeds x named observer configurations, run in parallel
+//! on all cores, reported per run and as mean +- sd over the seeds.
+//!
+//! One seed is an anecdote: every accuracy claim of the project comes from a study. Each
+//! run (one scenario with one seed) simulates once and feeds every observer the same
+//! samples; runs are independent, so the results are the same for any number of threads
+//! (only the wall times differ).
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Mutex;
+use std::time::Instant;
+
+use clutch_model::Scenario;
+use serde::Serialize;
+
+use crate::experiment::{ExperimentError, ObservedRun};
+use crate::metadata;
+use crate::metrics::{table_v_window, Scores, PAPER_TABLE_V};
+use crate::observers::{ObserverError, ObserverSpec};
+use crate::recording::{Recorder, RecordingError};
+
+/// A named scenario of a study (the name is how tables and files refer to it).
+#[derive(Debug, Clone)]
+pub struct StudyScenario {
+    /// Name, e.g. `realistic` or `clean+pwm` (see [`Scenario::parse`]).
+    pub name: String,
+    /// The scenario; its `seed` is replaced by each seed of the study.
+    pub scenario: Scenario,
+}
+
+impl StudyScenario {
+    /// The scenario called `name` ([`Scenario::parse`]: a base and `+`/`-` modifiers),
+    /// lasting `duration` s.
+    ///
+    /// # Errors
+    /// A name that does not parse.
+    pub fn parse(name: &str, duration: f64) -> Result<Self, StudyError> {
+        let scenario = Scenario::parse(name).map_err(|e| StudyError::Scenario(e.to_string()))?;
+        Ok(Self { name: name.to_owned(), scenario: Scenario { duration, ..scenario } })
+    }
+}
+
+/// The seeds `1..=n`: the default of a study is `1..=8`.
+pub fn seeds(n: u64) -> Vec<u64> {
+    (1..=n).collect()
+}
+
+/// Default number of seeds of a study.
+pub const DEFAULT_SEEDS: u64 = 8;
+
+/// What to run.
+#[derive(Debug, Clone)]
+pub struct Study {
+    /// The scenarios.
+    pub scenarios: Vec<StudyScenario>,
+    /// The seeds each scenario runs with.
+    pub seeds: Vec<u64>,
+    /// The observers every run feeds.
+    pub observers: Vec<ObserverSpec>,
+}
+
+/// How to run it.
+#[derive(Debug, Clone, Default)]
+pub struct StudyOptions {
+    /// Worker threads; `None` for every core.
+    pub threads: Option<usize>,
+    /// Write each run's recording into this folder (`<scenario>-seed<k>.mcap`); `None`
+    /// writes nothing.
+    pub record_dir: Option<PathBuf>,
+}
+
+/// Errors of a study.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum StudyError {
+    /// A scenario name that does not parse, or a scenario that cannot be simulated.
+    #[error("scenario: {0}")]
+    Scenario(String),
+    /// An observer that cannot start.
+    #[error(transparent)]
+    Observer(#[from] ObserverError),
+    /// The grid is empty.
+    #[error("the study is empty: {0}")]
+    Empty(&'static str),
+    /// Two observers or two scenarios share a name.
+    #[error("{kind} name {name:?} is used twice")]
+    Duplicate {
+        /// `observer` or `scenario`.
+        kind: &'static str,
+        /// The name.
+        name: String,
+    },
+    /// A run failed.
+    #[error("{scenario} seed {seed}: {source}")]
+    Run {
+        /// Scenario name.
+        scenario: String,
+        /// Seed.
+        seed: u64,
+        /// What went wrong.
+        source: ExperimentError,
+    },
+    /// A recording could not be written.
+    #[error(transparent)]
+    Recording(#[from] RecordingError),
+}
+
+/// What one observer achieved in one run.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ObserverOutcome {
+    /// Observer name.
+    pub observer: String,
+    /// Table V: max |p_hat_A - p_A| against the true pressure over the window, Pa.
+    pub max_true: Option<f64>,
+    /// Table V: mean |p_hat_A - p_A| against the true pressure, Pa.
+    pub mean_true: Option<f64>,
+    /// Max against the measured pressure, Pa.
+    pub max_measured: Option<f64>,
+    /// Mean against the measured pressure, Pa.
+    pub mean_measured: Option<f64>,
+    /// `theta_hat` at the end of the run.
+    pub theta_hat: [f64; 2],
+    /// `D_hat` at the end of the run, N s/m.
+    pub d_hat: f64,
+    /// Fraction of samples with adaptation on.
+    pub adapting: f64,
+    /// Samples whose status was not `ok`.
+    pub flagged: u64,
+}
+
+/// One run: one scenario with one seed.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RunResult {
+    /// Scenario name.
+    pub scenario: String,
+    /// Seed.
+    pub seed: u64,
+    /// The Table V window, s.
+    pub window: (f64, f64),
+    /// Each observer, in the order of the study's observers.
+    pub observers: Vec<ObserverOutcome>,
+    /// Wall time of the run, s (the only field that depends on the machine).
+    pub wall_s: f64,
+}
+
+/// Mean, sample standard deviation and range of one metric over the seeds.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Stat {
+    /// Values.
+    pub n: usize,
+    /// Mean.
+    pub mean: f64,
+    /// Sample standard deviation (0 for one value).
+    pub sd: f64,
+    /// Smallest value.
+    pub min: f64,
+    /// Largest value.
+    pub max: f64,
+}
+
+impl Stat {
+    /// The statistics of `values`; `None` if there are none.
+    pub fn of(values: &[f64]) -> Option<Self> {
+        let n = values.len();
+        if n == 0 {
+            return None;
+        }
+        let mean = values.iter().sum::<f64>() / n as f64;
+        let var = if n > 1 { values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1) as f64 } else { 0.0 };
+        let min = values.iter().copied().fold(f64::INFINITY, f64::min);
+        let max = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        Some(Self { n, mean, sd: var.sqrt(), min, max })
+    }
+
+    /// `mean ± sd` scaled by `scale`, with `digits` decimals.
+    pub fn text(&self, scale: f64, digits: usize) -> String {
+        format!("{:.digits$} ± {:.digits$}", self.mean * scale, self.sd * scale)
+    }
+}
+
+/// One observer in one scenario over all seeds.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SummaryRow {
+    /// Scenario name.
+    pub scenario: String,
+    /// Observer name.
+    pub observer: String,
+    /// Table V max against the true pressure, Pa.
+    pub max_true: Option<Stat>,
+    /// Table V mean against the true pressure, Pa.
+    pub mean_true: Option<Stat>,
+    /// Max against the measured pressure, Pa.
+    pub max_measured: Option<Stat>,
+    /// Mean against the measured pressure, Pa.
+    pub mean_measured: Option<Stat>,
+    /// Final `theta_hat_1`.
+    pub theta_hat_1: Option<Stat>,
+    /// Final `theta_hat_2`.
+    pub theta_hat_2: Option<Stat>,
+    /// Final `D_hat`, N s/m.
+    pub d_hat: Option<Stat>,
+}
+
+/// Everything a study found.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct StudyResult {
+    /// The seeds.
+    pub seeds: Vec<u64>,
+    /// Every run, scenario by scenario, seeds in the order given.
+    pub runs: Vec<RunResult>,
+    /// Mean ± sd over the seeds, per scenario and observer.
+    pub summary: Vec<SummaryRow>,
+    /// Worker threads used.
+    pub threads: usize,
+    /// Wall time of the whole study, s.
+    pub wall_s: f64,
+}
+
+fn check_unique<'a>(kind: &'static str, names: impl Iterator<Item = &'a str>) -> Result<(), StudyError> {
+    let mut seen = std::collections::BTreeSet::new();
+    for name in names {
+        if !seen.insert(name) {
+            return Err(StudyError::Duplicate { kind, name: name.to_owned() });
+        }
+    }
+    Ok(())
+}
+
+impl Study {
+    /// Check everything before anything runs: a non-empty grid, unique names, scenarios
+    /// that simulate and observers that start.
+    ///
+    /// # Errors
+    /// The first problem found.
+    pub fn validate(&self) -> Result<(), StudyError> {
+        if self.scenarios.is_empty() {
+            return Err(StudyError::Empty("no scenario"));
+        }
+        if self.seeds.is_empty() {
+            return Err(StudyError::Empty("no seed"));
+        }
+        if self.observers.is_empty() {
+            return Err(StudyError::Empty("no observer"));
+        }
+        check_unique("observer", self.observers.iter().map(|o| o.name.as_str()))?;
+        check_unique("scenario", self.scenarios.iter().map(|s| s.name.as_str()))?;
+        for s in &self.scenarios {
+            s.scenario.simulate().map_err(|e| StudyError::Scenario(format!("{}: {e}", s.name)))?;
+        }
+        for o in &self.observers {
+            o.config.validate().map_err(|source| ObserverError { name: o.name.clone(), source })?;
+        }
+        Ok(())
+    }
+
+    /// The runs of the grid, in report order: `(scenario index, seed)`.
+    fn units(&self) -> Vec<(usize, u64)> {
+        (0..self.scenarios.len()).flat_map(|i| self.seeds.iter().map(move |&s| (i, s))).collect()
+    }
+
+    /// Run the study; `progress` sees `(runs done, runs in all)` after every run.
+    ///
+    /// # Errors
+    /// An invalid study (nothing runs then), or the first run that fails.
+    pub fn run(
+        &self,
+        options: &StudyOptions,
+        progress: &(dyn Fn(usize, usize) + Sync),
+    ) -> Result<StudyResult, StudyError> {
+        self.validate()?;
+        let start = Instant::now();
+        let units = self.units();
+        let threads = options
+            .threads
+            .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
+            .clamp(1, units.len().max(1));
+        let next = AtomicUsize::new(0);
+        let done = AtomicUsize::new(0);
+        let results: Mutex<Vec<Option<Result<RunResult, StudyError>>>> =
+            Mutex::new((0..units.len()).map(|_| None).collect());
+        std::thread::scope(|scope| {
+            for _ in 0..threads {
+                scope.spawn(|| loop {
+                    let i = next.fetch_add(1, Ordering::Relaxed);
+                    let Some(&(scenario, seed)) = units.get(i) else { break };
+                    let result = self.run_one(scenario, seed, options.record_dir.as_deref());
+                    let failed = result.is_err();
+                    if let Ok(mut r) = results.lock() {
+                        if let Some(slot) = r.get_mut(i) {
+                            *slot = Some(result);
+                        }
+                    }
+                    progress(done.fetch_add(1, Ordering::Relaxed) + 1, units.len());
+                    if failed {
+                        // Stop handing out work: the study fails with this run's error.
+                        next.store(units.len(), Ordering::Relaxed);
+                    }
+                });
+            }
+        });
+        let mut runs = Vec::with_capacity(units.len());
+        for r in results.into_inner().unwrap_or_default() {
+            match r {
+                Some(r) => runs.push(r?),
+                None => return Err(StudyError::Empty("a run did not finish")),
+            }
+        }
+        let summary = self.summarise(&runs);
+        Ok(StudyResult { seeds: self.seeds.clone(), runs, summary, threads, wall_s: start.elapsed().as_secs_f64() })
+    }
+
+    fn run_one(&self, scenario: usize, seed: u64, record_dir: Option<&Path>) -> Result<RunResult, StudyError> {
+        let start = Instant::now();
+        let spec = self.scenarios.get(scenario).ok_or(StudyError::Empty("no scenario"))?;
+        let sc = Scenario { seed, ..spec.scenario.clone() };
+        let fail = |source: ExperimentError| StudyError::Run { scenario: spec.name.clone(), seed, source };
+        let mut run = ObservedRun::start(&sc, &self.observers).map_err(fail)?;
+        let window = table_v_window(sc.duration);
+        let mut scores = Scores::new(run.observers().estimates(), window, &[]);
+        let mut recorder = match record_dir {
+            Some(dir) => {
+                let path = dir.join(format!("{}-seed{seed}.mcap", file_stem(&spec.name)));
+                Some(Recorder::create(path, &metadata::simulation_metadata(&spec.name, &sc, &self.observers))?)
+            }
+            None => None,
+        };
+        while let Some((s, estimates)) = run.next_sample() {
+            if s.k > 0 {
+                scores.add(s.t, estimates, Some(s.truth.p_a), Some(s.p_a_meas));
+            }
+            if let Some(rec) = recorder.as_mut() {
+                rec.write_simulated(&s, run.observers().named())?;
+            }
+        }
+        if let Some(rec) = recorder {
+            rec.finish()?;
+        }
+        let samples = run.len_total().max(1) as f64;
+        let observers = self
+            .observers
+            .iter()
+            .zip(scores.finish())
+            .map(|(o, score)| {
+                let t = &score.table_v;
+                ObserverOutcome {
+                    observer: o.name.clone(),
+                    max_true: t.vs_true.max(),
+                    mean_true: t.vs_true.mean(),
+                    max_measured: t.vs_measured.max(),
+                    mean_measured: t.vs_measured.mean(),
+                    theta_hat: score.last.theta_hat,
+                    d_hat: score.last.d_hat,
+                    adapting: score.adapting as f64 / samples,
+                    flagged: score.flagged,
+                }
+            })
+            .collect();
+        Ok(RunResult { scenario: spec.name.clone(), seed, window, observers, wall_s: start.elapsed().as_secs_f64() })
+    }
+
+    fn summarise(&self, runs: &[RunResult]) -> Vec<SummaryRow> {
+        let mut rows = Vec::new();
+        for s in &self.scenarios {
+            for (k, o) in self.observers.iter().enumerate() {
+                let outcomes: Vec<&ObserverOutcome> =
+                    runs.iter().filter(|r| r.scenario == s.name).filter_map(|r| r.observers.get(k)).collect();
+                let stat = |f: &dyn Fn(&ObserverOutcome) -> Option<f64>| {
+                    Stat::of(&outcomes.iter().filter_map(|x| f(x)).collect::<Vec<_>>())
+                };
+                rows.push(SummaryRow {
+                    scenario: s.name.clone(),
+                    observer: o.name.clone(),
+                    max_true: stat(&|x| x.max_true),
+                    mean_true: stat(&|x| x.mean_true),
+                    max_measured: stat(&|x| x.max_measured),
+                    mean_measured: stat(&|x| x.mean_measured),
+                    theta_hat_1: stat(&|x| Some(x.theta_hat[0])),
+                    theta_hat_2: stat(&|x| Some(x.theta_hat[1])),
+                    d_hat: stat(&|x| Some(x.d_hat)),
+                });
+            }
+        }
+        rows
+    }
+}
+
+/// A scenario name as a file name: `+` and `-` kept, anything else not alphanumeric as `_`.
+fn file_stem(name: &str) -> String {
+    name.chars()
+        .map(|c| if c.is_ascii_alphanumeric() || matches!(c, '+' | '-' | '_' | '.') { c } else { '_' })
+        .collect()
+}
+
+fn kpa(s: &Option<Stat>) -> String {
+    s.map_or_else(|| "-".to_owned(), |s| s.text(1e-3, 2))
+}
+
+fn plain(s: &Option<Stat>, digits: usize) -> String {
+    s.map_or_else(|| "-".to_owned(), |s| s.text(1.0, digits))
+}
+
+impl StudyResult {
+    /// The results without the wall times: equal for any number of threads.
+    pub fn without_timing(&self) -> Self {
+        let mut r = self.clone();
+        r.wall_s = 0.0;
+        r.threads = 0;
+        for run in &mut r.runs {
+            run.wall_s = 0.0;
+        }
+        r
+    }
+
+    /// The summary and the runs as Markdown tables.
+    pub fn to_markdown(&self) -> String {
+        let mut s = String::new();
+        let seeds = self.seeds.iter().map(u64::to_string).collect::<Vec<_>>().join(", ");
+        let _ = writeln!(
+            s,
+            "### Table V over {} seed{} ({seeds}): mean ± sd, kPa\n",
+            self.seeds.len(),
+            if self.seeds.len() == 1 { "" } else { "s" }
+        );
+        let _ = writeln!(
+            s,
+            "| scenario | observer | max vs true | mean vs true | max vs measured | mean vs measured | θ̂_1 | θ̂_2 | D̂ (N s/m) |"
+        );
+        let _ = writeln!(s, "|---|---|---:|---:|---:|---:|---:|---:|---:|");
+        for r in &self.summary {
+            let _ = writeln!(
+                s,
+                "| {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+                r.scenario,
+                r.observer,
+                kpa(&r.max_true),
+                kpa(&r.mean_true),
+                kpa(&r.max_measured),
+                kpa(&r.mean_measured),
+                plain(&r.theta_hat_1, 3),
+                plain(&r.theta_hat_2, 3),
+                plain(&r.d_hat, 0)
+            );
+        }
+        for (name, max, mean) in PAPER_TABLE_V {
+            let _ = writeln!(s, "| paper (test truck) | {name} order | | | {max:.2} | {mean:.2} | | | |");
+        }
+        let _ = writeln!(s, "\n### Runs\n");
+        let _ = writeln!(
+            s,
+            "| scenario | seed | observer | max vs true | mean vs true | θ̂_1 | θ̂_2 | D̂ | adapting | wall (s) |"
+        );
+        let _ = writeln!(s, "|---|---:|---|---:|---:|---:|---:|---:|---:|---:|");
+        for run in &self.runs {
+            for o in &run.observers {
+                let k = |x: Option<f64>| x.map_or_else(|| "-".to_owned(), |v| format!("{:.2}", v / 1e3));
+                let _ = writeln!(
+                    s,
+                    "| {} | {} | {} | {} | {} | {:.3} | {:.3} | {:.0} | {:.0} % | {:.2} |",
+                    run.scenario,
+                    run.seed,
+                    o.observer,
+                    k(o.max_true),
+                    k(o.mean_true),
+                    o.theta_hat[0],
+                    o.theta_hat[1],
+                    o.d_hat,
+                    100.0 * o.adapting,
+                    run.wall_s
+                );
+            }
+        }
+        let _ = writeln!(s, "\n{} runs on {} threads in {:.1} s.", self.runs.len(), self.threads, self.wall_s);
+        s
+    }
+
+    /// Everything as JSON.
+    pub fn to_json(&self) -> String {
+        serde_json::to_string_pretty(self).unwrap_or_else(|e| format!("{{\"error\": \"{e}\"}}"))
+    }
+}

@@ -1,0 +1,74 @@
+//! Studies: the grid runs in parallel with the same results for any number of threads, is
+//! checked before anything runs, and aggregates over seeds.
+
+use clutch_lab::observers::ObserverSpec;
+use clutch_lab::study::{Stat, Study, StudyError, StudyOptions, StudyScenario};
+use clutch_observer::{Config, Order};
+
+fn study(duration: f64) -> Study {
+    Study {
+        scenarios: vec![
+            StudyScenario::parse("realistic", duration).unwrap(),
+            StudyScenario::parse("clean+pwm", duration).unwrap(),
+        ],
+        seeds: vec![1, 2, 3],
+        observers: vec![
+            ObserverSpec::new("full", Config::paper()),
+            ObserverSpec::new("reduced", Config { order: Order::Reduced, ..Config::paper() }),
+        ],
+    }
+}
+
+#[test]
+fn results_are_the_same_for_one_and_two_threads() {
+    let s = study(6.0);
+    let one = s.run(&StudyOptions { threads: Some(1), ..Default::default() }, &|_, _| {}).unwrap();
+    let two = s.run(&StudyOptions { threads: Some(2), ..Default::default() }, &|_, _| {}).unwrap();
+    assert_eq!((one.threads, two.threads), (1, 2));
+    assert_eq!(one.without_timing(), two.without_timing());
+    // Report order: scenario by scenario, seeds as given, observers as given.
+    let order: Vec<(String, u64)> = one.runs.iter().map(|r| (r.scenario.clone(), r.seed)).collect();
+    assert_eq!(order[0], ("realistic".to_owned(), 1));
+    assert_eq!(order[3], ("clean+pwm".to_owned(), 1));
+    assert_eq!(one.runs[0].observers[1].observer, "reduced");
+    assert_eq!(one.runs[0].window, (0.0, 6.0));
+    // Seeds differ (the sensor noise), so the runs do.
+    assert_ne!(one.runs[0].observers[0].mean_true, one.runs[1].observers[0].mean_true);
+    // The summary is the mean ± sd of the runs.
+    let row = &one.summary[0];
+    let means: Vec<f64> = one.runs[..3].iter().map(|r| r.observers[0].mean_true.unwrap()).collect();
+    let want = Stat::of(&means).unwrap();
+    assert_eq!(row.mean_true.unwrap(), want);
+    assert_eq!((row.scenario.as_str(), row.observer.as_str()), ("realistic", "full"));
+    assert!(one.to_markdown().contains("| realistic | full |"));
+    let v: serde_json::Value = serde_json::from_str(&one.to_json()).unwrap();
+    assert_eq!(v["runs"].as_array().unwrap().len(), 6);
+}
+
+#[test]
+fn the_study_is_checked_before_anything_runs() {
+    let mut s = study(1.0);
+    s.observers.push(ObserverSpec::new("full", Config::paper()));
+    assert!(matches!(s.run(&StudyOptions::default(), &|_, _| {}), Err(StudyError::Duplicate { .. })));
+    let mut s = study(1.0);
+    s.seeds.clear();
+    assert!(matches!(s.run(&StudyOptions::default(), &|_, _| {}), Err(StudyError::Empty(_))));
+    let mut s = study(1.0);
+    s.observers[0].config.gains.l_v = -1.0;
+    let e = s.run(&StudyOptions::default(), &|_, _| {}).unwrap_err();
+    assert!(e.to_string().contains("observer full") && e.to_string().contains("l_v"), "{e}");
+    assert!(StudyScenario::parse("realistic+rain", 1.0).is_err());
+    let mut s = study(1.0);
+    s.scenarios[0].scenario.duration = -1.0;
+    assert!(matches!(s.run(&StudyOptions::default(), &|_, _| {}), Err(StudyError::Scenario(_))));
+}
+
+#[test]
+fn stat_is_mean_and_sample_standard_deviation() {
+    let s = Stat::of(&[1.0, 2.0, 3.0, 4.0]).unwrap();
+    assert_eq!((s.n, s.mean, s.min, s.max), (4, 2.5, 1.0, 4.0));
+    assert!((s.sd - (5.0f64 / 3.0).sqrt()).abs() < 1e-15);
+    assert_eq!(Stat::of(&[7.0]).unwrap().sd, 0.0);
+    assert!(Stat::of(&[]).is_none());
+    assert_eq!(s.text(1.0, 1), "2.5 ± 1.3");
+}
