@@ -13,6 +13,7 @@ observer configuration, with :class:`TravelGating`, :class:`GammaSchedule`,
   ``Observer.state()`` / ``restore()`` snapshot it.
 - :func:`read_recording`, :func:`write_recording`, :func:`replay`: MCAP files through the
   Rust recording layer; :func:`run_experiment` simulates and observes in one go.
+- :func:`study` runs a grid of scenarios x seeds x observers on all cores: mean ± sd.
 - :func:`gain_condition` and :func:`lyapunov`: Proposition 1's condition (30) and V (26).
 - :mod:`clutch.figures` (``pip install clutch[figures]``): the paper's Fig. 4-6 as PNG,
   also ``python -m clutch figures run.mcap --out figs/``.
@@ -59,6 +60,7 @@ from .lyapunov import load_curve, lyapunov
 from .observer import Estimates, run_observer
 from .recording import Measurements, Recording, Truth, read_recording, replay, write_recording
 from .simulation import Run, simulate
+from .study import StudyResult, study
 
 __all__ = [
     "__version__",
@@ -88,6 +90,8 @@ __all__ = [
     "recording_of",
     "paper_observers",
     "table_v",
+    "study",
+    "StudyResult",
     "GainCondition",
     "gain_condition",
     "lyapunov",

@@ -33,6 +33,7 @@ __all__ = [
     "load_basis",
     "paper_observers",
     "table_v",
+    "study",
     "STATUS_LABELS",
     "ESTIMATE_FIELDS",
     "MEASUREMENT_FIELDS",
@@ -440,3 +441,11 @@ def table_v(
     observers: Optional[Sequence[Tuple[str, Config]]] = None,
     window: Optional[Tuple[float, float]] = None,
 ) -> List[Dict[str, Any]]: ...
+def study(
+    scenarios: Sequence[Union[str, Tuple[str, Scenario]]],
+    seeds: Sequence[int],
+    observers: Sequence[Tuple[str, Config]],
+    duration: float = 150.0,
+    threads: Optional[int] = None,
+    record_dir: Optional[str] = None,
+) -> Tuple[str, str]: ...

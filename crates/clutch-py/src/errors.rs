@@ -107,6 +107,11 @@ pub fn input_error(kind: &'static str, field: &str, message: String) -> PyErr {
     py::InputError::new_err((message, kind, Some(field.to_owned())))
 }
 
+/// `clutch.ParamError` of the given kind about the argument `field`.
+pub fn param_kind_error(kind: &'static str, field: &str, message: String) -> PyErr {
+    py::ParamError::new_err((message, kind, Some(field.to_owned())))
+}
+
 /// `clutch.ParamError` for an option string (plant kind, integrator) that names nothing.
 pub fn unknown_param_option(field: &str, value: &str, allowed: &str) -> PyErr {
     let msg = format!("{field} = {value:?} is not one of {allowed}");

@@ -11,6 +11,7 @@ mod params;
 mod record;
 mod recording;
 mod scenario;
+mod study;
 
 use pyo3::prelude::*;
 
@@ -43,6 +44,7 @@ fn _clutch(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(lyapunov::load_basis, m)?)?;
     m.add_function(wrap_pyfunction!(experiment::paper_observers, m)?)?;
     m.add_function(wrap_pyfunction!(experiment::table_v, m)?)?;
+    m.add_function(wrap_pyfunction!(study::study, m)?)?;
     m.add("STATUS_LABELS", observer::STATUS_LABELS)?;
     m.add("ESTIMATE_FIELDS", clutch_observer::ESTIMATE_FIELDS.map(|f| f.name))?;
     m.add("MEASUREMENT_FIELDS", clutch_lab::recording::Measurement::FIELDS)?;

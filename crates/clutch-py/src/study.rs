@@ -1,0 +1,63 @@
+//! Studies through `clutch_lab::study`: a grid of scenarios x seeds x observers on all
+//! cores, the GIL released.
+
+use std::path::PathBuf;
+
+use clutch_lab::observers::ObserverSpec;
+use clutch_lab::study::{Study, StudyError, StudyOptions, StudyScenario};
+use pyo3::prelude::*;
+
+use crate::config::Config;
+use crate::errors::{experiment_error, input_error, observer_error, param_kind_error, recording_error};
+use crate::scenario::Scenario;
+
+/// A scenario of a study: a name for `Scenario.parse`-style specs (`"realistic"`,
+/// `"clean+pwm"`), or a `(name, Scenario)` pair.
+#[derive(Debug, Clone, FromPyObject)]
+pub enum ScenarioArg {
+    /// A name with modifiers.
+    Name(String),
+    /// A named scenario object.
+    Named((String, Scenario)),
+}
+
+fn study_error(e: &StudyError) -> PyErr {
+    match e {
+        StudyError::Observer(o) => observer_error(o),
+        StudyError::Recording(r) => recording_error(r),
+        StudyError::Run { source, .. } => experiment_error(source),
+        StudyError::Scenario(_) => param_kind_error("scenario", "scenarios", e.to_string()),
+        StudyError::Duplicate { kind, .. } => input_error("duplicate", kind, e.to_string()),
+        _ => input_error("empty", "study", e.to_string()),
+    }
+}
+
+/// Run a study (`clutch_lab::study`): every scenario with every seed, each run feeding all
+/// `observers` (pairs of a name and a `Config`) the same samples, on `threads` worker
+/// threads (default: every core), the GIL released. `duration` (s) applies to scenarios
+/// given by name. With `record_dir`, each run's recording is written there. Returns the
+/// results as JSON text and as Markdown tables.
+#[pyfunction]
+#[pyo3(signature = (scenarios, seeds, observers, duration = 150.0, threads = None, record_dir = None))]
+pub fn study(
+    py: Python<'_>,
+    scenarios: Vec<ScenarioArg>,
+    seeds: Vec<u64>,
+    observers: Vec<(String, Config)>,
+    duration: f64,
+    threads: Option<usize>,
+    record_dir: Option<PathBuf>,
+) -> PyResult<(String, String)> {
+    let mut specs = Vec::with_capacity(scenarios.len());
+    for s in scenarios {
+        specs.push(match s {
+            ScenarioArg::Name(name) => StudyScenario::parse(&name, duration).map_err(|e| study_error(&e))?,
+            ScenarioArg::Named((name, sc)) => StudyScenario { name, scenario: sc.0 },
+        });
+    }
+    let observers = observers.into_iter().map(|(n, c)| ObserverSpec::new(n, *c.rust())).collect();
+    let study = Study { scenarios: specs, seeds, observers };
+    let options = StudyOptions { threads, record_dir };
+    let result = py.detach(|| study.run(&options, &|_, _| {})).map_err(|e| study_error(&e))?;
+    Ok((result.to_json(), result.to_markdown()))
+}

@@ -1,0 +1,117 @@
+"""Studies: a grid of scenarios x seeds x named observers, run in Rust on all cores
+(``clutch_lab::study``), reported per run and as mean ± sd over the seeds.
+
+One seed is an anecdote: compare observers over several seeds. ::
+
+    result = clutch.study(["realistic", "clean+pwm"], seeds=range(1, 9))
+    print(result.to_markdown())
+    df = result.to_pandas()          # one row per run and observer (needs pandas)
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from typing import Any, Dict, Iterable, List, Mapping, Optional, Sequence, Tuple, Union
+
+from . import _clutch
+from ._clutch import Config, Scenario
+
+__all__ = ["StudyResult", "study"]
+
+ScenarioSpec = Union[str, Tuple[str, Scenario]]
+Observers = Union[Mapping[str, Config], Sequence[Tuple[str, Config]]]
+
+
+class StudyResult:
+    """What a study found.
+
+    Attributes:
+        seeds: the seeds.
+        runs: one ``dict`` per run (``scenario``, ``seed``, ``window``, ``wall_s`` and
+            ``observers``: one ``dict`` per observer with ``max_true``, ``mean_true``,
+            ``max_measured``, ``mean_measured`` (Pa), ``theta_hat``, ``d_hat``,
+            ``adapting`` (fraction of samples), ``flagged``).
+        summary: one ``dict`` per scenario and observer with ``{n, mean, sd, min, max}``
+            of each metric over the seeds.
+        threads: worker threads used; wall_s: wall time of the study, s.
+    """
+
+    seeds: List[int]
+    runs: List[Dict[str, Any]]
+    summary: List[Dict[str, Any]]
+    threads: int
+    wall_s: float
+
+    def __init__(self, data: Dict[str, Any], markdown: str) -> None:
+        self._data = data
+        self._markdown = markdown
+        self.seeds = list(data["seeds"])
+        self.runs = list(data["runs"])
+        self.summary = list(data["summary"])
+        self.threads = int(data["threads"])
+        self.wall_s = float(data["wall_s"])
+
+    def to_markdown(self) -> str:
+        """The summary and the runs as Markdown tables (as ``clutch study`` prints them)."""
+        return self._markdown
+
+    def to_json(self) -> str:
+        """Everything as JSON (as ``clutch study`` writes it)."""
+        return json.dumps(self._data, indent=2)
+
+    def rows(self) -> List[Dict[str, Any]]:
+        """One flat ``dict`` per run and observer: ``scenario``, ``seed``, ``observer``, the
+        Table V metrics (Pa), ``theta_hat_1``, ``theta_hat_2``, ``d_hat``, ``adapting``,
+        ``flagged`` and the run's ``wall_s``."""
+        out = []
+        for run in self.runs:
+            for o in run["observers"]:
+                row = {"scenario": run["scenario"], "seed": run["seed"], **o}
+                th = row.pop("theta_hat")
+                row["theta_hat_1"], row["theta_hat_2"] = th
+                row["wall_s"] = run["wall_s"]
+                out.append(row)
+        return out
+
+    def to_pandas(self) -> Any:
+        """:meth:`rows` as a ``pandas.DataFrame`` (needs pandas)."""
+        try:
+            import pandas as pd  # type: ignore[import-untyped,unused-ignore]
+        except ImportError as e:  # pragma: no cover - depends on the environment
+            raise ImportError("to_pandas() needs pandas: pip install pandas") from e
+        return pd.DataFrame(self.rows())
+
+    def __repr__(self) -> str:
+        return f"<StudyResult: {len(self.runs)} runs, {len(self.seeds)} seeds, {self.wall_s:.1f} s>"
+
+
+def study(
+    scenarios: Iterable[ScenarioSpec] = ("realistic",),
+    seeds: Iterable[int] = range(1, 9),
+    observers: Optional[Observers] = None,
+    *,
+    duration: float = 150.0,
+    threads: Optional[int] = None,
+    record_dir: Union[str, "os.PathLike[str]", None] = None,
+) -> StudyResult:
+    """Run every scenario with every seed, each run feeding all ``observers`` (name ->
+    ``Config``; default: the paper's four, :func:`clutch.paper_observers`) the same samples,
+    on ``threads`` worker threads (default: every core), in Rust with the GIL released.
+
+    A scenario is a name (``"realistic"``, ``"clean"``, with ``+``/``-`` modifiers such as
+    ``"clean+pwm"`` or ``"realistic-sensor"``, lasting ``duration`` s) or a
+    ``(name, Scenario)`` pair. The results do not depend on the number of threads. With
+    ``record_dir``, each run's recording is written there as ``<scenario>-seed<k>.mcap``.
+    Bad arguments raise :class:`~clutch.ParamError`, :class:`~clutch.ConfigError` or
+    :class:`~clutch.InputError` before anything runs.
+    """
+    if observers is None:
+        obs = _clutch.paper_observers(None)
+    elif isinstance(observers, Mapping):
+        obs = list(observers.items())
+    else:
+        obs = list(observers)
+    rec = None if record_dir is None else os.fspath(record_dir)
+    text, markdown = _clutch.study(list(scenarios), list(seeds), obs, duration, threads, rec)
+    return StudyResult(json.loads(text), markdown)
