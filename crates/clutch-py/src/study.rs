@@ -13,12 +13,12 @@ use crate::scenario::Scenario;
 
 /// A scenario of a study: a name for `Scenario.parse`-style specs (`"realistic"`,
 /// `"clean+pwm"`), or a `(name, Scenario)` pair.
-#[derive(Debug, Clone, FromPyObject)]
+#[derive(Debug, FromPyObject)]
 pub enum ScenarioArg {
     /// A name with modifiers.
     Name(String),
-    /// A named scenario object.
-    Named((String, Scenario)),
+    /// A named scenario object (a reference to the Python object: it is cloned once used).
+    Named((String, Py<Scenario>)),
 }
 
 fn study_error(e: &StudyError) -> PyErr {
@@ -52,7 +52,7 @@ pub fn study(
     for s in scenarios {
         specs.push(match s {
             ScenarioArg::Name(name) => StudyScenario::parse(&name, duration).map_err(|e| study_error(&e))?,
-            ScenarioArg::Named((name, sc)) => StudyScenario { name, scenario: sc.0 },
+            ScenarioArg::Named((name, sc)) => StudyScenario { name, scenario: sc.get().0.clone() },
         });
     }
     let observers = observers.into_iter().map(|(n, c)| ObserverSpec::new(n, *c.rust())).collect();
