@@ -151,7 +151,8 @@ fn check(point: &Point, flip_adaptation: bool) -> Result<(), TestCaseError> {
     let (rate, scale) = if flip_adaptation {
         // Mutation: the adaptation law (19) with its sign flipped.
         let dx = m.rhs(&x, u);
-        let input = RhsInput { y: x.y, dy_dt: x.v, opening: m.mean_opening(u), gamma: g.gamma };
+        let input =
+            RhsInput { y: x.y, dy_dt: x.v, friction_speed: x.v.abs(), opening: m.mean_opening(u), gamma: g.gamma };
         let mut de = full_order_rhs(&m, &g, &e, &input);
         de.theta_hat = [-de.theta_hat[0], -de.theta_hat[1]];
         lyapunov_rate_from(&m, &g, &w, &x, &dx, &e, &de).unwrap()

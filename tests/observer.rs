@@ -109,7 +109,7 @@ fn rhs_matches_an_independent_evaluation_at_random_points() {
         };
         let dy = 0.6 * (u01() - 0.5);
         let u = Duties { supp: u01(), ex: u01() };
-        let input = RhsInput { y, dy_dt: dy, opening: model.mean_opening(u), gamma: g.gamma };
+        let input = RhsInput { y, dy_dt: dy, friction_speed: dy.abs(), opening: model.mean_opening(u), gamma: g.gamma };
         for reduced in [false, true] {
             let ours = if reduced {
                 reduced_order_rhs(&model, &g, &x, &input)

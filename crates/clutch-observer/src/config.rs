@@ -6,6 +6,7 @@ use clutch_model::{Model, Params, Real};
 use core::str::FromStr;
 
 use crate::error::{check_range, ConfigError};
+use crate::friction::Friction;
 use crate::gains::Gains;
 use crate::gating::Gating;
 use crate::input::InputPolicy;
@@ -146,7 +147,7 @@ pub const DEFAULT_SUBSTEPS: u16 = 10;
     serde(
         default,
         bound(
-            deserialize = "T: serde::Deserialize<'de>, Config<T>: Default, clutch_model::Params<T>: Default, Gains<T>: Default, InputPolicy<T>: Default"
+            deserialize = "T: serde::Deserialize<'de>, Config<T>: Default, clutch_model::Params<T>: Default, Gains<T>: Default, InputPolicy<T>: Default, Friction<T>: Default"
         )
     )
 )]
@@ -168,6 +169,8 @@ pub struct Config<T> {
     pub projection: Projection<T>,
     /// Bad-input policy.
     pub input: InputPolicy<T>,
+    /// How the LuGre state estimate (18c) is driven.
+    pub friction: Friction<T>,
     /// Sampling period `Ts`, s. Default 1 ms.
     pub sample_period: T,
     /// Initial load parameters `theta_hat(0)`. Default (10, 10), the paper's first case.
@@ -194,6 +197,7 @@ fn paper_f64() -> Config<f64> {
         schedule: Some(GammaSchedule::default()),
         projection: Projection::default(),
         input: InputPolicy::default(),
+        friction: Friction::default(),
         sample_period: 1e-3,
         theta0: [10.0, 10.0],
         d0: 50.0,
@@ -230,6 +234,7 @@ impl<T: Real> Config<T> {
             schedule: self.schedule.map(|s| s.cast()),
             projection: self.projection.cast(),
             input: self.input.cast(),
+            friction: self.friction.cast(),
             sample_period: c(self.sample_period),
             theta0: [c(self.theta0[0]), c(self.theta0[1])],
             d0: c(self.d0),
@@ -250,6 +255,7 @@ impl<T: Real> Config<T> {
         }
         self.projection.validate()?;
         self.input.validate()?;
+        self.friction.validate()?;
         check_range("sample_period", self.sample_period, 1e-6, 1.0)?;
         for (field, value) in [("theta0[0]", self.theta0[0]), ("theta0[1]", self.theta0[1]), ("d0", self.d0)] {
             check_range(field, value, -1e12, 1e12)?;

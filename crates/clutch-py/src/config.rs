@@ -295,6 +295,7 @@ record_methods!(Config {
             schedule: schedule.map(|s| s.0),
             projection: projection.map_or(Projection::None, |b| b.rust()),
             input: input.0,
+            friction: base().friction,
             sample_period,
             theta0: [theta0.0, theta0.1],
             d0,

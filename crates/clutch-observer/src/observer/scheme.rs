@@ -7,6 +7,7 @@ use clutch_model::{Model, Opening, Real};
 use super::shared::{observer_rhs, RhsInput};
 use super::state::Integrated;
 use crate::config::{Config, Discretisation, Order};
+use crate::friction::{Friction, FrictionSpeed};
 use crate::gains::Gains;
 
 /// Constants of the discrete scheme, computed once at construction.
@@ -22,14 +23,17 @@ pub(crate) struct Scheme<T> {
     inv_n: T,
     /// `K_z / F`, 1/m.
     kz_over_f: T,
+    /// Gain of the `dy/dt` low-pass per sample, `1 - exp(-Ts / tau)` (`Filtered` speed).
+    speed_filter: T,
 }
 
-/// The signals of one sub-step: measured position, `dy/dt`, the exact decay factor of
-/// `z_hat` over the sub-step, and the valve openings.
+/// The signals of one sub-step: measured position, `dy/dt`, the speed of (18c) and the
+/// exact decay factor of `z_hat` it gives over the sub-step, and the valve openings.
 #[derive(Debug, Clone, Copy)]
 struct Substep<T> {
     y: T,
     dy_dt: T,
+    speed: T,
     z_decay: T,
     opening: Opening<T>,
 }
@@ -45,6 +49,10 @@ impl<T: Real> Scheme<T> {
             inv_ts: T::ONE / cfg.sample_period,
             inv_n: T::ONE / T::from_u32(u32::from(n)),
             kz_over_f: p.k_z / p.f,
+            speed_filter: match cfg.friction.speed {
+                FrictionSpeed::Filtered { tau, .. } => T::ONE - (-(cfg.sample_period / tau)).exp(),
+                FrictionSpeed::Measured | FrictionSpeed::Estimated { .. } => T::ZERO,
+            },
         }
     }
 
@@ -61,7 +69,7 @@ impl<T: Real> Scheme<T> {
         step: Substep<T>,
         adapt: bool,
     ) {
-        let Substep { y, dy_dt, z_decay, opening } = step;
+        let Substep { y, dy_dt, speed, z_decay, opening } = step;
         let h = self.h;
         let v = x.vector();
         let y_phi = match cfg.order {
@@ -72,14 +80,14 @@ impl<T: Real> Scheme<T> {
             Some(s) => s.gamma_at(gains.gamma, y_phi),
             None => gains.gamma,
         };
-        let input = RhsInput { y, dy_dt, opening, gamma };
+        let input = RhsInput { y, dy_dt, friction_speed: speed, opening, gamma };
         let d = observer_rhs(cfg.order, model, gains, &v, &input);
         if cfg.order == Order::Full {
             x.y_hat.add(h * d.y_hat);
         }
         x.v_hat = v.v_hat + h * d.v_hat;
-        // Deviation from plain Euler of (18c), see above.
-        x.z_hat = v.z_hat * z_decay + self.kz_over_f * h * v.v_hat;
+        // Deviation from plain Euler of (18c), see above; bounded if configured.
+        x.z_hat = cfg.friction.bound(v.z_hat * z_decay + self.kz_over_f * h * v.v_hat);
         x.m_hat_a.add(h * d.m_hat_a);
         x.m_hat_b.add(h * d.m_hat_b);
         if adapt {
@@ -114,22 +122,40 @@ impl<T: Real> Scheme<T> {
                 // dy/dt = (y_k - y_(k-1)) / Ts, constant on the interval; y interpolated at
                 // the middle of each sub-step.
                 let dy_dt = delta * self.inv_ts;
-                let z_decay = (-(self.kz_over_f * dy_dt.abs() * h)).exp();
+                let speed = self.friction_speed(cfg, x, dy_dt);
+                let z_decay = (-(self.kz_over_f * speed * h)).exp();
                 for i in 0..self.substeps {
                     let frac = (T::from_u32(u32::from(i)) + T::HALF) * self.inv_n;
-                    let step = Substep { y: y0 + frac * delta, dy_dt, z_decay, opening };
+                    let step = Substep { y: y0 + frac * delta, dy_dt, speed, z_decay, opening };
                     self.substep(cfg, model, &gains, x, step, adapt);
                 }
             }
             Discretisation::PaperImpulse { .. } => {
                 // Appendix B read literally: the increment of the previous interval enters
                 // the first sub-step, y_(k-1) is held for all of them.
+                // The speed of (18c) is the impulse's: this reading is kept literal whatever
+                // the friction options say.
                 let impulse = x.delta_prev / h;
                 let z_first = (-(self.kz_over_f * x.delta_prev.abs())).exp();
                 for i in 0..self.substeps {
                     let (dy_dt, z_decay) = if i == 0 { (impulse, z_first) } else { (T::ZERO, T::ONE) };
-                    self.substep(cfg, model, &gains, x, Substep { y: y0, dy_dt, z_decay, opening }, adapt);
+                    let step = Substep { y: y0, dy_dt, speed: dy_dt.abs(), z_decay, opening };
+                    self.substep(cfg, model, &gains, x, step, adapt);
                 }
+            }
+        }
+    }
+
+    /// The speed in (18c) for an interval with displacement rate `dy_dt` (and, for the
+    /// filtered speed, the filter's update).
+    #[inline]
+    fn friction_speed(&self, cfg: &Config<T>, x: &mut Integrated<T>, dy_dt: T) -> T {
+        match cfg.friction.speed {
+            FrictionSpeed::Measured => dy_dt.abs(),
+            FrictionSpeed::Estimated { dead_band } => Friction::beyond(x.v_hat, dead_band),
+            FrictionSpeed::Filtered { dead_band, .. } => {
+                x.dy_dt_filtered += self.speed_filter * (dy_dt - x.dy_dt_filtered);
+                Friction::beyond(x.dy_dt_filtered, dead_band)
             }
         }
     }
@@ -152,8 +178,10 @@ impl<T: Real> Scheme<T> {
         let mut y = y0;
         for _ in 0..self.substeps {
             let v = x.v_hat;
-            let z_decay = (-(self.kz_over_f * v.abs() * h)).exp();
-            self.substep(cfg, model, &gains, x, Substep { y: y + T::HALF * h * v, dy_dt: v, z_decay, opening }, false);
+            let speed = v.abs();
+            let z_decay = (-(self.kz_over_f * speed * h)).exp();
+            let step = Substep { y: y + T::HALF * h * v, dy_dt: v, speed, z_decay, opening };
+            self.substep(cfg, model, &gains, x, step, false);
             y += h * v;
         }
         // Keep the extrapolated position inside the accepted range.

@@ -17,6 +17,9 @@ pub struct RhsInput<T> {
     /// it passes the displacement of a sub-step divided by the sub-step, so that
     /// `h l (dy/dt - v_hat)` is the increment of Appendix B.
     pub dy_dt: T,
+    /// The speed in the `|.| z_hat` term of (18c), m/s: `|dy/dt|` in the paper (see
+    /// [`FrictionSpeed`](crate::FrictionSpeed) for the alternatives).
+    pub friction_speed: T,
     /// Valve openings (12)-(13) of the applied duties.
     pub opening: Opening<T>,
     /// Gamma in force (schedule applied).
@@ -46,8 +49,9 @@ pub(crate) fn shared_rhs<T: Real>(
     let load = phi[0] * x.theta_hat[0] + phi[1] * x.theta_hat[1];
     let friction = clutch_model::friction::friction_force(x.d_hat, p.f, x.v_hat, x.z_hat);
     let force = -load - friction + model.pressure_force(p_a, p_b) + g.l_v * innov;
-    // (18c): dz_hat/dt = (K_z/F)(v_hat - |dy/dt| z_hat); note |dy/dt|, not |v_hat|
-    let dz = model.kz_over_f() * (x.v_hat - inp.dy_dt.abs() * x.z_hat);
+    // (18c): dz_hat/dt = (K_z/F)(v_hat - |dy/dt| z_hat); the paper's |dy/dt| (not |v_hat|)
+    // unless the configuration chooses another speed
+    let dz = model.kz_over_f() * (x.v_hat - inp.friction_speed * x.z_hat);
     // (18d): dm_hat_A/dt = w_v(p_hat_A, u) + (l_m / V_A(y)) (dy/dt - v_hat)
     let dm_a = model.valve_flow_opening(p_a, inp.opening) + g.l_m * inv_va * innov;
     // (18e): dm_hat_B/dt = w_r(p_hat_B)

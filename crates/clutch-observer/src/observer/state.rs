@@ -43,6 +43,8 @@ pub(crate) struct Integrated<T> {
     pub(crate) y_prev: T,
     /// Displacement of the last interval (used by `PaperImpulse`).
     pub(crate) delta_prev: T,
+    /// `dy/dt` low-passed for [`FrictionSpeed::Filtered`](crate::FrictionSpeed), m/s.
+    pub(crate) dy_dt_filtered: T,
 }
 
 impl<T: clutch_model::Real> Integrated<T> {
@@ -73,6 +75,7 @@ impl<T: clutch_model::Real> Integrated<T> {
             v.d_hat,
             self.y_prev,
             self.delta_prev,
+            self.dy_dt_filtered,
         ]
         .iter()
         .all(|x| x.is_finite())
