@@ -230,6 +230,109 @@ fn rk4_is_fourth_order_on_a_smooth_segment() {
     assert!((order_euler - 1.0).abs() < 0.2, "{order_euler}");
 }
 
+// ---------------------------------------------------------------- PWM valve truth
+
+/// Largest allowed difference between the PWM truth's period-mean opening and the map
+/// (12)-(13), as a fraction of full opening (design reference section 2: 1e-3).
+const MEAN_OPENING_TOL: f64 = 1e-3;
+/// Sampling step of the opening trace, s: 1000 samples per 10 ms period. The opening is
+/// piecewise linear, so the trapezoid integral errs only in the steps that hold a kink, by
+/// at most (1/t_open + 1/t_close) dt^2 / 8 = 3e-8 s each: 3e-6 of the period mean.
+const TRACE_STEP: f64 = 1e-5;
+/// Periods run before measuring: the pulse rule's steady state is reached after at most
+/// one period from any opening (crate::pwm docs); one more for margin.
+const WARM_UP_PERIODS: u32 = 2;
+/// Periods measured.
+const MEASURED_PERIODS: u32 = 3;
+
+/// The instantaneous openings every `TRACE_STEP` over `periods` PWM periods at constant
+/// duties, from `s`.
+fn opening_trace(plant: &TruthPlant, s: &mut TruthState, duties: Duties<f64>, periods: u32) -> Vec<Opening<f64>> {
+    let period = plant.timing().pwm_period;
+    let steps = (period / TRACE_STEP).round() as u32;
+    let mut out = vec![s.opening];
+    for j in 0..periods {
+        let start = f64::from(j) * period;
+        for i in 0..steps {
+            let t_a = start + f64::from(i) * TRACE_STEP;
+            let t_b = if i + 1 == steps { start + period } else { t_a + TRACE_STEP };
+            plant.advance(s, t_a, t_b, duties, start);
+            out.push(s.opening);
+        }
+    }
+    out
+}
+
+/// Trapezoid mean of a uniformly sampled trace.
+fn trace_mean(trace: &[f64]) -> f64 {
+    let sum: f64 = trace.windows(2).map(|w| 0.5 * (w[0] + w[1])).sum();
+    sum / (trace.len() - 1) as f64
+}
+
+#[test]
+fn pwm_period_mean_opening_follows_the_map_over_a_duty_sweep() {
+    let m = model();
+    let p = *m.params();
+    let plant = truth(PlantKind::Pwm, TRACE_STEP);
+    let mut worst = (0.0f64, 0.0);
+    for i in 0..=100 {
+        let u = f64::from(i) / 100.0;
+        // Both valves over the whole sweep, at different duties (a swap would show).
+        let duties = Duties { supp: u, ex: 1.0 - u };
+        let mut s = TruthState { x: m.rest_state(0.0), opening: Opening::default() };
+        opening_trace(&plant, &mut s, duties, WARM_UP_PERIODS);
+        let trace = opening_trace(&plant, &mut s, duties, MEASURED_PERIODS);
+        for (got, duty) in [
+            (trace_mean(&trace.iter().map(|o| o.supp).collect::<Vec<_>>()), duties.supp),
+            (trace_mean(&trace.iter().map(|o| o.ex).collect::<Vec<_>>()), duties.ex),
+        ] {
+            let want = clutch_model::valve::mean_opening(duty, p.r_0, p.r_1);
+            let err = (got - want).abs();
+            if err > worst.0 {
+                worst = (err, duty);
+            }
+            assert!(err < MEAN_OPENING_TOL, "u = {duty}: period mean {got}, map {want}");
+        }
+    }
+    println!("PWM period-mean opening against (12)-(13), u = 0..1: max error {:.2e} at u = {}", worst.0, worst.1);
+}
+
+/// Tolerance on a ramp rate read from the trace, relative: rounding only (the rates are
+/// exact in every step inside a ramp).
+const RAMP_RATE_TOL: f64 = 1e-6;
+
+#[test]
+fn pwm_opening_keeps_the_ripple_and_the_table_iii_ramps() {
+    let m = model();
+    let timing = ValveTiming::default();
+    let plant = truth(PlantKind::Pwm, TRACE_STEP);
+    // u = 0.07: triangle (the pulse ends before the valve is open); 0.4: trapezoid;
+    // 0.7: the closing ramp spills into the next period.
+    for u in [0.07, 0.4, 0.7] {
+        let duties = Duties { supp: u, ex: u };
+        let mut s = TruthState { x: m.rest_state(0.0), opening: Opening::default() };
+        opening_trace(&plant, &mut s, duties, WARM_UP_PERIODS);
+        let trace: Vec<f64> = opening_trace(&plant, &mut s, duties, 1).iter().map(|o| o.supp).collect();
+        let slopes: Vec<f64> = trace.windows(2).map(|w| (w[1] - w[0]) / TRACE_STEP).collect();
+        let rise = slopes.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let fall = slopes.iter().copied().fold(f64::INFINITY, f64::min);
+        let (lo, hi) = trace.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &o| (a.min(o), b.max(o)));
+        let rule = plant.pulse_rule();
+        let tau = rule.on_time(u);
+        println!("u = {u}: tau = {:.3} ms, opening {lo:.3}..{hi:.3}, rates {rise:.1} / {fall:.1} 1/s", tau * 1e3);
+        assert!((rise * timing.t_open - 1.0).abs() < RAMP_RATE_TOL, "u = {u}: rise {rise}");
+        assert!((fall * timing.t_close + 1.0).abs() < RAMP_RATE_TOL, "u = {u}: fall {fall}");
+        // Ripple between the opening left at the period start by the previous pulse's
+        // closing ramp and the peak of this pulse's opening ramp.
+        let spill = (1.0 - (timing.pwm_period - tau) / timing.t_close).max(0.0);
+        let peak = (spill + tau / timing.t_open).min(1.0);
+        // The trace samples the kinks only to within a step of the fastest ramp.
+        let kink = TRACE_STEP / timing.t_open;
+        assert!((lo - spill).abs() < kink && (hi - peak).abs() < kink, "u = {u}: {lo}..{hi}, want {spill}..{peak}");
+        assert!(hi - lo > 0.4, "u = {u}: ripple {lo}..{hi}");
+    }
+}
+
 // ---------------------------------------------------------------- 150 s scenario
 
 /// Largest |p_A| difference between two runs, Pa.

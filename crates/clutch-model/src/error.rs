@@ -54,6 +54,21 @@ pub enum ParamError {
         /// `V_B(y_max)`, m^3.
         volume: f64,
     },
+    /// The valve cannot open fully and close again within one PWM period, so no pulse
+    /// timing makes the `Pwm` truth's period-mean opening follow (12)-(13) (see
+    /// [`PulseRule`](crate::PulseRule)).
+    #[error(
+        "valve timing cannot reproduce the mean opening map (12)-(13): t_open = {t_open} s plus \
+         t_close = {t_close} s exceeds the PWM period {pwm_period} s"
+    )]
+    ValveTimingUnreachable {
+        /// Opening time, s.
+        t_open: f64,
+        /// Closing time, s.
+        t_close: f64,
+        /// PWM period, s.
+        pwm_period: f64,
+    },
     /// A value is outside the range the setting allows.
     #[error("setting {field} = {value} outside [{min}, {max}]")]
     OutOfRange {

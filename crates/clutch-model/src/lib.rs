@@ -9,6 +9,7 @@ pub mod integrator;
 pub mod load;
 pub mod params;
 pub mod plant;
+pub mod pwm;
 pub mod real;
 pub mod reference;
 pub mod rng;
@@ -29,6 +30,7 @@ pub use integrator::{Integrable, Integrator};
 pub use load::LoadBasis;
 pub use params::Params;
 pub use plant::{Model, PlantState};
+pub use pwm::{PulseRule, ValveTiming};
 pub use real::Real;
 pub use reference::{Reference, ReferenceConfig};
 pub use rng::Rng;
@@ -40,4 +42,4 @@ pub use scenario::{Scenario, DEFAULT_TRUTH_SUBSTEPS};
 #[cfg(feature = "std")]
 pub use simulator::{Run, RunSummary, SimSample, Simulator, TruthSample};
 #[cfg(feature = "std")]
-pub use truth::{LoadTable, PlantKind, TrueLoad, TruthPlant, TruthState, ValveTiming};
+pub use truth::{LoadTable, PlantKind, TrueLoad, TruthPlant, TruthState};

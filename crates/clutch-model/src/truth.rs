@@ -1,5 +1,6 @@
 //! Truth plants for simulation: the mean-value model (17) and a PWM plant whose valves
-//! switch with the Table III opening and closing times.
+//! switch with the Table III opening and closing times and, on the period mean, follow the
+//! identified map (12)-(13).
 
 use std::fmt;
 use std::sync::Arc;
@@ -8,6 +9,8 @@ use std::vec::Vec;
 use crate::error::{in_range, positive, ParamError};
 use crate::integrator::Integrator;
 use crate::plant::{Model, PlantState};
+use crate::pwm::PulseRule;
+pub use crate::pwm::ValveTiming;
 use crate::valve::{Duties, Opening};
 
 /// How the truth turns duties into valve openings.
@@ -20,27 +23,10 @@ pub enum PlantKind {
     MeanValue,
     /// Each valve switched on and off at the PWM frequency; its opening ramps up in the
     /// opening time and down in the closing time, and the flow is the orifice flow times
-    /// the instantaneous opening. The observer's `R_0`/`R_1` map is then approximate.
+    /// the instantaneous opening. The effective command-on time of each pulse follows
+    /// [`PulseRule`], so the period-mean opening is exactly (12)-(13) of the truth's own
+    /// `R_0`/`R_1` and what differs from the mean-value model is the within-period ripple.
     Pwm,
-}
-
-/// PWM and valve timing (Table III).
-#[derive(Debug, Clone, Copy, PartialEq)]
-#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-#[cfg_attr(feature = "serde", serde(default))]
-pub struct ValveTiming {
-    /// PWM period, s (100 Hz).
-    pub pwm_period: f64,
-    /// Time a valve takes to open fully, s (Table III: 0.5 ms).
-    pub t_open: f64,
-    /// Time a valve takes to close fully, s (Table III: 2.5 ms).
-    pub t_close: f64,
-}
-
-impl Default for ValveTiming {
-    fn default() -> Self {
-        Self { pwm_period: 0.01, t_open: 0.5e-3, t_close: 2.5e-3 }
-    }
 }
 
 /// A load curve given as a table, interpolated linearly and held constant outside.
@@ -127,6 +113,7 @@ pub struct TruthPlant {
     kind: PlantKind,
     load: TrueLoad,
     timing: ValveTiming,
+    pulse: PulseRule,
     integrator: Integrator,
     h_max: f64,
 }
@@ -138,7 +125,9 @@ impl TruthPlant {
     /// A truth plant integrating with steps of at most `h_max` seconds.
     ///
     /// # Errors
-    /// Non-positive timing or step.
+    /// Non-positive timing or step, or a valve timing with which no pulse reproduces
+    /// (12)-(13) ([`ParamError::ValveTimingUnreachable`], checked for every kind so that a
+    /// scenario does not become invalid when its plant kind changes).
     pub fn new(
         model: Model<f64>,
         kind: PlantKind,
@@ -147,11 +136,10 @@ impl TruthPlant {
         integrator: Integrator,
         h_max: f64,
     ) -> Result<Self, ParamError> {
-        positive("timing.pwm_period", timing.pwm_period)?;
-        positive("timing.t_open", timing.t_open)?;
-        positive("timing.t_close", timing.t_close)?;
+        let p = model.params();
+        let pulse = PulseRule::new(&timing, p.r_0, p.r_1)?;
         in_range("truth step", h_max, 1e-8, 1e-2)?;
-        Ok(Self { model, kind, load, timing, integrator, h_max })
+        Ok(Self { model, kind, load, timing, pulse, integrator, h_max })
     }
 
     /// The truth's model (its parameters may differ from the observer's).
@@ -167,6 +155,11 @@ impl TruthPlant {
     /// The PWM and valve timing.
     pub fn timing(&self) -> &ValveTiming {
         &self.timing
+    }
+
+    /// The pulse timing rule of the PWM plant (from the timing and the truth's `R_0`/`R_1`).
+    pub fn pulse_rule(&self) -> &PulseRule {
+        &self.pulse
     }
 
     /// True load at position `y`, N.
@@ -228,7 +221,10 @@ impl TruthPlant {
 
     fn advance_pwm(&self, s: &mut TruthState, t_a: f64, t_b: f64, duties: Duties<f64>, period_start: f64) {
         let tm = &self.timing;
-        let on_until = |u: f64| period_start + u.max(0.0).min(1.0) * tm.pwm_period;
+        // Each valve is commanded on from the period start for its effective command-on
+        // time tau(u), chosen so that the period mean of the ramped opening is (12)-(13)
+        // (PulseRule); O(1) per valve, at most one square root.
+        let on_until = |u: f64| period_start + self.pulse.on_time(u);
         let (on_s, on_x) = (on_until(duties.supp), on_until(duties.ex));
         let ramp = |on: bool| {
             if on {
@@ -296,24 +292,34 @@ mod tests {
 
     #[test]
     fn pwm_opening_follows_ramps() {
-        // Valve opens in 0.5 ms and closes in 2.5 ms: a 60 % duty from closed is open at
-        // 1.0 from 0.5 ms to 6 ms, then closes by 8.5 ms.
+        // Valve opens in 0.5 ms and closes in 2.5 ms. A 60 % duty is commanded on for
+        // tau = P (0.6 - R_0) / (R_1 - R_0) - (t_c - t_o) / 2 = 7.857 ms - 1 ms (the
+        // trapezoid piece of the pulse rule): from closed it is fully open from 0.5 ms to
+        // tau, then closes by tau + 2.5 ms = 9.357 ms.
         let model = Params::default().validate().unwrap();
         let plant =
             TruthPlant::new(model, PlantKind::Pwm, TrueLoad::Basis, ValveTiming::default(), Integrator::Rk4, 1e-4)
                 .unwrap();
+        let tau = plant.pulse_rule().on_time(0.6);
+        assert!((tau - (0.01 * 0.55 / 0.7 - 1e-3)).abs() < 1e-15, "{tau}");
         let mut s = TruthState { x: model.rest_state(0.0), opening: Opening::default() };
         let duties = Duties { supp: 0.6, ex: 0.0 };
-        let mut samples = Vec::new();
-        for k in 0..10 {
-            let t_a = f64::from(k) * 1e-3;
+        for k in 1..=10 {
+            let t_a = f64::from(k - 1) * 1e-3;
             plant.advance(&mut s, t_a, t_a + 1e-3, duties, 0.0);
-            samples.push(s.opening.supp);
-        }
-        let expect = [1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0 - 1.0 / 2.5, 1.0 - 2.0 / 2.5, 0.0, 0.0];
-        for (got, want) in samples.iter().zip(expect) {
-            assert!((got - want).abs() < 1e-9, "{samples:?}");
+            let t = f64::from(k) * 1e-3;
+            // Ramps of Table III around the pulse [0, tau).
+            let want = if t < tau { (t / 0.5e-3).min(1.0) } else { (1.0 - (t - tau) / 2.5e-3).max(0.0) };
+            assert!((s.opening.supp - want).abs() < 1e-9, "t = {t}: {} against {want}", s.opening.supp);
         }
         assert_eq!(s.opening.ex, 0.0);
+    }
+
+    #[test]
+    fn pwm_timing_that_cannot_reach_the_map_is_rejected() {
+        let model = Params::default().validate().unwrap();
+        let timing = ValveTiming { pwm_period: 2e-3, ..ValveTiming::default() };
+        let e = TruthPlant::new(model, PlantKind::Pwm, TrueLoad::Basis, timing, Integrator::Rk4, 1e-4).unwrap_err();
+        assert!(matches!(e, ParamError::ValveTimingUnreachable { .. }), "{e}");
     }
 }
