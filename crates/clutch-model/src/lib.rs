@@ -14,6 +14,7 @@ pub mod real;
 pub mod reference;
 pub mod rng;
 pub mod sensor;
+pub mod tracking;
 pub mod valve;
 
 pub mod controller;
@@ -32,9 +33,10 @@ pub use params::Params;
 pub use plant::{Model, PlantState};
 pub use pwm::{PulseRule, ValveTiming};
 pub use real::Real;
-pub use reference::{Reference, ReferenceConfig};
+pub use reference::{Phase, Reference, ReferenceConfig, Segment};
 pub use rng::Rng;
 pub use sensor::{Sensor, SensorConfig, Vibration};
+pub use tracking::{SegmentMetrics, StepMetrics, Tracking, TrackingMetrics};
 pub use valve::{Duties, Opening};
 
 #[cfg(feature = "std")]

@@ -59,6 +59,73 @@ impl Default for ReferenceConfig {
 /// Number of breakpoints of one period.
 const POINTS: usize = 8;
 
+/// The segment of the reference sequence a time belongs to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub enum Phase {
+    /// The reference at 0, clutch engaged: from the end of the closing ramp to the end of
+    /// the period, and from the start of the next period to its opening ramp (one stretch).
+    Engaged,
+    /// The opening ramp from 0 to the open level (9 mm by default).
+    RampUp,
+    /// The open hold at the open level.
+    Hold,
+    /// The fast partial re-engagement ramp to the slip start level (3 mm).
+    RampDown,
+    /// The slow slip ramp to the slip end level (0.5 mm).
+    Slip,
+    /// The closing ramp to 0.
+    Close,
+}
+
+impl Phase {
+    /// Every phase, in the order of the sequence.
+    pub const ALL: [Self; 6] = [Self::Engaged, Self::RampUp, Self::Hold, Self::RampDown, Self::Slip, Self::Close];
+
+    /// Short lower-case name: `engaged`, `ramp_up`, `hold`, `ramp_down`, `slip`, `close`.
+    pub fn label(self) -> &'static str {
+        match self {
+            Self::Engaged => "engaged",
+            Self::RampUp => "ramp_up",
+            Self::Hold => "hold",
+            Self::RampDown => "ramp_down",
+            Self::Slip => "slip",
+            Self::Close => "close",
+        }
+    }
+
+    /// The phase of the piece between breakpoints `i` and `i + 1` of a period.
+    fn of_piece(i: usize) -> Self {
+        match i {
+            1 => Self::RampUp,
+            2 => Self::Hold,
+            3 => Self::RampDown,
+            4 => Self::Slip,
+            5 => Self::Close,
+            _ => Self::Engaged,
+        }
+    }
+}
+
+/// One piece of the reference sequence, with the period's own (jittered) times and levels.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Segment {
+    /// Which phase.
+    pub phase: Phase,
+    /// Index of the period, 0 for the first.
+    pub period: u64,
+    /// Start and end time of the piece, s from the start of the run (the piece is
+    /// `[start, end)`).
+    pub start: f64,
+    /// End time, s.
+    pub end: f64,
+    /// Reference level at the start and the end of the piece, m (the reference is linear
+    /// in between).
+    pub from: f64,
+    /// Level at the end, m.
+    pub to: f64,
+}
+
 /// The reference signal `r(t)` and its slope, periodic, with optional seeded jitter.
 ///
 /// `at(t)` is a pure function of `t`: the jitter of period `j` is drawn from a generator
@@ -122,27 +189,54 @@ impl Reference {
         core::array::from_fn(|i| (t[i], y[i]))
     }
 
-    /// Reference position `r(t)` (m) and slope `dr/dt` (m/s) at time `t` (s).
-    pub fn at(&self, t: f64) -> (f64, f64) {
+    /// The period index, its start (s), the time within it (s) and the piece `i` of its
+    /// breakpoints `(t_i, y_i)`, `(t_i+1, y_i+1)` that holds `t` (the last piece if rounding
+    /// puts `t` at the very end of the period).
+    fn piece(&self, t: f64) -> (u64, f64, f64, usize, (f64, f64), (f64, f64)) {
         let period = self.cfg.period;
         let t = t.max(0.0);
         let j = libm::floor(t / period);
         let local = t - j * period;
         // j is a non-negative whole number below 2^53 for any finite t.
         let pts = self.points(j as u64);
-        for w in pts.windows(2) {
-            if let [(t0, y0), (t1, y1)] = *w {
-                if local < t1 {
-                    let dt = t1 - t0;
-                    if dt <= 0.0 {
-                        return (y1, 0.0);
-                    }
-                    let slope = (y1 - y0) / dt;
-                    return (y0 + slope * (local - t0), slope);
+        let mut found = (POINTS - 2, (self.cfg.t_closed, 0.0), (period, 0.0));
+        for (i, w) in pts.windows(2).enumerate() {
+            if let [p0, p1] = *w {
+                found = (i, p0, p1);
+                if local < p1.0 {
+                    break;
                 }
             }
         }
-        (0.0, 0.0)
+        (j as u64, j * period, local, found.0, found.1, found.2)
+    }
+
+    /// Reference position `r(t)` (m) and slope `dr/dt` (m/s) at time `t` (s).
+    pub fn at(&self, t: f64) -> (f64, f64) {
+        let (_, _, local, _, (t0, y0), (t1, y1)) = self.piece(t);
+        if local >= t1 {
+            // Rounding put t at the very end of the period: the reference is back at 0.
+            return (0.0, 0.0);
+        }
+        let dt = t1 - t0;
+        if dt <= 0.0 {
+            return (y1, 0.0);
+        }
+        let slope = (y1 - y0) / dt;
+        (y0 + slope * (local - t0), slope)
+    }
+
+    /// The phase of the sequence at time `t` (s), with the period's jitter.
+    pub fn phase(&self, t: f64) -> Phase {
+        Phase::of_piece(self.piece(t).3)
+    }
+
+    /// The piece of the sequence that holds time `t` (s; negative times count as 0), with
+    /// the jittered times and levels of its period: the same lookup as [`Reference::at`],
+    /// so the phase and the reference value always agree.
+    pub fn segment(&self, t: f64) -> Segment {
+        let (period, base, _, i, (t0, y0), (t1, y1)) = self.piece(t);
+        Segment { phase: Phase::of_piece(i), period, start: base + t0, end: base + t1, from: y0, to: y1 }
     }
 }
 
@@ -174,6 +268,87 @@ mod tests {
         assert!(ts.iter().all(|&t| a.at(t) == b.at(t)));
         assert!(ts.iter().any(|&t| a.at(t) != c.at(t)));
         assert!(ts.iter().all(|&t| (0.0..=12e-3).contains(&a.at(t).0)));
+    }
+
+    #[test]
+    fn a_time_in_each_phase() {
+        let r = Reference::new(ReferenceConfig::default(), 0).unwrap();
+        let expect = [
+            (0.1, Phase::Engaged),
+            (0.35, Phase::RampUp),
+            (1.0, Phase::Hold),
+            (1.3, Phase::RampDown),
+            (1.75, Phase::Slip),
+            (2.2, Phase::Close),
+            (2.4, Phase::Engaged),
+        ];
+        for j in [0.0, 1.0, 59.0] {
+            for (t, phase) in expect {
+                assert_eq!(r.phase(t + 2.5 * j), phase, "t = {t} in period {j}");
+            }
+        }
+        // Boundaries belong to the piece they start; negative times count as 0.
+        assert_eq!(r.phase(0.30), Phase::RampUp);
+        assert_eq!(r.phase(0.45), Phase::Hold);
+        assert_eq!(r.phase(-1.0), Phase::Engaged);
+        let s = r.segment(2.5 + 1.0);
+        assert_eq!((s.phase, s.period), (Phase::Hold, 1));
+        assert!((s.start - 2.95).abs() < 1e-12 && (s.end - 3.75).abs() < 1e-12, "{s:?}");
+        assert_eq!((s.from, s.to), (9e-3, 9e-3));
+    }
+
+    #[test]
+    fn jittered_phases_follow_the_jittered_reference() {
+        let cfg = ReferenceConfig { jitter: 0.1, ..ReferenceConfig::default() };
+        let r = Reference::new(cfg, 3).unwrap();
+        let order = [
+            Phase::Engaged,
+            Phase::RampUp,
+            Phase::Hold,
+            Phase::RampDown,
+            Phase::Slip,
+            Phase::Close,
+            Phase::Engaged,
+        ];
+        let nominal = Reference::new(ReferenceConfig::default(), 0).unwrap();
+        let mut moved = 0;
+        for j in 0..6u32 {
+            let base = 2.5 * f64::from(j);
+            // Walk the period on a 0.1 ms grid: the phases come in the sequence's order, each
+            // with the slope its shape implies, and the phase changes exactly where the
+            // reference's own piece does.
+            let mut seen = vec![r.phase(base)];
+            // Slopes of the ramp down and of the slip ramp.
+            let mut slopes = [0.0; 2];
+            for i in 0..25_000 {
+                let t = base + f64::from(i) * 1e-4;
+                let (phase, (y, slope), seg) = (r.phase(t), r.at(t), r.segment(t));
+                if phase != *seen.last().unwrap() {
+                    seen.push(phase);
+                }
+                assert!(seg.start <= t && t < seg.end && u64::from(j) == seg.period, "{t}: {seg:?}");
+                assert!((y - (seg.from + (seg.to - seg.from) * (t - seg.start) / (seg.end - seg.start))).abs() < 1e-12);
+                match phase {
+                    Phase::Engaged => assert!(y == 0.0 && slope == 0.0, "{t}"),
+                    Phase::Hold => assert!(slope == 0.0 && y > 5e-3, "{t}"),
+                    Phase::RampUp => assert!(slope > 0.0, "{t}"),
+                    Phase::RampDown | Phase::Slip | Phase::Close => assert!(slope < 0.0, "{t}"),
+                }
+                match phase {
+                    Phase::RampDown => slopes[0] = slope,
+                    Phase::Slip => slopes[1] = slope,
+                    _ => {}
+                }
+                if phase != nominal.phase(t) {
+                    moved += 1;
+                }
+            }
+            assert_eq!(seen, order, "period {j}");
+            // The slip ramp is the slow one.
+            assert!(slopes[0] < slopes[1] && slopes[1] < 0.0, "period {j}: {slopes:?}");
+        }
+        // The jitter moved the phase boundaries: many grid times change phase.
+        assert!(moved > 1000, "{moved}");
     }
 
     #[test]

@@ -97,6 +97,11 @@ impl Simulator {
         &self.truth
     }
 
+    /// The reference sequence the loop tracks (with the scenario's seed and jitter).
+    pub fn reference(&self) -> &Reference {
+        &self.reference
+    }
+
     fn sample(&mut self, t: f64, duties: Duties<f64>) -> SimSample {
         let x: PlantState<f64> = self.state.x;
         let m = self.truth.model();

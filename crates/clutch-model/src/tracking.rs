@@ -1,0 +1,299 @@
+//! Tracking quality per segment of the reference sequence (design reference section 7:
+//! "report overshoot and tracking RMS per segment of the sequence").
+//!
+//! [`Tracking`] is fed `(t, reference, y)` one sample at a time and classifies each sample
+//! by the [`Phase`] its time belongs to, asking the [`Reference`] itself (so per-period
+//! jitter is honoured). It does not care where `y` comes from: the true position of a run
+//! with true-state feedback, or of a loop closed on an observer's estimates, or a
+//! recording. [`Tracking::metrics`] gives a plain [`TrackingMetrics`]: per segment the RMS
+//! and the largest magnitude of the error `reference - y`, and for the 9 mm step (ramp up
+//! and hold) the overshoot above the open level.
+//!
+//! No allocation: it runs in constant memory for any run length.
+
+use crate::reference::{Phase, Reference};
+
+/// Error statistics of one segment (or of the whole run). Positions in metres.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct SegmentMetrics {
+    /// Samples in the segment.
+    pub samples: u64,
+    /// RMS of `reference - y`, m (0 without samples).
+    pub rms: f64,
+    /// Largest `|reference - y|`, m (0 without samples).
+    pub max_abs: f64,
+}
+
+/// Overshoot of the opening steps (ramp up and hold of each period). Positions in metres.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct StepMetrics {
+    /// Steps seen (periods with at least one sample in the ramp up or the hold).
+    pub steps: u64,
+    /// Largest overshoot of any step, m: per step `max(0, max(y - y_open))` over its ramp
+    /// up and hold, with `y_open` that period's (jittered) open level.
+    pub max_overshoot: f64,
+    /// Mean over the steps of the per-step overshoot, m.
+    pub mean_overshoot: f64,
+    /// Largest shortfall of any step at the end of its hold, m: `max(0, y_open - y)` at the
+    /// last sample of the hold (how far the piston settled short of the open level).
+    pub max_shortfall: f64,
+}
+
+/// Tracking metrics of a run: one [`SegmentMetrics`] per phase, the whole run, the steps.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct TrackingMetrics {
+    /// Reference at 0 (clutch engaged).
+    pub engaged: SegmentMetrics,
+    /// Opening ramp.
+    pub ramp_up: SegmentMetrics,
+    /// Open hold.
+    pub hold: SegmentMetrics,
+    /// Fast partial re-engagement.
+    pub ramp_down: SegmentMetrics,
+    /// Slow slip ramp.
+    pub slip: SegmentMetrics,
+    /// Closing ramp.
+    pub close: SegmentMetrics,
+    /// Every sample.
+    pub all: SegmentMetrics,
+    /// The opening steps (ramp up and hold).
+    pub step: StepMetrics,
+}
+
+impl TrackingMetrics {
+    /// The metrics of one phase.
+    pub fn segment(&self, phase: Phase) -> &SegmentMetrics {
+        match phase {
+            Phase::Engaged => &self.engaged,
+            Phase::RampUp => &self.ramp_up,
+            Phase::Hold => &self.hold,
+            Phase::RampDown => &self.ramp_down,
+            Phase::Slip => &self.slip,
+            Phase::Close => &self.close,
+        }
+    }
+}
+
+/// Running sums of one segment.
+#[derive(Debug, Clone, Copy, Default)]
+struct Sums {
+    n: u64,
+    sum_sq: f64,
+    max_abs: f64,
+}
+
+impl Sums {
+    fn add(&mut self, e: f64) {
+        self.n += 1;
+        self.sum_sq += e * e;
+        self.max_abs = self.max_abs.max(e.abs());
+    }
+
+    fn metrics(&self) -> SegmentMetrics {
+        let rms = if self.n > 0 { libm::sqrt(self.sum_sq / self.n as f64) } else { 0.0 };
+        SegmentMetrics { samples: self.n, rms, max_abs: self.max_abs }
+    }
+}
+
+/// The step being accumulated: its period and running peak and last hold error.
+#[derive(Debug, Clone, Copy)]
+struct OpenStep {
+    period: u64,
+    /// `max(0, max(y - y_open))` so far, m.
+    overshoot: f64,
+    /// `max(0, y_open - y)` at the latest hold sample, m.
+    shortfall: f64,
+}
+
+/// The tracking-metrics accumulator (module docs).
+#[derive(Debug, Clone)]
+pub struct Tracking {
+    reference: Reference,
+    phases: [Sums; 6],
+    all: Sums,
+    steps: u64,
+    overshoot_max: f64,
+    overshoot_sum: f64,
+    shortfall_max: f64,
+    open: Option<OpenStep>,
+}
+
+fn index(phase: Phase) -> usize {
+    match phase {
+        Phase::Engaged => 0,
+        Phase::RampUp => 1,
+        Phase::Hold => 2,
+        Phase::RampDown => 3,
+        Phase::Slip => 4,
+        Phase::Close => 5,
+    }
+}
+
+impl Tracking {
+    /// An empty accumulator that classifies times with `reference` (the one the run
+    /// tracked, with its seed, so that jittered phase times are the run's own).
+    pub fn new(reference: Reference) -> Self {
+        Self {
+            reference,
+            phases: [Sums::default(); 6],
+            all: Sums::default(),
+            steps: 0,
+            overshoot_max: 0.0,
+            overshoot_sum: 0.0,
+            shortfall_max: 0.0,
+            open: None,
+        }
+    }
+
+    /// The reference that classifies the samples.
+    pub fn reference(&self) -> &Reference {
+        &self.reference
+    }
+
+    /// The phase time `t` (s) belongs to.
+    pub fn phase(&self, t: f64) -> Phase {
+        self.reference.phase(t)
+    }
+
+    /// Add one sample: time `t` (s), the reference position the loop tracked (m) and the
+    /// position `y` (m) to judge. Non-finite samples are skipped.
+    pub fn add(&mut self, t: f64, reference: f64, y: f64) {
+        if !(t.is_finite() && reference.is_finite() && y.is_finite()) {
+            return;
+        }
+        let seg = self.reference.segment(t);
+        let e = reference - y;
+        if let Some(s) = self.phases.get_mut(index(seg.phase)) {
+            s.add(e);
+        }
+        self.all.add(e);
+        match seg.phase {
+            Phase::RampUp | Phase::Hold => {
+                // The open level of this period: the end of its ramp up, the level of its hold.
+                let level = seg.to;
+                if self.open.is_some_and(|s| s.period != seg.period) {
+                    self.close_step();
+                }
+                let step = self.open.get_or_insert(OpenStep { period: seg.period, overshoot: 0.0, shortfall: 0.0 });
+                step.overshoot = step.overshoot.max(y - level);
+                if seg.phase == Phase::Hold {
+                    step.shortfall = (level - y).max(0.0);
+                }
+            }
+            _ => self.close_step(),
+        }
+    }
+
+    fn close_step(&mut self) {
+        if let Some(s) = self.open.take() {
+            self.steps += 1;
+            self.overshoot_max = self.overshoot_max.max(s.overshoot);
+            self.overshoot_sum += s.overshoot;
+            self.shortfall_max = self.shortfall_max.max(s.shortfall);
+        }
+    }
+
+    /// The metrics of the samples so far (a step still open counts).
+    pub fn metrics(&self) -> TrackingMetrics {
+        let mut done = self.clone();
+        done.close_step();
+        let m = |p: Phase| done.phases.get(index(p)).map(Sums::metrics).unwrap_or_default();
+        let mean_overshoot = if done.steps > 0 { done.overshoot_sum / done.steps as f64 } else { 0.0 };
+        TrackingMetrics {
+            engaged: m(Phase::Engaged),
+            ramp_up: m(Phase::RampUp),
+            hold: m(Phase::Hold),
+            ramp_down: m(Phase::RampDown),
+            slip: m(Phase::Slip),
+            close: m(Phase::Close),
+            all: done.all.metrics(),
+            step: StepMetrics {
+                steps: done.steps,
+                max_overshoot: done.overshoot_max,
+                mean_overshoot,
+                max_shortfall: done.shortfall_max,
+            },
+        }
+    }
+}
+
+#[cfg(feature = "std")]
+mod std_glue {
+    use super::Tracking;
+    use crate::error::ParamError;
+    use crate::reference::Reference;
+    use crate::scenario::Scenario;
+    use crate::simulator::SimSample;
+
+    impl Tracking {
+        /// An accumulator for runs of `scenario` (its reference configuration and seed).
+        ///
+        /// # Errors
+        /// An invalid reference configuration.
+        pub fn for_scenario(scenario: &Scenario) -> Result<Self, ParamError> {
+            Ok(Self::new(Reference::new(scenario.reference, scenario.seed)?))
+        }
+
+        /// Add a simulated sample: its reference and its true position.
+        pub fn add_sample(&mut self, s: &SimSample) {
+            self.add(s.t, s.reference, s.truth.y);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::reference::ReferenceConfig;
+
+    /// Sums of a few exact binary fractions: exact to rounding.
+    const EXACT: f64 = 1e-15;
+
+    #[test]
+    fn errors_land_in_their_segments() {
+        let r = Reference::new(ReferenceConfig::default(), 0).unwrap();
+        let mut tr = Tracking::new(r);
+        // Engaged at 0.1 s (error 1 mm), ramp up at 0.4 s (2 mm), hold at 1.0 s (-0.5 mm:
+        // 0.5 mm overshoot) and at 1.2 s (0.25 mm short), slip at 1.75 s (errors 3 and 4 mm).
+        tr.add(0.1, 0.0, -1e-3);
+        tr.add(0.4, r.at(0.4).0, r.at(0.4).0 - 2e-3);
+        tr.add(1.0, 9e-3, 9.5e-3);
+        tr.add(1.2, 9e-3, 8.75e-3);
+        tr.add(1.75, 1.75e-3, 1.75e-3 - 3e-3);
+        tr.add(1.8, 1.0e-3, 1.0e-3 + 4e-3);
+        tr.add(f64::NAN, 0.0, 0.0);
+        let m = tr.metrics();
+        assert_eq!(m.engaged.samples, 1);
+        assert!((m.engaged.rms - 1e-3).abs() < EXACT);
+        assert!((m.ramp_up.max_abs - 2e-3).abs() < 1e-12);
+        assert_eq!(m.hold.samples, 2);
+        assert!((m.hold.max_abs - 0.5e-3).abs() < EXACT);
+        assert!((m.slip.rms - (12.5f64).sqrt() * 1e-3).abs() < 1e-12);
+        assert!((m.slip.max_abs - 4e-3).abs() < EXACT);
+        assert_eq!((m.ramp_down.samples, m.close.samples), (0, 0));
+        assert_eq!(m.all.samples, 6);
+        assert_eq!(m.step.steps, 1);
+        assert!((m.step.max_overshoot - 0.5e-3).abs() < 1e-12);
+        assert!((m.step.max_shortfall - 0.25e-3).abs() < 1e-12);
+    }
+
+    #[test]
+    fn steps_are_counted_per_period() {
+        let r = Reference::new(ReferenceConfig::default(), 0).unwrap();
+        let mut tr = Tracking::new(r);
+        // Two periods: 0.2 mm overshoot in the first, none (0.1 mm short) in the second.
+        for (t, y) in [(1.0, 9.2e-3), (1.1, 9.0e-3), (2.5 + 1.0, 8.9e-3)] {
+            tr.add(t, 9e-3, y);
+        }
+        let m = tr.metrics();
+        assert_eq!(m.step.steps, 2);
+        assert!((m.step.max_overshoot - 0.2e-3).abs() < 1e-12);
+        assert!((m.step.mean_overshoot - 0.1e-3).abs() < 1e-12);
+        assert!((m.step.max_shortfall - 0.1e-3).abs() < 1e-12);
+        // metrics() does not consume the open step.
+        assert_eq!(tr.metrics(), m);
+    }
+}
