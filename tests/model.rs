@@ -335,34 +335,77 @@ fn pwm_opening_keeps_the_ripple_and_the_table_iii_ramps() {
 
 // ---------------------------------------------------------------- 150 s scenario
 
-/// Largest |p_A| difference between two runs, Pa.
-fn p_a_difference(a: &Scenario, b: &Scenario) -> f64 {
-    a.simulate().unwrap().zip(b.simulate().unwrap()).map(|(x, y)| (x.truth.p_a - y.truth.p_a).abs()).fold(0.0, f64::max)
+/// The true chamber-A pressure of `sc`'s truth driven open loop by a recorded duty sequence
+/// (one entry per 1 ms sample, as `SimSample::duties`), with `substeps` steps per sample, Pa.
+fn replay_p_a(sc: &Scenario, duties: &[Duties<f64>], substeps: u32) -> Vec<f64> {
+    let m = sc.truth.validate().unwrap();
+    let h = sc.sample_period / f64::from(substeps);
+    let plant = TruthPlant::new(m, sc.plant, sc.load.clone(), sc.timing, sc.integrator, h).unwrap();
+    let per_period = (sc.timing.pwm_period / sc.sample_period).round() as usize;
+    let mut s = TruthState { x: m.rest_state(0.0), opening: Opening::default() };
+    let mut out = vec![m.pressure_a(s.x.m_a, s.x.y)];
+    for (k, d) in duties.iter().enumerate().skip(1) {
+        let j = k - 1;
+        let t = |i: usize| i as f64 * sc.sample_period;
+        plant.advance(&mut s, t(j), t(k), *d, t(j / per_period * per_period));
+        out.push(m.pressure_a(s.x.m_a, s.x.y));
+    }
+    out
 }
 
 /// Halving the truth step changes p_A by less than 0.1 kPa (design reference section 2).
 const STEP_HALVING_BOUND_PA: f64 = 100.0;
+/// In closed loop, the controller's dead band turns a difference of a fraction of a pascal
+/// into an exhaust pulse one PWM period earlier or later: a difference of about one dead
+/// band (500 Pa) for a period, after which the runs agree again. Measured on `realistic`:
+/// 0.40 % of the samples above 0.1 kPa, at most 508 Pa. Bounds: 1 % and three dead bands.
+const CLOSED_LOOP_FLIP_FRACTION: f64 = 0.01;
+const CLOSED_LOOP_FLIP_BOUND_PA: f64 = 1500.0;
 
 #[test]
 fn halving_the_truth_step_changes_p_a_by_less_than_0_1_kpa() {
     for base in [Scenario::clean(), Scenario::realistic()] {
         let fine = Scenario { truth_substeps: 2 * base.truth_substeps, ..base.clone() };
-        let d = p_a_difference(&base, &fine);
+        let run: Vec<_> = base.simulate().unwrap().collect();
+        // The integration: the same duty sequence (the base run's own) with h and h/2.
+        // Measured 0.013 Pa (MeanValue) and 0.044 Pa (Pwm).
+        let duties: Vec<_> = run.iter().map(|s| s.duties).collect();
+        let coarse = replay_p_a(&base, &duties, base.truth_substeps);
+        // The replay is the simulator's own computation, bit for bit.
+        assert!(coarse.iter().zip(&run).all(|(a, s)| *a == s.truth.p_a));
+        let halved = replay_p_a(&base, &duties, fine.truth_substeps);
+        let d = coarse.iter().zip(&halved).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+        // The closed loop: each run with its own controller decisions.
+        let diffs: Vec<f64> =
+            run.iter().zip(fine.simulate().unwrap()).map(|(a, b)| (a.truth.p_a - b.truth.p_a).abs()).collect();
+        let worst = diffs.iter().copied().fold(0.0, f64::max);
+        let flips = diffs.iter().filter(|&&x| x > STEP_HALVING_BOUND_PA).count() as f64 / diffs.len() as f64;
         println!(
-            "{:?}: max |p_A(h) - p_A(h/2)| = {d:.3} Pa at h = {} us",
+            "{:?}: max |p_A(h) - p_A(h/2)| = {d:.3} Pa open loop, {worst:.1} Pa closed loop ({:.2} % of samples \
+             above 0.1 kPa) at h = {} us",
             base.plant,
+            flips * 100.0,
             1e3 / f64::from(base.truth_substeps)
         );
         assert!(d < STEP_HALVING_BOUND_PA, "{d} Pa");
+        assert!(flips <= CLOSED_LOOP_FLIP_FRACTION && worst < CLOSED_LOOP_FLIP_BOUND_PA, "{flips} {worst} Pa");
+        // In the mean-value loop no dead-band decision flips over the 150 s: measured 0.76 Pa.
+        if base.plant == PlantKind::MeanValue {
+            assert!(worst < STEP_HALVING_BOUND_PA, "{worst} Pa");
+        }
     }
 }
 
-/// RMS tracking error bounds, m. Measured 0.33 mm (clean) and 0.43 mm (realistic) over
-/// 150 s; most of it is the lag on the fast 9 mm ramps.
-const RMS_TRACKING_CLEAN: f64 = 0.40e-3;
-const RMS_TRACKING_REALISTIC: f64 = 0.50e-3;
-/// Largest distance from 9 mm in the open hold, m (measured 0.25 mm).
-const HOLD_BOUND: f64 = 0.3e-3;
+/// RMS tracking error bounds, m, re-derived for the controller of issue 11 (reference
+/// averaging, flatness feedforward, dead-beat pressure loop): measured 0.0345 mm (clean)
+/// and 0.0675 mm (realistic) over 150 s, against 0.33 and 0.43 mm with the earlier PD and
+/// first-order pressure loop. Margins of about 1.5.
+const RMS_TRACKING_CLEAN: f64 = 0.05e-3;
+const RMS_TRACKING_REALISTIC: f64 = 0.10e-3;
+/// Largest distance from 9 mm in the open hold, m: measured 0.011 mm (clean) and 0.069 mm
+/// (realistic, where the nominal friction compensation is 30 N short: 30 N / kp = 0.15 mm
+/// at most), against 0.25 mm before.
+const HOLD_BOUND: f64 = 0.1e-3;
 
 #[test]
 fn controller_tracks_the_reference() {
@@ -386,8 +429,7 @@ fn controller_tracks_the_reference() {
             s.p_a_range
         );
         assert!(s.rms_tracking < bound, "{}", s.rms_tracking);
-        // Coulomb friction (about +-24 kPa of hysteresis) and the 2 kPa dead band let the
-        // piston settle short of 9 mm: measured 0.25 mm.
+        // Coulomb friction and the 500 Pa dead band let the piston settle off 9 mm.
         assert!(hold_err < HOLD_BOUND, "{hold_err}");
         // The run exercises the pressure range of the experiment.
         assert!(s.p_a_range.0 >= 0.99e5 && s.p_a_range.1 > 3.5e5 && s.p_a_range.1 < 9.5e5, "{:?}", s.p_a_range);
@@ -395,12 +437,18 @@ fn controller_tracks_the_reference() {
 }
 
 /// Bound on the difference of 10 ms (one PWM period) averages of p_A between the PWM and
-/// the mean-value plant, both in closed loop with the same controller, Pa. Measured
-/// 56.3 kPa over 30 s: the largest gaps are on the fast opening ramp, where a few
-/// milliseconds of lag are tens of kPa, and at rest the friction hysteresis (F / A_A,
-/// about +-24 kPa) lets the two plants settle at different pressures.
-const PWM_MEAN_BOUND_PA: f64 = 70e3;
-/// Bound on the mean of that difference over the run, Pa (measured 8.6 kPa).
+/// the mean-value plant, both in closed loop with the same controller, Pa. Re-derived
+/// after the PWM truth follows (12)-(13) on the period mean and the controller of issue
+/// 11: measured 32.6 kPa over 30 s (56.3 kPa with the plain ramp valve and the earlier
+/// controller, 16.7 kPa with the new valve and the earlier controller). The valve map
+/// agrees now; what differs is the friction state at rest: the PWM plant's pulses come at
+/// the start of each period, so it runs up to 0.2 mm ahead on the opening ramp, reaches
+/// the hold from above and settles with the Coulomb friction partly reversed (z = -0.37
+/// against 0.97: 1.34 F / A_A = 33 kPa lower, mean 24 kPa in the hold, 0.3-4.7 kPa in the
+/// other segments).
+const PWM_MEAN_BOUND_PA: f64 = 45e3;
+/// Bound on the mean of that difference over the run, Pa (measured 8.1 kPa; 8.6 kPa
+/// before).
 const PWM_MEAN_AVG_BOUND_PA: f64 = 12e3;
 
 #[test]
@@ -474,26 +522,40 @@ fn scenario_errors_are_reported() {
 #[test]
 fn a_true_load_other_than_the_basis_changes_the_plant() {
     // Mismatch study: the truth's clutch spring 20 % stiffer than the basis says, as a
-    // closure and as a table. In the open hold at 9 mm the pressure carries the load:
-    // about 0.2 * 3725 N / A_A = 61 kPa more, within the friction hysteresis of +-27 kPa.
+    // closure and as a table. The controller knows only the nominal load: without integral
+    // action it settles where kp e carries the 745 N load error, at 6.06 mm (and so did the
+    // earlier controller; this test then compared two pressures in different places). With
+    // integral action (ki = 2e6, see ControllerGains::ki) the piston holds 9 mm and the
+    // pressure carries the load: 0.2 * 3725 N / A_A = 60.6 kPa more.
     use std::sync::Arc;
     let basis = model();
-    let hold_p_a = |load: TrueLoad| {
-        let sc = Scenario { duration: 1.2, load, ..Scenario::clean() };
-        sc.simulate().unwrap().last().unwrap().truth.p_a
+    let hold = |load: TrueLoad| {
+        let mut sc = Scenario { duration: 1.2, load, ..Scenario::clean() };
+        sc.controller.ki = 2e6;
+        sc.simulate().unwrap().last().unwrap().truth
     };
-    let nominal = hold_p_a(TrueLoad::Basis);
-    let stiffer = hold_p_a(TrueLoad::Custom(Arc::new(move |y| 1.2 * basis.load(y))));
+    let nominal = hold(TrueLoad::Basis);
+    let stiffer = hold(TrueLoad::Custom(Arc::new(move |y| 1.2 * basis.load(y))));
     let ys: Vec<f64> = (0..=160).map(|i| f64::from(i) * 1e-4).collect();
     let table = clutch_model::LoadTable::new(ys.clone(), ys.iter().map(|&y| 1.2 * basis.load(y)).collect()).unwrap();
-    let tabulated = hold_p_a(TrueLoad::Table(table));
+    let tabulated = hold(TrueLoad::Table(table));
     let expect = 0.2 * basis.load(9e-3) / basis.params().a_a;
     println!(
-        "hold p_A: nominal {:.1} kPa, +20 % load {:.1} kPa (closure), {:.1} kPa (table)",
-        nominal / 1e3,
-        stiffer / 1e3,
-        tabulated / 1e3
+        "hold at 1.2 s: nominal {:.3} mm {:.1} kPa, +20 % load {:.3} mm {:.1} kPa (closure), {:.3} mm {:.1} kPa (table)",
+        nominal.y * 1e3,
+        nominal.p_a / 1e3,
+        stiffer.y * 1e3,
+        stiffer.p_a / 1e3,
+        tabulated.y * 1e3,
+        tabulated.p_a / 1e3
     );
-    assert!((stiffer - nominal - expect).abs() < 30e3, "{}", stiffer - nominal);
-    assert!((tabulated - stiffer).abs() < 5e3);
+    // Measured: all three within 0.006 mm of 9 mm; the pressure 61.1 kPa higher (the rest
+    // is the friction state, z = 0.99 against 0.97: 0.5 kPa); table and closure agree to
+    // 0.1 kPa. Bounds: 0.05 mm, 5 kPa (a fifth of the +-24 kPa friction band, so the
+    // test fails if the pressure does not carry the load), 1 kPa.
+    for s in [nominal, stiffer, tabulated] {
+        assert!((s.y - 9e-3).abs() < 0.05e-3, "{}", s.y);
+    }
+    assert!((stiffer.p_a - nominal.p_a - expect).abs() < 5e3, "{}", stiffer.p_a - nominal.p_a);
+    assert!((tabulated.p_a - stiffer.p_a).abs() < 1e3, "{}", tabulated.p_a - stiffer.p_a);
 }

@@ -60,14 +60,5 @@ fn main() {
     row("all", &|m| (m.all.rms, m.all.max_abs));
     let (a, b): (Vec<f64>, Vec<f64>) = runs.iter().map(|m| (m.step.max_overshoot, m.step.mean_overshoot)).unzip();
     let ((ma, sa), (mb, sb)) = (mean_sd(&a), mean_sd(&b));
-    println!(
-        "step overshoot: max {:.4} +- {:.4}, mean {:.4} +- {:.4}",
-        ma * 1e3,
-        sa * 1e3,
-        mb * 1e3,
-        sb * 1e3
-    );
-    let s: Vec<f64> = runs.iter().map(|m| m.step.max_shortfall).collect();
-    let (ms, ss) = mean_sd(&s);
-    println!("step shortfall at end of hold: max {:.4} +- {:.4}", ms * 1e3, ss * 1e3);
+    println!("step overshoot: max {:.4} +- {:.4}, mean {:.4} +- {:.4}", ma * 1e3, sa * 1e3, mb * 1e3, sb * 1e3);
 }

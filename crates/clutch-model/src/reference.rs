@@ -59,6 +59,10 @@ impl Default for ReferenceConfig {
 /// Number of breakpoints of one period.
 const POINTS: usize = 8;
 
+/// Most periods [`Reference::mean`] integrates over (a bound on its work; the controller's
+/// windows are a few tens of milliseconds).
+pub const MEAN_MAX_PERIODS: u32 = 64;
+
 /// The segment of the reference sequence a time belongs to.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
@@ -115,7 +119,8 @@ pub struct Segment {
     /// Index of the period, 0 for the first.
     pub period: u64,
     /// Start and end time of the piece, s from the start of the run (the piece is
-    /// `[start, end)`).
+    /// `[start, end)`, up to the rounding of `period start + time within the period`: to
+    /// classify a time, ask [`Reference::phase`]).
     pub start: f64,
     /// End time, s.
     pub end: f64,
@@ -226,6 +231,43 @@ impl Reference {
         (y0 + slope * (local - t0), slope)
     }
 
+    /// Mean of `r` over `[a, b]` (s), m: the exact integral of the piecewise-linear
+    /// reference divided by `b - a` (`r(a)` if `b <= a`; negative times count as 0). The
+    /// pieces are integrated in each period's own time, so the result is exact to rounding;
+    /// a window longer than [`MEAN_MAX_PERIODS`] periods is averaged over its first ones.
+    pub fn mean(&self, a: f64, b: f64) -> f64 {
+        let a = a.max(0.0);
+        if !(b > a) {
+            return self.at(a).0;
+        }
+        let period = self.cfg.period;
+        let (j0, j1) = (libm::floor(a / period), libm::floor(b / period));
+        let mut integral = 0.0;
+        let mut end = a;
+        let mut j = j0;
+        for _ in 0..MEAN_MAX_PERIODS {
+            if j > j1 {
+                break;
+            }
+            let base = j * period;
+            let (lo, hi) = (a - base, b - base);
+            // j is a non-negative whole number below 2^53.
+            for w in self.points(j as u64).windows(2) {
+                if let [(t0, y0), (t1, y1)] = *w {
+                    let (u0, u1) = (t0.max(lo), t1.min(hi));
+                    if u1 > u0 {
+                        let slope = if t1 > t0 { (y1 - y0) / (t1 - t0) } else { 0.0 };
+                        // Trapezoid: exact on a linear piece.
+                        integral += (y0 + slope * (0.5 * (u0 + u1) - t0)) * (u1 - u0);
+                        end = base + u1;
+                    }
+                }
+            }
+            j += 1.0;
+        }
+        integral / (end - a).max(f64::MIN_POSITIVE)
+    }
+
     /// The phase of the sequence at time `t` (s), with the period's jitter.
     pub fn phase(&self, t: f64) -> Phase {
         Phase::of_piece(self.piece(t).3)
@@ -301,15 +343,8 @@ mod tests {
     fn jittered_phases_follow_the_jittered_reference() {
         let cfg = ReferenceConfig { jitter: 0.1, ..ReferenceConfig::default() };
         let r = Reference::new(cfg, 3).unwrap();
-        let order = [
-            Phase::Engaged,
-            Phase::RampUp,
-            Phase::Hold,
-            Phase::RampDown,
-            Phase::Slip,
-            Phase::Close,
-            Phase::Engaged,
-        ];
+        let order =
+            [Phase::Engaged, Phase::RampUp, Phase::Hold, Phase::RampDown, Phase::Slip, Phase::Close, Phase::Engaged];
         let nominal = Reference::new(ReferenceConfig::default(), 0).unwrap();
         let mut moved = 0;
         for j in 0..6u32 {
@@ -349,6 +384,24 @@ mod tests {
         }
         // The jitter moved the phase boundaries: many grid times change phase.
         assert!(moved > 1000, "{moved}");
+    }
+
+    #[test]
+    fn mean_integrates_the_pieces() {
+        let r = Reference::new(ReferenceConfig::default(), 0).unwrap();
+        // Over the whole opening ramp and 0.05 s of hold: (0.15 * 4.5 + 0.05 * 9) mm / 0.2.
+        assert!((r.mean(0.30, 0.50) - (0.15 * 4.5e-3 + 0.05 * 9e-3) / 0.2).abs() < 1e-15);
+        // Across a period boundary (engaged on both sides) and a degenerate window.
+        assert_eq!(r.mean(2.3, 2.7), 0.0);
+        assert_eq!(r.mean(1.0, 1.0), 9e-3);
+        // Against a fine Riemann sum over a window with several corners and jitter.
+        let cfg = ReferenceConfig { jitter: 0.1, ..ReferenceConfig::default() };
+        let r = Reference::new(cfg, 5).unwrap();
+        let (a, b) = (2.5 + 0.2, 2.5 + 1.6);
+        let n = 200_000;
+        let riemann: f64 =
+            (0..n).map(|i| r.at(a + (b - a) * (f64::from(i) + 0.5) / f64::from(n)).0).sum::<f64>() / f64::from(n);
+        assert!((r.mean(a, b) - riemann).abs() < 1e-9, "{} {riemann}", r.mean(a, b));
     }
 
     #[test]

@@ -75,7 +75,7 @@ impl Simulator {
         let state = TruthState { x: truth_model.rest_state(0.0), opening: Default::default() };
         Ok(Self {
             truth,
-            controller: TrackingController::new(nominal, sc.controller)?,
+            controller: TrackingController::new(nominal, sc.controller, sc.timing.pwm_period)?,
             reference: Reference::new(sc.reference, sc.seed)?,
             sensor: Sensor::new(sc.sensor, sc.seed)?,
             state,
@@ -147,8 +147,7 @@ impl Iterator for Simulator {
         let period_index = j / self.per_period;
         let period_start = (period_index * self.per_period) as f64 * self.ts;
         if j % self.per_period == 0 {
-            let (r, r_dot) = self.reference.at(t_a);
-            self.duties = self.controller.duties(&self.state.x, r, r_dot);
+            self.duties = self.controller.duties(&self.state.x, &self.reference, t_a);
         }
         let duties = self.duties;
         self.truth.advance(&mut self.state, t_a, t_b, duties, period_start);

@@ -36,9 +36,6 @@ pub struct StepMetrics {
     pub max_overshoot: f64,
     /// Mean over the steps of the per-step overshoot, m.
     pub mean_overshoot: f64,
-    /// Largest shortfall of any step at the end of its hold, m: `max(0, y_open - y)` at the
-    /// last sample of the hold (how far the piston settled short of the open level).
-    pub max_shortfall: f64,
 }
 
 /// Tracking metrics of a run: one [`SegmentMetrics`] per phase, the whole run, the steps.
@@ -98,14 +95,12 @@ impl Sums {
     }
 }
 
-/// The step being accumulated: its period and running peak and last hold error.
+/// The step being accumulated: its period and running overshoot.
 #[derive(Debug, Clone, Copy)]
 struct OpenStep {
     period: u64,
     /// `max(0, max(y - y_open))` so far, m.
     overshoot: f64,
-    /// `max(0, y_open - y)` at the latest hold sample, m.
-    shortfall: f64,
 }
 
 /// The tracking-metrics accumulator (module docs).
@@ -117,7 +112,6 @@ pub struct Tracking {
     steps: u64,
     overshoot_max: f64,
     overshoot_sum: f64,
-    shortfall_max: f64,
     open: Option<OpenStep>,
 }
 
@@ -143,7 +137,6 @@ impl Tracking {
             steps: 0,
             overshoot_max: 0.0,
             overshoot_sum: 0.0,
-            shortfall_max: 0.0,
             open: None,
         }
     }
@@ -177,11 +170,8 @@ impl Tracking {
                 if self.open.is_some_and(|s| s.period != seg.period) {
                     self.close_step();
                 }
-                let step = self.open.get_or_insert(OpenStep { period: seg.period, overshoot: 0.0, shortfall: 0.0 });
+                let step = self.open.get_or_insert(OpenStep { period: seg.period, overshoot: 0.0 });
                 step.overshoot = step.overshoot.max(y - level);
-                if seg.phase == Phase::Hold {
-                    step.shortfall = (level - y).max(0.0);
-                }
             }
             _ => self.close_step(),
         }
@@ -192,7 +182,6 @@ impl Tracking {
             self.steps += 1;
             self.overshoot_max = self.overshoot_max.max(s.overshoot);
             self.overshoot_sum += s.overshoot;
-            self.shortfall_max = self.shortfall_max.max(s.shortfall);
         }
     }
 
@@ -210,12 +199,7 @@ impl Tracking {
             slip: m(Phase::Slip),
             close: m(Phase::Close),
             all: done.all.metrics(),
-            step: StepMetrics {
-                steps: done.steps,
-                max_overshoot: done.overshoot_max,
-                mean_overshoot,
-                max_shortfall: done.shortfall_max,
-            },
+            step: StepMetrics { steps: done.steps, max_overshoot: done.overshoot_max, mean_overshoot },
         }
     }
 }
@@ -257,7 +241,7 @@ mod tests {
         let r = Reference::new(ReferenceConfig::default(), 0).unwrap();
         let mut tr = Tracking::new(r);
         // Engaged at 0.1 s (error 1 mm), ramp up at 0.4 s (2 mm), hold at 1.0 s (-0.5 mm:
-        // 0.5 mm overshoot) and at 1.2 s (0.25 mm short), slip at 1.75 s (errors 3 and 4 mm).
+        // 0.5 mm overshoot) and at 1.2 s (0.25 mm), slip at 1.75 s (errors 3 and 4 mm).
         tr.add(0.1, 0.0, -1e-3);
         tr.add(0.4, r.at(0.4).0, r.at(0.4).0 - 2e-3);
         tr.add(1.0, 9e-3, 9.5e-3);
@@ -277,7 +261,6 @@ mod tests {
         assert_eq!(m.all.samples, 6);
         assert_eq!(m.step.steps, 1);
         assert!((m.step.max_overshoot - 0.5e-3).abs() < 1e-12);
-        assert!((m.step.max_shortfall - 0.25e-3).abs() < 1e-12);
     }
 
     #[test]
@@ -292,7 +275,6 @@ mod tests {
         assert_eq!(m.step.steps, 2);
         assert!((m.step.max_overshoot - 0.2e-3).abs() < 1e-12);
         assert!((m.step.mean_overshoot - 0.1e-3).abs() < 1e-12);
-        assert!((m.step.max_shortfall - 0.1e-3).abs() < 1e-12);
         // metrics() does not consume the open step.
         assert_eq!(tr.metrics(), m);
     }
