@@ -9,10 +9,12 @@ pub mod integrator;
 pub mod load;
 pub mod params;
 pub mod plant;
+pub mod pwm;
 pub mod real;
 pub mod reference;
 pub mod rng;
 pub mod sensor;
+pub mod tracking;
 pub mod valve;
 
 pub mod controller;
@@ -29,10 +31,12 @@ pub use integrator::{Integrable, Integrator};
 pub use load::LoadBasis;
 pub use params::Params;
 pub use plant::{Model, PlantState};
+pub use pwm::{PulseRule, ValveTiming};
 pub use real::Real;
-pub use reference::{Reference, ReferenceConfig};
+pub use reference::{Phase, Reference, ReferenceConfig, Segment};
 pub use rng::Rng;
 pub use sensor::{Sensor, SensorConfig, Vibration};
+pub use tracking::{SegmentMetrics, StepMetrics, Tracking, TrackingMetrics};
 pub use valve::{Duties, Opening};
 
 #[cfg(feature = "std")]
@@ -40,4 +44,4 @@ pub use scenario::{Scenario, UnknownScenario, DEFAULT_TRUTH_SUBSTEPS, SCENARIO_M
 #[cfg(feature = "std")]
 pub use simulator::{Run, RunSummary, SimSample, Simulator, TruthSample};
 #[cfg(feature = "std")]
-pub use truth::{LoadTable, PlantKind, TrueLoad, TruthPlant, TruthState, ValveTiming};
+pub use truth::{LoadTable, PlantKind, TrueLoad, TruthPlant, TruthState};
