@@ -48,7 +48,6 @@ fn points() -> impl Strategy<Value = Point> {
     )
         .prop_map(move |((y, v, z, pa, pb), (yh, vh, zh, pah, pbh, y_err), (t1, t2, dh, us, ue))| {
             let yh = y_err.map_or(yh, |e| (y + e).max(d.y.0).min(d.y.1));
-            let _ = p;
             Point {
                 x: PlantState { y, v, z, m_a: m.mass_a(pa, y), m_b: m.mass_b(pb, y) },
                 // The estimated masses are taken at the measured (true) y: p_hat = R T_0 m_hat / V(y).
@@ -60,6 +59,9 @@ fn points() -> impl Strategy<Value = Point> {
                     m_hat_b: m.mass_b(pbh, y),
                     theta_hat: [t1, t2],
                     d_hat: dh,
+                    // The paper's observer: nominal friction level and conductances.
+                    f_hat: p.f,
+                    c_scale: [1.0, 1.0],
                 },
                 u: Duties { supp: us, ex: ue },
             }
@@ -135,6 +137,8 @@ fn v_is_positive_definite() {
         m_hat_b: x.m_b,
         theta_hat: p.theta,
         d_hat: p.d,
+        f_hat: p.f,
+        c_scale: [1.0, 1.0],
     };
     assert_eq!(lyapunov(&m, &g, &w, &x, &at_truth), Some(0.0));
     let off = ObserverVector { v_hat: 0.02, ..at_truth };
@@ -151,8 +155,15 @@ fn check(point: &Point, flip_adaptation: bool) -> Result<(), TestCaseError> {
     let (rate, scale) = if flip_adaptation {
         // Mutation: the adaptation law (19) with its sign flipped.
         let dx = m.rhs(&x, u);
-        let input =
-            RhsInput { y: x.y, dy_dt: x.v, friction_speed: x.v.abs(), opening: m.mean_opening(u), gamma: g.gamma };
+        let input = RhsInput {
+            y: x.y,
+            dy_dt: x.v,
+            friction_speed: x.v.abs(),
+            opening: m.mean_opening(u),
+            gamma: g.gamma,
+            gamma_f: 0.0,
+            gamma_c: 0.0,
+        };
         let mut de = full_order_rhs(&m, &g, &e, &input);
         de.theta_hat = [-de.theta_hat[0], -de.theta_hat[1]];
         lyapunov_rate_from(&m, &g, &w, &x, &dx, &e, &de).unwrap()

@@ -13,8 +13,13 @@ use common::{clean, realistic, run, sample, sample32, table_v};
 
 // ------------------------------------------------------------ independent right-hand side
 
+/// Gains of the further adapted parameters (extra.rs): `(gamma_F, gamma_C)`.
+type ExtraGains = (f64, f64);
+
 /// The observer of design ref. 4 written out from the formulas, sharing no code with the
-/// crates: basis coefficients in closed form, flows in the ratio form of (9)-(10).
+/// crates: basis coefficients in closed form, flows in the ratio form of (9)-(10); with the
+/// further adapted `F_hat` and conductance scales of extra.rs.
+#[allow(clippy::too_many_arguments)]
 fn independent_rhs(
     p: &Params<f64>,
     g: &Gains<f64>,
@@ -23,6 +28,7 @@ fn independent_rhs(
     dy: f64,
     u: Duties<f64>,
     reduced: bool,
+    (gamma_f, gamma_c): ExtraGains,
 ) -> ObserverVector<f64> {
     let [_, k2, k3] = p.knots;
     let a1 = -400.0 / (k2 * k2);
@@ -51,12 +57,13 @@ fn independent_rhs(
     let y_phi = if reduced { y } else { x.y_hat };
     let ph = phi(y_phi);
     let e = dy - x.v_hat;
-    let force = -(ph[0] * x.theta_hat[0] + ph[1] * x.theta_hat[1]) - x.d_hat * x.v_hat - p.f * x.z_hat
+    let force = -(ph[0] * x.theta_hat[0] + ph[1] * x.theta_hat[1]) - x.d_hat * x.v_hat - x.f_hat * x.z_hat
         + p.a_a * p.r * p.t_0 * x.m_hat_a / va
         - p.a_b * p.r * p.t_0 * x.m_hat_b / vb
         - p.a_0 * p.p_0
         + g.l_v * e;
-    let wv = w(p.c_supp, pa, p.p_s) * sat(u.supp) - w(p.c_ex, p.p_0, pa) * sat(u.ex);
+    let (w_supp, w_ex) = (w(p.c_supp, pa, p.p_s) * sat(u.supp), w(p.c_ex, p.p_0, pa) * sat(u.ex));
+    let wv = x.c_scale[0] * w_supp - x.c_scale[1] * w_ex;
     let wr = if pb < p.p_0 { w(p.c_r, pb, p.p_0) } else { -w(p.c_r, p.p_0, pb) };
     ObserverVector {
         y_hat: if reduced { dy } else { x.v_hat + g.l_y * (y - x.y_hat) },
@@ -69,6 +76,11 @@ fn independent_rhs(
             -(g.gamma[1][0] * ph[0] + g.gamma[1][1] * ph[1]) * e,
         ],
         d_hat: -g.gamma_d * x.v_hat * e,
+        f_hat: -gamma_f * x.z_hat * e,
+        c_scale: [
+            gamma_c * w_supp / (p.rho_0 * p.c_supp * p.p_s) * e,
+            -gamma_c * w_ex / (p.rho_0 * p.c_ex * p.p_s) * e,
+        ],
     }
 }
 
@@ -87,6 +99,9 @@ fn vec_close(a: &ObserverVector<f64>, b: &ObserverVector<f64>) -> bool {
         && close(x.theta_hat[0], y.theta_hat[0], rel, 1e-14)
         && close(x.theta_hat[1], y.theta_hat[1], rel, 1e-14)
         && close(x.d_hat, y.d_hat, rel, 1e-10)
+        && close(x.f_hat, y.f_hat, rel, 1e-10)
+        && close(x.c_scale[0], y.c_scale[0], rel, 1e-14)
+        && close(x.c_scale[1], y.c_scale[1], rel, 1e-14)
 }
 
 #[test]
@@ -106,17 +121,29 @@ fn rhs_matches_an_independent_evaluation_at_random_points() {
             m_hat_b: model.mass_b(0.3e5 + 1e6 * u01(), y),
             theta_hat: [20.0 * u01(), 20.0 * u01()],
             d_hat: 5000.0 * u01(),
+            f_hat: 200.0 + 200.0 * u01(),
+            c_scale: [0.8 + 0.4 * u01(), 0.8 + 0.4 * u01()],
         };
         let dy = 0.6 * (u01() - 0.5);
         let u = Duties { supp: u01(), ex: u01() };
-        let input = RhsInput { y, dy_dt: dy, friction_speed: dy.abs(), opening: model.mean_opening(u), gamma: g.gamma };
+        // Half the points with the further adaptation on.
+        let extra = if i % 2 == 0 { (0.0, 0.0) } else { (1e4 * u01(), 10.0 * u01()) };
+        let input = RhsInput {
+            y,
+            dy_dt: dy,
+            friction_speed: dy.abs(),
+            opening: model.mean_opening(u),
+            gamma: g.gamma,
+            gamma_f: extra.0,
+            gamma_c: extra.1,
+        };
         for reduced in [false, true] {
             let ours = if reduced {
                 reduced_order_rhs(&model, &g, &x, &input)
             } else {
                 full_order_rhs(&model, &g, &x, &input)
             };
-            let theirs = independent_rhs(&p, &g, &x, y, dy, u, reduced);
+            let theirs = independent_rhs(&p, &g, &x, y, dy, u, reduced, extra);
             assert!(vec_close(&ours, &theirs), "point {i} reduced={reduced}:\n{ours:?}\n{theirs:?}");
         }
     }
@@ -154,9 +181,11 @@ fn one_interval_step_matches_a_hand_computation() {
         m_hat_b: p.p_0 * (p.v_b0 - p.a_b * y0) / (p.r * p.t_0),
         theta_hat: [3.0, 6.0],
         d_hat: 1500.0,
+        f_hat: p.f,
+        c_scale: [1.0, 1.0],
     };
     for y in [y0 + 0.25 * (y1 - y0), y0 + 0.75 * (y1 - y0)] {
-        let d = independent_rhs(&p, &g, &x, y, dy, u, false);
+        let d = independent_rhs(&p, &g, &x, y, dy, u, false, (0.0, 0.0));
         let kz = p.k_z / p.f;
         x = ObserverVector {
             y_hat: x.y_hat + h * d.y_hat,
@@ -166,6 +195,7 @@ fn one_interval_step_matches_a_hand_computation() {
             m_hat_b: x.m_hat_b + h * d.m_hat_b,
             theta_hat: [x.theta_hat[0] + h * d.theta_hat[0], x.theta_hat[1] + h * d.theta_hat[1]],
             d_hat: x.d_hat + h * d.d_hat,
+            ..x
         };
     }
     let got = obs.state().vector();

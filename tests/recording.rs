@@ -54,7 +54,6 @@ impl Synth {
             p_b: 1.013_25e5 + 10.0 * r.normal(),
         };
         let estimate = |r: &mut Rng, scale: f64, status: &str| EstimateRecord {
-            t,
             y_hat: y + scale * 1e-5 * r.normal(),
             v_hat: truth.v + scale * 1e-3 * r.normal(),
             z_hat: truth.z * 0.9,
@@ -65,8 +64,13 @@ impl Synth {
             theta_hat_1: 1500.0 + 10.0 * (-t).exp() * r.normal(),
             theta_hat_2: -3.2e5 * (1.0 - (-t).exp()),
             d_hat: 5.0 * s(0.1, 0.0),
-            adapting: r.next_u64().is_multiple_of(2),
-            status: status.to_owned(),
+            // Every other scalar: a number of its own.
+            ..EstimateRecord::from_values(
+                t,
+                std::array::from_fn(|_| r.normal()),
+                r.next_u64().is_multiple_of(2),
+                status.to_owned(),
+            )
         };
         let full = estimate(r, 1.0, "ok");
         let statuses = ["ok", "rejected", "stale", "duty_clamped"];
@@ -223,21 +227,12 @@ fn round_trip_is_bit_exact() {
         for (name, status) in [("full", "ok"), ("reduced", "duty_clamped")] {
             items.push(Item::Estimate {
                 name: name.to_owned(),
-                record: EstimateRecord {
+                record: EstimateRecord::from_values(
                     t,
-                    y_hat: x(),
-                    v_hat: x(),
-                    z_hat: x(),
-                    m_hat_a: x(),
-                    m_hat_b: x(),
-                    p_hat_a: x(),
-                    p_hat_b: x(),
-                    theta_hat_1: x(),
-                    theta_hat_2: x(),
-                    d_hat: x(),
-                    adapting: k % 3 == 0,
-                    status: format!("{status} \"quoted\" \\ {k}"),
-                },
+                    std::array::from_fn(|_| x()),
+                    k % 3 == 0,
+                    format!("{status} \"quoted\" \\ {k}"),
+                ),
             });
         }
     }
@@ -708,21 +703,7 @@ fn bad_times_and_names_are_refused() {
     assert!(matches!(err, RecordingError::InvalidTime { .. }), "{err}");
     // Before the epoch.
     assert!(rec.write_measurement(&m(-1.8e9)).is_err());
-    let e = EstimateRecord {
-        t: 0.0,
-        y_hat: 0.0,
-        v_hat: 0.0,
-        z_hat: 0.0,
-        m_hat_a: 0.0,
-        m_hat_b: 0.0,
-        p_hat_a: 0.0,
-        p_hat_b: 0.0,
-        theta_hat_1: 0.0,
-        theta_hat_2: 0.0,
-        d_hat: 0.0,
-        adapting: false,
-        status: "ok".into(),
-    };
+    let e = EstimateRecord::from_values(0.0, [0.0; clutch_observer::ESTIMATE_FIELD_COUNT], false, "ok".into());
     for bad in ["", "a/b", "with space", &"x".repeat(65)] {
         assert!(matches!(rec.write_estimate(bad, &e), Err(RecordingError::InvalidEstimateName { .. })), "{bad:?}");
     }

@@ -2,7 +2,7 @@
 //! observers, each sample with every observer's estimate; Table V and the parameter
 //! trajectories from [`Scores`].
 
-use clutch_model::{ParamError, Scenario, SimSample, Simulator};
+use clutch_model::{Feedback, FeedbackPosition, ParamError, PlantState, Scenario, SimSample, Simulator};
 use clutch_observer::{Estimate, Sample};
 
 use crate::metrics::{Score, Scores};
@@ -21,6 +21,14 @@ pub enum ExperimentError {
     /// The run produced no samples.
     #[error("the scenario produced no samples")]
     Empty,
+    /// The scenario feeds the controller an observer that is not among the run's.
+    #[error("the controller is fed by observer {name:?}, which is not among the observers ({available})")]
+    FeedbackObserver {
+        /// The observer named by the scenario.
+        name: String,
+        /// The observers of the run, comma separated.
+        available: String,
+    },
 }
 
 /// The observer sample of a simulated sample: what the sensor measured and the duties
@@ -50,6 +58,10 @@ pub struct ObservedRun {
     observers: ObserverSet,
     /// The first sample, not yet handed out.
     first: Option<SimSample>,
+    /// The observer that feeds the controller, if the scenario says so.
+    feedback: Option<(usize, FeedbackPosition)>,
+    /// The last measured position.
+    y_meas: f64,
 }
 
 impl ObservedRun {
@@ -58,11 +70,40 @@ impl ObservedRun {
     ///
     /// # Errors
     /// An invalid scenario or observer configuration.
+    ///
+    /// With [`Feedback::Observer`], the controller is fed that observer's estimates at every
+    /// step (the observer must be one of `specs`).
     pub fn start(scenario: &Scenario, specs: &[ObserverSpec]) -> Result<Self, ExperimentError> {
-        let mut sim = scenario.simulate()?;
+        let feedback = match &scenario.feedback {
+            Feedback::Truth => None,
+            Feedback::Observer { observer, position } => {
+                let i = specs.iter().position(|s| &s.name == observer).ok_or_else(|| {
+                    ExperimentError::FeedbackObserver {
+                        name: observer.clone(),
+                        available: specs.iter().map(|s| s.name.as_str()).collect::<Vec<_>>().join(", "),
+                    }
+                })?;
+                Some((i, *position))
+            }
+        };
+        let mut sim = scenario.simulate_fed_back()?;
         let first = sim.next().ok_or(ExperimentError::Empty)?;
         let observers = ObserverSet::start(specs, &observer_sample(&first))?;
-        Ok(Self { sim, observers, first: Some(first) })
+        Ok(Self { sim, observers, first: Some(first), feedback, y_meas: first.y_meas })
+    }
+
+    /// The state the controller is fed: the feedback observer's estimates, its pressures
+    /// turned into masses at the position fed (so that the controller's pressures are the
+    /// observer's).
+    fn fed_state(&self) -> Option<PlantState<f64>> {
+        let (i, position) = self.feedback?;
+        let e = self.observers.estimates().get(i)?;
+        let model = self.observers.observer(i)?.model();
+        let y = match position {
+            FeedbackPosition::Measured => self.y_meas,
+            FeedbackPosition::Estimated => e.y_hat,
+        };
+        Some(PlantState { y, v: e.v_hat, z: e.z_hat, m_a: model.mass_a(e.p_hat_a, y), m_b: model.mass_b(e.p_hat_b, y) })
     }
 
     /// Samples the run yields in all, the first one included.
@@ -81,7 +122,9 @@ impl ObservedRun {
         if let Some(first) = self.first.take() {
             return Some((first, self.observers.estimates()));
         }
-        let s = self.sim.next()?;
+        let fed = self.fed_state();
+        let s = self.sim.next_with(fed.as_ref())?;
+        self.y_meas = s.y_meas;
         Some((s, self.observers.update(&observer_sample(&s))))
     }
 }

@@ -78,6 +78,11 @@ impl ObserverSet {
         &self.estimates
     }
 
+    /// Observer `i`, in spec order.
+    pub fn observer(&self, i: usize) -> Option<&Observer<f64>> {
+        self.observers.get(i)
+    }
+
     /// The observers' specs.
     pub fn specs(&self) -> &[ObserverSpec] {
         &self.specs

@@ -12,7 +12,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 use std::time::Instant;
 
-use clutch_model::Scenario;
+use clutch_model::{Feedback, Scenario, SegmentMetrics, Tracking, TrackingMetrics};
 use serde::Serialize;
 
 use crate::experiment::{ExperimentError, ObservedRun};
@@ -141,6 +141,12 @@ pub struct RunResult {
     pub window: (f64, f64),
     /// Each observer, in the order of the study's observers.
     pub observers: Vec<ObserverOutcome>,
+    /// What the controller was fed: `truth` or `observer <name>`.
+    pub feedback: String,
+    /// Tracking of the reference by the true position, per segment.
+    pub tracking: TrackingMetrics,
+    /// False if the loop went unstable ([`TrackingMetrics::stable`]).
+    pub stable: bool,
     /// Wall time of the run, s (the only field that depends on the machine).
     pub wall_s: f64,
 }
@@ -203,6 +209,39 @@ pub struct SummaryRow {
     pub d_hat: Option<Stat>,
 }
 
+/// The tracking of one scenario over all seeds, positions in metres.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TrackingRow {
+    /// Scenario name.
+    pub scenario: String,
+    /// What the controller was fed.
+    pub feedback: String,
+    /// RMS of `reference - y` over each run.
+    pub rms: Option<Stat>,
+    /// Largest `|reference - y|` of each run.
+    pub max: Option<Stat>,
+    /// Largest overshoot of the 9 mm step in each run.
+    pub overshoot: Option<Stat>,
+    /// RMS per segment: engaged, ramp up, hold, ramp down, slip, close.
+    pub segment_rms: Vec<(String, Option<Stat>)>,
+    /// Largest error per segment, in the same order.
+    pub segment_max: Vec<(String, Option<Stat>)>,
+    /// Runs whose loop went unstable.
+    pub unstable: usize,
+}
+
+/// The segments of the reference in report order, with their metrics.
+fn segments(t: &TrackingMetrics) -> [(&'static str, SegmentMetrics); 6] {
+    [
+        ("engaged", t.engaged),
+        ("ramp up", t.ramp_up),
+        ("hold", t.hold),
+        ("ramp down", t.ramp_down),
+        ("slip", t.slip),
+        ("close", t.close),
+    ]
+}
+
 /// Everything a study found.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct StudyResult {
@@ -212,6 +251,8 @@ pub struct StudyResult {
     pub runs: Vec<RunResult>,
     /// Mean ± sd over the seeds, per scenario and observer.
     pub summary: Vec<SummaryRow>,
+    /// Tracking per scenario over the seeds.
+    pub tracking: Vec<TrackingRow>,
     /// Worker threads used.
     pub threads: usize,
     /// Wall time of the whole study, s.
@@ -247,7 +288,15 @@ impl Study {
         check_unique("observer", self.observers.iter().map(|o| o.name.as_str()))?;
         check_unique("scenario", self.scenarios.iter().map(|s| s.name.as_str()))?;
         for s in &self.scenarios {
-            s.scenario.simulate().map_err(|e| StudyError::Scenario(format!("{}: {e}", s.name)))?;
+            s.scenario.simulate_fed_back().map_err(|e| StudyError::Scenario(format!("{}: {e}", s.name)))?;
+            if let Feedback::Observer { observer, .. } = &s.scenario.feedback {
+                if !self.observers.iter().any(|o| &o.name == observer) {
+                    return Err(StudyError::Scenario(format!(
+                        "{}: the controller is fed by observer {observer:?}, which is not among the observers",
+                        s.name
+                    )));
+                }
+            }
         }
         for o in &self.observers {
             o.config.validate().map_err(|source| ObserverError { name: o.name.clone(), source })?;
@@ -308,7 +357,15 @@ impl Study {
             }
         }
         let summary = self.summarise(&runs);
-        Ok(StudyResult { seeds: self.seeds.clone(), runs, summary, threads, wall_s: start.elapsed().as_secs_f64() })
+        let tracking = self.summarise_tracking(&runs);
+        Ok(StudyResult {
+            seeds: self.seeds.clone(),
+            runs,
+            summary,
+            tracking,
+            threads,
+            wall_s: start.elapsed().as_secs_f64(),
+        })
     }
 
     fn run_one(&self, scenario: usize, seed: u64, record_dir: Option<&Path>) -> Result<RunResult, StudyError> {
@@ -319,6 +376,7 @@ impl Study {
         let mut run = ObservedRun::start(&sc, &self.observers).map_err(fail)?;
         let window = table_v_window(sc.duration);
         let mut scores = Scores::new(run.observers().estimates(), window, &[]);
+        let mut tracking = Tracking::for_scenario(&sc).map_err(|e| fail(e.into()))?;
         let mut recorder = match record_dir {
             Some(dir) => {
                 let path = dir.join(format!("{}-seed{seed}.mcap", file_stem(&spec.name)));
@@ -330,6 +388,7 @@ impl Study {
             if s.k > 0 {
                 scores.add(s.t, estimates, Some(s.truth.p_a), Some(s.p_a_meas));
             }
+            tracking.add_sample(&s);
             if let Some(rec) = recorder.as_mut() {
                 rec.write_simulated(&s, run.observers().named())?;
             }
@@ -357,7 +416,55 @@ impl Study {
                 }
             })
             .collect();
-        Ok(RunResult { scenario: spec.name.clone(), seed, window, observers, wall_s: start.elapsed().as_secs_f64() })
+        let tracking = tracking.metrics();
+        Ok(RunResult {
+            scenario: spec.name.clone(),
+            seed,
+            window,
+            observers,
+            feedback: sc.feedback.label(),
+            stable: tracking.stable(),
+            tracking,
+            wall_s: start.elapsed().as_secs_f64(),
+        })
+    }
+
+    fn summarise_tracking(&self, runs: &[RunResult]) -> Vec<TrackingRow> {
+        self.scenarios
+            .iter()
+            .map(|s| {
+                let of: Vec<&RunResult> = runs.iter().filter(|r| r.scenario == s.name).collect();
+                let stat = |f: &dyn Fn(&TrackingMetrics) -> f64| {
+                    Stat::of(&of.iter().map(|r| f(&r.tracking)).collect::<Vec<_>>())
+                };
+                let per = |max: bool| {
+                    (0..6)
+                        .map(|i| {
+                            let name = segments(&TrackingMetrics::default())[i].0.to_owned();
+                            let values = stat(&|t| {
+                                let m = segments(t)[i].1;
+                                if max {
+                                    m.max_abs
+                                } else {
+                                    m.rms
+                                }
+                            });
+                            (name, values)
+                        })
+                        .collect()
+                };
+                TrackingRow {
+                    scenario: s.name.clone(),
+                    feedback: s.scenario.feedback.label(),
+                    rms: stat(&|t| t.all.rms),
+                    max: stat(&|t| t.all.max_abs),
+                    overshoot: stat(&|t| t.step.max_overshoot),
+                    segment_rms: per(false),
+                    segment_max: per(true),
+                    unstable: of.iter().filter(|r| !r.stable).count(),
+                }
+            })
+            .collect()
     }
 
     fn summarise(&self, runs: &[RunResult]) -> Vec<SummaryRow> {
@@ -386,10 +493,11 @@ impl Study {
     }
 }
 
-/// A scenario name as a file name: `+` and `-` kept, anything else not alphanumeric as `_`.
+/// A scenario name as a file name: `+`, `-`, `@`, `.` and `_` kept, anything else not
+/// alphanumeric as `_`.
 fn file_stem(name: &str) -> String {
     name.chars()
-        .map(|c| if c.is_ascii_alphanumeric() || matches!(c, '+' | '-' | '_' | '.') { c } else { '_' })
+        .map(|c| if c.is_ascii_alphanumeric() || matches!(c, '+' | '-' | '_' | '.' | '@') { c } else { '_' })
         .collect()
 }
 
@@ -445,6 +553,45 @@ impl StudyResult {
         }
         for (name, max, mean) in PAPER_TABLE_V {
             let _ = writeln!(s, "| paper (test truck) | {name} order | | | {max:.2} | {mean:.2} | | | |");
+        }
+        let _ = writeln!(s, "\n### Tracking of the reference, mm (mean ± sd over the seeds)\n");
+        let _ = write!(s, "| scenario | controller fed | RMS | max | overshoot |");
+        let names: Vec<String> =
+            self.tracking.first().map(|t| t.segment_rms.iter().map(|(n, _)| n.clone()).collect()).unwrap_or_default();
+        for n in &names {
+            let _ = write!(s, " RMS {n} |");
+        }
+        let _ = writeln!(s, " unstable runs |");
+        let _ = writeln!(s, "|---|---|---:|---:|---:|{}---:|", "---:|".repeat(names.len()));
+        let mm = |x: &Option<Stat>| x.map_or_else(|| "-".to_owned(), |s| s.text(1e3, 3));
+        for t in &self.tracking {
+            let _ = write!(
+                s,
+                "| {} | {} | {} | {} | {} |",
+                t.scenario,
+                t.feedback,
+                mm(&t.rms),
+                mm(&t.max),
+                mm(&t.overshoot)
+            );
+            for (_, v) in &t.segment_rms {
+                let _ = write!(s, " {} |", mm(v));
+            }
+            let _ = writeln!(s, " {} |", t.unstable);
+        }
+        let _ = writeln!(s, "\nLargest error per segment, mm:\n");
+        let _ = write!(s, "| scenario | controller fed |");
+        for n in &names {
+            let _ = write!(s, " {n} |");
+        }
+        let _ = writeln!(s);
+        let _ = writeln!(s, "|---|---|{}", "---:|".repeat(names.len()));
+        for t in &self.tracking {
+            let _ = write!(s, "| {} | {} |", t.scenario, t.feedback);
+            for (_, v) in &t.segment_max {
+                let _ = write!(s, " {} |", mm(v));
+            }
+            let _ = writeln!(s);
         }
         let _ = writeln!(s, "\n### Runs\n");
         let _ = writeln!(

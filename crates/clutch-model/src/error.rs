@@ -69,6 +69,12 @@ pub enum ParamError {
         /// PWM period, s.
         pwm_period: f64,
     },
+    /// The scenario feeds the controller an observer's estimates, which the simulator alone
+    /// cannot produce.
+    #[error(
+        "the scenario feeds the controller an observer's estimates: run it with its observers (clutch_lab::experiment::ObservedRun)"
+    )]
+    FeedbackNeedsObservers,
     /// A value is outside the range the setting allows.
     #[error("setting {field} = {value} outside [{min}, {max}]")]
     OutOfRange {

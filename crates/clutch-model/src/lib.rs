@@ -36,11 +36,11 @@ pub use real::Real;
 pub use reference::{Phase, Reference, ReferenceConfig, Segment};
 pub use rng::Rng;
 pub use sensor::{Sensor, SensorConfig, Vibration};
-pub use tracking::{SegmentMetrics, StepMetrics, Tracking, TrackingMetrics};
+pub use tracking::{SegmentMetrics, StepMetrics, Tracking, TrackingMetrics, UNSTABLE_ERROR};
 pub use valve::{Duties, Opening};
 
 #[cfg(feature = "std")]
-pub use scenario::{Scenario, UnknownScenario, DEFAULT_TRUTH_SUBSTEPS, SCENARIO_MODIFIERS};
+pub use scenario::{Feedback, FeedbackPosition, Scenario, UnknownScenario, DEFAULT_TRUTH_SUBSTEPS, SCENARIO_MODIFIERS};
 #[cfg(feature = "std")]
 pub use simulator::{Run, RunSummary, SimSample, Simulator, TruthSample};
 #[cfg(feature = "std")]

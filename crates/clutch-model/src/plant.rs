@@ -57,6 +57,8 @@ pub struct Model<T> {
     inv_m: T,
     /// `K_z / F`, 1/m.
     kz_over_f: T,
+    /// `1 / (rho_0 C_supp P_S)` and `1 / (rho_0 C_ex P_S)`, s/kg.
+    inv_flow_ref: [T; 2],
 }
 
 impl<T: Real> Params<T> {
@@ -71,7 +73,8 @@ impl<T: Real> Params<T> {
 
 impl<T: Real> Model<T> {
     pub(crate) fn from_validated(p: Params<T>, basis: LoadBasis<T>) -> Self {
-        Self { p, basis, rt: p.r * p.t_0, inv_m: T::ONE / p.m, kz_over_f: p.k_z / p.f }
+        let inv_flow_ref = [T::ONE / (p.rho_0 * p.c_supp * p.p_s), T::ONE / (p.rho_0 * p.c_ex * p.p_s)];
+        Self { p, basis, rt: p.r * p.t_0, inv_m: T::ONE / p.m, kz_over_f: p.k_z / p.f, inv_flow_ref }
     }
 
     /// The parameters this model was built from.
@@ -96,6 +99,19 @@ impl<T: Real> Model<T> {
     #[inline]
     pub fn inv_m(&self) -> T {
         self.inv_m
+    }
+
+    /// `1 / (rho_0 C_supp P_S)`, s/kg: the reciprocal of the largest supply flow (from
+    /// vacuum into the supply pressure), which makes a flow a dimensionless fraction.
+    #[inline]
+    pub fn inv_supply_ref(&self) -> T {
+        self.inv_flow_ref[0]
+    }
+
+    /// `1 / (rho_0 C_ex P_S)`, s/kg: the same for the exhaust valve.
+    #[inline]
+    pub fn inv_exhaust_ref(&self) -> T {
+        self.inv_flow_ref[1]
     }
 
     /// `K_z / F` of (6), 1/m.

@@ -8,6 +8,7 @@ use crate::reference::ReferenceConfig;
 use crate::sensor::SensorConfig;
 use crate::truth::{PlantKind, TrueLoad, ValveTiming};
 use std::borrow::ToOwned;
+use std::format;
 use std::string::String;
 
 /// Everything a simulated run depends on. Two runs of equal scenarios are bit-identical.
@@ -39,6 +40,54 @@ pub struct Scenario {
     pub integrator: Integrator,
     /// Seed of every random draw (sensor noise, vibration phase, reference jitter).
     pub seed: u64,
+    /// What the tracking controller is fed: the true state, or an observer's estimates.
+    pub feedback: Feedback,
+}
+
+/// What the tracking controller is fed.
+#[derive(Debug, Clone, PartialEq, Eq, Default)]
+pub enum Feedback {
+    /// The true state (default): the controller only has to excite the plant the way the
+    /// truck's controller did.
+    #[default]
+    Truth,
+    /// The estimates of the observer called `observer`, as an ECU would run the loop:
+    /// `v_hat`, `z_hat`, `p_hat_A`, `p_hat_B`, and the position `position` says. The
+    /// simulator cannot run observers: run such a scenario through
+    /// `clutch_lab::experiment::ObservedRun` with that observer among its own.
+    Observer {
+        /// Name of the observer.
+        observer: String,
+        /// Which position the controller is fed.
+        position: FeedbackPosition,
+    },
+}
+
+/// The position an observer-fed controller uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum FeedbackPosition {
+    /// The measured position, as a production ECU with its position sensor (default).
+    #[default]
+    Measured,
+    /// The observer's `y_hat` (the reduced order reports the measured position anyway).
+    Estimated,
+}
+
+impl Feedback {
+    /// Feedback from observer `name` with the measured position.
+    pub fn observer(name: impl Into<String>) -> Self {
+        Self::Observer { observer: name.into(), position: FeedbackPosition::Measured }
+    }
+
+    /// A short label: `truth` or `observer <name>` (with `, y_hat` for the estimated
+    /// position).
+    pub fn label(&self) -> String {
+        match self {
+            Self::Truth => "truth".to_owned(),
+            Self::Observer { observer, position: FeedbackPosition::Measured } => format!("observer {observer}"),
+            Self::Observer { observer, position: FeedbackPosition::Estimated } => format!("observer {observer}, y_hat"),
+        }
+    }
 }
 
 /// The modifiers of [`Scenario::parse`].
@@ -48,7 +97,7 @@ pub const SCENARIO_MODIFIERS: [&str; 8] =
 /// A scenario name that [`Scenario::parse`] does not know.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 #[error(
-    "unknown scenario part {part:?} in {spec:?}: expected clean or realistic, then +/- any of pwm, noise, quantisation, vibration, sensor, conductances, friction, mismatch"
+    "unknown scenario part {part:?} in {spec:?}: expected clean or realistic, then +/- any of pwm, noise, quantisation, vibration, sensor, conductances, friction, mismatch, then optionally @observer or @observer:y_hat"
 )]
 pub struct UnknownScenario {
     /// The part that is not known.
@@ -80,6 +129,7 @@ impl Scenario {
             truth_substeps: DEFAULT_TRUTH_SUBSTEPS,
             integrator: Integrator::Rk4,
             seed: 1,
+            feedback: Feedback::Truth,
         }
     }
 
@@ -122,10 +172,35 @@ impl Scenario {
     /// | `friction` | true Coulomb friction +10 % and `K_z` -10 % of nominal | the nominal ones |
     /// | `mismatch` | both of the above | neither |
     ///
+    /// A suffix `@name` feeds the controller the estimates of the observer `name` with the
+    /// measured position ([`Feedback::Observer`]), `@name:y_hat` with its position estimate:
+    /// `realistic@full`.
+    ///
     /// # Errors
     /// The text of the first part that is not a base or a modifier.
     pub fn parse(spec: &str) -> Result<Self, UnknownScenario> {
         let unknown = |part: &str| UnknownScenario { part: part.to_owned(), spec: spec.to_owned() };
+        let (spec_body, feedback) = match spec.split_once('@') {
+            None => (spec, Feedback::Truth),
+            Some((body, fed)) => {
+                let (name, position) = match fed.split_once(':') {
+                    None => (fed, FeedbackPosition::Measured),
+                    Some((name, "y_hat")) => (name, FeedbackPosition::Estimated),
+                    Some(_) => return Err(unknown(fed)),
+                };
+                if name.is_empty() {
+                    return Err(unknown("@"));
+                }
+                (body, Feedback::Observer { observer: name.to_owned(), position })
+            }
+        };
+        let mut sc = Self::parse_body(spec_body, spec)?;
+        sc.feedback = feedback;
+        Ok(sc)
+    }
+
+    fn parse_body(spec: &str, whole: &str) -> Result<Self, UnknownScenario> {
+        let unknown = |part: &str| UnknownScenario { part: part.to_owned(), spec: whole.to_owned() };
         let split = spec.find(['+', '-']).unwrap_or(spec.len());
         let (base, mut rest) = spec.split_at(split);
         let mut sc = Self::by_name(base).ok_or_else(|| unknown(base))?;
@@ -216,5 +291,18 @@ mod tests {
         assert_eq!(Scenario::parse("clean+rain").unwrap_err().part, "+rain");
         assert_eq!(Scenario::parse("clean+").unwrap_err().part, "+");
         assert!(Scenario::parse("").is_err());
+        assert!(Scenario::parse("realistic@").is_err());
+        assert_eq!(Scenario::parse("realistic@full:v_hat").unwrap_err().part, "full:v_hat");
+    }
+
+    #[test]
+    fn a_suffix_feeds_the_controller_an_observer() {
+        let sc = Scenario::parse("realistic-sensor@full_ic1").unwrap();
+        assert_eq!(sc.feedback, Feedback::observer("full_ic1"));
+        assert_eq!(sc.sensor, SensorConfig::ideal());
+        let y = Scenario::parse("clean@full:y_hat").unwrap();
+        assert_eq!(y.feedback, Feedback::Observer { observer: "full".into(), position: FeedbackPosition::Estimated });
+        assert!(matches!(y.simulate(), Err(ParamError::FeedbackNeedsObservers)));
+        assert!(y.simulate_fed_back().is_ok());
     }
 }

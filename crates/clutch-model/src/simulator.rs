@@ -7,7 +7,7 @@ use crate::controller::TrackingController;
 use crate::error::ParamError;
 use crate::plant::{Model, PlantState};
 use crate::reference::Reference;
-use crate::scenario::Scenario;
+use crate::scenario::{Feedback, Scenario};
 use crate::sensor::Sensor;
 use crate::truth::{TruthPlant, TruthState};
 use crate::valve::Duties;
@@ -69,8 +69,23 @@ impl Scenario {
     /// Start a streaming simulation of this scenario.
     ///
     /// # Errors
-    /// Any parameter or setting that cannot describe a physical run.
+    /// Any parameter or setting that cannot describe a physical run, or a scenario whose
+    /// controller is fed by an observer ([`ParamError::FeedbackNeedsObservers`]: use
+    /// [`simulate_fed_back`](Self::simulate_fed_back) and feed it the estimates).
     pub fn simulate(&self) -> Result<Simulator, ParamError> {
+        if self.feedback != Feedback::Truth {
+            return Err(ParamError::FeedbackNeedsObservers);
+        }
+        Simulator::new(self)
+    }
+
+    /// Start a streaming simulation whose controller the caller feeds, with
+    /// [`Simulator::next_with`], whatever [`feedback`](Self::feedback) says (a sample
+    /// stepped with `next` or `next_with(None)` feeds it the true state).
+    ///
+    /// # Errors
+    /// Any parameter or setting that cannot describe a physical run.
+    pub fn simulate_fed_back(&self) -> Result<Simulator, ParamError> {
         Simulator::new(self)
     }
 }
@@ -138,10 +153,10 @@ impl Simulator {
     }
 }
 
-impl Iterator for Simulator {
-    type Item = SimSample;
-
-    fn next(&mut self) -> Option<SimSample> {
+impl Simulator {
+    /// The next sample, with the controller fed `feedback` instead of the true state if
+    /// given (it uses it at the start of each PWM period; see [`Feedback`]).
+    pub fn next_with(&mut self, feedback: Option<&PlantState<f64>>) -> Option<SimSample> {
         if self.k > self.n {
             return None;
         }
@@ -157,13 +172,22 @@ impl Iterator for Simulator {
         let period_index = j / self.per_period;
         let period_start = (period_index * self.per_period) as f64 * self.ts;
         if j.is_multiple_of(self.per_period) {
-            self.duties = self.controller.duties(&self.state.x, &self.reference, t_a);
+            let fed = feedback.unwrap_or(&self.state.x);
+            self.duties = self.controller.duties(fed, &self.reference, t_a);
         }
         let duties = self.duties;
         self.truth.advance(&mut self.state, t_a, t_b, duties, period_start);
         let s = self.sample(t_b, duties);
         self.k += 1;
         Some(s)
+    }
+}
+
+impl Iterator for Simulator {
+    type Item = SimSample;
+
+    fn next(&mut self) -> Option<SimSample> {
+        self.next_with(None)
     }
 
     fn size_hint(&self) -> (usize, Option<usize>) {

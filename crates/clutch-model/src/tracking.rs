@@ -13,6 +13,11 @@
 
 use crate::reference::{Phase, Reference};
 
+/// A tracking error this large, m, flags a loop that went unstable: 2 mm is several times
+/// the largest error of the true-state loop on `realistic` (about 0.5 mm, on a jittered
+/// ramp down), and a quarter of the stroke the reference uses.
+pub const UNSTABLE_ERROR: f64 = 2e-3;
+
 /// Error statistics of one segment (or of the whole run). Positions in metres.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
@@ -61,6 +66,11 @@ pub struct TrackingMetrics {
 }
 
 impl TrackingMetrics {
+    /// True if the loop tracked: every error finite and below [`UNSTABLE_ERROR`].
+    pub fn stable(&self) -> bool {
+        self.all.max_abs.is_finite() && self.all.rms.is_finite() && self.all.max_abs < UNSTABLE_ERROR
+    }
+
     /// The metrics of one phase.
     pub fn segment(&self, phase: Phase) -> &SegmentMetrics {
         match phase {
@@ -186,6 +196,8 @@ impl Tracking {
     }
 
     /// The metrics of the samples so far (a step still open counts).
+    ///
+    /// See also [`TrackingMetrics::stable`].
     pub fn metrics(&self) -> TrackingMetrics {
         let mut done = self.clone();
         done.close_step();

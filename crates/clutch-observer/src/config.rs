@@ -6,6 +6,7 @@ use clutch_model::{Model, Params, Real};
 use core::str::FromStr;
 
 use crate::error::{check_range, ConfigError};
+use crate::extra::ExtraAdaptation;
 use crate::friction::Friction;
 use crate::gains::Gains;
 use crate::gating::Gating;
@@ -171,6 +172,8 @@ pub struct Config<T> {
     pub input: InputPolicy<T>,
     /// How the LuGre state estimate (18c) is driven.
     pub friction: Friction<T>,
+    /// Further adapted parameters (none in the paper).
+    pub extra_adaptation: ExtraAdaptation<T>,
     /// Sampling period `Ts`, s. Default 1 ms.
     pub sample_period: T,
     /// Initial load parameters `theta_hat(0)`. Default (10, 10), the paper's first case.
@@ -198,6 +201,7 @@ fn paper_f64() -> Config<f64> {
         projection: Projection::default(),
         input: InputPolicy::default(),
         friction: Friction::default(),
+        extra_adaptation: ExtraAdaptation::default(),
         sample_period: 1e-3,
         theta0: [10.0, 10.0],
         d0: 50.0,
@@ -235,6 +239,7 @@ impl<T: Real> Config<T> {
             projection: self.projection.cast(),
             input: self.input.cast(),
             friction: self.friction.cast(),
+            extra_adaptation: self.extra_adaptation.cast(),
             sample_period: c(self.sample_period),
             theta0: [c(self.theta0[0]), c(self.theta0[1])],
             d0: c(self.d0),
@@ -256,6 +261,7 @@ impl<T: Real> Config<T> {
         self.projection.validate()?;
         self.input.validate()?;
         self.friction.validate()?;
+        self.extra_adaptation.validate(self.params.f)?;
         check_range("sample_period", self.sample_period, 1e-6, 1.0)?;
         for (field, value) in [("theta0[0]", self.theta0[0]), ("theta0[1]", self.theta0[1]), ("d0", self.d0)] {
             check_range(field, value, -1e12, 1e12)?;

@@ -102,6 +102,10 @@ pub struct Estimate<T> {
     pub theta_hat: [T; 2],
     /// Damping estimate `D_hat`, N s/m.
     pub d_hat: T,
+    /// Coulomb friction level `F_hat`, N: the nominal `F` unless it is adapted.
+    pub f_hat: T,
+    /// Scales of the supply and exhaust conductances: 1 unless they are adapted.
+    pub c_scale: [T; 2],
     /// Whether adaptation ran during this sample's interval.
     pub adapting: bool,
     /// What happened to the input.
@@ -155,6 +159,9 @@ macro_rules! estimate_fields {
             (theta_hat_1, "", "first load parameter estimate", |e| e.theta_hat[0]),
             (theta_hat_2, "", "second load parameter estimate", |e| e.theta_hat[1]),
             (d_hat, "N s/m", "viscous damping estimate", |e| e.d_hat),
+            (f_hat, "N", "Coulomb friction level estimate", |e| e.f_hat),
+            (c_supp_scale, "", "supply conductance scale estimate", |e| e.c_scale[0]),
+            (c_ex_scale, "", "exhaust conductance scale estimate", |e| e.c_scale[1]),
         }
     };
 }
@@ -207,10 +214,12 @@ mod tests {
             p_hat_b: 7.0,
             theta_hat: [8.0, 9.0],
             d_hat: 10.0,
+            f_hat: 11.0,
+            c_scale: [12.0, 13.0],
             adapting: false,
             status: Status::default(),
         };
-        assert_eq!(e.values(), [1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0]);
+        assert_eq!(e.values(), [1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0, 11.0, 12.0, 13.0]);
         let names = Estimate::<f64>::FIELDS.map(|f| f.name);
         assert_eq!(names[5], "p_hat_a");
         assert_eq!(names[7], "theta_hat_1");

@@ -253,8 +253,15 @@ pub fn lyapunov_rate<T: Real>(
     e: &ObserverVector<T>,
 ) -> Option<(T, T)> {
     let dx = model.rhs(x, u);
-    let input =
-        RhsInput { y: x.y, dy_dt: x.v, friction_speed: x.v.abs(), opening: model.mean_opening(u), gamma: g.gamma };
+    let input = RhsInput {
+        y: x.y,
+        dy_dt: x.v,
+        friction_speed: x.v.abs(),
+        opening: model.mean_opening(u),
+        gamma: g.gamma,
+        gamma_f: T::ZERO,
+        gamma_c: T::ZERO,
+    };
     let de = full_order_rhs(model, g, e, &input);
     lyapunov_rate_from(model, g, w, x, &dx, e, &de)
 }

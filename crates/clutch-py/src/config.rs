@@ -296,6 +296,7 @@ record_methods!(Config {
             projection: projection.map_or(Projection::None, |b| b.rust()),
             input: input.0,
             friction: base().friction,
+            extra_adaptation: base().extra_adaptation,
             sample_period,
             theta0: [theta0.0, theta0.1],
             d0,

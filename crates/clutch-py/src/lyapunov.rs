@@ -129,6 +129,9 @@ pub fn lyapunov<'py>(
             m_hat_b: m_hat_b[i],
             theta_hat: [th1[i], th2[i]],
             d_hat: d_hat[i],
+            // Proposition 1 is about the paper's observer: the nominal friction and valves.
+            f_hat: model.params().f,
+            c_scale: [1.0, 1.0],
         };
         match rust_lyapunov(&model, &gains.0, &w, &x, &est) {
             Some(value) => out.push(value),

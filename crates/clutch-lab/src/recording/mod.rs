@@ -13,7 +13,7 @@
 //! |---|---|---|
 //! | `/measurements` | `clutch.Measurement` | `t` s, `position` m, `u_supp`, `u_ex` (PWM duties 0..1 applied during the interval that ended at this sample), `p_a_meas` Pa (optional: absent when not measured) |
 //! | `/truth` (simulation only) | `clutch.Truth` | `t`, `y`, `v`, `z`, `m_a`, `m_b`, `p_a`, `p_b` |
-//! | `/estimate/<name>` (one per observer: `full`, `reduced`, ...) | `clutch.Estimate` | `t`, `y_hat`, `v_hat`, `z_hat`, `m_hat_a`, `m_hat_b`, `p_hat_a`, `p_hat_b`, `theta_hat_1`, `theta_hat_2`, `d_hat`, `adapting` (bool), `status` (string: `ok`, `duty_clamped`, `duty_non_finite`, `reanchored`, `rejected_jump`, `rejected_out_of_range`, `rejected_non_finite`, `stale` or `fault` (the labels of `clutch_observer::Status`)) |
+//! | `/estimate/<name>` (one per observer: `full`, `reduced`, ...) | `clutch.Estimate` | `t`, `y_hat`, `v_hat`, `z_hat`, `m_hat_a`, `m_hat_b`, `p_hat_a`, `p_hat_b`, `theta_hat_1`, `theta_hat_2`, `d_hat`, `f_hat`, `c_supp_scale`, `c_ex_scale` (the further adapted parameters; missing in files of schema version 1, read as NaN), `adapting` (bool), `status` (string: `ok`, `duty_clamped`, `duty_non_finite`, `reanchored`, `rejected_jump`, `rejected_out_of_range`, `rejected_non_finite`, `stale` or `fault` (the labels of `clutch_observer::Status`)) |
 //!
 //! The schemas are [`MEASUREMENT_SCHEMA`], [`TRUTH_SCHEMA`] and [`ESTIMATE_SCHEMA`].
 //!

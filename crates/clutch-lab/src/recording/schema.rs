@@ -33,7 +33,11 @@ pub const MESSAGE_ENCODING: &str = "json";
 pub const SCHEMA_ENCODING: &str = "jsonschema";
 
 /// Version of this layout, written into the `clutch` metadata record as `schema_version`.
-pub const SCHEMA_VERSION: &str = "1";
+///
+/// - `1`: the first layout.
+/// - `2`: estimates carry the further adapted parameters `f_hat`, `c_supp_scale` and
+///   `c_ex_scale`. Files of version 1 read as before, those fields NaN.
+pub const SCHEMA_VERSION: &str = "2";
 
 /// Start of simulated time on the Unix epoch: 2026-01-01T00:00:00Z = 1 767 225 600 s,
 /// in nanoseconds. A sample at simulation time `t` is logged at
@@ -300,7 +304,8 @@ macro_rules! truth_record {
 macro_rules! estimate_record {
     ([] $(($name:ident, $unit:tt, $doc:literal, |$e:ident| $get:expr)),* $(,)?) => {
         /// One observer's estimate at a sample time, SI units: `t`, the scalar fields of
-        /// [`clutch_observer::ESTIMATE_FIELDS`], `adapting` and `status`.
+        /// [`clutch_observer::ESTIMATE_FIELDS`], `adapting` and `status`. A scalar field
+        /// missing from a message (a file written before the field existed) reads as NaN.
         #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
         pub struct EstimateRecord {
             /// Time, s.
@@ -308,7 +313,7 @@ macro_rules! estimate_record {
             pub t: f64,
             $(
                 #[doc = field_doc!($unit, $doc)]
-                #[serde(with = "nan_as_null")]
+                #[serde(with = "nan_as_null", default = "nan")]
                 pub $name: f64,
             )*
             /// Whether the parameter adaptation ran on this step.
@@ -386,6 +391,11 @@ macro_rules! estimate_record {
 measurement_fields!(measurement_record);
 truth_fields!(truth_record);
 clutch_observer::estimate_fields!(estimate_record);
+
+/// The value of an estimate field a message does not carry.
+fn nan() -> f64 {
+    f64::NAN
+}
 
 fn not_finite(x: &Option<f64>) -> bool {
     !x.is_some_and(f64::is_finite)

@@ -84,6 +84,8 @@ impl<T: Real> Observer<T> {
             m_hat_b: Acc::new(model.mass_b(p.p_0, y0)),
             theta_hat: [Acc::new(cfg.theta0[0]), Acc::new(cfg.theta0[1])],
             d_hat: Acc::new(cfg.d0),
+            f_hat: Acc::new(p.f),
+            c_scale: [Acc::new(T::ONE), Acc::new(T::ONE)],
             y_prev: y0,
             delta_prev: T::ZERO,
             dy_dt_filtered: T::ZERO,
@@ -136,6 +138,8 @@ impl<T: Real> Observer<T> {
             p_hat_b: self.model.pressure_b(v.m_hat_b, y),
             theta_hat: v.theta_hat,
             d_hat: v.d_hat,
+            f_hat: v.f_hat,
+            c_scale: v.c_scale,
             adapting,
             status,
         }

@@ -80,7 +80,8 @@ impl<T: Real> Scheme<T> {
             Some(s) => s.gamma_at(gains.gamma, y_phi),
             None => gains.gamma,
         };
-        let input = RhsInput { y, dy_dt, friction_speed: speed, opening, gamma };
+        let (gamma_f, gamma_c) = cfg.extra_adaptation.gains();
+        let input = RhsInput { y, dy_dt, friction_speed: speed, opening, gamma, gamma_f, gamma_c };
         let d = observer_rhs(cfg.order, model, gains, &v, &input);
         if cfg.order == Order::Full {
             x.y_hat.add(h * d.y_hat);
@@ -101,6 +102,17 @@ impl<T: Real> Scheme<T> {
             x.theta_hat[1].set(th[1]);
             x.d_hat.add(h * d.d_hat);
             x.d_hat.set(proj.d(x.d_hat.get()));
+            let extra = &cfg.extra_adaptation;
+            if let Some(law) = &extra.coulomb {
+                x.f_hat.add(h * d.f_hat);
+                x.f_hat.set(law.project(x.f_hat.get()));
+            }
+            if let Some(law) = &extra.conductances {
+                for (acc, rate) in x.c_scale.iter_mut().zip(d.c_scale) {
+                    acc.add(h * rate);
+                    acc.set(law.project(acc.get()));
+                }
+            }
         }
     }
 

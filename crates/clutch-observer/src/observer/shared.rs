@@ -24,6 +24,10 @@ pub struct RhsInput<T> {
     pub opening: Opening<T>,
     /// Gamma in force (schedule applied).
     pub gamma: [[T; 2]; 2],
+    /// `gamma_F` in force, N/m: 0 unless `F_hat` is adapted ([`ExtraAdaptation`](crate::ExtraAdaptation)).
+    pub gamma_f: T,
+    /// `gamma_C` in force, 1/m: 0 unless the conductance scales are adapted.
+    pub gamma_c: T,
 }
 
 /// Everything of (18b)-(20) that the two orders share; `y_phi` is where `phi` is evaluated
@@ -37,7 +41,6 @@ pub(crate) fn shared_rhs<T: Real>(
     inp: &RhsInput<T>,
     y_phi: T,
 ) -> ObserverVector<T> {
-    let p = model.params();
     // The injection factor (dy/dt - v_hat) of every correction term.
     let innov = inp.dy_dt - x.v_hat;
     let phi = model.basis().phi(y_phi);
@@ -47,13 +50,18 @@ pub(crate) fn shared_rhs<T: Real>(
     let p_b = model.pressure_b(x.m_hat_b, inp.y);
     // (18b): M dv_hat/dt = -phi^T theta_hat - (D_hat v_hat + F z_hat) + pressure force + l_v (dy/dt - v_hat)
     let load = phi[0] * x.theta_hat[0] + phi[1] * x.theta_hat[1];
-    let friction = clutch_model::friction::friction_force(x.d_hat, p.f, x.v_hat, x.z_hat);
+    let friction = clutch_model::friction::friction_force(x.d_hat, x.f_hat, x.v_hat, x.z_hat);
     let force = -load - friction + model.pressure_force(p_a, p_b) + g.l_v * innov;
     // (18c): dz_hat/dt = (K_z/F)(v_hat - |dy/dt| z_hat); the paper's |dy/dt| (not |v_hat|)
     // unless the configuration chooses another speed
     let dz = model.kz_over_f() * (x.v_hat - inp.friction_speed * x.z_hat);
-    // (18d): dm_hat_A/dt = w_v(p_hat_A, u) + (l_m / V_A(y)) (dy/dt - v_hat)
-    let dm_a = model.valve_flow_opening(p_a, inp.opening) + g.l_m * inv_va * innov;
+    // (18d): dm_hat_A/dt = w_v(p_hat_A, u) + (l_m / V_A(y)) (dy/dt - v_hat), each valve's
+    // flow times its conductance scale (1 unless adapted); a closed valve's flow (and its
+    // square root) is skipped
+    let o = inp.opening;
+    let w_supp = if o.supp > T::ZERO { model.supply_flow(p_a) * o.supp } else { T::ZERO };
+    let w_ex = if o.ex > T::ZERO { model.exhaust_flow(p_a) * o.ex } else { T::ZERO };
+    let dm_a = (x.c_scale[0] * w_supp - x.c_scale[1] * w_ex) + g.l_m * inv_va * innov;
     // (18e): dm_hat_B/dt = w_r(p_hat_B)
     let dm_b = model.restriction_flow(p_b);
     // (19): dtheta_hat/dt = -Gamma phi (dy/dt - v_hat)
@@ -61,6 +69,15 @@ pub(crate) fn shared_rhs<T: Real>(
     let dtheta = [-(g11 * phi[0] + g12 * phi[1]) * innov, -(g21 * phi[0] + g22 * phi[1]) * innov];
     // (20): dD_hat/dt = -gamma_D v_hat (dy/dt - v_hat); (21g) then reads dD~/dt = gamma_D v_hat v~
     let dd = -g.gamma_d * x.v_hat * innov;
+    // Further adapted parameters (extra.rs): dF_hat/dt = -gamma_F z_hat e, and the
+    // conductance scales ds/dt = +-gamma_C (w / w_ref) e with w_ref = rho_0 C P_S
+    let df = -inp.gamma_f * x.z_hat * innov;
+    let dc = if inp.gamma_c > T::ZERO {
+        let k = inp.gamma_c * innov;
+        [k * (w_supp * model.inv_supply_ref()), -k * (w_ex * model.inv_exhaust_ref())]
+    } else {
+        [T::ZERO; 2]
+    };
     ObserverVector {
         y_hat: T::ZERO,
         v_hat: force * model.inv_m(),
@@ -69,6 +86,8 @@ pub(crate) fn shared_rhs<T: Real>(
         m_hat_b: dm_b,
         theta_hat: dtheta,
         d_hat: dd,
+        f_hat: df,
+        c_scale: dc,
     }
 }
 

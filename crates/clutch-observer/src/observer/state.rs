@@ -24,6 +24,10 @@ pub struct ObserverVector<T> {
     pub theta_hat: [T; 2],
     /// `D_hat`, N s/m (rate: N/m).
     pub d_hat: T,
+    /// `F_hat`, the Coulomb level, N (rate: N/s); the nominal `F` unless adapted.
+    pub f_hat: T,
+    /// Scales of the supply and exhaust conductances (rate: 1/s); 1 unless adapted.
+    pub c_scale: [T; 2],
 }
 
 /// What the sub-steps integrate, and what a fault rolls back: the slow states in
@@ -38,6 +42,8 @@ pub(crate) struct Integrated<T> {
     pub(crate) m_hat_b: Acc<T>,
     pub(crate) theta_hat: [Acc<T>; 2],
     pub(crate) d_hat: Acc<T>,
+    pub(crate) f_hat: Acc<T>,
+    pub(crate) c_scale: [Acc<T>; 2],
     /// Position at the end of the last interval: the last accepted sample, or its
     /// open-loop extrapolation after rejected samples.
     pub(crate) y_prev: T,
@@ -58,6 +64,8 @@ impl<T: clutch_model::Real> Integrated<T> {
             m_hat_b: self.m_hat_b.get(),
             theta_hat: [self.theta_hat[0].get(), self.theta_hat[1].get()],
             d_hat: self.d_hat.get(),
+            f_hat: self.f_hat.get(),
+            c_scale: [self.c_scale[0].get(), self.c_scale[1].get()],
         }
     }
 
@@ -73,6 +81,9 @@ impl<T: clutch_model::Real> Integrated<T> {
             v.theta_hat[0],
             v.theta_hat[1],
             v.d_hat,
+            v.f_hat,
+            v.c_scale[0],
+            v.c_scale[1],
             self.y_prev,
             self.delta_prev,
             self.dy_dt_filtered,
