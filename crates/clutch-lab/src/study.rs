@@ -124,6 +124,10 @@ pub struct ObserverOutcome {
     pub theta_hat: [f64; 2],
     /// `D_hat` at the end of the run, N s/m.
     pub d_hat: f64,
+    /// `F_hat` at the end of the run, N (the nominal `F` unless adapted).
+    pub f_hat: f64,
+    /// The conductance scales at the end of the run (1 unless adapted).
+    pub c_scale: [f64; 2],
     /// Fraction of samples with adaptation on.
     pub adapting: f64,
     /// Samples whose status was not `ok`.
@@ -207,6 +211,12 @@ pub struct SummaryRow {
     pub theta_hat_2: Option<Stat>,
     /// Final `D_hat`, N s/m.
     pub d_hat: Option<Stat>,
+    /// Final `F_hat`, N.
+    pub f_hat: Option<Stat>,
+    /// Final supply conductance scale.
+    pub c_supp_scale: Option<Stat>,
+    /// Final exhaust conductance scale.
+    pub c_ex_scale: Option<Stat>,
 }
 
 /// The tracking of one scenario over all seeds, positions in metres.
@@ -411,6 +421,8 @@ impl Study {
                     mean_measured: t.vs_measured.mean(),
                     theta_hat: score.last.theta_hat,
                     d_hat: score.last.d_hat,
+                    f_hat: score.last.f_hat,
+                    c_scale: score.last.c_scale,
                     adapting: score.adapting as f64 / samples,
                     flagged: score.flagged,
                 }
@@ -486,6 +498,9 @@ impl Study {
                     theta_hat_1: stat(&|x| Some(x.theta_hat[0])),
                     theta_hat_2: stat(&|x| Some(x.theta_hat[1])),
                     d_hat: stat(&|x| Some(x.d_hat)),
+                    f_hat: stat(&|x| Some(x.f_hat)),
+                    c_supp_scale: stat(&|x| Some(x.c_scale[0])),
+                    c_ex_scale: stat(&|x| Some(x.c_scale[1])),
                 });
             }
         }

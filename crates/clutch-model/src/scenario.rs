@@ -91,13 +91,13 @@ impl Feedback {
 }
 
 /// The modifiers of [`Scenario::parse`].
-pub const SCENARIO_MODIFIERS: [&str; 8] =
-    ["pwm", "noise", "quantisation", "vibration", "sensor", "conductances", "friction", "mismatch"];
+pub const SCENARIO_MODIFIERS: [&str; 9] =
+    ["pwm", "noise", "quantisation", "vibration", "sensor", "conductances", "friction", "mismatch", "load"];
 
 /// A scenario name that [`Scenario::parse`] does not know.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 #[error(
-    "unknown scenario part {part:?} in {spec:?}: expected clean or realistic, then +/- any of pwm, noise, quantisation, vibration, sensor, conductances, friction, mismatch, then optionally @observer or @observer:y_hat"
+    "unknown scenario part {part:?} in {spec:?}: expected clean or realistic, then +/- any of pwm, noise, quantisation, vibration, sensor, conductances, friction, mismatch, load, then optionally @observer or @observer:y_hat"
 )]
 pub struct UnknownScenario {
     /// The part that is not known.
@@ -171,6 +171,7 @@ impl Scenario {
     /// | `conductances` | true valve conductances +5 % (supply) and -5 % (exhaust) of nominal | the nominal ones |
     /// | `friction` | true Coulomb friction +10 % and `K_z` -10 % of nominal | the nominal ones |
     /// | `mismatch` | both of the above | neither |
+    /// | `load` | the true load parameters `theta` 10 % above nominal (the adaptation must find them: no prior) | the nominal ones |
     ///
     /// A suffix `@name` feeds the controller the estimates of the observer `name` with the
     /// measured position ([`Feedback::Observer`]), `@name:y_hat` with its position estimate:
@@ -217,6 +218,10 @@ impl Scenario {
                 "quantisation" => sc.sensor.quantum = sensor(realistic.sensor).quantum,
                 "vibration" => sc.sensor.vibration = sensor(realistic.sensor).vibration,
                 "sensor" => sc.sensor = sensor(realistic.sensor),
+                "load" => {
+                    let k = if on { 1.1 } else { 1.0 };
+                    sc.truth.theta = [sc.nominal.theta[0] * k, sc.nominal.theta[1] * k];
+                }
                 "conductances" | "friction" | "mismatch" => {
                     let from = if on { realistic.truth } else { sc.nominal };
                     if modifier != "friction" {
@@ -283,6 +288,11 @@ mod tests {
         let none = Scenario::parse("realistic-pwm-sensor-mismatch").unwrap();
         assert_eq!((none.plant, none.sensor, none.truth), (clean.plant, clean.sensor, clean.truth));
         assert_eq!(Scenario::parse("realistic").unwrap().truth, realistic.truth);
+        let load = Scenario::parse("realistic+load").unwrap();
+        assert_eq!(
+            (load.truth.theta, load.nominal.theta, load.truth.c_supp),
+            ([4.4, 5.5], [4.0, 5.0], realistic.truth.c_supp)
+        );
     }
 
     #[test]

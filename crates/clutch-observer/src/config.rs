@@ -6,11 +6,12 @@ use clutch_model::{Model, Params, Real};
 use core::str::FromStr;
 
 use crate::error::{check_range, ConfigError};
-use crate::extra::ExtraAdaptation;
+use crate::extra::{ExtraAdaptation, Law};
 use crate::friction::Friction;
 use crate::gains::Gains;
 use crate::gating::Gating;
 use crate::input::InputPolicy;
+use crate::leakage::Leakage;
 use crate::projection::Projection;
 use crate::schedule::GammaSchedule;
 
@@ -148,7 +149,7 @@ pub const DEFAULT_SUBSTEPS: u16 = 10;
     serde(
         default,
         bound(
-            deserialize = "T: serde::Deserialize<'de>, Config<T>: Default, clutch_model::Params<T>: Default, Gains<T>: Default, InputPolicy<T>: Default, Friction<T>: Default"
+            deserialize = "T: serde::Deserialize<'de>, Config<T>: Default, clutch_model::Params<T>: Default, Gains<T>: Default, InputPolicy<T>: Default, Friction<T>: Default, Leakage<T>: Default"
         )
     )
 )]
@@ -174,6 +175,8 @@ pub struct Config<T> {
     pub friction: Friction<T>,
     /// Further adapted parameters (none in the paper).
     pub extra_adaptation: ExtraAdaptation<T>,
+    /// Leakage of the adapted parameters toward the nominal model (none in the paper).
+    pub leakage: Leakage<T>,
     /// Sampling period `Ts`, s. Default 1 ms.
     pub sample_period: T,
     /// Initial load parameters `theta_hat(0)`. Default (10, 10), the paper's first case.
@@ -183,9 +186,32 @@ pub struct Config<T> {
 }
 
 impl Default for Config<f64> {
-    /// The paper's observer, [`Config::paper`].
+    /// The project's default observer: the paper's full-order observer with Table IV gains,
+    /// made robust to a noisy position sensor and to the calibration mismatch of a
+    /// production actuator (each choice measured with the study runner, docs/accuracy.md):
+    ///
+    /// - friction (18c): [`Friction::robust`] (speed `|v_hat|` less 0.02 m/s, the deflection at
+    ///   rest driven by `dy/dt` low-passed over 0.3 s, `z_hat` bounded);
+    /// - further adapted parameters: the Coulomb level (gain 3000 N/m, within 150-600 N) and
+    ///   the conductance scales (gain 3 1/m, within 0.5-2);
+    /// - leakage toward the nominal model at 0.05 1/s for `theta`, `D` and the further
+    ///   parameters;
+    /// - no Gamma schedule (constant Gamma = 0.1 I).
+    ///
+    /// The initial condition is the paper's first, `theta0 = (10, 10)`, `D0 = 50`.
     fn default() -> Self {
-        Self::paper()
+        let paper = Self::paper();
+        let f = paper.params.f;
+        Self {
+            friction: Friction::robust(),
+            extra_adaptation: ExtraAdaptation {
+                coulomb: Some(Law { gain: 3000.0, min: 0.5 * f, max: 2.0 * f }),
+                conductances: Some(Law { gain: 3.0, min: 0.5, max: 2.0 }),
+            },
+            leakage: Leakage { theta: 0.05, d: 0.05, extra: 0.05 },
+            schedule: None,
+            ..paper
+        }
     }
 }
 
@@ -200,8 +226,9 @@ fn paper_f64() -> Config<f64> {
         schedule: Some(GammaSchedule::default()),
         projection: Projection::default(),
         input: InputPolicy::default(),
-        friction: Friction::default(),
+        friction: Friction::paper(),
         extra_adaptation: ExtraAdaptation::default(),
+        leakage: Leakage::default(),
         sample_period: 1e-3,
         theta0: [10.0, 10.0],
         d0: 50.0,
@@ -240,6 +267,7 @@ impl<T: Real> Config<T> {
             input: self.input.cast(),
             friction: self.friction.cast(),
             extra_adaptation: self.extra_adaptation.cast(),
+            leakage: self.leakage.cast(),
             sample_period: c(self.sample_period),
             theta0: [c(self.theta0[0]), c(self.theta0[1])],
             d0: c(self.d0),
@@ -262,6 +290,7 @@ impl<T: Real> Config<T> {
         self.input.validate()?;
         self.friction.validate()?;
         self.extra_adaptation.validate(self.params.f)?;
+        self.leakage.validate()?;
         check_range("sample_period", self.sample_period, 1e-6, 1.0)?;
         for (field, value) in [("theta0[0]", self.theta0[0]), ("theta0[1]", self.theta0[1]), ("d0", self.d0)] {
             check_range(field, value, -1e12, 1e12)?;

@@ -46,7 +46,21 @@ impl<T: Real> Law<T> {
         Law { gain: c(self.gain), min: c(self.min), max: c(self.max) }
     }
 
-    fn validate(&self, gain: &'static str, min: &'static str, max: &'static str, hi: f64) -> Result<(), ConfigError> {
+    /// Check the law on its own: gain in `[0, 1e12]`, an interval `0 <= min <= max <= 1e5`.
+    ///
+    /// # Errors
+    /// The first setting outside its range.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        self.validate_as("law.gain", "law.min", "law.max", 1e5)
+    }
+
+    fn validate_as(
+        &self,
+        gain: &'static str,
+        min: &'static str,
+        max: &'static str,
+        hi: f64,
+    ) -> Result<(), ConfigError> {
         check_range(gain, self.gain, 0.0, 1e12)?;
         check_range(min, self.min, 0.0, hi)?;
         check_range(max, self.max, self.min.to_f64(), hi)?;
@@ -93,7 +107,7 @@ impl<T: Real> ExtraAdaptation<T> {
     /// The first setting outside its range.
     pub fn validate(&self, nominal_f: T) -> Result<(), ConfigError> {
         if let Some(l) = &self.coulomb {
-            l.validate(
+            l.validate_as(
                 "extra_adaptation.coulomb.gain",
                 "extra_adaptation.coulomb.min",
                 "extra_adaptation.coulomb.max",
@@ -102,7 +116,7 @@ impl<T: Real> ExtraAdaptation<T> {
             check_range("params.f (inside extra_adaptation.coulomb)", nominal_f, l.min.to_f64(), l.max.to_f64())?;
         }
         if let Some(l) = &self.conductances {
-            l.validate(
+            l.validate_as(
                 "extra_adaptation.conductances.gain",
                 "extra_adaptation.conductances.min",
                 "extra_adaptation.conductances.max",

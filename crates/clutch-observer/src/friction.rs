@@ -24,14 +24,31 @@ pub enum FrictionSpeed<T> {
         /// Speeds up to this are taken as standstill, m/s.
         dead_band: T,
     },
-    /// `dy/dt` low-passed with time constant `tau` (s), its magnitude less `dead_band`
-    /// (m/s), floored at 0: the noise averages out before the magnitude is taken.
+    /// `dy/dt` low-passed (time constant [`Friction::filter_tau`]), its magnitude less
+    /// `dead_band` (m/s), floored at 0: the noise averages out before the magnitude is taken.
     Filtered {
-        /// Time constant of the first-order low-pass, s.
-        tau: T,
         /// Speeds up to this are taken as standstill, m/s.
         dead_band: T,
     },
+}
+
+/// The velocity that drives `z_hat` in (18c), `dz_hat/dt = (K_z/F)(v - |.| z_hat)`.
+///
+/// The presliding deflection `F z / K_z` is at most 50 um for the nominal parameters,
+/// comparable to the sensor noise (0.02 mm): integrated, the 5 ms bandwidth of `v_hat`
+/// leaves `z_hat` a noise of about 0.1 at rest, which the load and pressure estimates see.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub enum FrictionDrive {
+    /// The velocity estimate `v_hat` (the paper).
+    Estimate,
+    /// `dy/dt` low-passed with [`Friction::filter_tau`]: the deflection follows the smoothed
+    /// position.
+    Filtered,
+    /// The low-passed `dy/dt` while the speed of (18c) is zero (at rest, within the dead
+    /// band), `v_hat` while sliding: smooth presliding at rest, no filter lag when motion
+    /// starts or reverses.
+    FilteredAtRest,
 }
 
 /// Whether `z_hat` is kept in `[-1, 1]`.
@@ -53,14 +70,136 @@ pub enum FrictionState {
 pub struct Friction<T> {
     /// The speed in (18c). Paper: `Measured`.
     pub speed: FrictionSpeed<T>,
+    /// The velocity that drives (18c). Paper: `Estimate`.
+    pub drive: FrictionDrive,
+    /// Time constant of the first-order low-pass of `dy/dt` that the `Filtered` speed and
+    /// drive use, s. Default 10 ms (unused by the paper's choices).
+    pub filter_tau: T,
     /// Whether `z_hat` is bounded. Paper: `Free`.
     pub state: FrictionState,
 }
 
 impl Default for Friction<f64> {
-    /// The paper's (18c).
+    /// [`Friction::robust`], the default of [`Config::default`](crate::Config).
     fn default() -> Self {
-        Self { speed: FrictionSpeed::Measured, state: FrictionState::Free }
+        Self::robust()
+    }
+}
+
+impl<T> FrictionSpeed<T> {
+    /// The names of the speeds, as the Python binding spells them.
+    pub const NAMES: [&'static str; 3] = ["measured", "estimated", "filtered"];
+
+    /// This speed's name (one of [`NAMES`](Self::NAMES)).
+    pub fn name(&self) -> &'static str {
+        match self {
+            Self::Measured => "measured",
+            Self::Estimated { .. } => "estimated",
+            Self::Filtered { .. } => "filtered",
+        }
+    }
+
+    /// The speed called `name`, with `dead_band` (m/s) where it has one.
+    ///
+    /// # Errors
+    /// A name that is not one of [`NAMES`](Self::NAMES).
+    pub fn from_name(name: &str, dead_band: T) -> Result<Self, ConfigError> {
+        match name {
+            "measured" => Ok(Self::Measured),
+            "estimated" => Ok(Self::Estimated { dead_band }),
+            "filtered" => Ok(Self::Filtered { dead_band }),
+            _ => Err(ConfigError::UnknownName { kind: "friction speed", expected: "measured, estimated, filtered" }),
+        }
+    }
+
+    /// The dead band, m/s (`None` for the measured speed).
+    pub fn dead_band(&self) -> Option<&T> {
+        match self {
+            Self::Measured => None,
+            Self::Estimated { dead_band } | Self::Filtered { dead_band } => Some(dead_band),
+        }
+    }
+}
+
+impl FrictionDrive {
+    /// The names of the drives, as the Python binding spells them.
+    pub const NAMES: [&'static str; 3] = ["estimate", "filtered", "filtered_at_rest"];
+
+    /// This drive's name (one of [`NAMES`](Self::NAMES)).
+    pub fn name(&self) -> &'static str {
+        match self {
+            Self::Estimate => "estimate",
+            Self::Filtered => "filtered",
+            Self::FilteredAtRest => "filtered_at_rest",
+        }
+    }
+}
+
+impl core::str::FromStr for FrictionDrive {
+    type Err = ConfigError;
+
+    /// `estimate`, `filtered` or `filtered_at_rest`.
+    fn from_str(name: &str) -> Result<Self, ConfigError> {
+        match name {
+            "estimate" => Ok(Self::Estimate),
+            "filtered" => Ok(Self::Filtered),
+            "filtered_at_rest" => Ok(Self::FilteredAtRest),
+            _ => Err(ConfigError::UnknownName {
+                kind: "friction drive",
+                expected: "estimate, filtered, filtered_at_rest",
+            }),
+        }
+    }
+}
+
+impl FrictionState {
+    /// The names of the choices, as the Python binding spells them.
+    pub const NAMES: [&'static str; 2] = ["free", "bounded"];
+
+    /// This choice's name (one of [`NAMES`](Self::NAMES)).
+    pub fn name(&self) -> &'static str {
+        match self {
+            Self::Free => "free",
+            Self::Bounded => "bounded",
+        }
+    }
+}
+
+impl core::str::FromStr for FrictionState {
+    type Err = ConfigError;
+
+    /// `free` or `bounded`.
+    fn from_str(name: &str) -> Result<Self, ConfigError> {
+        match name {
+            "free" => Ok(Self::Free),
+            "bounded" => Ok(Self::Bounded),
+            _ => Err(ConfigError::UnknownName { kind: "friction state", expected: "free, bounded" }),
+        }
+    }
+}
+
+impl Friction<f64> {
+    /// The paper's (18c): driven by `v_hat`, the measured speed, `z_hat` free.
+    pub fn paper() -> Self {
+        Self {
+            speed: FrictionSpeed::Measured,
+            drive: FrictionDrive::Estimate,
+            filter_tau: 0.01,
+            state: FrictionState::Free,
+        }
+    }
+
+    /// The default, chosen by the study of docs/accuracy.md for a noisy position sensor:
+    /// the speed `|v_hat|` less a 0.02 m/s dead band (the noise of `v_hat` at rest is
+    /// about 5 mm/s), the deflection at rest driven by `dy/dt` low-passed over 0.3 s,
+    /// `z_hat` bounded.
+    pub fn robust() -> Self {
+        Self {
+            speed: FrictionSpeed::Estimated { dead_band: 0.02 },
+            drive: FrictionDrive::FilteredAtRest,
+            filter_tau: 0.3,
+            state: FrictionState::Bounded,
+        }
     }
 }
 
@@ -71,11 +210,9 @@ impl<T: Real> Friction<T> {
         let speed = match self.speed {
             FrictionSpeed::Measured => FrictionSpeed::Measured,
             FrictionSpeed::Estimated { dead_band } => FrictionSpeed::Estimated { dead_band: c(dead_band) },
-            FrictionSpeed::Filtered { tau, dead_band } => {
-                FrictionSpeed::Filtered { tau: c(tau), dead_band: c(dead_band) }
-            }
+            FrictionSpeed::Filtered { dead_band } => FrictionSpeed::Filtered { dead_band: c(dead_band) },
         };
-        Friction { speed, state: self.state }
+        Friction { speed, drive: self.drive, filter_tau: c(self.filter_tau), state: self.state }
     }
 
     /// Check the options: dead bands in `[0, 1]` m/s, a filter time constant in
@@ -86,15 +223,17 @@ impl<T: Real> Friction<T> {
     pub fn validate(&self) -> Result<(), ConfigError> {
         match self.speed {
             FrictionSpeed::Measured => {}
-            FrictionSpeed::Estimated { dead_band } => {
-                check_range("friction.speed.dead_band", dead_band, 0.0, 1.0)?;
-            }
-            FrictionSpeed::Filtered { tau, dead_band } => {
-                check_range("friction.speed.tau", tau, 1e-4, 10.0)?;
+            FrictionSpeed::Estimated { dead_band } | FrictionSpeed::Filtered { dead_band } => {
                 check_range("friction.speed.dead_band", dead_band, 0.0, 1.0)?;
             }
         }
+        check_range("friction.filter_tau", self.filter_tau, 1e-4, 10.0)?;
         Ok(())
+    }
+
+    /// True if the `dy/dt` low-pass is used.
+    pub(crate) fn filters(&self) -> bool {
+        matches!(self.speed, FrictionSpeed::Filtered { .. }) || self.drive != FrictionDrive::Estimate
     }
 
     /// `max(|s| - dead_band, 0)`.
@@ -121,13 +260,14 @@ mod tests {
     fn dead_band_and_bound() {
         assert_eq!(Friction::<f64>::beyond(-0.05, 0.01), 0.04);
         assert_eq!(Friction::<f64>::beyond(0.005, 0.01), 0.0);
-        let free = Friction::default();
+        let free = Friction::paper();
         let bounded = Friction { state: FrictionState::Bounded, ..free };
         assert_eq!(
             (free.bound(1.5), bounded.bound(1.5), bounded.bound(-3.0), bounded.bound(0.2)),
             (1.5, 1.0, -1.0, 0.2)
         );
-        assert!(Friction { speed: FrictionSpeed::Filtered { tau: 0.0, dead_band: 0.0 }, ..free }.validate().is_err());
+        assert!(Friction { filter_tau: 0.0, ..free }.validate().is_err());
+        assert!(Friction { speed: FrictionSpeed::Filtered { dead_band: 2.0 }, ..free }.validate().is_err());
         assert!(Friction { speed: FrictionSpeed::Estimated { dead_band: -1.0 }, ..free }.validate().is_err());
     }
 }

@@ -15,6 +15,7 @@ pub mod friction;
 pub mod gains;
 pub mod gating;
 pub mod input;
+pub mod leakage;
 pub mod lyapunov;
 pub mod observer;
 pub mod projection;
@@ -24,10 +25,11 @@ pub use config::{Config, Discretisation, Order, ValidConfig, DEFAULT_SUBSTEPS};
 pub use error::ConfigError;
 pub use estimate::{Estimate, EstimateField, Sample, Status, ESTIMATE_FIELDS, ESTIMATE_FIELD_COUNT};
 pub use extra::{ExtraAdaptation, Law};
-pub use friction::{Friction, FrictionSpeed, FrictionState};
+pub use friction::{Friction, FrictionDrive, FrictionSpeed, FrictionState};
 pub use gains::Gains;
 pub use gating::Gating;
 pub use input::{DutyCheck, InputPolicy, PositionCheck};
+pub use leakage::Leakage;
 pub use lyapunov::{gain_condition, lyapunov, lyapunov_rate, Domain, GainCondition, Weights};
 pub use observer::{
     full_order_rhs, observer_rhs, reduced_order_rhs, Observer, ObserverState, ObserverVector, RhsInput,

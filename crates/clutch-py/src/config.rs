@@ -12,6 +12,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use crate::errors::{config_error, config_option_error};
+use crate::options::{ExtraAdaptation, Friction, Leakage};
 use crate::params::{Gains, Params};
 use crate::record::{kwargs, record_methods, Record};
 
@@ -219,7 +220,8 @@ fn gating_py(g: Gating<f64>) -> GatingArg {
 /// and initial estimates. Defaults: the paper's first initial condition,
 /// `theta0 = (10, 10)`, `d0 = 50`.
 ///
-/// `order` is `"full"` or `"reduced"`; `discretisation` is `"interval"` (default) or
+/// The defaults are the project's observer (`Config.paper()` is the paper's): see the
+/// Rust `clutch_observer::Config::default`. `order` is `"full"` or `"reduced"`; `discretisation` is `"interval"` (default) or
 /// `"paper_impulse"` (the literal Appendix B reading), with `substeps` Euler sub-steps per
 /// sample; `gating` is `"always"`, `"never"` or a `TravelGating`; `schedule` and
 /// `projection` may be `None`.
@@ -255,6 +257,9 @@ impl Record for Config {
             schedule: c.schedule.map(GammaSchedule),
             projection: ProjectionBox::from_rust(c.projection),
             input: InputPolicy(c.input),
+            friction: Friction(c.friction),
+            extra_adaptation: ExtraAdaptation(c.extra_adaptation),
+            leakage: Leakage(c.leakage),
             sample_period: c.sample_period,
             theta0: (c.theta0[0], c.theta0[1]),
             d0: c.d0,
@@ -268,6 +273,8 @@ record_methods!(Config {
         discretisation = base().discretisation.name(), substeps = base().discretisation.substeps(),
         gating = gating_py(base().gating), schedule = base().schedule.map(GammaSchedule),
         projection = ProjectionBox::from_rust(base().projection), input = InputPolicy(base().input),
+        friction = Friction(base().friction), extra_adaptation = ExtraAdaptation(base().extra_adaptation),
+        leakage = Leakage(base().leakage),
         sample_period = base().sample_period, theta0 = (base().theta0[0], base().theta0[1]), d0 = base().d0))]
     #[allow(clippy::too_many_arguments)]
     fn new(
@@ -280,6 +287,9 @@ record_methods!(Config {
         schedule: Option<GammaSchedule>,
         projection: Option<ProjectionBox>,
         input: InputPolicy,
+        friction: Friction,
+        extra_adaptation: ExtraAdaptation,
+        leakage: Leakage,
         sample_period: f64,
         theta0: (f64, f64),
         d0: f64,
@@ -295,8 +305,9 @@ record_methods!(Config {
             schedule: schedule.map(|s| s.0),
             projection: projection.map_or(Projection::None, |b| b.rust()),
             input: input.0,
-            friction: base().friction,
-            extra_adaptation: base().extra_adaptation,
+            friction: friction.0,
+            extra_adaptation: extra_adaptation.0,
+            leakage: leakage.0,
             sample_period,
             theta0: [theta0.0, theta0.1],
             d0,
@@ -328,6 +339,12 @@ record_methods!(Config {
     #[getter] fn projection(&self) -> Option<ProjectionBox> { ProjectionBox::from_rust(self.rust().projection) }
     /// The bad-input policy.
     #[getter] fn input(&self) -> InputPolicy { InputPolicy(self.rust().input) }
+    /// How the LuGre state estimate is driven.
+    #[getter] fn friction(&self) -> Friction { Friction(self.rust().friction) }
+    /// Further adapted parameters.
+    #[getter] fn extra_adaptation(&self) -> ExtraAdaptation { ExtraAdaptation(self.rust().extra_adaptation) }
+    /// Leakage toward the nominal model.
+    #[getter] fn leakage(&self) -> Leakage { Leakage(self.rust().leakage) }
     /// Sampling period `Ts`, s.
     #[getter] fn sample_period(&self) -> f64 { self.rust().sample_period }
     /// Initial `theta_hat`.

@@ -7,6 +7,7 @@ mod errors;
 mod experiment;
 mod lyapunov;
 mod observer;
+mod options;
 mod params;
 mod record;
 mod recording;
@@ -25,6 +26,10 @@ fn _clutch(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<config::GammaSchedule>()?;
     m.add_class::<config::ProjectionBox>()?;
     m.add_class::<config::InputPolicy>()?;
+    m.add_class::<options::Friction>()?;
+    m.add_class::<options::Law>()?;
+    m.add_class::<options::ExtraAdaptation>()?;
+    m.add_class::<options::Leakage>()?;
     m.add_class::<scenario::Scenario>()?;
     m.add_class::<observer::Observer>()?;
     m.add_class::<observer::Estimate>()?;

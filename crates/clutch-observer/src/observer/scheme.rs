@@ -7,7 +7,7 @@ use clutch_model::{Model, Opening, Real};
 use super::shared::{observer_rhs, RhsInput};
 use super::state::Integrated;
 use crate::config::{Config, Discretisation, Order};
-use crate::friction::{Friction, FrictionSpeed};
+use crate::friction::{Friction, FrictionDrive, FrictionSpeed};
 use crate::gains::Gains;
 
 /// Constants of the discrete scheme, computed once at construction.
@@ -23,7 +23,8 @@ pub(crate) struct Scheme<T> {
     inv_n: T,
     /// `K_z / F`, 1/m.
     kz_over_f: T,
-    /// Gain of the `dy/dt` low-pass per sample, `1 - exp(-Ts / tau)` (`Filtered` speed).
+    /// Gain of the `dy/dt` low-pass per sample, `1 - exp(-Ts / tau)` (`Filtered` speed or
+    /// drive), 0 when unused.
     speed_filter: T,
 }
 
@@ -35,6 +36,8 @@ struct Substep<T> {
     dy_dt: T,
     speed: T,
     z_decay: T,
+    /// The velocity that drives (18c), `None` for `v_hat`.
+    z_drive: Option<T>,
     opening: Opening<T>,
 }
 
@@ -49,9 +52,10 @@ impl<T: Real> Scheme<T> {
             inv_ts: T::ONE / cfg.sample_period,
             inv_n: T::ONE / T::from_u32(u32::from(n)),
             kz_over_f: p.k_z / p.f,
-            speed_filter: match cfg.friction.speed {
-                FrictionSpeed::Filtered { tau, .. } => T::ONE - (-(cfg.sample_period / tau)).exp(),
-                FrictionSpeed::Measured | FrictionSpeed::Estimated { .. } => T::ZERO,
+            speed_filter: if cfg.friction.filters() {
+                T::ONE - (-(cfg.sample_period / cfg.friction.filter_tau)).exp()
+            } else {
+                T::ZERO
             },
         }
     }
@@ -69,7 +73,7 @@ impl<T: Real> Scheme<T> {
         step: Substep<T>,
         adapt: bool,
     ) {
-        let Substep { y, dy_dt, speed, z_decay, opening } = step;
+        let Substep { y, dy_dt, speed, z_decay, z_drive, opening } = step;
         let h = self.h;
         let v = x.vector();
         let y_phi = match cfg.order {
@@ -87,12 +91,25 @@ impl<T: Real> Scheme<T> {
             x.y_hat.add(h * d.y_hat);
         }
         x.v_hat = v.v_hat + h * d.v_hat;
-        // Deviation from plain Euler of (18c), see above; bounded if configured.
-        x.z_hat = cfg.friction.bound(v.z_hat * z_decay + self.kz_over_f * h * v.v_hat);
+        // Deviation from plain Euler of (18c), see above; bounded if configured, and driven
+        // by v_hat unless the configuration says otherwise.
+        let drive = z_drive.unwrap_or(v.v_hat);
+        x.z_hat = cfg.friction.bound(v.z_hat * z_decay + self.kz_over_f * h * drive);
         x.m_hat_a.add(h * d.m_hat_a);
         x.m_hat_b.add(h * d.m_hat_b);
         if adapt {
             let proj = &cfg.projection;
+            let mut d = d;
+            if cfg.leakage.any() {
+                // Leakage toward the nominal model (leakage.rs): rate -= sigma (x_hat - x_nominal).
+                let (l, p) = (&cfg.leakage, model.params());
+                d.theta_hat[0] -= l.theta * (v.theta_hat[0] - p.theta[0]);
+                d.theta_hat[1] -= l.theta * (v.theta_hat[1] - p.theta[1]);
+                d.d_hat -= l.d * (v.d_hat - p.d);
+                d.f_hat -= l.extra * (v.f_hat - p.f);
+                d.c_scale[0] -= l.extra * (v.c_scale[0] - T::ONE);
+                d.c_scale[1] -= l.extra * (v.c_scale[1] - T::ONE);
+            }
             // (19)-(20), Euler, then projected onto the box.
             for (acc, rate) in x.theta_hat.iter_mut().zip(d.theta_hat) {
                 acc.add(h * rate);
@@ -136,9 +153,14 @@ impl<T: Real> Scheme<T> {
                 let dy_dt = delta * self.inv_ts;
                 let speed = self.friction_speed(cfg, x, dy_dt);
                 let z_decay = (-(self.kz_over_f * speed * h)).exp();
+                let z_drive = match cfg.friction.drive {
+                    FrictionDrive::Estimate => None,
+                    FrictionDrive::Filtered => Some(x.dy_dt_filtered),
+                    FrictionDrive::FilteredAtRest => (speed == T::ZERO).then_some(x.dy_dt_filtered),
+                };
                 for i in 0..self.substeps {
                     let frac = (T::from_u32(u32::from(i)) + T::HALF) * self.inv_n;
-                    let step = Substep { y: y0 + frac * delta, dy_dt, speed, z_decay, opening };
+                    let step = Substep { y: y0 + frac * delta, dy_dt, speed, z_decay, z_drive, opening };
                     self.substep(cfg, model, &gains, x, step, adapt);
                 }
             }
@@ -151,7 +173,7 @@ impl<T: Real> Scheme<T> {
                 let z_first = (-(self.kz_over_f * x.delta_prev.abs())).exp();
                 for i in 0..self.substeps {
                     let (dy_dt, z_decay) = if i == 0 { (impulse, z_first) } else { (T::ZERO, T::ONE) };
-                    let step = Substep { y: y0, dy_dt, speed: dy_dt.abs(), z_decay, opening };
+                    let step = Substep { y: y0, dy_dt, speed: dy_dt.abs(), z_decay, z_drive: None, opening };
                     self.substep(cfg, model, &gains, x, step, adapt);
                 }
             }
@@ -162,13 +184,13 @@ impl<T: Real> Scheme<T> {
     /// filtered speed, the filter's update).
     #[inline]
     fn friction_speed(&self, cfg: &Config<T>, x: &mut Integrated<T>, dy_dt: T) -> T {
+        if cfg.friction.filters() {
+            x.dy_dt_filtered += self.speed_filter * (dy_dt - x.dy_dt_filtered);
+        }
         match cfg.friction.speed {
             FrictionSpeed::Measured => dy_dt.abs(),
             FrictionSpeed::Estimated { dead_band } => Friction::beyond(x.v_hat, dead_band),
-            FrictionSpeed::Filtered { dead_band, .. } => {
-                x.dy_dt_filtered += self.speed_filter * (dy_dt - x.dy_dt_filtered);
-                Friction::beyond(x.dy_dt_filtered, dead_band)
-            }
+            FrictionSpeed::Filtered { dead_band } => Friction::beyond(x.dy_dt_filtered, dead_band),
         }
     }
 
@@ -192,7 +214,8 @@ impl<T: Real> Scheme<T> {
             let v = x.v_hat;
             let speed = v.abs();
             let z_decay = (-(self.kz_over_f * speed * h)).exp();
-            let step = Substep { y: y + T::HALF * h * v, dy_dt: v, speed, z_decay, opening };
+            // Without a measurement the prediction is the paper's: v_hat drives (18c).
+            let step = Substep { y: y + T::HALF * h * v, dy_dt: v, speed, z_decay, z_drive: None, opening };
             self.substep(cfg, model, &gains, x, step, false);
             y += h * v;
         }

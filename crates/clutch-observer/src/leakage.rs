@@ -1,0 +1,63 @@
+//! Leakage (sigma-modification) of the adapted parameters toward the nominal model.
+//!
+//! A gradient law integrates any persistent bias of the innovation for as long as the
+//! adaptation runs. With leakage each law gets a term `-sigma (x_hat - x_nominal)`: the
+//! estimate settles where the innovation's pull balances the pull toward the calibrated
+//! value, which bounds the drift that a calibration mismatch or sensor noise can cause
+//! whatever the excitation. The price is a bias toward the nominal value where the nominal
+//! is wrong, of the order of the innovation's pull over `sigma`. The nominal values are
+//! the observer's own `params` (`theta`, `d`, `f`) and 1 for the conductance scales; a
+//! rate of 0 switches the leakage of that parameter off (the paper).
+//!
+//! Leakage is outside Proposition 1 (it adds a term to dV/dt that is negative only far
+//! from the nominal values); the property tests check boundedness instead.
+
+use clutch_model::Real;
+
+use crate::error::{check_range, ConfigError};
+
+/// Leakage rates toward the nominal values, 1/s.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, bound(deserialize = "T: serde::Deserialize<'de>, Leakage<T>: Default")))]
+pub struct Leakage<T> {
+    /// Toward the nominal `theta`, 1/s.
+    pub theta: T,
+    /// Toward the nominal `D`, 1/s.
+    pub d: T,
+    /// Toward the nominal `F` and conductance scales 1 (when they are adapted), 1/s.
+    pub extra: T,
+}
+
+impl Default for Leakage<f64> {
+    /// No leakage: the paper.
+    fn default() -> Self {
+        Self { theta: 0.0, d: 0.0, extra: 0.0 }
+    }
+}
+
+impl<T: Real> Leakage<T> {
+    /// The same rates in another float type.
+    pub fn cast<U: Real>(&self) -> Leakage<U> {
+        let c = |x: T| U::from_f64(x.to_f64());
+        Leakage { theta: c(self.theta), d: c(self.d), extra: c(self.extra) }
+    }
+
+    /// Check the rates: each in `[0, 100]` 1/s (faster than the adaptation itself would
+    /// make the estimates the nominal values).
+    ///
+    /// # Errors
+    /// The first rate outside that range.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        check_range("leakage.theta", self.theta, 0.0, 100.0)?;
+        check_range("leakage.d", self.d, 0.0, 100.0)?;
+        check_range("leakage.extra", self.extra, 0.0, 100.0)?;
+        Ok(())
+    }
+
+    /// True if any rate is not zero.
+    #[inline]
+    pub(crate) fn any(&self) -> bool {
+        self.theta > T::ZERO || self.d > T::ZERO || self.extra > T::ZERO
+    }
+}

@@ -1,0 +1,171 @@
+//! The robustness options of `Config`: `Friction` (how the LuGre state estimate is
+//! driven), `Law` and `ExtraAdaptation` (further adapted parameters) and `Leakage`. Each is
+//! a newtype over the Rust type, validated at construction (`clutch.ConfigError`).
+
+use clutch_observer::{
+    ExtraAdaptation as RustExtra, Friction as RustFriction, FrictionSpeed, Law as RustLaw, Leakage as RustLeakage,
+};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use crate::errors::{config_error, config_option_error};
+use crate::record::{kwargs, record_methods, Record};
+
+fn friction_default() -> RustFriction<f64> {
+    RustFriction::default()
+}
+
+/// The default dead band: that of the default friction speed.
+fn dead_band_default() -> f64 {
+    friction_default().speed.dead_band().copied().unwrap_or(0.0)
+}
+
+/// How the LuGre state estimate `z_hat` (18c) is driven: `speed` `"measured"` (`|dy/dt|`,
+/// the paper), `"estimated"` (`|v_hat|`) or `"filtered"` (low-passed `dy/dt`), less
+/// `dead_band` (m/s) for the last two; `drive` `"estimate"` (`v_hat`, the paper),
+/// `"filtered"` or `"filtered_at_rest"`; `filter_tau` (s) the low-pass of the filtered
+/// choices; `state` `"free"` (the paper) or `"bounded"` (`|z_hat| <= 1`). The defaults are
+/// the project's (`Friction.paper()` is the paper's).
+#[pyclass(module = "clutch", frozen, eq, from_py_object)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Friction(pub RustFriction<f64>);
+
+impl Record for Friction {
+    fn kwargs<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let f = &self.0;
+        kwargs!(py, {
+            speed: f.speed.name(),
+            dead_band: f.speed.dead_band().copied().unwrap_or(dead_band_default()),
+            drive: f.drive.name(),
+            filter_tau: f.filter_tau,
+            state: f.state.name(),
+        })
+    }
+}
+
+fn option<T>(argument: &str, value: &str, parsed: Result<T, clutch_observer::ConfigError>) -> PyResult<T> {
+    parsed.map_err(|e| config_option_error("unknown_option", argument, format!("{argument} = {value:?}: {e}")))
+}
+
+record_methods!(Friction {
+    #[new]
+    #[pyo3(signature = (*, speed = friction_default().speed.name(), dead_band = dead_band_default(),
+        drive = friction_default().drive.name(), filter_tau = friction_default().filter_tau,
+        state = friction_default().state.name()))]
+    fn new(speed: &str, dead_band: f64, drive: &str, filter_tau: f64, state: &str) -> PyResult<Self> {
+        let f = RustFriction {
+            speed: option("speed", speed, FrictionSpeed::from_name(speed, dead_band))?,
+            drive: option("drive", drive, drive.parse())?,
+            filter_tau,
+            state: option("state", state, state.parse())?,
+        };
+        f.validate().map_err(|e| config_error(&e))?;
+        Ok(Self(f))
+    }
+
+    /// The paper's (18c): measured speed, driven by `v_hat`, `z_hat` free.
+    #[staticmethod]
+    fn paper() -> Self {
+        Self(RustFriction::paper())
+    }
+
+    /// `"measured"`, `"estimated"` or `"filtered"`.
+    #[getter] fn speed(&self) -> &'static str { self.0.speed.name() }
+    /// Dead band of the estimated or filtered speed, m/s.
+    #[getter] fn dead_band(&self) -> f64 { self.0.speed.dead_band().copied().unwrap_or(dead_band_default()) }
+    /// `"estimate"`, `"filtered"` or `"filtered_at_rest"`.
+    #[getter] fn drive(&self) -> &'static str { self.0.drive.name() }
+    /// Time constant of the `dy/dt` low-pass, s.
+    #[getter] fn filter_tau(&self) -> f64 { self.0.filter_tau }
+    /// `"free"` or `"bounded"`.
+    #[getter] fn state(&self) -> &'static str { self.0.state.name() }
+});
+
+/// The gain and the projection interval `[min, max]` of one further adapted parameter.
+#[pyclass(module = "clutch", frozen, eq, from_py_object)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Law(pub RustLaw<f64>);
+
+impl Record for Law {
+    fn kwargs<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        kwargs!(py, { gain: self.0.gain, min: self.0.min, max: self.0.max })
+    }
+}
+
+record_methods!(Law {
+    #[new]
+    #[pyo3(signature = (*, gain, min, max))]
+    fn new(gain: f64, min: f64, max: f64) -> PyResult<Self> {
+        // The law alone; whether its interval holds the nominal value is checked when the
+        // Config that uses it is built.
+        let law = RustLaw { gain, min, max };
+        law.validate().map_err(|e| config_error(&e))?;
+        Ok(Self(law))
+    }
+
+    /// Adaptation gain.
+    #[getter] fn gain(&self) -> f64 { self.0.gain }
+    /// Lower end of the projection interval.
+    #[getter] fn min(&self) -> f64 { self.0.min }
+    /// Upper end of the projection interval.
+    #[getter] fn max(&self) -> f64 { self.0.max }
+});
+
+/// Further adapted parameters: the Coulomb level `coulomb` (gain in N/m, interval in N) and
+/// the conductance scales `conductances` (gain in 1/m, interval dimensionless); `None`
+/// keeps the nominal value. `ExtraAdaptation()` adapts neither (the paper).
+#[pyclass(module = "clutch", frozen, eq, from_py_object)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ExtraAdaptation(pub RustExtra<f64>);
+
+impl Record for ExtraAdaptation {
+    fn kwargs<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        kwargs!(py, { coulomb: self.0.coulomb.map(Law), conductances: self.0.conductances.map(Law) })
+    }
+}
+
+record_methods!(ExtraAdaptation {
+    #[new]
+    #[pyo3(signature = (*, coulomb = None, conductances = None))]
+    fn new(coulomb: Option<Law>, conductances: Option<Law>) -> Self {
+        Self(RustExtra { coulomb: coulomb.map(|l| l.0), conductances: conductances.map(|l| l.0) })
+    }
+
+    /// The Coulomb-level law, or `None`.
+    #[getter] fn coulomb(&self) -> Option<Law> { self.0.coulomb.map(Law) }
+    /// The conductance-scale law, or `None`.
+    #[getter] fn conductances(&self) -> Option<Law> { self.0.conductances.map(Law) }
+});
+
+/// Leakage rates (1/s) of the adapted parameters toward the nominal model: `theta`, `d`,
+/// and `extra` for the further adapted ones. `Leakage()` has none (the paper).
+#[pyclass(module = "clutch", frozen, eq, from_py_object)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Leakage(pub RustLeakage<f64>);
+
+impl Record for Leakage {
+    fn kwargs<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        kwargs!(py, { theta: self.0.theta, d: self.0.d, extra: self.0.extra })
+    }
+}
+
+fn leakage_default() -> RustLeakage<f64> {
+    RustLeakage::default()
+}
+
+record_methods!(Leakage {
+    #[new]
+    #[pyo3(signature = (*, theta = leakage_default().theta, d = leakage_default().d, extra = leakage_default().extra))]
+    fn new(theta: f64, d: f64, extra: f64) -> PyResult<Self> {
+        let l = RustLeakage { theta, d, extra };
+        l.validate().map_err(|e| config_error(&e))?;
+        Ok(Self(l))
+    }
+
+    /// Toward the nominal `theta`, 1/s.
+    #[getter] fn theta(&self) -> f64 { self.0.theta }
+    /// Toward the nominal `D`, 1/s.
+    #[getter] fn d(&self) -> f64 { self.0.d }
+    /// Toward the nominal further parameters, 1/s.
+    #[getter] fn extra(&self) -> f64 { self.0.extra }
+});
