@@ -9,6 +9,7 @@ use std::fs::File;
 use std::io::{BufWriter, Read, Seek, Write};
 use std::path::Path;
 
+use clutch_model::Shortest;
 use clutch_observer::Estimate;
 
 use crate::metadata;
@@ -34,7 +35,11 @@ pub enum ReplayError {
         file: String,
     },
     /// Measurement times go backwards.
-    #[error("{file}: measurement at t = {t} s follows t = {previous} s (times must not decrease)")]
+    #[error(
+        "{file}: measurement at t = {} s follows t = {} s (times must not decrease)",
+        Shortest(*.t),
+        Shortest(*.previous)
+    )]
     OutOfOrder {
         /// The input.
         file: String,

@@ -5,7 +5,7 @@ use std::fmt::Write as _;
 use std::path::Path;
 use std::time::Instant;
 
-use clutch_model::Scenario;
+use clutch_model::{Scenario, Shortest};
 use clutch_observer::Config;
 
 use crate::experiment::{self, ExperimentError, ObserverResult, Scoring};
@@ -78,7 +78,7 @@ fn table_v(results: &[ObserverResult], window: (f64, f64)) -> String {
 /// Unwritable output, or an invalid setting.
 pub fn reproduce(out_dir: &Path, duration: f64, seed: u64, quiet: bool) -> Result<String, ReproduceError> {
     if !(duration.is_finite() && duration > 0.0) {
-        return Err(ReproduceError::Argument(format!("duration {duration} s must be positive")));
+        return Err(ReproduceError::Argument(format!("duration {} s must be positive", Shortest(duration))));
     }
     let start = Instant::now();
     std::fs::create_dir_all(out_dir)

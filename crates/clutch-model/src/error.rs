@@ -1,5 +1,7 @@
 //! The one error type of this crate.
 
+use crate::number::Shortest;
+
 /// A parameter set or scenario setting that cannot describe a physical actuator.
 ///
 /// Each variant names the offending field and carries its value (in SI units).
@@ -7,7 +9,7 @@
 #[non_exhaustive]
 pub enum ParamError {
     /// A value is NaN or infinite.
-    #[error("parameter {field} = {value} is not finite")]
+    #[error("parameter {field} = {} is not finite", Shortest(*.value))]
     NotFinite {
         /// Field name as in [`Params`](crate::Params).
         field: &'static str,
@@ -15,7 +17,7 @@ pub enum ParamError {
         value: f64,
     },
     /// A value that must be strictly positive is zero or negative.
-    #[error("parameter {field} = {value} must be positive")]
+    #[error("parameter {field} = {} must be positive", Shortest(*.value))]
     NotPositive {
         /// Field name.
         field: &'static str,
@@ -23,7 +25,7 @@ pub enum ParamError {
         value: f64,
     },
     /// The supply pressure does not exceed the ambient pressure.
-    #[error("supply pressure p_s = {p_s} Pa must exceed ambient p_0 = {p_0} Pa")]
+    #[error("supply pressure p_s = {} Pa must exceed ambient p_0 = {} Pa", Shortest(*.p_s), Shortest(*.p_0))]
     SupplyBelowAmbient {
         /// Supply pressure, Pa.
         p_s: f64,
@@ -31,7 +33,7 @@ pub enum ParamError {
         p_0: f64,
     },
     /// The valve thresholds of (12)-(13) are not `0 <= R_0 < R_1 <= 1`.
-    #[error("valve thresholds need 0 <= r_0 < r_1 <= 1, got r_0 = {r_0}, r_1 = {r_1}")]
+    #[error("valve thresholds need 0 <= r_0 < r_1 <= 1, got r_0 = {}, r_1 = {}", Shortest(*.r_0), Shortest(*.r_1))]
     ValveThresholds {
         /// Command at which the valve starts to open.
         r_0: f64,
@@ -39,7 +41,12 @@ pub enum ParamError {
         r_1: f64,
     },
     /// The load-basis knots are not strictly increasing and non-negative.
-    #[error("load knots must satisfy 0 <= k1 < k2 < k3, got ({k1}, {k2}, {k3}) m")]
+    #[error(
+        "load knots must satisfy 0 <= k1 < k2 < k3, got ({}, {}, {}) m",
+        Shortest(*.k1),
+        Shortest(*.k2),
+        Shortest(*.k3)
+    )]
     KnotsOutOfOrder {
         /// First knot, m.
         k1: f64,
@@ -49,13 +56,18 @@ pub enum ParamError {
         k3: f64,
     },
     /// Chamber B would have no volume left at full stroke.
-    #[error("chamber B volume v_b0 - a_b y_max = {volume} m^3 at y_max must be positive")]
+    #[error("chamber B volume v_b0 - a_b y_max = {} m^3 at y_max must be positive", Shortest(*.volume))]
     VolumeBAtStroke {
         /// `V_B(y_max)`, m^3.
         volume: f64,
     },
     /// A value is outside the range the setting allows.
-    #[error("setting {field} = {value} outside [{min}, {max}]")]
+    #[error(
+        "setting {field} = {} outside [{}, {}]",
+        Shortest(*.value),
+        Shortest(*.min),
+        Shortest(*.max)
+    )]
     OutOfRange {
         /// Field name.
         field: &'static str,

@@ -1,6 +1,6 @@
 //! The one error type of this crate.
 
-use clutch_model::ParamError;
+use clutch_model::{ParamError, Shortest};
 
 /// An observer configuration that cannot be used, or a first sample it cannot start from.
 #[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
@@ -10,7 +10,7 @@ pub enum ConfigError {
     #[error(transparent)]
     Params(#[from] ParamError),
     /// A gain is negative, zero where it must be positive, or not finite.
-    #[error("gain {field} = {value} must be {requirement}")]
+    #[error("gain {field} = {} must be {requirement}", Shortest(*.value))]
     Gain {
         /// Gain name as in [`Gains`](crate::Gains).
         field: &'static str,
@@ -20,7 +20,13 @@ pub enum ConfigError {
         requirement: &'static str,
     },
     /// The adaptation gain matrix Gamma is not symmetric positive definite.
-    #[error("gamma = [[{g11}, {g12}], [{g21}, {g22}]] must be symmetric positive definite")]
+    #[error(
+        "gamma = [[{}, {}], [{}, {}]] must be symmetric positive definite",
+        Shortest(*.g11),
+        Shortest(*.g12),
+        Shortest(*.g21),
+        Shortest(*.g22)
+    )]
     GammaNotPositiveDefinite {
         /// `Gamma[0][0]`.
         g11: f64,
@@ -32,7 +38,12 @@ pub enum ConfigError {
         g22: f64,
     },
     /// A setting is outside its allowed range.
-    #[error("setting {field} = {value} outside [{min}, {max}]")]
+    #[error(
+        "setting {field} = {} outside [{}, {}]",
+        Shortest(*.value),
+        Shortest(*.min),
+        Shortest(*.max)
+    )]
     OutOfRange {
         /// Setting name.
         field: &'static str,
@@ -44,7 +55,12 @@ pub enum ConfigError {
         max: f64,
     },
     /// An initial parameter estimate lies outside the projection box.
-    #[error("initial {field} = {value} outside the projection box [{min}, {max}]")]
+    #[error(
+        "initial {field} = {} outside the projection box [{}, {}]",
+        Shortest(*.value),
+        Shortest(*.min),
+        Shortest(*.max)
+    )]
     InitialOutsideBox {
         /// `theta_hat[0]`, `theta_hat[1]` or `d_hat`.
         field: &'static str,
@@ -64,7 +80,12 @@ pub enum ConfigError {
         expected: &'static str,
     },
     /// The first sample, from which the observer starts, is not a usable position.
-    #[error("first position sample {value} m is not finite or outside [{min}, {max}] m")]
+    #[error(
+        "first position sample {} m is not finite or outside [{}, {}] m",
+        Shortest(*.value),
+        Shortest(*.min),
+        Shortest(*.max)
+    )]
     FirstSample {
         /// The position given, m.
         value: f64,

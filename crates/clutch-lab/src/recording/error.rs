@@ -2,6 +2,8 @@
 
 use std::path::PathBuf;
 
+use clutch_model::Shortest;
+
 /// Why a recording could not be written or read.
 ///
 /// `file` fields name the file (or `<memory>` for an in-memory stream); `offset` fields are
@@ -124,7 +126,10 @@ pub enum RecordingError {
         source: serde_json::Error,
     },
     /// A sample time cannot be mapped to an MCAP log time.
-    #[error("{topic}: sample time t = {t} s is not finite or outside the nanosecond range of the log time")]
+    #[error(
+        "{topic}: sample time t = {} s is not finite or outside the nanosecond range of the log time",
+        Shortest(*.t)
+    )]
     InvalidTime {
         /// The topic of the record.
         topic: String,
