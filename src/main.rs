@@ -1,5 +1,7 @@
 //! The `clutch` command-line program.
 
+use std::fmt::Write as _;
+use std::io::{self, Write as _};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
@@ -7,18 +9,25 @@ use std::time::Instant;
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use clutch_lab::experiment::ObservedRun;
 use clutch_lab::metadata;
-use clutch_lab::observers::ObserverSpec;
+use clutch_lab::metrics::{at_time, REPORT_TIMES};
+use clutch_lab::observers::{self, ConfigFile, ObserverSpec};
 use clutch_lab::recording::{self, Recorder};
 use clutch_lab::replay::replay_file;
 use clutch_lab::report::{report_file, FileReport, ReportOptions};
 use clutch_lab::reproduce;
-use clutch_model::{PlantKind, RunSummary, Scenario, SensorConfig};
+use clutch_model::{PlantKind, RunSummary, Scenario, SensorConfig, Shortest};
 use clutch_observer::{Config, Order};
 
 /// Adaptive nonlinear observer for an electropneumatic clutch actuator: simulate the
 /// paper's experiment, run the observers, record, replay, report.
 #[derive(Debug, Parser)]
-#[command(name = "clutch", version, about)]
+#[command(
+    name = "clutch",
+    version,
+    about,
+    after_help = "Files are written whole: a new file replaces an existing one only when the command succeeds.\n\
+                  Exit status: 0 success, 1 error (one line on stderr), 2 bad usage, 141 stdout closed early."
+)]
 struct Cli {
     /// No progress output on stderr.
     #[arg(long, short, global = true)]
@@ -56,9 +65,9 @@ struct ScenarioArgs {
 
 #[derive(Debug, Args)]
 struct ObserverArgs {
-    /// Observers to run, comma separated: `full`, `reduced`.
-    #[arg(long, value_delimiter = ',', default_value = "full,reduced")]
-    observers: Vec<String>,
+    /// Observers to run, comma separated: `full`, `reduced` [default: full,reduced].
+    #[arg(long, value_delimiter = ',')]
+    observers: Option<Vec<String>>,
     /// Initial load parameters theta0, `a,b` (default 10,10).
     #[arg(long, value_parser = pair)]
     theta0: Option<(f64, f64)>,
@@ -66,8 +75,9 @@ struct ObserverArgs {
     #[arg(long)]
     d0: Option<f64>,
     /// Observer configuration as JSON: one configuration (fields of the Rust `Config`,
-    /// missing ones default) for every observer, or `{"observers": [{"name": ..,
-    /// "config": {..}}, ..]}`.
+    /// missing ones default, unknown ones an error) for every observer of `--observers`, or
+    /// `{"observers": [{"name": .., "config": {..}}, ..]}` (then without `--observers`,
+    /// `--theta0`, `--d0`).
     #[arg(long)]
     config: Option<PathBuf>,
 }
@@ -113,12 +123,13 @@ enum Command {
     Report {
         /// Recording.
         file: PathBuf,
-        /// Table V window `start,end` in s (default: the last 10 s).
+        /// Table V window `start,end` in s, inside the measurements (default: the last 10 s).
         #[arg(long, value_parser = pair)]
         window: Option<(f64, f64)>,
-        /// Times at which to report the parameters, s.
-        #[arg(long, value_delimiter = ',', default_value = "0,10,30,60,100,150")]
-        times: Vec<f64>,
+        /// Times at which to report the parameters, s [default: 0,10,30,60,100,150, those
+        /// within the recording]; a time without estimates is a warning.
+        #[arg(long, value_delimiter = ',', value_parser = finite)]
+        times: Option<Vec<f64>>,
         /// Print JSON instead of tables.
         #[arg(long)]
         json: bool,
@@ -130,23 +141,66 @@ enum Command {
     },
 }
 
-type Result<T> = std::result::Result<T, String>;
+/// Why a command stopped early.
+#[derive(Debug)]
+enum Failure {
+    /// An error: one line on stderr, exit status 1.
+    Error(String),
+    /// The reader of stdout went away (`clutch ... | head`).
+    BrokenPipe,
+}
+
+impl From<String> for Failure {
+    fn from(message: String) -> Self {
+        Self::Error(message)
+    }
+}
+
+type Result<T> = std::result::Result<T, Failure>;
+
+/// Exit status when stdout is closed early: 128 + SIGPIPE (13), what a shell reports for a
+/// program that SIGPIPE ended. Rust ignores SIGPIPE, so without this every `println!` into a
+/// closed pipe would panic; exiting quietly with 141 behaves like the C tools a pipeline is
+/// built from, and `set -o pipefail` scripts can still tell that the output was cut short
+/// (status 0 would claim the whole output was delivered).
+const BROKEN_PIPE_STATUS: u8 = 141;
+
+/// A failed write to stdout: quiet for a closed pipe, an error otherwise (a full disk).
+fn stdout_failure(e: io::Error) -> Failure {
+    if e.kind() == io::ErrorKind::BrokenPipe {
+        Failure::BrokenPipe
+    } else {
+        Failure::Error(format!("cannot write to stdout: {e}"))
+    }
+}
+
+/// Writes `text` to stdout and flushes it: the only way this program prints results.
+fn emit(text: &str) -> Result<()> {
+    let mut stdout = io::stdout().lock();
+    stdout.write_all(text.as_bytes()).and_then(|()| stdout.flush()).map_err(stdout_failure)
+}
+
+/// Writes to stderr, best effort: progress and warnings must not stop a run, and when
+/// stderr itself is gone there is nobody left to tell.
+fn note(args: std::fmt::Arguments<'_>) {
+    let _ = io::stderr().lock().write_fmt(args);
+}
+
+/// Parse a finite number.
+fn finite(text: &str) -> std::result::Result<f64, String> {
+    let x = text.trim().parse::<f64>().map_err(|e| format!("{text:?}: {e}"))?;
+    if x.is_finite() {
+        Ok(x)
+    } else {
+        Err(format!("{text:?}: the value must be finite"))
+    }
+}
 
 /// Parse `a,b` into two finite numbers.
-fn pair(text: &str) -> Result<(f64, f64)> {
-    let parts: Vec<&str> = text.split(',').map(str::trim).collect();
+fn pair(text: &str) -> std::result::Result<(f64, f64), String> {
+    let parts: Vec<&str> = text.split(',').collect();
     match parts.as_slice() {
-        [a, b] => {
-            let (a, b) = (
-                a.parse::<f64>().map_err(|e| format!("{a:?}: {e}"))?,
-                b.parse::<f64>().map_err(|e| format!("{b:?}: {e}"))?,
-            );
-            if a.is_finite() && b.is_finite() {
-                Ok((a, b))
-            } else {
-                Err(format!("{text:?}: values must be finite"))
-            }
-        }
+        [a, b] => Ok((finite(a)?, finite(b)?)),
         _ => Err(format!("{text:?}: expected two numbers separated by a comma")),
     }
 }
@@ -155,7 +209,7 @@ fn make_scenario(a: &ScenarioArgs) -> Result<Scenario> {
     let mut sc = Scenario::by_name(&a.scenario)
         .ok_or_else(|| format!("unknown scenario {:?} (expected clean or realistic)", a.scenario))?;
     if !(a.duration.is_finite() && a.duration > 0.0) {
-        return Err(format!("duration {} s must be positive", a.duration));
+        return Err(format!("duration {} s must be positive", Shortest(a.duration)).into());
     }
     sc.duration = a.duration;
     sc.seed = a.seed;
@@ -169,46 +223,60 @@ fn make_scenario(a: &ScenarioArgs) -> Result<Scenario> {
         Some(false) => sc.sensor = SensorConfig::ideal(),
         None => {}
     }
+    sc.validate().map_err(|e| format!("scenario: {e}"))?;
     Ok(sc)
 }
 
+/// The observers the arguments describe, validated (names, configurations).
 fn observer_specs(a: &ObserverArgs) -> Result<Vec<ObserverSpec>> {
-    let mut base = Config::default();
-    if let Some(path) = &a.config {
-        let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
-        let value: serde_json::Value = serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
-        if let Some(list) = value.get("observers") {
-            #[derive(serde::Deserialize)]
-            struct Named {
-                name: String,
-                #[serde(default)]
-                config: Config<f64>,
-            }
-            let named: Vec<Named> =
-                serde_json::from_value(list.clone()).map_err(|e| format!("{}: observers: {e}", path.display()))?;
-            if named.is_empty() {
-                return Err(format!("{}: the observer list is empty", path.display()));
-            }
-            return Ok(named.into_iter().map(|n| ObserverSpec { name: n.name, config: n.config }).collect());
+    let file = match &a.config {
+        None => None,
+        Some(path) => {
+            let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+            let file = ConfigFile::from_json(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+            Some((path, file))
         }
-        base = serde_json::from_value(value).map_err(|e| format!("{}: {e}", path.display()))?;
-    }
-    if let Some((t1, t2)) = a.theta0 {
-        base.theta0 = [t1, t2];
-    }
-    if let Some(d0) = a.d0 {
-        base.d0 = d0;
-    }
-    let mut specs = Vec::new();
-    for name in &a.observers {
-        let order: Order = name
-            .parse()
-            .map_err(|_| format!("unknown observer {name:?} (expected one of: {})", Order::NAMES.join(", ")))?;
-        specs.push(ObserverSpec { name: name.clone(), config: Config { order, ..base } });
-    }
-    for s in &specs {
-        s.config.validate().map_err(|e| format!("observer {}: {e}", s.name))?;
-    }
+    };
+    let specs = match file {
+        Some((path, ConfigFile::Named(specs))) => {
+            let flags =
+                [("--observers", a.observers.is_some()), ("--theta0", a.theta0.is_some()), ("--d0", a.d0.is_some())];
+            if let Some((flag, _)) = flags.iter().find(|(_, given)| *given) {
+                return Err(format!("{}: names its observers, so {flag} cannot be given too", path.display()).into());
+            }
+            specs
+        }
+        one => {
+            let mut base = Config::default();
+            if let Some((path, ConfigFile::One { config, sets_order })) = one {
+                if sets_order {
+                    return Err(format!(
+                        "{}: sets `order`, which --observers decides; give observers with their own orders as \
+                         {{\"observers\": [{{\"name\": .., \"config\": {{..}}}}]}}",
+                        path.display()
+                    )
+                    .into());
+                }
+                base = *config;
+            }
+            if let Some((t1, t2)) = a.theta0 {
+                base.theta0 = [t1, t2];
+            }
+            if let Some(d0) = a.d0 {
+                base.d0 = d0;
+            }
+            let names = a.observers.clone().unwrap_or_else(|| vec!["full".into(), "reduced".into()]);
+            let mut specs = Vec::new();
+            for name in names {
+                let order: Order = name
+                    .parse()
+                    .map_err(|_| format!("unknown observer {name:?} (expected one of: {})", Order::NAMES.join(", ")))?;
+                specs.push(ObserverSpec { name, config: Config { order, ..base } });
+            }
+            specs
+        }
+    };
+    observers::validate(&specs).map_err(|e| e.to_string())?;
     Ok(specs)
 }
 
@@ -221,21 +289,24 @@ fn progress(quiet: bool, label: &str) -> impl FnMut(f64) {
         let el = start.elapsed().as_secs_f64();
         if !quiet && el > 1.0 && el - last > 0.5 {
             last = el;
-            eprint!("\r{label}: {:5.1} %", 100.0 * f);
+            note(format_args!("\r{label}: {:5.1} %", 100.0 * f));
         }
     }
 }
 
 fn done(quiet: bool, label: &str, start: Instant) {
     if !quiet {
-        eprintln!("\r{label}: done in {:.2} s", start.elapsed().as_secs_f64());
+        note(format_args!("\r{label}: done in {:.2} s\n", start.elapsed().as_secs_f64()));
     }
 }
 
 fn simulate(quiet: bool, sa: &ScenarioArgs, oa: &ObserverArgs, out: Option<&Path>) -> Result<()> {
     let start = Instant::now();
+    // Everything is validated before a file is opened.
     let sc = make_scenario(sa)?;
+    let specs = observer_specs(oa)?;
     let mut summary = RunSummary::default();
+    let mut text = String::new();
     match out {
         None => {
             let mut pr = progress(quiet, "simulate");
@@ -249,7 +320,6 @@ fn simulate(quiet: bool, sa: &ScenarioArgs, oa: &ObserverArgs, out: Option<&Path
             }
         }
         Some(path) => {
-            let specs = observer_specs(oa)?;
             let md = metadata::simulation_metadata(&sa.scenario, &sc, &specs);
             let mut rec = Recorder::create(path, &md).map_err(|e| e.to_string())?;
             let mut run = ObservedRun::start(&sc, &specs).map_err(|e| e.to_string())?;
@@ -264,99 +334,169 @@ fn simulate(quiet: bool, sa: &ScenarioArgs, oa: &ObserverArgs, out: Option<&Path
                 }
             }
             let s = rec.finish().map_err(|e| e.to_string())?;
-            println!("recording          {} ({} messages, {} chunks)", path.display(), s.messages, s.chunks);
+            let _ =
+                writeln!(text, "recording          {} ({} messages, {} chunks)", path.display(), s.messages, s.chunks);
         }
     }
     done(quiet, "simulate", start);
-    println!("samples            {}", summary.samples);
-    println!("tracking error     rms {:.3} mm, max {:.3} mm", summary.rms_tracking * 1e3, summary.max_tracking * 1e3);
-    println!("p_A range          {:.1} - {:.1} kPa", summary.p_a_range.0 / 1e3, summary.p_a_range.1 / 1e3);
-    println!("p_B range          {:.1} - {:.1} kPa", summary.p_b_range.0 / 1e3, summary.p_b_range.1 / 1e3);
-    Ok(())
+    let _ = writeln!(text, "samples            {}", summary.samples);
+    let (rms, max) = (summary.rms_tracking * 1e3, summary.max_tracking * 1e3);
+    let _ = writeln!(text, "tracking error     rms {rms:.3} mm, max {max:.3} mm");
+    let _ =
+        writeln!(text, "p_A range          {:.1} - {:.1} kPa", summary.p_a_range.0 / 1e3, summary.p_a_range.1 / 1e3);
+    let _ =
+        writeln!(text, "p_B range          {:.1} - {:.1} kPa", summary.p_b_range.0 / 1e3, summary.p_b_range.1 / 1e3);
+    emit(&text)
 }
 
 fn replay(quiet: bool, input: &Path, out: &Path, oa: &ObserverArgs) -> Result<()> {
     let start = Instant::now();
-    if input == out {
-        return Err("the output must not be the input".into());
-    }
     let specs = observer_specs(oa)?;
     let label = "replay";
     let mut last = Instant::now();
+    // `replay_file` refuses an output that is the input and replaces the output only on
+    // success.
     let report = replay_file(input, out, &specs, |n| {
         if !quiet && start.elapsed().as_secs_f64() > 1.0 && last.elapsed().as_secs_f64() > 0.5 {
             last = Instant::now();
-            eprint!("\r{label}: {n} samples");
+            note(format_args!("\r{label}: {n} samples"));
         }
     })
     .map_err(|e| e.to_string())?;
     done(quiet, label, start);
-    println!("replayed {} samples into {} ({} messages)", report.samples, out.display(), report.output.messages);
+    let mut text = String::new();
+    let _ = writeln!(
+        text,
+        "replayed {} samples into {} ({} messages)",
+        report.samples,
+        out.display(),
+        report.output.messages
+    );
     for (name, e) in &report.last {
-        println!("  {name}: theta_hat = ({:.3}, {:.3}), D_hat = {:.0}", e.theta_hat[0], e.theta_hat[1], e.d_hat);
+        let _ = writeln!(
+            text,
+            "  {name}: theta_hat = ({:.3}, {:.3}), D_hat = {:.0}",
+            e.theta_hat[0], e.theta_hat[1], e.d_hat
+        );
     }
+    emit(&text)?;
     if let Some(e) = report.input_damage {
-        return Err(format!("input damaged, replayed the {} samples before the damage: {e}", report.samples));
+        return Err(format!(
+            "input damaged: {} holds the {} samples before the damage and says so (see `clutch doctor`): {e}",
+            out.display(),
+            report.samples
+        )
+        .into());
     }
     Ok(())
 }
 
-fn report(file: &Path, window: Option<(f64, f64)>, times: &[f64], json: bool) -> Result<()> {
+fn report(file: &Path, window: Option<(f64, f64)>, times: Option<&[f64]>, json: bool) -> Result<()> {
     if let Some((a, b)) = window {
-        if a > b {
-            return Err(format!("window {a},{b} must be two increasing times"));
+        if !(a < b) {
+            return Err(format!("window {},{}: the start must be before the end", Shortest(a), Shortest(b)).into());
         }
     }
+    let explicit_times = times.is_some();
+    let times = times.map_or_else(|| REPORT_TIMES.to_vec(), <[f64]>::to_vec);
     let r: FileReport =
-        report_file(file, &ReportOptions { window, times: times.to_vec() }).map_err(|e| e.to_string())?;
+        report_file(file, &ReportOptions { window, times: times.clone() }).map_err(|e| e.to_string())?;
     if r.measurements == 0 && r.channels.is_empty() {
-        return Err(format!("{}: no clutch channels (/measurements, /estimate/...) in this file", file.display()));
+        return Err(
+            format!("{}: no clutch channels (/measurements, /estimate/...) in this file", file.display()).into()
+        );
+    }
+    let (first, last) = (r.t_start, r.t_end);
+    let span = |a: f64, b: f64| format!("{} to {} s", Shortest(a), Shortest(b));
+    if let (Some((a, b)), true) = (window, r.measurements > 0) {
+        // A window without measurements would give an empty Table V: an error. One that
+        // only reaches past them is a warning: Table V covers the part inside.
+        if b < first || a > last {
+            return Err(format!(
+                "window {},{} s lies outside the measurements ({}): Table V would be empty",
+                Shortest(a),
+                Shortest(b),
+                span(first, last)
+            )
+            .into());
+        }
+        if a < first || b > last {
+            note(format_args!(
+                "clutch: warning: window {},{} s reaches past the measurements ({}); Table V covers {}\n",
+                Shortest(a),
+                Shortest(b),
+                span(first, last),
+                span(a.max(first), b.min(last))
+            ));
+        }
+    }
+    if explicit_times && !r.channels.is_empty() {
+        // A time may fall past a short recording or into a gap: the rest of the table is
+        // still useful, so this is a warning.
+        for &t in &times {
+            if !r.channels.iter().any(|c| c.params_at.iter().any(|p| at_time(p.0, t))) {
+                note(format_args!(
+                    "clutch: warning: --times {}: no estimate at {} s (the measurements run from {}), not reported\n",
+                    Shortest(t),
+                    Shortest(t),
+                    span(first, last)
+                ));
+            }
+        }
     }
     if json {
-        println!("{}", r.to_json());
+        emit(&format!("{}\n", r.to_json()))?;
     } else {
-        print!("{}", r.to_markdown());
+        emit(&r.to_markdown())?;
     }
     match r.damage {
-        Some(d) => Err(format!("damaged file, reported up to the damage: {d}")),
+        Some(d) => Err(format!("damaged file, reported up to the damage: {d}").into()),
         None => Ok(()),
     }
 }
 
 fn doctor(file: &Path) -> Result<()> {
     let r = recording::doctor(file);
-    print!("{r}");
+    emit(&r.to_string())?;
     if r.is_healthy() {
         Ok(())
     } else {
-        Err(format!("{} is not healthy", file.display()))
+        Err(format!("{} is not healthy", file.display()).into())
+    }
+}
+
+/// The exit status of a result; an error's message goes to stderr.
+fn exit(result: Result<()>) -> ExitCode {
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(Failure::BrokenPipe) => ExitCode::from(BROKEN_PIPE_STATUS),
+        Err(Failure::Error(e)) => {
+            note(format_args!("clutch: error: {e}\n"));
+            ExitCode::FAILURE
+        }
     }
 }
 
 fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
         Ok(c) => c,
-        Err(e) => {
-            // Help and version go to stdout with success; usage errors to stderr with 2.
+        Err(e) if e.use_stderr() => {
+            // Usage errors: on stderr, exit status 2.
             let _ = e.print();
-            return if e.use_stderr() { ExitCode::from(2) } else { ExitCode::SUCCESS };
+            return ExitCode::from(2);
         }
+        // Help and version: on stdout, success, and a failed write like any other output.
+        Err(e) => return exit(e.print().map_err(stdout_failure)),
     };
     let q = cli.quiet;
     let result = match &cli.command {
-        Command::Reproduce { out_dir, duration, seed } => {
-            reproduce::reproduce(out_dir, *duration, *seed, q).map(|text| print!("{text}")).map_err(|e| e.to_string())
-        }
+        Command::Reproduce { out_dir, duration, seed } => reproduce::reproduce(out_dir, *duration, *seed, q)
+            .map_err(|e| Failure::Error(e.to_string()))
+            .and_then(|text| emit(&text)),
         Command::Simulate { scenario, observers, out } => simulate(q, scenario, observers, out.as_deref()),
         Command::Replay { input, out, observers } => replay(q, input, out, observers),
-        Command::Report { file, window, times, json } => report(file, *window, times, *json),
+        Command::Report { file, window, times, json } => report(file, *window, times.as_deref(), *json),
         Command::Doctor { file } => doctor(file),
     };
-    match result {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("clutch: error: {e}");
-            ExitCode::FAILURE
-        }
-    }
+    exit(result)
 }

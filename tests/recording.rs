@@ -498,7 +498,14 @@ fn killed_recorder_child() {
 
 #[test]
 fn killed_recorder_leaves_all_but_the_last_chunk() {
-    let path = temp_path("killed.mcap");
+    // In a folder of its own, over an older recording of the same name: the kill must leave
+    // that file as it was, plus the recorder's temporary file.
+    let dir = temp_path("killed");
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("killed.mcap");
+    let (older, _) = record(1, 100, RecorderOptions::default());
+    std::fs::write(&path, &older).unwrap();
     let mut child = Command::new(std::env::current_exe().unwrap())
         .args(["--exact", "killed_recorder_child", "--include-ignored", "--nocapture", "--test-threads=1"])
         .env(CHILD_ENV, &path)
@@ -523,7 +530,12 @@ fn killed_recorder_leaves_all_but_the_last_chunk() {
     let status = child.wait().unwrap();
     assert!(!status.success());
 
-    let bytes = std::fs::read(&path).unwrap();
+    assert_eq!(std::fs::read(&path).unwrap(), older, "the kill changed the older file");
+    let others: Vec<PathBuf> =
+        std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().path()).filter(|p| *p != path).collect();
+    let [partial] = &others[..] else { panic!("expected one temporary file besides the target: {others:?}") };
+    assert!(partial.file_name().unwrap().to_str().unwrap().starts_with("killed.mcap.partial-"), "{partial:?}");
+    let bytes = std::fs::read(partial).unwrap();
     let (got, error, meta) = read_all(&bytes);
     assert!(
         got.len() as u64 >= reported,
@@ -538,11 +550,11 @@ fn killed_recorder_leaves_all_but_the_last_chunk() {
     assert!(same(&got, &expected[..got.len()]));
     assert!(matches!(error, Some(RecordingError::Truncated { .. })), "{error:?}");
     assert_eq!(meta.unwrap()["scenario"]["seed"], "42");
-    let report = doctor(&path);
+    let report = doctor(partial);
     assert!(!report.is_healthy());
     assert!(report.damage_offset.is_some(), "{report}");
     assert!(report.to_string().contains("truncated"), "{report}");
-    std::fs::remove_file(&path).unwrap();
+    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
@@ -675,9 +687,28 @@ fn write_errors_are_reported_and_drop_does_not_panic() {
     };
     assert!(failure.to_string().contains("no space left on device"), "{failure}");
 
-    // Dropping a recorder without finish() neither panics nor loses the file: the mcap
-    // writer completes it.
-    let path = temp_path("dropped.mcap");
+    // A recorder into a writer of the caller's, dropped without finish(), neither panics nor
+    // loses the data: the mcap writer completes the file.
+    let mut bytes = Vec::new();
+    {
+        let mut rec = Recorder::new(Cursor::new(&mut bytes), &metadata(), RecorderOptions::default()).unwrap();
+        let mut synth = Synth::new(2);
+        for _ in 0..1500 {
+            for item in synth.next_sample() {
+                write_item(&mut rec, &item).unwrap();
+            }
+        }
+    }
+    let (got, error, _) = read_all(&bytes);
+    assert!(error.is_none(), "{error:?}");
+    assert_eq!(got.len(), 6000);
+    // A recorder of a file, dropped without finish() (after an error), leaves an existing file
+    // as it was and no temporary file.
+    let dir = temp_path("dropped");
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("dropped.mcap");
+    std::fs::write(&path, b"an older file").unwrap();
     {
         let mut rec = Recorder::create(&path, &metadata()).unwrap();
         let mut synth = Synth::new(2);
@@ -687,9 +718,8 @@ fn write_errors_are_reported_and_drop_does_not_panic() {
             }
         }
     }
-    let (got, error, _) = read_all(&std::fs::read(&path).unwrap());
-    assert!(error.is_none(), "{error:?}");
-    assert_eq!(got.len(), 6000);
+    assert_eq!(std::fs::read(&path).unwrap(), b"an older file");
+    assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 1);
     // A recorder on a full disk dropped without finish() does not panic either.
     let mut rec =
         Recorder::new(FullDisk { inner: Cursor::new(Vec::new()), room: 2000 }, &metadata(), RecorderOptions::default());
@@ -697,7 +727,7 @@ fn write_errors_are_reported_and_drop_does_not_panic() {
         let _ = rec.write_measurement(&Measurement { t: 0.0, position: 0.0, u_supp: 0.0, u_ex: 0.0, p_a_meas: None });
     }
     drop(rec);
-    std::fs::remove_file(&path).unwrap();
+    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]

@@ -9,6 +9,7 @@ pub mod experiment;
 pub mod metadata;
 pub mod metrics;
 pub mod observers;
+pub mod output;
 pub mod recording;
 pub mod replay;
 pub mod report;

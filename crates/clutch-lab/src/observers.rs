@@ -3,6 +3,8 @@
 
 use clutch_observer::{Config, ConfigError, Estimate, Observer, Order, Sample};
 
+use crate::recording::is_estimate_name;
+
 /// One named observer: its name is the channel of its estimates (`/estimate/<name>`).
 #[derive(Debug, Clone, PartialEq)]
 pub struct ObserverSpec {
@@ -33,14 +35,113 @@ impl ObserverSpec {
     }
 }
 
-/// An observer that cannot start.
+/// A set of observers that cannot start.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("observer {name}: {source}")]
-pub struct ObserverError {
-    /// Observer name.
-    pub name: String,
-    /// What is wrong.
-    pub source: ConfigError,
+#[non_exhaustive]
+pub enum ObserverError {
+    /// One observer's configuration (or the first sample) is unusable.
+    #[error("observer {name}: {source}")]
+    Config {
+        /// Observer name.
+        name: String,
+        /// What is wrong.
+        source: ConfigError,
+    },
+    /// Two observers have the same name, so their estimates would share one channel.
+    #[error("observer name {name:?} is given twice: each observer needs its own channel /estimate/<name>")]
+    DuplicateName {
+        /// The name.
+        name: String,
+    },
+    /// A name that cannot form the topic `/estimate/<name>`.
+    #[error("observer name {name:?} is not 1 to 64 ASCII letters, digits, '_', '-' or '.'")]
+    InvalidName {
+        /// The name.
+        name: String,
+    },
+}
+
+/// Check everything about `specs` that does not need a sample: every name forms a topic
+/// (`/estimate/<name>`), no name is given twice, every configuration validates. Commands
+/// call it before they open a file; [`ObserverSet::start`] calls it too.
+///
+/// # Errors
+/// The first name or configuration that is unusable.
+pub fn validate(specs: &[ObserverSpec]) -> Result<(), ObserverError> {
+    check_names(specs)?;
+    for s in specs {
+        s.config.validate().map_err(|source| ObserverError::Config { name: s.name.clone(), source })?;
+    }
+    Ok(())
+}
+
+/// Every name forms a topic and none is given twice.
+fn check_names(specs: &[ObserverSpec]) -> Result<(), ObserverError> {
+    let mut seen = std::collections::BTreeSet::new();
+    for s in specs {
+        if !is_estimate_name(&s.name) {
+            return Err(ObserverError::InvalidName { name: s.name.clone() });
+        }
+        if !seen.insert(s.name.as_str()) {
+            return Err(ObserverError::DuplicateName { name: s.name.clone() });
+        }
+    }
+    Ok(())
+}
+
+/// The observers of a JSON configuration file, the format of `clutch replay --config`
+/// (README.md): one [`Config`] for every observer the command line names, or
+/// `{"observers": [{"name": .., "config": {..}}, ..]}`. Missing fields take the defaults;
+/// an unknown field at any level is an error that names it.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ConfigFile {
+    /// One configuration for every observer.
+    One {
+        /// The configuration (boxed: it is large beside the other variant).
+        config: Box<Config<f64>>,
+        /// Whether the file sets `order` (which the observer names then cannot decide).
+        sets_order: bool,
+    },
+    /// Named observers, each with its own configuration.
+    Named(Vec<ObserverSpec>),
+}
+
+/// One entry of the `observers` list of a [`ConfigFile`].
+#[derive(Debug, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct NamedEntry {
+    name: String,
+    #[serde(default)]
+    config: Config<f64>,
+}
+
+/// The `{"observers": [..]}` form of a [`ConfigFile`].
+#[derive(Debug, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct NamedList {
+    observers: Vec<NamedEntry>,
+}
+
+impl ConfigFile {
+    /// Parse the JSON `text`. Names and configurations are not validated here (see
+    /// [`validate`]).
+    ///
+    /// # Errors
+    /// Text that is not JSON, a value of the wrong type, an unknown field (named, with its
+    /// line and column) or an empty observer list.
+    pub fn from_json(text: &str) -> Result<Self, String> {
+        let value: serde_json::Value = serde_json::from_str(text).map_err(|e| e.to_string())?;
+        if value.get("observers").is_some() {
+            let list: NamedList = serde_json::from_str(text).map_err(|e| e.to_string())?;
+            if list.observers.is_empty() {
+                return Err("the observer list is empty".to_owned());
+            }
+            Ok(Self::Named(list.observers.into_iter().map(|n| ObserverSpec::new(n.name, n.config)).collect()))
+        } else {
+            let config = Box::new(serde_json::from_str(text).map_err(|e| e.to_string())?);
+            Ok(Self::One { config, sets_order: value.get("order").is_some() })
+        }
+    }
 }
 
 /// Named observers over one stream of samples, each started from the same first sample.
@@ -55,11 +156,15 @@ impl ObserverSet {
     /// Start every observer from the first sample.
     ///
     /// # Errors
-    /// The first observer whose configuration or first sample is invalid.
+    /// As [`validate`], or the first observer that cannot start from this sample.
     pub fn start(specs: &[ObserverSpec], first: &Sample<f64>) -> Result<Self, ObserverError> {
+        // The configurations are validated by `Observer::new`.
+        check_names(specs)?;
         let observers = specs
             .iter()
-            .map(|s| Observer::new(s.config, *first).map_err(|source| ObserverError { name: s.name.clone(), source }))
+            .map(|s| {
+                Observer::new(s.config, *first).map_err(|source| ObserverError::Config { name: s.name.clone(), source })
+            })
             .collect::<Result<Vec<_>, _>>()?;
         let estimates = observers.iter().map(Observer::estimate).collect();
         Ok(Self { specs: specs.to_vec(), observers, estimates })

@@ -5,15 +5,15 @@
 //! whoever wrote it. Estimates already in the input are not copied. The input is streamed:
 //! memory stays bounded by one chunk whatever the length of the recording.
 
-use std::fs::File;
-use std::io::{BufWriter, Read, Seek, Write};
+use std::io::{Read, Seek, Write};
 use std::path::Path;
 
 use clutch_model::Shortest;
 use clutch_observer::Estimate;
 
 use crate::metadata;
-use crate::observers::{ObserverError, ObserverSet, ObserverSpec};
+use crate::observers::{self, ObserverError, ObserverSet, ObserverSpec};
+use crate::output::{same_file, OutputFile};
 use crate::recording::{
     EstimateRecord, Item, MetadataMap, Reader, Recorder, RecorderOptions, RecordingError, RecordingSummary,
 };
@@ -70,29 +70,38 @@ pub struct ReplayReport {
 /// Replay `input` into `output` with the observers `specs`; `progress` sees the number of
 /// measurements done every 10 000.
 ///
+/// The observers are checked and `output` is compared with `input` (by identity:
+/// [`same_file`]) before either is opened. The output is written through an [`OutputFile`]:
+/// an existing `output` is replaced only when the replay succeeds, and stays byte for byte as
+/// it was after any error.
+///
 /// # Errors
-/// An unreadable input, an unwritable output, an input without measurements, measurement
-/// times that decrease, or an invalid observer configuration. Damage after the start of the
-/// input is not an error: it is reported in [`ReplayReport::input_damage`].
+/// Invalid observers (a bad or repeated name, an invalid configuration), an output that is
+/// the input ([`RecordingError::SameFile`]), an unreadable input, an unwritable output, an
+/// input without measurements, or measurement times that decrease. Damage after the start of
+/// the input is not an error: it is reported in [`ReplayReport::input_damage`].
 pub fn replay_file(
     input: &Path,
     output: &Path,
     specs: &[ObserverSpec],
     progress: impl FnMut(u64),
 ) -> Result<ReplayReport, ReplayError> {
+    // Everything that can be checked is checked before a file is opened.
+    observers::validate(specs)?;
+    if same_file(input, output) {
+        let e = RecordingError::SameFile { input: input.to_owned(), output: output.to_owned() };
+        return Err(ReplayError::Output(e));
+    }
     let reader = Reader::open(input).map_err(ReplayError::Input)?;
     let file = input.display().to_string();
-    let out = File::create(output)
+    let out = OutputFile::create(output)
         .map_err(|source| ReplayError::Output(RecordingError::Create { path: output.to_owned(), source }))?;
-    let result = replay(reader, BufWriter::new(out), &file, specs, progress);
-    if matches!(
-        result,
-        Err(ReplayError::NoMeasurements { .. } | ReplayError::OutOfOrder { .. } | ReplayError::Observer(_))
-    ) {
-        // Nothing useful was written: do not leave a file that looks like a replay.
-        let _ = std::fs::remove_file(output);
-    }
-    result
+    // Dropped on an error, the output file removes its temporary file: an existing output
+    // stays as it was.
+    let label = output.display().to_string();
+    let (mut out, report) = replay_into(reader, out, &file, &label, specs, progress)?;
+    out.commit().map_err(|e| ReplayError::Output(RecordingError::Write { file: label, source: e.into() }))?;
+    Ok(report)
 }
 
 /// Metadata of the replay's output: the input's, without the writer's own record and the
@@ -118,12 +127,26 @@ fn output_metadata(input: &MetadataMap, file: &str, specs: &[ObserverSpec]) -> M
 /// # Errors
 /// As [`replay_file`].
 pub fn replay<R: Read, W: Write + Seek>(
-    mut reader: Reader<R>,
+    reader: Reader<R>,
     writer: W,
     file: &str,
     specs: &[ObserverSpec],
-    mut progress: impl FnMut(u64),
+    progress: impl FnMut(u64),
 ) -> Result<ReplayReport, ReplayError> {
+    observers::validate(specs)?;
+    replay_into(reader, writer, file, "<memory>", specs, progress).map(|(_, report)| report)
+}
+
+/// The streaming core: replays into `writer` (errors name it `label`) and hands it back
+/// finished.
+fn replay_into<R: Read, W: Write + Seek>(
+    mut reader: Reader<R>,
+    writer: W,
+    file: &str,
+    label: &str,
+    specs: &[ObserverSpec],
+    mut progress: impl FnMut(u64),
+) -> Result<(W, ReplayReport), ReplayError> {
     let md = output_metadata(reader.metadata(), file, specs);
     let epoch_ns = reader
         .metadata()
@@ -131,8 +154,9 @@ pub fn replay<R: Read, W: Write + Seek>(
         .and_then(|m| m.get("epoch_ns"))
         .and_then(|s| s.parse().ok())
         .unwrap_or(crate::recording::SIMULATION_EPOCH_NS);
-    let mut rec = Recorder::new(writer, &md, RecorderOptions { epoch_ns, ..RecorderOptions::default() })
-        .map_err(ReplayError::Output)?;
+    let options = RecorderOptions { epoch_ns, ..RecorderOptions::default() };
+    let mut rec =
+        Recorder::with_label(writer, &md, options, label.to_owned(), |_| Ok(())).map_err(ReplayError::Output)?;
     let mut observers: Option<ObserverSet> = None;
     let mut samples = 0u64;
     let mut previous = f64::NEG_INFINITY;
@@ -174,7 +198,7 @@ pub fn replay<R: Read, W: Write + Seek>(
             None => Err(ReplayError::NoMeasurements { file: file.to_string() }),
         };
     }
-    let output = rec.finish().map_err(ReplayError::Output)?;
+    let (writer, output) = rec.finish_into_inner().map_err(ReplayError::Output)?;
     let last = observers.map(|set| set.named().map(|(n, e)| (n.to_owned(), *e)).collect()).unwrap_or_default();
-    Ok(ReplayReport { samples, output, input_damage, last })
+    Ok((writer, ReplayReport { samples, output, input_damage, last }))
 }

@@ -65,6 +65,8 @@ pub struct FileReport {
     pub file: String,
     /// Measurements read.
     pub measurements: u64,
+    /// Time of the first measurement, s (infinite without measurements).
+    pub t_start: f64,
     /// Time of the last measurement, s.
     pub t_end: f64,
     /// The Table V window, s.
@@ -122,11 +124,12 @@ pub fn report_file(path: &Path, opts: &ReportOptions) -> Result<FileReport, Reco
     let mut truth: HashMap<i64, f64> = HashMap::new();
     let mut measured: HashMap<i64, f64> = HashMap::new();
     let mut channels: BTreeMap<String, Acc> = BTreeMap::new();
-    let (mut measurements, mut t_end, mut damage) = (0u64, f64::NEG_INFINITY, None);
+    let (mut measurements, mut t_start, mut t_end, mut damage) = (0u64, f64::INFINITY, f64::NEG_INFINITY, None);
     for item in reader.by_ref() {
         match item {
             Ok(Item::Measurement(m)) => {
                 measurements += 1;
+                t_start = t_start.min(m.t);
                 t_end = t_end.max(m.t);
                 if let (true, Some(p)) = (in_window(m.t), m.p_a_meas) {
                     measured.insert(key(m.t), p);
@@ -203,6 +206,7 @@ pub fn report_file(path: &Path, opts: &ReportOptions) -> Result<FileReport, Reco
     Ok(FileReport {
         file: path.display().to_string(),
         measurements,
+        t_start,
         t_end,
         window,
         true_theta,

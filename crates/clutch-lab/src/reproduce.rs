@@ -2,6 +2,7 @@
 //! reported.
 
 use std::fmt::Write as _;
+use std::io::Write as _;
 use std::path::Path;
 use std::time::Instant;
 
@@ -81,10 +82,13 @@ pub fn reproduce(out_dir: &Path, duration: f64, seed: u64, quiet: bool) -> Resul
         return Err(ReproduceError::Argument(format!("duration {} s must be positive", Shortest(duration))));
     }
     let start = Instant::now();
+    // Everything is checked before a file is opened.
+    let sc = Scenario { duration, seed, ..Scenario::realistic() };
+    sc.validate().map_err(ExperimentError::from)?;
+    let specs = ObserverSpec::paper_set(&Config::default());
+    crate::observers::validate(&specs).map_err(ExperimentError::from)?;
     std::fs::create_dir_all(out_dir)
         .map_err(|source| ReproduceError::Io { path: out_dir.display().to_string(), source })?;
-    let sc = Scenario { duration, seed, ..Scenario::realistic() };
-    let specs = ObserverSpec::paper_set(&Config::default());
     let md = metadata::simulation_metadata("realistic", &sc, &specs);
     let path = out_dir.join("realistic.mcap");
     let mut rec = Recorder::create(&path, &md)?;
@@ -101,7 +105,8 @@ pub fn reproduce(out_dir: &Path, duration: f64, seed: u64, quiet: bool) -> Resul
         let el = start.elapsed().as_secs_f64();
         if s.k % 1000 == 0 && !quiet && el > 1.0 && el - last_print > 0.5 {
             last_print = el;
-            eprint!("\rreproduce: {:5.1} %", 100.0 * s.k as f64 / total);
+            // Progress is best effort: a closed or full stderr does not stop the run.
+            let _ = write!(std::io::stderr(), "\rreproduce: {:5.1} %", 100.0 * s.k as f64 / total);
         }
     })?;
     if let Some(e) = write_err {
@@ -110,7 +115,7 @@ pub fn reproduce(out_dir: &Path, duration: f64, seed: u64, quiet: bool) -> Resul
     let summary = rec.finish()?;
     let wall = start.elapsed().as_secs_f64();
     if !quiet {
-        eprintln!("\rreproduce: done in {wall:.1} s");
+        let _ = writeln!(std::io::stderr(), "\rreproduce: done in {wall:.1} s");
     }
     let size = std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0);
     let file_report = report_file(&path, &ReportOptions { window: Some(window), times: scoring.times.clone() })?;
@@ -141,10 +146,10 @@ pub fn reproduce(out_dir: &Path, duration: f64, seed: u64, quiet: bool) -> Resul
         size as f64 / 1e6
     );
     let report_md = out_dir.join("report.md");
-    std::fs::write(&report_md, &md_text)
+    crate::output::write(&report_md, &md_text)
         .map_err(|source| ReproduceError::Io { path: report_md.display().to_string(), source })?;
     let report_json = out_dir.join("report.json");
-    std::fs::write(&report_json, file_report.to_json())
+    crate::output::write(&report_json, file_report.to_json())
         .map_err(|source| ReproduceError::Io { path: report_json.display().to_string(), source })?;
 
     let mut out = table_v(&results, window);

@@ -1,6 +1,6 @@
 //! Table I: the physical parameters of the actuator, with their provenance.
 
-use crate::error::{finite, positive, ParamError};
+use crate::error::{finite, in_range, positive, ParamError};
 use crate::load::LoadBasis;
 use crate::real::Real;
 
@@ -11,33 +11,43 @@ use crate::real::Real;
 /// once; the physics functions then take the validated model.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-#[cfg_attr(feature = "serde", serde(default, bound(deserialize = "T: serde::Deserialize<'de>, Params<T>: Default")))]
+#[cfg_attr(
+    feature = "serde",
+    serde(default, deny_unknown_fields, bound(deserialize = "T: serde::Deserialize<'de>, Params<T>: Default"))
+)]
 pub struct Params<T> {
     /// `M`, piston and rod mass, kg. Textbook problem on this actuator (secondary source).
+    /// Accepted: 1 g to 1 t.
     pub m: T,
-    /// `A_A`, piston area on the chamber-A side, m^2. Textbook.
+    /// `A_A`, piston area on the chamber-A side, m^2. Textbook. Accepted: 1 mm^2 to 1 m^2.
     pub a_a: T,
-    /// `A_B`, piston area on the chamber-B side, m^2. Textbook.
+    /// `A_B`, piston area on the chamber-B side, m^2. Textbook. Accepted: 1 mm^2 to 1 m^2.
     pub a_b: T,
     /// `A_0`, rod area on which the ambient pressure acts, m^2. Derived as `A_A - A_B`, so
-    /// that with `p_B = P_0` the pressure force is the paper's `A_A (p_A - P_0)`.
+    /// that with `p_B = P_0` the pressure force is the paper's `A_A (p_A - P_0)`. Accepted:
+    /// above 0, up to 1 m^2.
     pub a_0: T,
-    /// `V_A,0`, chamber-A volume at `y = 0`, m^3. Textbook.
+    /// `V_A,0`, chamber-A volume at `y = 0`, m^3. Textbook. Accepted: 1 mm^3 to 1 m^3.
     pub v_a0: T,
     /// `V_B,0`, chamber-B volume at `y = 0`, m^3. Proposed (must exceed `A_B y_max`).
+    /// Accepted: 1 mm^3 to 1 m^3.
     pub v_b0: T,
-    /// `P_0`, ambient pressure, Pa (absolute). Standard atmosphere.
+    /// `P_0`, ambient pressure, Pa (absolute). Standard atmosphere. Accepted: 0.1 to 2 bar
+    /// (sea level is 1.013 bar, the highest roads about 0.5 bar).
     pub p_0: T,
-    /// `P_S`, supply pressure, Pa (absolute). Truck air system, 8-10 bar.
+    /// `P_S`, supply pressure, Pa (absolute). Truck air system, 8-10 bar. Accepted: above
+    /// `P_0`, up to 100 bar (ten times a truck's air system).
     pub p_s: T,
-    /// `T_0`, air temperature, K. Standard air.
+    /// `T_0`, air temperature, K. Standard air. Accepted: 150 K to 500 K.
     pub t_0: T,
-    /// `R`, specific gas constant of air, J/(kg K).
+    /// `R`, specific gas constant of air, J/(kg K). Accepted: 10 to 1e4 (the heaviest
+    /// gases are near 30, hydrogen 4124).
     pub r: T,
-    /// `rho_0`, air density at ambient conditions, kg/m^3.
+    /// `rho_0`, air density at ambient conditions, kg/m^3. Accepted: 1e-3 to 100.
     pub rho_0: T,
     /// `C_supp`, supply valve conductance of (9), m^3/(s Pa). Derived from Table III:
-    /// 14 l/s maximum volumetric flow at `P_S`.
+    /// 14 l/s maximum volumetric flow at `P_S`. Accepted for every conductance: above 0, up
+    /// to 1e-5 (10 m^3/s at 10 bar, a thousand times the largest valve of Table III).
     pub c_supp: T,
     /// `C_ex`, exhaust valve conductance, m^3/(s Pa). Derived from Table III: 16 l/s.
     pub c_ex: T,
@@ -49,17 +59,22 @@ pub struct Params<T> {
     /// `R_1`, PWM duty at which a valve is fully open, dimensionless. Derived: a valve
     /// that is off for less than its 2.5 ms closing time never closes.
     pub r_1: T,
-    /// `D`, viscous damping coefficient (5), N s/m. Textbook.
+    /// `D`, viscous damping coefficient (5), N s/m. Textbook. Accepted: above 0, up to 1e6.
     pub d: T,
     /// `F`, Coulomb friction coefficient (5), N. Proposed (hysteresis about +-24 kPa).
+    /// Accepted: above 0, up to 1e5 N (ten times the largest pressure force, `A_A P_S`).
     pub f: T,
     /// `K_z`, pre-sliding stiffness (6), N/m. Proposed (about 50 um pre-sliding).
+    /// Accepted: above 0, up to 1e12.
     pub k_z: T,
-    /// `theta`, weights of the load basis (4), dimensionless. Paper Fig. 2.
+    /// `theta`, weights of the load basis (4), dimensionless. Paper Fig. 2. Accepted:
+    /// `|theta_i| <= 1e4` (`phi_1` is 400 N per unit: 4 MN, far above any clutch load).
     pub theta: [T; 2],
-    /// `k = (k1, k2, k3)`, knots of the load basis (Appendix A), m.
+    /// `k = (k1, k2, k3)`, knots of the load basis (Appendix A), m. Accepted: increasing,
+    /// in `[0, 1]` m.
     pub knots: [T; 3],
-    /// `y_max`, piston stroke: the plant's end stops are at 0 and `y_max`, m.
+    /// `y_max`, piston stroke: the plant's end stops are at 0 and `y_max`, m. Accepted:
+    /// above 0, up to 1 m.
     pub y_max: T,
 }
 
@@ -130,37 +145,45 @@ impl<T: Real> Params<T> {
         }
     }
 
-    /// Check every field and solve the load basis from the knots (the work of
+    /// Check every field against its accepted range (given in its doc: wide enough for any
+    /// pneumatic clutch actuator, narrow enough to catch a unit or exponent mistake) and
+    /// solve the load basis from the knots (the work of
     /// [`Params::validate`], which wraps the result in a [`Model`](crate::Model)).
     ///
     /// # Errors
     /// The first field that cannot describe a physical actuator, with its value.
     pub(crate) fn check(&self) -> Result<LoadBasis<T>, ParamError> {
         let g = |x: T| x.to_f64();
-        for (field, value) in [
-            ("m", self.m),
-            ("a_a", self.a_a),
-            ("a_b", self.a_b),
-            ("a_0", self.a_0),
-            ("v_a0", self.v_a0),
-            ("v_b0", self.v_b0),
-            ("p_0", self.p_0),
-            ("p_s", self.p_s),
-            ("t_0", self.t_0),
-            ("r", self.r),
-            ("rho_0", self.rho_0),
-            ("c_supp", self.c_supp),
-            ("c_ex", self.c_ex),
-            ("c_r", self.c_r),
-            ("d", self.d),
-            ("f", self.f),
-            ("k_z", self.k_z),
-            ("y_max", self.y_max),
+        // (field, value, smallest, largest accepted value), the reasons in the field docs.
+        // Every one must be positive: that is checked first, so that a sign error says so.
+        for (field, value, min, max) in [
+            ("m", self.m, 1e-3, 1e3),
+            ("a_a", self.a_a, 1e-6, 1.0),
+            ("a_b", self.a_b, 1e-6, 1.0),
+            ("a_0", self.a_0, 0.0, 1.0),
+            ("v_a0", self.v_a0, 1e-9, 1.0),
+            ("v_b0", self.v_b0, 1e-9, 1.0),
+            ("p_0", self.p_0, 1e4, 2e5),
+            ("p_s", self.p_s, 0.0, 1e7),
+            ("t_0", self.t_0, 150.0, 500.0),
+            ("r", self.r, 10.0, 1e4),
+            ("rho_0", self.rho_0, 1e-3, 100.0),
+            ("c_supp", self.c_supp, 0.0, 1e-5),
+            ("c_ex", self.c_ex, 0.0, 1e-5),
+            ("c_r", self.c_r, 0.0, 1e-5),
+            ("d", self.d, 0.0, 1e6),
+            ("f", self.f, 0.0, 1e5),
+            ("k_z", self.k_z, 0.0, 1e12),
+            ("y_max", self.y_max, 0.0, 1.0),
         ] {
-            positive(field, g(value))?;
+            let v = positive(field, g(value))?;
+            in_range(field, v, min, max)?;
         }
-        finite("theta[0]", g(self.theta[0]))?;
-        finite("theta[1]", g(self.theta[1]))?;
+        in_range("theta[0]", g(self.theta[0]), -1e4, 1e4)?;
+        in_range("theta[1]", g(self.theta[1]), -1e4, 1e4)?;
+        for (field, k) in [("knots[0]", self.knots[0]), ("knots[1]", self.knots[1]), ("knots[2]", self.knots[2])] {
+            in_range(field, g(k), 0.0, 1.0)?;
+        }
         if self.p_s <= self.p_0 {
             return Err(ParamError::SupplyBelowAmbient { p_s: g(self.p_s), p_0: g(self.p_0) });
         }

@@ -73,6 +73,15 @@ impl Scenario {
     pub fn simulate(&self) -> Result<Simulator, ParamError> {
         Simulator::new(self)
     }
+
+    /// Check every parameter and setting, as [`simulate`](Self::simulate) does, without
+    /// keeping the simulator: for commands that must validate before they open a file.
+    ///
+    /// # Errors
+    /// As [`simulate`](Self::simulate).
+    pub fn validate(&self) -> Result<(), ParamError> {
+        Simulator::new(self).map(drop)
+    }
 }
 
 impl Simulator {

@@ -54,6 +54,7 @@ impl FromStr for Order {
 /// How the continuous observer is discretised between 1 ms samples (design ref. 5).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub enum Discretisation {
     /// Default: when sample `y_k` arrives, integrate the interval `[t_(k-1), t_k]` that just
     /// ended in `substeps` explicit Euler steps, with `dy/dt = (y_k - y_(k-1)) / Ts` and the
@@ -145,6 +146,7 @@ pub const DEFAULT_SUBSTEPS: u16 = 10;
     feature = "serde",
     serde(
         default,
+        deny_unknown_fields,
         bound(
             deserialize = "T: serde::Deserialize<'de>, Config<T>: Default, clutch_model::Params<T>: Default, Gains<T>: Default, InputPolicy<T>: Default"
         )
@@ -255,9 +257,35 @@ impl<T: Real> Config<T> {
             check_range(field, value, -1e12, 1e12)?;
         }
         self.projection.check_inside(self.theta0, self.d0)?;
+        self.check_euler_step()?;
         Ok(ValidConfig { cfg: *self, model })
     }
 }
+
+impl<T: Real> Config<T> {
+    /// The limit of the explicit Euler sub-step `h = sample_period / substeps` on the two
+    /// linear injections: (18a) `dy_hat/dt = ... - l_y (y_hat - y)` and (18b)
+    /// `M dv_hat/dt = ... - l_v (v_hat - dy/dt)` each decay by the factor `1 - rate h` per
+    /// sub-step, which diverges once `rate h >= 2` (`rate = l_y`, resp. `l_v / M`). The
+    /// reduced order has no `y_hat` and is not limited by `l_y`. Table IV at 10 sub-steps of
+    /// 0.1 ms: `l_y h = 1e-3`, `(l_v / M) h = 0.02`; the Lyapunov proof's `l_y = 1.5e4`: 1.5.
+    fn check_euler_step(&self) -> Result<(), ConfigError> {
+        let h = self.sample_period.to_f64() / f64::from(self.discretisation.substeps());
+        let m = self.params.m.to_f64();
+        let l_y = (self.order == Order::Full).then_some(("l_y", self.gains.l_y.to_f64(), 1.0));
+        let l_v = Some(("l_v", self.gains.l_v.to_f64(), 1.0 / m));
+        for (field, value, per) in [l_y, l_v].into_iter().flatten() {
+            let product = value * per * h;
+            if !(product < EULER_LIMIT) {
+                return Err(ConfigError::EulerUnstable { field, value, step: h, product });
+            }
+        }
+        Ok(())
+    }
+}
+
+/// `rate h` at which explicit Euler on `dx/dt = -rate x` stops being stable.
+const EULER_LIMIT: f64 = 2.0;
 
 /// A configuration that passed [`Config::validate`], with its model.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -19,6 +19,27 @@ pub enum ConfigError {
         /// What the value must be.
         requirement: &'static str,
     },
+    /// An injection gain is too large for the explicit Euler sub-step: on its own, the
+    /// injection would make the estimate diverge (`rate h >= 2`, with `rate = l_y` for (18a)
+    /// and `l_v / M` for (18b)).
+    #[error(
+        "gain {field} = {} is too large for the sub-step h = {} s: {field} h{per_mass} = {} per sub-step, \
+         explicit Euler needs less than 2 (lower the gain or raise discretisation.substeps)",
+        Shortest(*.value),
+        Shortest(*.step),
+        Shortest(*.product),
+        per_mass = if *.field == "l_v" { " / M" } else { "" }
+    )]
+    EulerUnstable {
+        /// `l_y` or `l_v`.
+        field: &'static str,
+        /// The gain given.
+        value: f64,
+        /// The sub-step `h = sample_period / substeps`, s.
+        step: f64,
+        /// `rate h`, which must stay below 2.
+        product: f64,
+    },
     /// The adaptation gain matrix Gamma is not symmetric positive definite.
     #[error(
         "gamma = [[{}, {}], [{}, {}]] must be symmetric positive definite",

@@ -14,6 +14,7 @@ pub const GATE_QUANTUM: f64 = 1e-6;
 /// When the adaptation laws (19)-(20) run.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub enum Gating<T> {
     /// Adaptation always on (the analysis of Proposition 1).
     Always,

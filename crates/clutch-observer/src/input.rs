@@ -19,7 +19,7 @@ use crate::error::{check_range, ConfigError};
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(
     feature = "serde",
-    serde(default, bound(deserialize = "T: serde::Deserialize<'de>, InputPolicy<T>: Default"))
+    serde(default, deny_unknown_fields, bound(deserialize = "T: serde::Deserialize<'de>, InputPolicy<T>: Default"))
 )]
 pub struct InputPolicy<T> {
     /// Tolerance outside the stroke `[0, y_max]`, m. Default 1 mm.

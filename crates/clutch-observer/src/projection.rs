@@ -8,6 +8,7 @@ use crate::error::{check_range, ConfigError};
 /// Parameter projection applied after every adaptation sub-step.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub enum Projection<T> {
     /// No projection (the analysis of Proposition 1).
     None,

@@ -11,6 +11,7 @@ use crate::error::{check_range, ConfigError};
 /// ran it.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct GammaSchedule<T> {
     /// Lower end of the region, m. Default 3 mm.
     pub lo: T,

@@ -50,6 +50,7 @@ fn config_error_with_message(e: &ConfigError, message: String) -> PyErr {
         ConfigError::OutOfRange { field, .. } => ("out_of_range", Some(*field)),
         ConfigError::InitialOutsideBox { field, .. } => ("initial_outside_box", Some(*field)),
         ConfigError::FirstSample { .. } => ("first_sample", Some("position")),
+        ConfigError::EulerUnstable { field, .. } => ("euler_unstable", Some(*field)),
         _ => ("other", None),
     };
     py::ConfigError::new_err((message, kind, field))
@@ -63,6 +64,7 @@ pub fn recording_error(e: &RecordingError) -> PyErr {
         None => PyOSError::new_err(e.to_string()),
     };
     let kind = match e {
+        RecordingError::SameFile { .. } => "same_file",
         RecordingError::Create { path, source } | RecordingError::Open { path, source } => {
             return os(source, path.display().to_string())
         }
@@ -93,12 +95,18 @@ pub fn experiment_error(e: &ExperimentError) -> PyErr {
     }
 }
 
-/// An observer of a set that cannot start, mapped through its source; the message names the
-/// observer.
+/// An observer set that cannot start, mapped through its source; the message names the
+/// observer. A repeated name is a `clutch.ConfigError` (`duplicate_name`), a name that cannot
+/// form a topic a `clutch.RecordingError` (`invalid_estimate_name`), as the recorder raises it.
 pub fn observer_error(e: &ObserverError) -> PyErr {
-    match &e.source {
-        ConfigError::Params(p) => param_error_with_message(p, e.to_string()),
-        source => config_error_with_message(source, e.to_string()),
+    match e {
+        ObserverError::Config { source: ConfigError::Params(p), .. } => param_error_with_message(p, e.to_string()),
+        ObserverError::Config { source, .. } => config_error_with_message(source, e.to_string()),
+        ObserverError::DuplicateName { .. } => {
+            py::ConfigError::new_err((e.to_string(), "duplicate_name", Some("name")))
+        }
+        ObserverError::InvalidName { .. } => recording_kind_error("invalid_estimate_name", e.to_string()),
+        _ => py::ConfigError::new_err((e.to_string(), "other", None::<&str>)),
     }
 }
 

@@ -19,6 +19,15 @@ pub enum RecordingError {
         /// The operating system's reason.
         source: std::io::Error,
     },
+    /// The output would replace the input: the same file by identity (another spelling, a
+    /// symbolic or a hard link), checked before anything is opened.
+    #[error("{} is the input file {} (by device and inode): the output must be another file", output.display(), input.display())]
+    SameFile {
+        /// The input as given.
+        input: PathBuf,
+        /// The output as given.
+        output: PathBuf,
+    },
     /// The input file could not be opened.
     #[error("cannot open {}: {source}", path.display())]
     Open {

@@ -76,10 +76,10 @@ pub use doctor::{doctor, ChannelReport, DamagedChunk, Report};
 pub use error::RecordingError;
 pub use reader::{read_columns, ChannelInfo, Columns, Item, Reader};
 pub use schema::{
-    EstimateColumns, EstimateRecord, Measurement, MeasurementColumns, TruthColumns, TruthRecord, ESTIMATE_SCHEMA,
-    ESTIMATE_SCHEMA_NAME, ESTIMATE_TOPIC_PREFIX, MEASUREMENT_SCHEMA, MEASUREMENT_SCHEMA_NAME, MEASUREMENT_TOPIC,
-    MESSAGE_ENCODING, SCHEMA_ENCODING, SCHEMA_VERSION, SIMULATION_EPOCH_NS, TRUTH_SCHEMA, TRUTH_SCHEMA_NAME,
-    TRUTH_TOPIC,
+    is_estimate_name, EstimateColumns, EstimateRecord, Measurement, MeasurementColumns, TruthColumns, TruthRecord,
+    ESTIMATE_SCHEMA, ESTIMATE_SCHEMA_NAME, ESTIMATE_TOPIC_PREFIX, MEASUREMENT_SCHEMA, MEASUREMENT_SCHEMA_NAME,
+    MEASUREMENT_TOPIC, MESSAGE_ENCODING, SCHEMA_ENCODING, SCHEMA_VERSION, SIMULATION_EPOCH_NS, TRUTH_SCHEMA,
+    TRUTH_SCHEMA_NAME, TRUTH_TOPIC,
 };
 pub use walk::{MAX_CHUNK_BYTES, MAX_RECORD_BYTES};
 pub use writer::{

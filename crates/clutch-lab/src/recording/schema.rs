@@ -441,12 +441,15 @@ impl Topic {
     }
 }
 
-/// Checks an observer name for use in `/estimate/<name>`: 1 to 64 ASCII letters, digits,
+/// Whether `name` can form the topic `/estimate/<name>`: 1 to 64 ASCII letters, digits,
 /// `_`, `-` or `.`.
+pub fn is_estimate_name(name: &str) -> bool {
+    (1..=64).contains(&name.len()) && name.bytes().all(|b| b.is_ascii_alphanumeric() || matches!(b, b'_' | b'-' | b'.'))
+}
+
+/// Checks an observer name for use in `/estimate/<name>` (see [`is_estimate_name`]).
 pub(crate) fn check_estimate_name(name: &str) -> Result<(), RecordingError> {
-    let ok = (1..=64).contains(&name.len())
-        && name.bytes().all(|b| b.is_ascii_alphanumeric() || matches!(b, b'_' | b'-' | b'.'));
-    if ok {
+    if is_estimate_name(name) {
         Ok(())
     } else {
         Err(RecordingError::InvalidEstimateName { name: name.to_owned() })

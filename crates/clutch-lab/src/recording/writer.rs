@@ -1,8 +1,7 @@
 //! [`Recorder`]: writes one run into an MCAP file.
 
 use std::collections::BTreeMap;
-use std::fs::File;
-use std::io::{BufWriter, Seek, Write};
+use std::io::{Seek, Write};
 use std::path::Path;
 
 use clutch_model::SimSample;
@@ -17,6 +16,7 @@ use super::schema::{
     SCHEMA_ENCODING, SCHEMA_VERSION, SIMULATION_EPOCH_NS, TRUTH_SCHEMA, TRUTH_SCHEMA_NAME, TRUTH_TOPIC,
 };
 use super::MetadataMap;
+use crate::output::OutputFile;
 
 /// Name of the metadata record the recorder writes itself.
 pub const CLUTCH_METADATA: &str = "clutch";
@@ -87,10 +87,18 @@ struct ChannelState {
 /// and a summary section with statistics and chunk indexes.
 ///
 /// Channels are registered the first time they are written to. Call [`finish`](Self::finish)
-/// and check its result: it writes the summary and reports the last I/O errors. A recorder
-/// dropped without `finish` still tries to complete the file, but cannot report failure.
-pub struct Recorder<W: Write + Seek = BufWriter<File>> {
+/// and check its result: it writes the summary and reports the last I/O errors.
+///
+/// A recorder made by [`create`](Self::create) writes a temporary file beside the target
+/// (see [`OutputFile`]) that `finish` renames over it: until then an existing file of that
+/// name is untouched. Dropped without `finish` (after an error), it leaves the target as it
+/// was and removes the temporary file; killed, it leaves the temporary file with every chunk
+/// flushed so far. A recorder made by [`new`](Self::new) writes into its writer as it goes,
+/// and dropped without `finish` still tries to complete the file, but cannot report failure.
+pub struct Recorder<W: Write + Seek = OutputFile> {
     writer: Writer<W>,
+    /// What `finish` does to the writer last: rename an [`OutputFile`] over its target.
+    commit: fn(&mut W) -> std::io::Result<()>,
     file: String,
     options: RecorderOptions,
     schemas: [Option<u16>; 3],
@@ -118,9 +126,9 @@ impl<W: Write + Seek> std::fmt::Debug for Recorder<W> {
     }
 }
 
-impl Recorder<BufWriter<File>> {
-    /// Creates `path` (replacing an existing file) with the default options and writes the
-    /// metadata records.
+impl Recorder<OutputFile> {
+    /// Starts the recording `path` with the default options and writes the metadata records.
+    /// `finish` replaces an existing file of that name (see [`Recorder`]).
     pub fn create(path: impl AsRef<Path>, metadata: &MetadataMap) -> Result<Self, RecordingError> {
         Self::create_with(path, metadata, RecorderOptions::default())
     }
@@ -132,22 +140,25 @@ impl Recorder<BufWriter<File>> {
         options: RecorderOptions,
     ) -> Result<Self, RecordingError> {
         let path = path.as_ref();
-        let file = File::create(path).map_err(|source| RecordingError::Create { path: path.to_owned(), source })?;
-        Self::with_label(BufWriter::with_capacity(1 << 16, file), metadata, options, path.display().to_string())
+        let file =
+            OutputFile::create(path).map_err(|source| RecordingError::Create { path: path.to_owned(), source })?;
+        Self::with_label(file, metadata, options, path.display().to_string(), OutputFile::commit)
     }
 }
 
 impl<W: Write + Seek> Recorder<W> {
     /// Records into any seekable writer (a `Cursor<Vec<u8>>` for in-memory tests).
     pub fn new(writer: W, metadata: &MetadataMap, options: RecorderOptions) -> Result<Self, RecordingError> {
-        Self::with_label(writer, metadata, options, "<memory>".to_owned())
+        Self::with_label(writer, metadata, options, "<memory>".to_owned(), |_| Ok(()))
     }
 
-    fn with_label(
+    /// Like [`new`](Self::new); errors name the output `label`.
+    pub(crate) fn with_label(
         writer: W,
         metadata: &MetadataMap,
         options: RecorderOptions,
         file: String,
+        commit: fn(&mut W) -> std::io::Result<()>,
     ) -> Result<Self, RecordingError> {
         let err = |source| RecordingError::Write { file: file.clone(), source };
         let write_options = WriteOptions::new()
@@ -178,6 +189,7 @@ impl<W: Write + Seek> Recorder<W> {
         writer.flush().map_err(err)?;
         Ok(Self {
             writer,
+            commit,
             file,
             options,
             schemas: [None; 3],
@@ -347,7 +359,8 @@ impl<W: Write + Seek> Recorder<W> {
             RecordingSummary { messages: stats.message_count, chunks: u64::from(stats.chunk_count), topic_messages };
         let file = self.file;
         let mut inner = self.writer.into_inner();
-        inner.flush().map_err(|e| RecordingError::Write { file, source: e.into() })?;
+        inner.flush().map_err(|e| RecordingError::Write { file: file.clone(), source: e.into() })?;
+        (self.commit)(&mut inner).map_err(|e| RecordingError::Write { file, source: e.into() })?;
         Ok((inner, out))
     }
 }

@@ -1,0 +1,310 @@
+//! Output files that replace their target only when they are complete, and a check that an
+//! output is not the file it is made from.
+//!
+//! Every writer of the workspace goes through [`OutputFile`]: the recorder
+//! ([`Recorder::create`](crate::recording::Recorder::create)), replay, `reproduce`'s reports,
+//! the Python `write_recording`. A run that fails leaves an existing target byte for byte as
+//! it was; a run that is killed leaves it too, plus at most the temporary file, which holds
+//! everything flushed so far (for a recording: every complete chunk).
+
+use std::fs::{self, File, OpenOptions};
+use std::io::{self, BufWriter, Seek, SeekFrom, Write};
+use std::path::{Path, PathBuf};
+
+/// Whether `a` and `b` name the same file: the same device and inode on Unix (so a second
+/// spelling, a symbolic link or a hard link is noticed), the same canonical path elsewhere.
+/// `false` when either does not exist or cannot be inspected (opening it would then fail
+/// with the operating system's reason).
+pub fn same_file(a: &Path, b: &Path) -> bool {
+    let (Ok(ma), Ok(mb)) = (fs::metadata(a), fs::metadata(b)) else {
+        return false;
+    };
+    identical(a, &ma, b, &mb)
+}
+
+#[cfg(unix)]
+fn identical(_: &Path, ma: &fs::Metadata, _: &Path, mb: &fs::Metadata) -> bool {
+    use std::os::unix::fs::MetadataExt;
+    (ma.dev(), ma.ino()) == (mb.dev(), mb.ino())
+}
+
+#[cfg(not(unix))]
+fn identical(a: &Path, _: &fs::Metadata, b: &Path, _: &fs::Metadata) -> bool {
+    matches!((fs::canonicalize(a), fs::canonicalize(b)), (Ok(x), Ok(y)) if x == y)
+}
+
+/// Buffer of the file writer, bytes.
+const BUFFER: usize = 1 << 16;
+
+/// How many temporary names are tried before giving up (they only collide with leftovers of
+/// killed runs that had the same process id).
+const TEMP_ATTEMPTS: u32 = 1000;
+
+/// A file being written in place of `target`.
+///
+/// For a regular file (or a name that does not exist yet) the bytes go to a temporary file in
+/// the target's directory, `<name>.partial-<pid>-<n>`; [`commit`](Self::commit) flushes it,
+/// syncs it to disk and renames it over the target in one step. Dropped without `commit`
+/// (an error, a panic), it removes the temporary file and the target is untouched. A symbolic
+/// link is followed: the file it points to is replaced and the link stays. An existing file
+/// must be writable, as if it were opened for writing, and the new file gets its
+/// permissions. A hard link to the target keeps the old contents (the name is replaced, not
+/// the file).
+///
+/// A target that exists and is not a regular file (`/dev/null`, a pipe, a terminal) is
+/// written directly: it cannot be replaced, and there is nothing on it to protect.
+#[derive(Debug)]
+pub struct OutputFile {
+    file: BufWriter<File>,
+    target: PathBuf,
+    /// The temporary file, until it is committed or removed; `None` when writing directly.
+    temp: Option<PathBuf>,
+}
+
+impl OutputFile {
+    /// Starts writing a replacement for `path`.
+    ///
+    /// # Errors
+    /// `path` is a directory, an existing file is not writable, or the temporary file cannot
+    /// be created in its directory.
+    pub fn create(path: impl AsRef<Path>) -> io::Result<Self> {
+        let path = path.as_ref();
+        match fs::metadata(path) {
+            Ok(m) if m.is_dir() => Err(io::Error::new(io::ErrorKind::IsADirectory, "is a directory")),
+            Ok(m) if !m.is_file() => {
+                let file = OpenOptions::new().write(true).truncate(true).open(path)?;
+                Ok(Self { file: BufWriter::with_capacity(BUFFER, file), target: path.to_owned(), temp: None })
+            }
+            Ok(m) => {
+                let target = fs::canonicalize(path)?;
+                // Opening it for writing (without truncating) checks the permission that
+                // writing in place would have needed.
+                drop(OpenOptions::new().write(true).open(&target)?);
+                let (file, temp) = create_temp(&target)?;
+                file.set_permissions(m.permissions())?;
+                Ok(Self { file: BufWriter::with_capacity(BUFFER, file), target, temp: Some(temp) })
+            }
+            Err(e) if e.kind() == io::ErrorKind::NotFound => {
+                let target = dangling_link_target(path).unwrap_or_else(|| path.to_owned());
+                let (file, temp) = create_temp(&target)?;
+                Ok(Self { file: BufWriter::with_capacity(BUFFER, file), target, temp: Some(temp) })
+            }
+            Err(e) => Err(e),
+        }
+    }
+
+    /// The file that [`commit`](Self::commit) replaces (a symbolic link resolved).
+    pub fn target(&self) -> &Path {
+        &self.target
+    }
+
+    /// The temporary file being written, if any (`None` after `commit` and for a target
+    /// written directly).
+    pub fn temp_path(&self) -> Option<&Path> {
+        self.temp.as_deref()
+    }
+
+    /// Flushes, syncs the file to disk and renames it over the target, then syncs the
+    /// directory so that the rename survives a power cut. Writes after `commit` go to the
+    /// target itself. Committing twice does nothing more.
+    ///
+    /// # Errors
+    /// The flush, sync or rename failed; the target is then untouched and the temporary file
+    /// is removed when `self` is dropped.
+    pub fn commit(&mut self) -> io::Result<()> {
+        self.file.flush()?;
+        let Some(temp) = &self.temp else {
+            return Ok(());
+        };
+        self.file.get_ref().sync_all()?;
+        fs::rename(temp, &self.target)?;
+        self.temp = None;
+        sync_directory(&self.target);
+        Ok(())
+    }
+}
+
+/// Creates `<target name>.partial-<pid>-<n>` beside `target`, a name no other file has.
+fn create_temp(target: &Path) -> io::Result<(File, PathBuf)> {
+    let name = target.file_name().ok_or_else(|| io::Error::new(io::ErrorKind::InvalidInput, "not a file name"))?;
+    let dir = target.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let mut last = None;
+    for n in 0..TEMP_ATTEMPTS {
+        let mut temp_name = name.to_owned();
+        temp_name.push(format!(".partial-{}-{n}", std::process::id()));
+        let temp = dir.join(temp_name);
+        match OpenOptions::new().write(true).create_new(true).open(&temp) {
+            Ok(file) => return Ok((file, temp)),
+            Err(e) if e.kind() == io::ErrorKind::AlreadyExists => last = Some(e),
+            Err(e) => return Err(e),
+        }
+    }
+    Err(last.unwrap_or_else(|| io::Error::other("no temporary name left")))
+}
+
+/// Where a symbolic link that points to nothing (yet) points, resolved against its own
+/// directory; `None` if `path` is not such a link.
+fn dangling_link_target(path: &Path) -> Option<PathBuf> {
+    if !fs::symlink_metadata(path).ok()?.file_type().is_symlink() {
+        return None;
+    }
+    let link = fs::read_link(path).ok()?;
+    Some(path.parent().map_or(link.clone(), |dir| dir.join(&link)))
+}
+
+/// Syncs the directory holding `file`, so that a rename in it reaches the disk. Best effort:
+/// some file systems refuse to sync a directory, and the data itself is already synced.
+fn sync_directory(file: &Path) {
+    #[cfg(unix)]
+    if let Some(dir) = file.parent().filter(|d| !d.as_os_str().is_empty()) {
+        if let Ok(d) = File::open(dir) {
+            let _ = d.sync_all();
+        }
+    }
+    #[cfg(not(unix))]
+    let _ = file;
+}
+
+impl Write for OutputFile {
+    fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
+        self.file.write(buf)
+    }
+
+    fn write_all(&mut self, buf: &[u8]) -> io::Result<()> {
+        self.file.write_all(buf)
+    }
+
+    fn flush(&mut self) -> io::Result<()> {
+        self.file.flush()
+    }
+}
+
+impl Seek for OutputFile {
+    fn seek(&mut self, pos: SeekFrom) -> io::Result<u64> {
+        self.file.seek(pos)
+    }
+}
+
+impl Drop for OutputFile {
+    fn drop(&mut self) {
+        if let Some(temp) = self.temp.take() {
+            let _ = fs::remove_file(temp);
+        }
+    }
+}
+
+/// Writes `contents` as the new `path`, through an [`OutputFile`].
+///
+/// # Errors
+/// As [`OutputFile::create`] and [`OutputFile::commit`], or a failed write.
+pub fn write(path: impl AsRef<Path>, contents: impl AsRef<[u8]>) -> io::Result<()> {
+    let mut out = OutputFile::create(path)?;
+    out.write_all(contents.as_ref())?;
+    out.commit()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn dir(name: &str) -> PathBuf {
+        let d = std::env::temp_dir().join(format!("clutch-output-tests-{}-{name}", std::process::id()));
+        let _ = fs::remove_dir_all(&d);
+        fs::create_dir_all(&d).unwrap();
+        d
+    }
+
+    /// The names in `d`, sorted.
+    fn names(d: &Path) -> Vec<String> {
+        let mut v: Vec<String> =
+            fs::read_dir(d).unwrap().map(|e| e.unwrap().file_name().into_string().unwrap()).collect();
+        v.sort();
+        v
+    }
+
+    #[test]
+    fn the_target_changes_only_on_commit() {
+        let d = dir("commit");
+        let target = d.join("out.txt");
+        fs::write(&target, "old").unwrap();
+        let mut out = OutputFile::create(&target).unwrap();
+        out.write_all(b"new contents").unwrap();
+        out.flush().unwrap();
+        assert_eq!(fs::read(&target).unwrap(), b"old");
+        let temp = out.temp_path().unwrap().to_owned();
+        assert_eq!(fs::read(&temp).unwrap(), b"new contents");
+        assert!(temp.file_name().unwrap().to_str().unwrap().starts_with("out.txt.partial-"));
+        out.commit().unwrap();
+        assert_eq!(fs::read(&target).unwrap(), b"new contents");
+        assert_eq!(names(&d), ["out.txt"]);
+        drop(out);
+        assert_eq!(names(&d), ["out.txt"]);
+    }
+
+    #[test]
+    fn a_dropped_output_leaves_the_target_and_no_temporary_file() {
+        let d = dir("drop");
+        let target = d.join("out.txt");
+        fs::write(&target, "old").unwrap();
+        let mut out = OutputFile::create(&target).unwrap();
+        out.write_all(b"half").unwrap();
+        drop(out);
+        assert_eq!(fs::read(&target).unwrap(), b"old");
+        assert_eq!(names(&d), ["out.txt"]);
+        // A new file does not appear at all.
+        drop(OutputFile::create(d.join("new.txt")).unwrap());
+        assert_eq!(names(&d), ["out.txt"]);
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn links_are_followed_and_identities_compared() {
+        let d = dir("links");
+        let real = d.join("real.txt");
+        fs::write(&real, "old").unwrap();
+        let link = d.join("link.txt");
+        std::os::unix::fs::symlink("real.txt", &link).unwrap();
+        let hard = d.join("hard.txt");
+        fs::hard_link(&real, &hard).unwrap();
+        for other in [
+            real.clone(),
+            link.clone(),
+            hard.clone(),
+            d.join(".").join("real.txt"),
+            d.join("..").join(d.file_name().unwrap()).join("real.txt"),
+        ] {
+            assert!(same_file(&real, &other), "{}", other.display());
+            assert!(same_file(&other, &real), "{}", other.display());
+        }
+        assert!(!same_file(&real, &d.join("missing.txt")));
+        fs::write(d.join("other.txt"), "old").unwrap();
+        assert!(!same_file(&real, &d.join("other.txt")));
+        // Writing through the link replaces the file it points to; the link stays a link.
+        write(&link, "new").unwrap();
+        assert!(fs::symlink_metadata(&link).unwrap().file_type().is_symlink());
+        assert_eq!(fs::read(&real).unwrap(), b"new");
+        // The hard link keeps the old contents: its name was not replaced.
+        assert_eq!(fs::read(&hard).unwrap(), b"old");
+        // A dangling link gets its file created.
+        std::os::unix::fs::symlink("later.txt", d.join("dangling.txt")).unwrap();
+        write(d.join("dangling.txt"), "x").unwrap();
+        assert_eq!(fs::read(d.join("later.txt")).unwrap(), b"x");
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn permissions_are_kept_and_respected() {
+        use std::os::unix::fs::PermissionsExt;
+        let d = dir("perm");
+        let target = d.join("out.txt");
+        fs::write(&target, "old").unwrap();
+        fs::set_permissions(&target, fs::Permissions::from_mode(0o640)).unwrap();
+        write(&target, "new").unwrap();
+        assert_eq!(fs::metadata(&target).unwrap().permissions().mode() & 0o777, 0o640);
+        // A directory is refused before anything is written.
+        let e = OutputFile::create(&d).unwrap_err();
+        assert_eq!(e.kind(), io::ErrorKind::IsADirectory);
+        // Not a regular file: written directly.
+        write("/dev/null", "discarded").unwrap();
+    }
+}
