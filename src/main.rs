@@ -380,9 +380,16 @@ fn replay(quiet: bool, input: &Path, out: &Path, oa: &ObserverArgs) -> Result<()
         );
     }
     emit(&text)?;
+    if !report.input_metadata.is_verified() && report.input_damage.is_none() {
+        note(format_args!(
+            "clutch: warning: the metadata of {} could not be verified and was not copied\n",
+            input.display()
+        ));
+    }
     if let Some(e) = report.input_damage {
         return Err(format!(
-            "input damaged: {} holds the {} samples before the damage and says so (see `clutch doctor`): {e}",
+            "input damaged: {} holds the {} samples read before the damage and records the damage (`clutch doctor` \
+             reports it): {e}",
             out.display(),
             report.samples
         )

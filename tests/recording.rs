@@ -8,8 +8,8 @@ use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 use clutch_lab::recording::{
-    doctor, read_columns, EstimateRecord, Item, Measurement, MetadataMap, Reader, Recorder, RecorderOptions,
-    RecordingError, TruthRecord, SIMULATION_EPOCH_NS,
+    doctor, read_columns, EstimateRecord, Item, Measurement, MetadataMap, MetadataStatus, Reader, Recorder,
+    RecorderOptions, RecordingError, TruthRecord, SIMULATION_EPOCH_NS,
 };
 use clutch_model::Rng;
 
@@ -604,16 +604,65 @@ fn doctor_reports_files_without_our_channels_or_schemas() {
 
     let wrong = foreign_file("wrong-schema.mcap", "/measurements", "acme.Position");
     let report = doctor(&wrong);
+    // The fields the reader needs are missing: a problem. The other name alone is a note.
     assert!(
-        report.problems.iter().any(|p| p.contains("acme.Position") && p.contains("clutch.Measurement")),
+        report.problems.iter().any(|p| p.contains("acme.Position") && p.contains("lacks the fields t, position")),
         "{report}"
     );
+    assert!(report.notes.iter().any(|n| n.contains("acme.Position") && n.contains("clutch.Measurement")), "{report}");
     // ... and a message that does not fit our schema is a clear error with its place.
     let (_, error, _) = read_all(&std::fs::read(&wrong).unwrap());
     let msg = error.unwrap().to_string();
     assert!(msg.contains("/measurements") && msg.contains("clutch.Measurement"), "{msg}");
     std::fs::remove_file(&other).unwrap();
     std::fs::remove_file(&wrong).unwrap();
+}
+
+/// A file of "another program" with valid measurements on `/measurements` under the schema
+/// `schema_name` with the JSON Schema properties `properties` (required: `t`, `position`).
+fn measurements_with_schema(name: &str, schema_name: &str, properties: &str) -> PathBuf {
+    let path = temp_path(name);
+    let mut w = mcap::Writer::new(std::io::BufWriter::new(std::fs::File::create(&path).unwrap())).unwrap();
+    let schema = format!(r#"{{"type":"object","properties":{{{properties}}},"required":["t","position"]}}"#);
+    let schema = w.add_schema(schema_name, "jsonschema", schema.as_bytes()).unwrap();
+    let channel = w.add_channel(schema, "/measurements", "json", &BTreeMap::new()).unwrap();
+    for i in 0..100u32 {
+        let t = f64::from(i) * DT;
+        let log_time = SIMULATION_EPOCH_NS + u64::from(i) * 1_000_000;
+        let header =
+            mcap::records::MessageHeader { channel_id: channel, sequence: i, log_time, publish_time: log_time };
+        let m = Measurement { t, position: 1e-3, u_supp: 0.5, u_ex: 0.0, p_a_meas: None };
+        w.write_to_known_channel(&header, &serde_json::to_vec(&m).unwrap()).unwrap();
+    }
+    w.finish().unwrap();
+    path
+}
+
+#[test]
+fn doctor_checks_what_the_reader_needs() {
+    let all = r#""t":{"type":"number"},"position":{"type":"number"},"u_supp":{"type":"number"},
+                 "u_ex":{"type":["number","null"]},"p_a_meas":{"type":"number"},"note":{"type":"string"}"#;
+    // Another schema name with every documented field: healthy, and the name is a note.
+    let acme = measurements_with_schema("acme.mcap", "acme.ClutchSample", all);
+    let report = doctor(&acme);
+    assert!(report.is_healthy(), "{report}");
+    assert!(report.notes.iter().any(|n| n.contains("acme.ClutchSample")), "{report}");
+    assert_eq!(read_all(&std::fs::read(&acme).unwrap()).0.len(), 100);
+    // Our name without the optional p_a_meas: healthy, nothing to note.
+    let required = r#""t":{"type":"number"},"position":{"type":"number"},"u_supp":{"type":"number"},"u_ex":{}"#;
+    let lean = measurements_with_schema("lean.mcap", "clutch.Measurement", required);
+    let report = doctor(&lean);
+    assert!(report.is_healthy() && report.notes.is_empty(), "{report}");
+    // A required field missing, or of a type the reader cannot take: problems naming it.
+    let no_u_ex = r#""t":{"type":"number"},"position":{"type":"number"},"u_supp":{"type":"number"}"#;
+    let report = doctor(measurements_with_schema("no-u-ex.mcap", "clutch.Measurement", no_u_ex));
+    assert!(report.problems.iter().any(|p| p.contains("lacks the fields u_ex")), "{report}");
+    let text_position = r#""t":{"type":"number"},"position":{"type":"string"},"u_supp":{},"u_ex":{}"#;
+    let report = doctor(measurements_with_schema("string.mcap", "clutch.Measurement", text_position));
+    assert!(report.problems.iter().any(|p| p.contains("field position") && p.contains("string")), "{report}");
+    for name in ["acme.mcap", "lean.mcap", "no-u-ex.mcap", "string.mcap"] {
+        std::fs::remove_file(temp_path(name)).unwrap();
+    }
 }
 
 #[test]
@@ -762,4 +811,63 @@ fn bad_times_and_names_are_refused() {
     let (got, error, _) = read_all(&cursor.into_inner());
     assert!(error.is_none());
     assert!(matches!(&got[..], [Item::Estimate { name, .. }] if name == "full-2.v1_x"));
+}
+
+/// Byte ranges `[start, end)` of the metadata records of an intact file, from its metadata
+/// index.
+fn metadata_ranges(bytes: &[u8]) -> Vec<(usize, usize)> {
+    let summary = mcap::Summary::read(bytes).unwrap().unwrap();
+    summary.metadata_indexes.iter().map(|m| (m.offset as usize, (m.offset + m.length) as usize)).collect()
+}
+
+#[test]
+fn metadata_is_checked_before_the_data() {
+    let (bytes, items) = record(6, 3000, RecorderOptions::default());
+    let ranges = metadata_ranges(&bytes);
+    assert_eq!(ranges.len(), 4);
+    let first_chunk = mcap::Summary::read(&bytes).unwrap().unwrap().chunk_indexes[0].chunk_start_offset as usize;
+    assert!(ranges.iter().all(|&(_, end)| end <= first_chunk), "metadata after the data");
+    // Intact: verified as soon as the reader is open, before any message.
+    let reader = Reader::new(&bytes[..]).unwrap();
+    assert_eq!(reader.metadata_status(), &MetadataStatus::Verified);
+    // Cut after the first chunk (a killed recorder): still verified, by the recorder's CRC.
+    let reader = Reader::new(&bytes[..first_chunk + 100]).unwrap();
+    assert_eq!(reader.metadata_status(), &MetadataStatus::Verified);
+    // A flip in any byte of a metadata record's strings is damage before the first message,
+    // and the messages still come, unchanged, up to the data section CRC that reports it.
+    let mut rng = Rng::new(17, 3);
+    for _ in 0..200 {
+        let (start, end) = ranges[(rng.next_u64() % ranges.len() as u64) as usize];
+        // The strings: past the opcode, record length and name length.
+        let pos = start + 13 + (rng.next_u64() % (end - start - 13) as u64) as usize;
+        let mut damaged = bytes.clone();
+        damaged[pos] ^= 1 << (rng.next_u64() % 8);
+        let Ok(reader) = Reader::new(&damaged[..]) else { continue };
+        let status = reader.metadata_status().clone();
+        let (got, error, _) = read_all(&damaged);
+        assert!(error.is_some(), "flip at {pos} unnoticed");
+        assert!(same(&got, &items[..got.len()]), "flip at {pos} changed a message");
+        // Structure flips (a length) end the stream at the metadata; content flips are caught
+        // by the CRC and the stream goes on.
+        if !got.is_empty() {
+            assert!(matches!(status, MetadataStatus::Damaged(_)), "flip at {pos}: {status:?}");
+            assert_eq!(got.len(), items.len());
+        }
+    }
+    // A file without the CRC (another writer) is unverified until its data section CRC.
+    let mut old = MetadataMap::new();
+    old.insert("params".into(), BTreeMap::from([("p_s".to_string(), "8e5".to_string())]));
+    let mut w = mcap::Writer::new(Cursor::new(Vec::new())).unwrap();
+    w.write_metadata(&mcap::records::Metadata { name: "params".into(), metadata: old["params"].clone() }).unwrap();
+    w.finish().unwrap();
+    let foreign = w.into_inner().into_inner();
+    let mut reader = Reader::new(&foreign[..]).unwrap();
+    assert_eq!(reader.metadata_status(), &MetadataStatus::Verified, "reached the data section CRC on open");
+    assert!(reader.next().is_none());
+    // Cut inside the data end record: the data section CRC is never reached.
+    let cut = &foreign[..metadata_ranges(&foreign)[0].1 + 5];
+    let mut reader = Reader::new(cut).unwrap();
+    assert!(matches!(reader.next(), Some(Err(RecordingError::Truncated { .. }))));
+    assert_eq!(reader.metadata_status(), &MetadataStatus::Unverified);
+    assert_eq!(reader.metadata()["params"]["p_s"], "8e5");
 }

@@ -59,7 +59,7 @@ def test_round_trip_is_exact(recording: clutch.Recording, written: Path) -> None
         assert back.estimates[name] == est, name
         assert back.estimates[name].t is not None and np.array_equal(back.estimates[name].t, recording.t)
     assert back.metadata["truth_params"] == recording.metadata["truth_params"]
-    assert back.metadata["clutch"]["schema_version"] == "1"
+    assert back.metadata["clutch"]["schema_version"] == "2"
     assert back.true_params() == recording.true_params()
 
 

@@ -4,8 +4,15 @@
 //! Any MCAP file whose `/measurements` channel follows the documented schema replays,
 //! whoever wrote it. Estimates already in the input are not copied. The input is streamed:
 //! memory stays bounded by one chunk whatever the length of the recording.
+//!
+//! The input's metadata records are copied only when they are verified (their CRC, or the
+//! data section CRC in a pass over the file first); the output never carries a record that
+//! differs from what was written. An output made from a damaged input says so: its `replay`
+//! record has [`INPUT_DAMAGE_KEY`], which [`doctor`](crate::recording::doctor) reports.
 
-use std::io::{Read, Seek, Write};
+use std::collections::BTreeMap;
+use std::fs::File;
+use std::io::{BufReader, Read, Seek, Write};
 use std::path::Path;
 
 use clutch_model::Shortest;
@@ -15,7 +22,9 @@ use crate::metadata;
 use crate::observers::{self, ObserverError, ObserverSet, ObserverSpec};
 use crate::output::{same_file, OutputFile};
 use crate::recording::{
-    EstimateRecord, Item, MetadataMap, Reader, Recorder, RecorderOptions, RecordingError, RecordingSummary,
+    check_data_section, EstimateRecord, Item, MetadataMap, MetadataStatus, Reader, Recorder, RecorderOptions,
+    RecordingError, RecordingSummary, CLUTCH_METADATA, INPUT_DAMAGE_KEY, INPUT_METADATA_KEY, REPLAY_METADATA,
+    SIMULATION_EPOCH_NS,
 };
 
 /// Errors of a replay.
@@ -65,6 +74,9 @@ pub struct ReplayReport {
     pub input_damage: Option<RecordingError>,
     /// The last estimate of each observer, in the order given.
     pub last: Vec<(String, Estimate<f64>)>,
+    /// What was known of the input's metadata: copied into the output only when
+    /// [`Verified`](MetadataStatus::Verified).
+    pub input_metadata: MetadataStatus,
 }
 
 /// Replay `input` into `output` with the observers `specs`; `progress` sees the number of
@@ -94,30 +106,65 @@ pub fn replay_file(
     }
     let reader = Reader::open(input).map_err(ReplayError::Input)?;
     let file = input.display().to_string();
+    // Metadata without a CRC of its own is checked by a pass to the data section CRC
+    // (without decompressing) before any of it is used.
+    let metadata = match reader.metadata_status() {
+        MetadataStatus::Unverified => match File::open(input) {
+            Ok(f) => check_data_section(BufReader::with_capacity(1 << 16, f)),
+            Err(_) => MetadataStatus::Unverified,
+        },
+        status => status.clone(),
+    };
     let out = OutputFile::create(output)
         .map_err(|source| ReplayError::Output(RecordingError::Create { path: output.to_owned(), source }))?;
     // Dropped on an error, the output file removes its temporary file: an existing output
     // stays as it was.
     let label = output.display().to_string();
-    let (mut out, report) = replay_into(reader, out, &file, &label, specs, progress)?;
+    let (mut out, report) = replay_into(reader, &metadata, out, &file, &label, specs, progress)?;
     out.commit().map_err(|e| ReplayError::Output(RecordingError::Write { file: label, source: e.into() }))?;
     Ok(report)
 }
 
-/// Metadata of the replay's output: the input's, without the writer's own record and the
-/// input's observers, plus the new observers and where the data came from.
-fn output_metadata(input: &MetadataMap, file: &str, specs: &[ObserverSpec]) -> MetadataMap {
-    let mut md: MetadataMap = input
-        .iter()
-        .filter(|(k, _)| {
-            k.as_str() != crate::recording::CLUTCH_METADATA && !k.starts_with("observer.") && !k.starts_with("gains.")
-        })
-        .map(|(k, v)| (k.clone(), v.clone()))
-        .collect();
-    let mut replay = std::collections::BTreeMap::new();
+/// Metadata of the replay's output: the input's records, if `status` says they are as
+/// written, without the writer's own record and the input's observers; the new observers;
+/// and the `replay` record: where the data came from, whether the input's metadata was
+/// copied, and the input's damage if it is known to be damaged (or was made from a damaged
+/// file itself).
+fn output_metadata(input: &MetadataMap, status: &MetadataStatus, file: &str, specs: &[ObserverSpec]) -> MetadataMap {
+    let mut replay = BTreeMap::new();
     replay.insert("source".to_string(), file.to_string());
     replay.insert("observers".to_string(), specs.iter().map(|s| s.name.as_str()).collect::<Vec<_>>().join(","));
-    md.insert("replay".into(), replay);
+    let mut md = MetadataMap::new();
+    match status {
+        MetadataStatus::Verified => {
+            md = input
+                .iter()
+                .filter(|(k, _)| {
+                    k.as_str() != CLUTCH_METADATA
+                        && k.as_str() != REPLAY_METADATA
+                        && !k.starts_with("observer.")
+                        && !k.starts_with("gains.")
+                })
+                .map(|(k, v)| (k.clone(), v.clone()))
+                .collect();
+            replay.insert(INPUT_METADATA_KEY.to_string(), "copied".to_string());
+            if let Some(damage) = input.get(REPLAY_METADATA).and_then(|r| r.get(INPUT_DAMAGE_KEY)) {
+                replay.insert(
+                    INPUT_DAMAGE_KEY.to_string(),
+                    format!("the input was replayed from a damaged file: {damage}"),
+                );
+            }
+        }
+        MetadataStatus::Damaged(why) => {
+            replay.insert(INPUT_METADATA_KEY.to_string(), format!("not copied: damaged: {why}"));
+            replay.insert(INPUT_DAMAGE_KEY.to_string(), format!("metadata: {why}"));
+        }
+        _ => {
+            let why = "not copied: it could not be verified (no metadata CRC, and no data section CRC reached)";
+            replay.insert(INPUT_METADATA_KEY.to_string(), why.to_string());
+        }
+    }
+    md.insert(REPLAY_METADATA.into(), replay);
     metadata::add_observers(&mut md, specs);
     md
 }
@@ -134,26 +181,30 @@ pub fn replay<R: Read, W: Write + Seek>(
     progress: impl FnMut(u64),
 ) -> Result<ReplayReport, ReplayError> {
     observers::validate(specs)?;
-    replay_into(reader, writer, file, "<memory>", specs, progress).map(|(_, report)| report)
+    let metadata = reader.metadata_status().clone();
+    replay_into(reader, &metadata, writer, file, "<memory>", specs, progress).map(|(_, report)| report)
 }
 
 /// The streaming core: replays into `writer` (errors name it `label`) and hands it back
-/// finished.
+/// finished. `metadata` is what is known of the input's metadata.
 fn replay_into<R: Read, W: Write + Seek>(
     mut reader: Reader<R>,
+    metadata: &MetadataStatus,
     writer: W,
     file: &str,
     label: &str,
     specs: &[ObserverSpec],
     mut progress: impl FnMut(u64),
 ) -> Result<(W, ReplayReport), ReplayError> {
-    let md = output_metadata(reader.metadata(), file, specs);
-    let epoch_ns = reader
-        .metadata()
-        .get(crate::recording::CLUTCH_METADATA)
-        .and_then(|m| m.get("epoch_ns"))
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(crate::recording::SIMULATION_EPOCH_NS);
+    let md = output_metadata(reader.metadata(), metadata, file, specs);
+    // The epoch of the log times: from verified metadata; else, in a file of ours, the one
+    // the first message's log time implies (a chunk's CRC protects it); else the default.
+    let recorded = reader.metadata().get(CLUTCH_METADATA).and_then(|m| m.get("epoch_ns")).and_then(|s| s.parse().ok());
+    let epoch_ns = match metadata {
+        MetadataStatus::Verified => recorded,
+        _ => reader.implied_epoch_ns().filter(|_| reader.is_ours()),
+    }
+    .unwrap_or(SIMULATION_EPOCH_NS);
     let options = RecorderOptions { epoch_ns, ..RecorderOptions::default() };
     let mut rec =
         Recorder::with_label(writer, &md, options, label.to_owned(), |_| Ok(())).map_err(ReplayError::Output)?;
@@ -198,7 +249,18 @@ fn replay_into<R: Read, W: Write + Seek>(
             None => Err(ReplayError::NoMeasurements { file: file.to_string() }),
         };
     }
+    if let Some(e) = &input_damage {
+        // Found after the data started: a second `replay` record, after the data, says so.
+        let mut marked = md.get(REPLAY_METADATA).cloned().unwrap_or_default();
+        let text = match marked.get(INPUT_DAMAGE_KEY) {
+            Some(before) => format!("{before}; {e}"),
+            None => e.to_string(),
+        };
+        marked.insert(INPUT_DAMAGE_KEY.to_string(), text);
+        rec.write_metadata(REPLAY_METADATA, marked).map_err(ReplayError::Output)?;
+    }
     let (writer, output) = rec.finish_into_inner().map_err(ReplayError::Output)?;
     let last = observers.map(|set| set.named().map(|(n, e)| (n.to_owned(), *e)).collect()).unwrap_or_default();
-    Ok((writer, ReplayReport { samples, output, input_damage, last }))
+    let input_metadata = metadata.clone();
+    Ok((writer, ReplayReport { samples, output, input_damage, last, input_metadata }))
 }

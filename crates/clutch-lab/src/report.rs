@@ -71,7 +71,11 @@ pub struct FileReport {
     pub t_end: f64,
     /// The Table V window, s.
     pub window: (f64, f64),
-    /// True load parameters, if recorded.
+    /// Whether the metadata was verified (see
+    /// [`Reader::metadata_status`](crate::recording::Reader::metadata_status)); unverified
+    /// metadata is not used: no true parameters, the default knots.
+    pub metadata_verified: bool,
+    /// True load parameters, if recorded (and verified).
     pub true_theta: Option<[f64; 2]>,
     /// Per observer.
     pub channels: Vec<ChannelReport>,
@@ -159,7 +163,9 @@ pub fn report_file(path: &Path, opts: &ReportOptions) -> Result<FileReport, Reco
             }
         }
     }
-    let md = reader.metadata().clone();
+    // Metadata is used only when it is known to be as written.
+    let metadata_verified = reader.metadata_status().is_verified();
+    let md = if metadata_verified { reader.metadata().clone() } else { Default::default() };
     let true_theta = metadata::true_theta(&md);
     let params = metadata::recorded_params(&md).unwrap_or_default();
     let basis = LoadBasis::<f64>::from_knots(params.knots).or_else(|_| LoadBasis::from_knots(Params::default().knots));
@@ -209,6 +215,7 @@ pub fn report_file(path: &Path, opts: &ReportOptions) -> Result<FileReport, Reco
         t_start,
         t_end,
         window,
+        metadata_verified,
         true_theta,
         channels,
         load_curve,
@@ -233,6 +240,9 @@ impl FileReport {
             writeln!(s, "Recording `{}`: {} measurements, last at {:.3} s.", self.file, self.measurements, self.t_end);
         if let Some(d) = &self.damage {
             let _ = writeln!(s, "\n**Damaged:** {d}. Everything before the damage was used.");
+        }
+        if !self.metadata_verified {
+            let _ = writeln!(s, "\nThe metadata could not be verified: the true parameters are not shown.");
         }
         let _ = writeln!(s, "\n### Table V: |p̂_A - p_A| over {:.0}-{:.0} s (kPa)\n", self.window.0, self.window.1);
         let _ = writeln!(s, "| observer | max vs true | mean vs true | max vs measured | mean vs measured |");

@@ -8,6 +8,7 @@ use std::path::{Path, PathBuf};
 
 use mcap::records::op;
 
+use super::integrity::{MetadataStatus, INPUT_DAMAGE_KEY, INPUT_METADATA_KEY, REPLAY_METADATA};
 use super::reader::Reader;
 use super::schema::{Topic, MEASUREMENT_TOPIC, MESSAGE_ENCODING, SCHEMA_ENCODING};
 use super::walk::{verify_chunk, ChunkError, MAGIC_LEN, MAX_CHUNK_BYTES, MAX_RECORD_BYTES};
@@ -50,6 +51,12 @@ pub struct Report {
     pub channels: Vec<ChannelReport>,
     /// Names of the metadata records.
     pub metadata: Vec<String>,
+    /// Whether the metadata records are known to be as written (see
+    /// [`Reader::metadata_status`](super::Reader::metadata_status)).
+    pub metadata_status: MetadataStatus,
+    /// For the output of a replay whose input was damaged: the damage, as the replay
+    /// recorded it (a problem: the file holds only what could be read before it).
+    pub input_damage: Option<String>,
     /// Where the damage starts, when the file is damaged or truncated.
     pub damage_offset: Option<u64>,
     /// Chunks after the first damage that are damaged too (from the chunk index; empty when
@@ -72,8 +79,10 @@ impl Report {
 }
 
 /// Checks the recording at `path`: every CRC (chunks, data section, summary section), message
-/// counts against the summary's statistics, that our channels carry our schemas and encodings,
-/// and that the file has a `/measurements` channel at all. For a damaged file it says where
+/// counts against the summary's statistics, that our channels have what the reader needs (the
+/// JSON message encoding, and in their JSON Schema our required fields with our types; a
+/// schema of another name is a note, not a problem), and that the file has a `/measurements`
+/// channel at all. For a damaged file it says where
 /// the damage starts and, through the summary's chunk index when that is intact, which later
 /// chunks are damaged too.
 pub fn doctor(path: impl AsRef<Path>) -> Report {
@@ -85,6 +94,8 @@ pub fn doctor(path: impl AsRef<Path>) -> Report {
         chunks: 0,
         channels: Vec::new(),
         metadata: Vec::new(),
+        metadata_status: MetadataStatus::Unverified,
+        input_damage: None,
         damage_offset: None,
         damaged_chunks: Vec::new(),
         intact_chunks_after_damage: 0,
@@ -108,6 +119,19 @@ pub fn doctor(path: impl AsRef<Path>) -> Report {
     report.library = seen.library.clone();
     report.chunks = seen.chunks;
     report.metadata = seen.metadata_names.clone();
+    report.metadata_status = reader.metadata_status().clone();
+    if let MetadataStatus::Damaged(why) = &report.metadata_status {
+        report.problems.push(format!("metadata: {why}"));
+    }
+    if let Some(replay) = reader.metadata().get(REPLAY_METADATA) {
+        let source = replay.get("source").map_or("?", String::as_str);
+        if let Some(damage) = replay.get(INPUT_DAMAGE_KEY) {
+            report.input_damage = Some(damage.clone());
+            report.problems.push(format!("made by replaying a damaged input ({source}): {damage}"));
+        } else if let Some(m) = replay.get(INPUT_METADATA_KEY).filter(|m| m.starts_with("not copied")) {
+            report.notes.push(format!("replayed from {source}, whose metadata was {m}"));
+        }
+    }
 
     let channels = reader.channels();
     let stats = seen.statistics.as_ref().filter(|_| seen.complete);
@@ -121,14 +145,25 @@ pub fn doctor(path: impl AsRef<Path>) -> Report {
         let Some(topic) = Topic::parse(&ch.topic) else {
             continue;
         };
+        // What the reader needs: the topic, the JSON message encoding and our field names
+        // with their types (the optional ones may be missing). The schema's name is
+        // documentation: another name is a note.
         let (name, _) = topic.schema();
-        if ch.schema_name != name || ch.schema_encoding != SCHEMA_ENCODING {
-            report.problems.push(format!(
-                "{} has schema {:?} ({:?}), expected {name:?} ({SCHEMA_ENCODING:?})",
-                ch.topic, ch.schema_name, ch.schema_encoding
+        if ch.schema_encoding != SCHEMA_ENCODING {
+            report.notes.push(format!(
+                "{} has no JSON Schema (schema encoding {:?}): its fields were checked message by message only",
+                ch.topic, ch.schema_encoding
             ));
-        } else if let Some(missing) = missing_fields(&topic, &ch.schema_data) {
-            report.problems.push(format!("{}: schema {name} {missing}", ch.topic));
+        } else {
+            for p in schema_problems(&topic, &ch.schema_data) {
+                report.problems.push(format!("{}: schema {:?} {p}", ch.topic, ch.schema_name));
+            }
+            if ch.schema_name != name {
+                report.notes.push(format!(
+                    "{} has schema {:?}, documented as {name:?}: the name is not needed to read it",
+                    ch.topic, ch.schema_name
+                ));
+            }
         }
         if ch.message_encoding != MESSAGE_ENCODING {
             report.problems.push(format!(
@@ -187,19 +222,48 @@ pub fn doctor(path: impl AsRef<Path>) -> Report {
     report
 }
 
-/// Which of our fields the JSON Schema `data` does not list, as a phrase, or `None` when all
-/// are there.
-fn missing_fields(topic: &Topic, data: &[u8]) -> Option<String> {
+/// What the JSON Schema `data` gets wrong for the reader of `topic`, one phrase each: a
+/// required field of ours it does not list, or a field it gives another type. Fields the
+/// reader treats as optional may be missing, and extra fields are ignored, as by the reader.
+fn schema_problems(topic: &Topic, data: &[u8]) -> Vec<String> {
     let (_, ours) = topic.schema();
     let Ok(theirs) = serde_json::from_slice::<serde_json::Value>(data) else {
-        return Some("is not valid JSON".to_owned());
+        return vec!["is not valid JSON".to_owned()];
     };
-    let ours: serde_json::Value = serde_json::from_str(ours).ok()?;
-    let want = ours["properties"].as_object()?;
+    let Ok(ours) = serde_json::from_str::<serde_json::Value>(ours) else {
+        return Vec::new();
+    };
+    let (Some(want), Some(required)) = (ours["properties"].as_object(), ours["required"].as_array()) else {
+        return Vec::new();
+    };
     let have = theirs.get("properties").and_then(|p| p.as_object());
+    let mut problems = Vec::new();
+    // Required fields in record order (our `required` list).
     let missing: Vec<&str> =
-        want.keys().filter(|k| !have.is_some_and(|h| h.contains_key(*k))).map(String::as_str).collect();
-    (!missing.is_empty()).then(|| format!("lacks the fields {}", missing.join(", ")))
+        required.iter().filter_map(|r| r.as_str()).filter(|r| !have.is_some_and(|h| h.contains_key(*r))).collect();
+    if !missing.is_empty() {
+        problems.push(format!("lacks the fields {} that the reader needs", missing.join(", ")));
+    }
+    for (field, spec) in want {
+        if let Some(theirs) = have.and_then(|h| h.get(field)) {
+            let want_type = spec["type"].as_str().unwrap_or_default();
+            if let Some(t) = theirs.get("type").filter(|t| !type_allows(t, want_type)) {
+                problems.push(format!("gives field {field} the type {t}, the reader needs {want_type:?}"));
+            }
+        }
+    }
+    problems
+}
+
+/// Whether a JSON Schema `type` (a name or a list of names) admits values of our type
+/// `want`; an integer is a number to the reader.
+fn type_allows(t: &serde_json::Value, want: &str) -> bool {
+    let admits = |name: &str| name == want || (want == "number" && name == "integer");
+    match t {
+        serde_json::Value::String(name) => admits(name),
+        serde_json::Value::Array(names) => names.iter().filter_map(|n| n.as_str()).any(admits),
+        _ => false,
+    }
 }
 
 /// Footer record: opcode, length, summary start, summary offset start, summary CRC.
@@ -301,7 +365,12 @@ impl fmt::Display for Report {
         }
         writeln!(f, "  chunks read: {}", self.chunks)?;
         if !self.metadata.is_empty() {
-            writeln!(f, "  metadata: {}", self.metadata.join(", "))?;
+            let status = match self.metadata_status {
+                MetadataStatus::Verified => "verified",
+                MetadataStatus::Damaged(_) => "DAMAGED",
+                _ => "not verified",
+            };
+            writeln!(f, "  metadata ({status}): {}", self.metadata.join(", "))?;
         }
         if !self.channels.is_empty() {
             writeln!(f, "  channels:")?;

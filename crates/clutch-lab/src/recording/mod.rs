@@ -61,6 +61,7 @@
 
 mod doctor;
 mod error;
+mod integrity;
 mod reader;
 mod schema;
 mod walk;
@@ -74,6 +75,8 @@ pub type MetadataMap = BTreeMap<String, BTreeMap<String, String>>;
 
 pub use doctor::{doctor, ChannelReport, DamagedChunk, Report};
 pub use error::RecordingError;
+pub(crate) use integrity::check_data_section;
+pub use integrity::{MetadataStatus, INPUT_DAMAGE_KEY, INPUT_METADATA_KEY, METADATA_CRC_KEY, REPLAY_METADATA};
 pub use reader::{read_columns, ChannelInfo, Columns, Item, Reader};
 pub use schema::{
     is_estimate_name, EstimateColumns, EstimateRecord, Measurement, MeasurementColumns, TruthColumns, TruthRecord,

@@ -6,6 +6,7 @@ use std::io::{BufReader, Read};
 use std::path::Path;
 
 use super::error::RecordingError;
+use super::integrity::{check_leading, MetadataStatus};
 use super::schema::{
     EstimateColumns, EstimateRecord, Measurement, MeasurementColumns, Topic, TruthColumns, TruthRecord,
     ESTIMATE_SCHEMA_NAME, MEASUREMENT_SCHEMA_NAME, MESSAGE_ENCODING, TRUTH_SCHEMA_NAME,
@@ -100,8 +101,13 @@ pub(crate) struct Seen {
 ///
 /// Metadata records are in [`metadata`](Self::metadata) as soon as the reader has passed them;
 /// this crate writes them before the first chunk, and opening the file reads that far.
-/// Metadata lives outside chunks, so only the data section CRC at the end of the data section
-/// protects it: a damaged metadata record is reported there.
+/// Metadata lives outside chunks. The recorder stores a CRC of its records in the `clutch`
+/// record ([`METADATA_CRC_KEY`](super::METADATA_CRC_KEY)), which the reader checks once it
+/// has passed them, before the first chunk; the data section CRC at the end of the data
+/// covers every record. [`metadata_status`](Self::metadata_status) says what is known: use
+/// or copy the metadata only when it is [`Verified`](MetadataStatus::Verified). A damaged
+/// record does not end the stream early (the messages are protected by their chunks); the
+/// data section CRC reports it at the end.
 #[derive(Debug)]
 pub struct Reader<R: Read = BufReader<File>> {
     walker: Walker<R>,
@@ -112,6 +118,11 @@ pub struct Reader<R: Read = BufReader<File>> {
     pending: Option<Result<Item, RecordingError>>,
     seen: Seen,
     done: bool,
+    metadata_status: MetadataStatus,
+    /// The metadata before the data has been checked.
+    leading_checked: bool,
+    /// `log_time - round(t * 1e9)` of the first message decoded, ns.
+    implied_epoch_ns: Option<u64>,
 }
 
 impl<R> std::fmt::Debug for Walker<R> {
@@ -149,6 +160,9 @@ impl<R: Read> Reader<R> {
             pending: None,
             seen: Seen::default(),
             done: false,
+            metadata_status: MetadataStatus::Unverified,
+            leading_checked: false,
+            implied_epoch_ns: None,
         };
         match reader.pump() {
             Some(Err(e @ RecordingError::NotMcap { .. })) => Err(e),
@@ -163,6 +177,32 @@ impl<R: Read> Reader<R> {
     /// an earlier one).
     pub fn metadata(&self) -> &MetadataMap {
         &self.metadata
+    }
+
+    /// Whether the metadata read so far is known to be as written (see [`Reader`]). Settled
+    /// for the records before the data once the reader is open; a record after the data makes
+    /// it `Unverified` again until the data section CRC has matched.
+    pub fn metadata_status(&self) -> &MetadataStatus {
+        &self.metadata_status
+    }
+
+    /// The epoch the first message's log time implies, `log_time - round(t * 1e9)` ns: the
+    /// recorder's `epoch_ns` in a file of this crate, read from a CRC-checked chunk.
+    pub(crate) fn implied_epoch_ns(&self) -> Option<u64> {
+        self.implied_epoch_ns
+    }
+
+    /// Whether the file was written by this crate (and is read strictly).
+    pub(crate) fn is_ours(&self) -> bool {
+        self.strict
+    }
+
+    /// Checks the metadata read so far, once: the records before the data.
+    fn check_leading_metadata(&mut self) {
+        if !self.leading_checked {
+            self.leading_checked = true;
+            self.metadata_status = check_leading(&self.metadata, self.strict);
+        }
     }
 
     /// The channels declared so far, by id.
@@ -188,6 +228,7 @@ impl<R: Read> Reader<R> {
 
     fn fail(&mut self, e: RecordingError) -> Option<Result<Item, RecordingError>> {
         self.done = true;
+        self.check_leading_metadata();
         Some(Err(e))
     }
 
@@ -206,11 +247,15 @@ impl<R: Read> Reader<R> {
                 None => {
                     self.done = true;
                     self.seen.complete = true;
+                    self.check_leading_metadata();
                     return None;
                 }
                 Some(Err(e)) => return self.fail(e),
                 Some(Ok(event)) => event,
             };
+            if !matches!(event, Event::Header(_) | Event::Metadata { .. }) {
+                self.check_leading_metadata();
+            }
             let in_summary = self.walker.in_summary;
             match event {
                 Event::Header(h) => {
@@ -280,7 +325,15 @@ impl<R: Read> Reader<R> {
                         }
                     };
                     return match decoded {
-                        Ok(item) => Some(Ok(item)),
+                        Ok(item) => {
+                            if self.implied_epoch_ns.is_none() {
+                                let ns = (item.t() * 1e9).round();
+                                // The cast saturates for a wild t; the range check rejects it.
+                                let epoch = i128::from(header.log_time) - ns as i128;
+                                self.implied_epoch_ns = u64::try_from(epoch).ok().filter(|_| ns.is_finite());
+                            }
+                            Some(Ok(item))
+                        }
                         Err(source) => {
                             let schema = match topic {
                                 Topic::Measurement => MEASUREMENT_SCHEMA_NAME,
@@ -306,6 +359,10 @@ impl<R: Read> Reader<R> {
                     }
                     self.seen.metadata_names.push(name.clone());
                     self.metadata.insert(name, map);
+                    // A record after the data: only the data section CRC covers it.
+                    if self.leading_checked && self.metadata_status.is_verified() {
+                        self.metadata_status = MetadataStatus::Unverified;
+                    }
                 }
                 Event::ChunkStart { verified, .. } => {
                     self.seen.chunks += 1;
@@ -315,7 +372,12 @@ impl<R: Read> Reader<R> {
                 }
                 Event::Statistics(s) => self.seen.statistics = Some(s),
                 Event::ChunkIndex(ci) => self.seen.chunk_indexes.push(ci),
-                Event::DataEnd => self.seen.data_end = true,
+                Event::DataEnd { crc_checked } => {
+                    self.seen.data_end = true;
+                    if crc_checked && self.metadata_status == MetadataStatus::Unverified {
+                        self.metadata_status = MetadataStatus::Verified;
+                    }
+                }
                 Event::Unknown { offset, opcode, in_chunk } => {
                     if self.strict {
                         let place = if in_chunk { "inside the chunk" } else { "record" };

@@ -33,7 +33,8 @@ pub const MESSAGE_ENCODING: &str = "json";
 pub const SCHEMA_ENCODING: &str = "jsonschema";
 
 /// Version of this layout, written into the `clutch` metadata record as `schema_version`.
-pub const SCHEMA_VERSION: &str = "1";
+/// Version 2 adds `metadata_crc32` to the `clutch` record; the messages are as in version 1.
+pub const SCHEMA_VERSION: &str = "2";
 
 /// Start of simulated time on the Unix epoch: 2026-01-01T00:00:00Z = 1 767 225 600 s,
 /// in nanoseconds. A sample at simulation time `t` is logged at

@@ -58,7 +58,11 @@ pub(crate) enum Event {
         verified: bool,
     },
     Statistics(wire::Statistics),
-    DataEnd,
+    /// The end of the data section; `crc_checked` when it stored a data section CRC, which
+    /// then matched (the linear reader fails otherwise).
+    DataEnd {
+        crc_checked: bool,
+    },
     ChunkIndex(wire::ChunkIndex),
     /// A record with a known opcode the reader does not need (message index, attachment...).
     Other,
@@ -273,7 +277,8 @@ impl<R: Read> Walker<R> {
             op::DATA_END => {
                 self.in_summary = true;
                 self.summary_start = Some(self.offset);
-                Event::DataEnd
+                let crc = body.get(..4).and_then(|b| <[u8; 4]>::try_from(b).ok()).map_or(0, u32::from_le_bytes);
+                Event::DataEnd { crc_checked: crc != 0 }
             }
             op::FOOTER => {
                 wire::footer(body).map_err(|m| malformed(self, m))?;

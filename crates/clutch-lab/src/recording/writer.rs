@@ -10,6 +10,7 @@ use mcap::records::{MessageHeader, Metadata};
 use mcap::{Compression, WriteOptions, Writer};
 
 use super::error::RecordingError;
+use super::integrity::{metadata_crc, METADATA_CRC_KEY};
 use super::schema::{
     check_estimate_name, log_time_ns, EstimateRecord, Measurement, TruthRecord, ESTIMATE_SCHEMA, ESTIMATE_SCHEMA_NAME,
     ESTIMATE_TOPIC_PREFIX, MEASUREMENT_SCHEMA, MEASUREMENT_SCHEMA_NAME, MEASUREMENT_TOPIC, MESSAGE_ENCODING,
@@ -181,6 +182,9 @@ impl<W: Write + Seek> Recorder<W> {
         ours.insert("crate_version".to_owned(), env!("CARGO_PKG_VERSION").to_owned());
         ours.insert("schema_version".to_owned(), SCHEMA_VERSION.to_owned());
         ours.insert("epoch_ns".to_owned(), options.epoch_ns.to_string());
+        // Metadata lies outside chunks: its CRC lets a reader check it before the data.
+        let crc = metadata_crc(&all);
+        all.entry(CLUTCH_METADATA.to_owned()).or_default().insert(METADATA_CRC_KEY.to_owned(), format!("{crc:08x}"));
         for (name, map) in all {
             writer.write_metadata(&Metadata { name, metadata: map }).map_err(err)?;
         }
@@ -315,6 +319,15 @@ impl<W: Write + Seek> Recorder<W> {
         self.chunk_bytes += size;
         self.written += 1;
         Ok(())
+    }
+
+    /// Writes a metadata record now, after the chunks written so far (the open chunk is
+    /// closed first). Unlike the records given at construction, it is covered only by the
+    /// data section CRC. A reader's later record of a name replaces an earlier one.
+    pub(crate) fn write_metadata(&mut self, name: &str, map: BTreeMap<String, String>) -> Result<(), RecordingError> {
+        self.flush()?;
+        self.writer.write_metadata(&Metadata { name: name.to_owned(), metadata: map }).map_err(|e| self.mcap_err(e))?;
+        self.writer.flush().map_err(|e| self.mcap_err(e))
     }
 
     /// Closes the open chunk now (if any) and flushes it to the operating system.
