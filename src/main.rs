@@ -124,11 +124,11 @@ enum Command {
         /// Recording.
         file: PathBuf,
         /// Table V window `start,end` in s, inside the measurements (default: the last 10 s).
-        #[arg(long, value_parser = pair)]
+        #[arg(long, value_parser = pair, allow_hyphen_values = true)]
         window: Option<(f64, f64)>,
         /// Times at which to report the parameters, s [default: 0,10,30,60,100,150, those
         /// within the recording]; a time without estimates is a warning.
-        #[arg(long, value_delimiter = ',', value_parser = finite)]
+        #[arg(long, value_delimiter = ',', value_parser = finite, allow_hyphen_values = true)]
         times: Option<Vec<f64>>,
         /// Print JSON instead of tables.
         #[arg(long)]

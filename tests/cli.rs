@@ -1,7 +1,7 @@
 //! The `clutch` program: its commands work end to end, and its error paths exit non-zero
 //! with a one-line message, never a panic.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 fn clutch(args: &[&str]) -> Output {
@@ -153,4 +153,326 @@ fn error_paths_exit_non_zero_with_a_clear_message() {
     // Help is not an error.
     let o = clutch(&["--help"]);
     assert!(o.status.success() && stdout(&o).contains("reproduce"));
+}
+
+/// `clutch` run in `dir` (for relative spellings of paths).
+fn clutch_in(dir: &Path, args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_clutch")).current_dir(dir).args(args).output().unwrap()
+}
+
+/// A fresh, empty folder.
+fn empty_dir(name: &str) -> PathBuf {
+    let d = dir(name);
+    std::fs::remove_dir_all(&d).unwrap();
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// The names in `d`, sorted.
+fn names(d: &Path) -> Vec<String> {
+    let mut v: Vec<String> =
+        std::fs::read_dir(d).unwrap().map(|e| e.unwrap().file_name().into_string().unwrap()).collect();
+    v.sort();
+    v
+}
+
+/// A short clean simulation recorded at `path`.
+fn simulated(path: &Path) {
+    let o = clutch(&["simulate", "--duration", "1", "--scenario", "clean", "--out", path.to_str().unwrap(), "-q"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+}
+
+#[test]
+fn replay_refuses_its_input_under_every_spelling() {
+    let d = empty_dir("same-file");
+    let input = d.join("in.mcap");
+    simulated(&input);
+    let original = std::fs::read(&input).unwrap();
+    std::os::unix::fs::symlink("in.mcap", d.join("soft.mcap")).unwrap();
+    std::fs::hard_link(&input, d.join("hard.mcap")).unwrap();
+    let parent = format!("../{}/in.mcap", d.file_name().unwrap().to_str().unwrap());
+    let absolute = input.to_str().unwrap().to_owned();
+    let cases = [
+        ("in.mcap", "in.mcap"),
+        ("in.mcap", "./in.mcap"),
+        ("in.mcap", absolute.as_str()),
+        ("in.mcap", parent.as_str()),
+        ("in.mcap", "soft.mcap"),
+        ("in.mcap", "hard.mcap"),
+        ("soft.mcap", "in.mcap"),
+        ("hard.mcap", "./soft.mcap"),
+    ];
+    for (from, to) in cases {
+        let o = clutch_in(&d, &["replay", from, "--out", to, "-q"]);
+        assert_clean_failure(&o, 1, "is the input file");
+        assert_eq!(std::fs::read(&input).unwrap(), original, "replay {from} --out {to} changed the input");
+    }
+    assert_eq!(names(&d), ["hard.mcap", "in.mcap", "soft.mcap"]);
+    // Another file is fine.
+    let o = clutch_in(&d, &["replay", "soft.mcap", "--out", "other.mcap", "-q"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+}
+
+/// An MCAP file whose `/measurements` are CBOR, not JSON.
+fn cbor_measurements(path: &Path) {
+    let mut w = mcap::Writer::new(std::io::BufWriter::new(std::fs::File::create(path).unwrap())).unwrap();
+    let channel = w.add_channel(0, "/measurements", "cbor", &Default::default()).unwrap();
+    for i in 0..10u32 {
+        let header = mcap::records::MessageHeader { channel_id: channel, sequence: i, log_time: 0, publish_time: 0 };
+        w.write_to_known_channel(&header, b"\xa1\x61t\x00").unwrap();
+    }
+    w.finish().unwrap();
+}
+
+#[test]
+fn failed_runs_leave_an_existing_output_byte_identical() {
+    let d = empty_dir("precious");
+    let input = d.join("in.mcap");
+    simulated(&input);
+    let precious = d.join("precious.mcap");
+    simulated(&precious);
+    let original = std::fs::read(&precious).unwrap();
+    let empty = d.join("empty.mcap");
+    clutch_lab::recording::Recorder::create(&empty, &Default::default()).unwrap().finish().unwrap();
+    let cbor = d.join("cbor.mcap");
+    cbor_measurements(&cbor);
+    let cut = d.join("cut.mcap");
+    std::fs::write(&cut, &std::fs::read(&input).unwrap()[..3000]).unwrap();
+    let bad_name = d.join("bad-name.json");
+    std::fs::write(&bad_name, r#"{"observers": [{"name": "no spaces"}]}"#).unwrap();
+    let twice = d.join("twice.json");
+    std::fs::write(&twice, r#"{"observers": [{"name": "a"}, {"name": "a", "config": {"order": "Reduced"}}]}"#).unwrap();
+    let before = names(&d);
+    let missing = d.join("missing.mcap");
+    let (p, i) = (precious.to_str().unwrap(), input.to_str().unwrap());
+    let runs: [(&[&str], &str); 10] = [
+        (&["simulate", "--duration", "1e12", "--out", p], "duration = 1e12"),
+        (&["simulate", "--duration", "1", "--observers", "kalman", "--out", p], "unknown observer"),
+        (&["simulate", "--duration", "1", "--d0", "1e300", "--out", p], "d0 = 1e300"),
+        (&["replay", cbor.to_str().unwrap(), "--out", p], "encoding \"cbor\""),
+        (&["replay", empty.to_str().unwrap(), "--out", p], "/measurements"),
+        (&["replay", cut.to_str().unwrap(), "--out", p], "truncated"),
+        (&["replay", missing.to_str().unwrap(), "--out", p], "missing.mcap"),
+        (&["replay", i, "--out", p, "--config", bad_name.to_str().unwrap()], "\"no spaces\""),
+        (&["replay", i, "--out", p, "--config", twice.to_str().unwrap()], "\"a\" is given twice"),
+        (&["replay", i, "--out", p, "--observers", "full,full"], "\"full\" is given twice"),
+    ];
+    for (args, needle) in runs {
+        let o = clutch(&[args, &["-q"][..]].concat());
+        assert_clean_failure(&o, 1, needle);
+        assert_eq!(std::fs::read(&precious).unwrap(), original, "{args:?} changed the existing output");
+        assert_eq!(names(&d), before, "{args:?} left a file behind");
+    }
+    // reproduce checks its arguments before it touches its folder.
+    let out_dir = d.join("reproduce");
+    std::fs::create_dir_all(&out_dir).unwrap();
+    std::fs::write(out_dir.join("report.md"), "older report").unwrap();
+    let o = clutch(&["reproduce", "--duration", "1e12", "--out-dir", out_dir.to_str().unwrap(), "-q"]);
+    assert_clean_failure(&o, 1, "duration = 1e12");
+    assert_eq!(names(&out_dir), ["report.md"]);
+    assert_eq!(std::fs::read(out_dir.join("report.md")).unwrap(), b"older report");
+}
+
+#[test]
+fn a_killed_run_leaves_the_old_output_and_a_readable_temporary_file() {
+    let d = empty_dir("killed");
+    let precious = d.join("precious.mcap");
+    simulated(&precious);
+    let original = std::fs::read(&precious).unwrap();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_clutch"))
+        .args(["simulate", "--duration", "3000", "--out", precious.to_str().unwrap(), "-q"])
+        .stdout(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    // Wait until a few chunks of the new recording are on disk (the temporary file grows by a
+    // whole chunk at a time), then kill it: SIGKILL, no cleanup.
+    let start = std::time::Instant::now();
+    let temp = loop {
+        let partial = names(&d).into_iter().find(|n| n.starts_with("precious.mcap.partial-")).map(|n| d.join(n));
+        if let Some(p) = partial.filter(|p| p.metadata().is_ok_and(|m| m.len() > 1_000_000)) {
+            break p;
+        }
+        assert!(start.elapsed() < std::time::Duration::from_secs(120), "no temporary file grew: {:?}", names(&d));
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    };
+    child.kill().unwrap();
+    assert!(!child.wait().unwrap().success());
+    assert_eq!(std::fs::read(&precious).unwrap(), original, "the killed run changed the old output");
+    assert_eq!(names(&d).len(), 2, "{:?}", names(&d));
+    // The temporary file reads up to its last complete chunk, then says where it stops.
+    let mut reader = clutch_lab::recording::Reader::open(&temp).unwrap();
+    let items = reader.by_ref().take_while(Result::is_ok).count();
+    assert!(items > 10_000, "{items} messages recovered");
+    assert!(reader.metadata_status().is_verified());
+    let o = clutch(&["doctor", temp.to_str().unwrap()]);
+    assert_clean_failure(&o, 1, "is not healthy");
+    assert!(stdout(&o).contains("truncated"), "{}", stdout(&o));
+}
+
+/// Every command that prints, with arguments that succeed (run in `d`).
+fn printing_commands(d: &Path) -> Vec<Vec<String>> {
+    let rec = d.join("rec.mcap");
+    simulated(&rec);
+    let r = rec.to_str().unwrap().to_owned();
+    let s = |v: &[&str]| v.iter().map(|x| x.to_string()).collect::<Vec<_>>();
+    vec![
+        s(&["reproduce", "--duration", "1", "--out-dir", d.join("rep").to_str().unwrap(), "-q"]),
+        s(&["simulate", "--duration", "1", "-q"]),
+        s(&["simulate", "--duration", "1", "--scenario", "clean", "--out", d.join("sim.mcap").to_str().unwrap(), "-q"]),
+        s(&["replay", &r, "--out", d.join("replayed.mcap").to_str().unwrap(), "-q"]),
+        s(&["report", &r]),
+        s(&["report", &r, "--json"]),
+        s(&["doctor", &r]),
+        s(&["--help"]),
+        s(&["--version"]),
+    ]
+}
+
+#[test]
+fn a_full_or_closed_stdout_is_an_error_or_a_quiet_exit_never_a_panic() {
+    let d = empty_dir("stdout");
+    for args in printing_commands(&d) {
+        // A full disk: one line on stderr, exit status 1.
+        let full = std::fs::OpenOptions::new().write(true).open("/dev/full").unwrap();
+        let o = Command::new(env!("CARGO_BIN_EXE_clutch")).args(&args).stdout(full).output().unwrap();
+        assert_clean_failure(&o, 1, "cannot write to stdout");
+        assert_eq!(stderr(&o).lines().count(), 1, "{args:?}: {}", stderr(&o));
+        // A pipe whose reader is gone before anything is written: quiet, status 141.
+        let (reader, writer) = std::io::pipe().unwrap();
+        drop(reader);
+        let o = Command::new(env!("CARGO_BIN_EXE_clutch")).args(&args).stdout(writer).output().unwrap();
+        assert_eq!(o.status.code(), Some(141), "{args:?}: {}", stderr(&o));
+        assert_eq!(stderr(&o), "", "{args:?}");
+    }
+}
+
+#[test]
+fn nonsense_in_the_observer_arguments_is_an_error_naming_it() {
+    let d = empty_dir("nonsense");
+    let input = d.join("in.mcap");
+    simulated(&input);
+    let out = d.join("out.mcap");
+    let replay = |config: &str| {
+        let path = d.join("config.json");
+        std::fs::write(&path, config).unwrap();
+        clutch(&["replay", input.to_str().unwrap(), "--out", out.to_str().unwrap(), "--config", path.to_str().unwrap()])
+    };
+    for (config, needle) in [
+        // Unknown keys, at every level.
+        (r#"{"theta_0": [1, 1], "D0": 5000}"#, "unknown field `theta_0`"),
+        (r#"{"gains": {"l_yy": 3}}"#, "unknown field `l_yy`"),
+        (r#"{"params": {"mass": 3}}"#, "unknown field `mass`"),
+        (r#"{"input": {"margin": 0.001, "stale": 3}}"#, "unknown field `stale`"),
+        (r#"{"schedule": {"lo": 0.003, "hi": 0.006, "factor": 30, "width": 1}}"#, "unknown field `width`"),
+        (r#"{"gating": {"Travel": {"window": 60, "min_travel": 5e-5, "max": 1}}}"#, "unknown field `max`"),
+        (r#"{"observers": [{"name": "a", "confg": {}}]}"#, "unknown field `confg`"),
+        (r#"{"observers": [{"name": "a"}], "extra": 1}"#, "unknown field `extra`"),
+        // Duplicate names.
+        (r#"{"observers": [{"name": "a"}, {"name": "a", "config": {"order": "Reduced"}}]}"#, "\"a\" is given twice"),
+        // Gains and parameters outside their documented ranges, numbers in their shortest form.
+        (r#"{"gains": {"l_y": 1e300}}"#, "l_y = 1e300 must be finite and in [0, 1e6]"),
+        (r#"{"gains": {"gamma_d": 1e13}}"#, "gamma_d = 1e13"),
+        (r#"{"gains": {"gamma": [[1e7, 0], [0, 1]]}}"#, "gamma = 1e7"),
+        (r#"{"gains": {"l_v": 3e5}}"#, "l_v = 300000 is too large for the sub-step h = 0.0001 s"),
+        (r#"{"params": {"m": 1e6}}"#, "m = 1e6 outside [0.001, 1000]"),
+        (r#"{"params": {"p_0": 1e300}}"#, "p_0 = 1e300"),
+        // A configuration for every observer cannot set the order the names decide.
+        (r#"{"order": "Reduced"}"#, "sets `order`"),
+    ] {
+        let o = replay(config);
+        assert_clean_failure(&o, 1, needle);
+        assert!(!out.exists(), "{config}");
+    }
+    // The paper's gains and the Lyapunov proof's pass.
+    let o = replay(r#"{"gains": {"l_y": 15000, "gamma": [[0.1, 0.03], [0.03, 0.2]]}}"#);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let (i, o) = (input.to_str().unwrap(), out.to_str().unwrap());
+    assert_clean_failure(&clutch(&["replay", i, "--out", o, "--observers", "full,full"]), 1, "\"full\" is given twice");
+    let named = d.join("named.json");
+    std::fs::write(&named, r#"{"observers": [{"name": "a"}]}"#).unwrap();
+    for flag in [["--observers", "full"], ["--d0", "5000"], ["--theta0", "1,1"]] {
+        let o = clutch(&[&["replay", i, "--out", o, "--config", named.to_str().unwrap()][..], &flag[..]].concat());
+        assert_clean_failure(&o, 1, &format!("so {} cannot be given too", flag[0]));
+    }
+}
+
+#[test]
+fn report_windows_and_times_outside_the_data_are_refused_or_warned() {
+    let d = empty_dir("window");
+    let rec = d.join("rec.mcap");
+    // 1 s of data, 0 to 1 s.
+    simulated(&rec);
+    let r = rec.to_str().unwrap();
+    // Outside the data, or empty: an error, and nothing on stdout.
+    for (window, needle) in [("30,40", "lies outside the measurements (0 to 1 s)"), ("-5,-1", "lies outside")] {
+        let o = clutch(&["report", r, "--window", window]);
+        assert_clean_failure(&o, 1, needle);
+        assert_eq!(stdout(&o), "");
+    }
+    for window in ["0.5,0.5", "0.8,0.2"] {
+        assert_clean_failure(&clutch(&["report", r, "--window", window]), 1, "the start must be before the end");
+    }
+    // Partly outside: the report, and a warning saying what Table V covers.
+    let o = clutch(&["report", r, "--window", "0.5,10"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("warning: window 0.5,10 s reaches past") && stderr(&o).contains("covers 0.5 to 1 s"));
+    // Times: not a number is a usage error naming it; a time without estimates a warning.
+    assert_clean_failure(&clutch(&["report", r, "--times", "0,nan"]), 2, "'nan'");
+    let o = clutch(&["report", r, "--times", "0,0.5,1000", "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("--times 1000: no estimate at 1000 s"), "{}", stderr(&o));
+    assert!(!stderr(&o).contains("--times 0.5"), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    assert_eq!(v["channels"][0]["params_at"].as_array().unwrap().len(), 2);
+    // The default times are only those inside the recording: no warning.
+    let o = clutch(&["report", r]);
+    assert!(o.status.success() && stderr(&o).is_empty(), "{}", stderr(&o));
+}
+
+#[test]
+fn doctor_accepts_another_schema_name_with_the_documented_fields() {
+    let d = empty_dir("schema-name");
+    let path = d.join("acme.mcap");
+    let mut w = mcap::Writer::new(std::io::BufWriter::new(std::fs::File::create(&path).unwrap())).unwrap();
+    let schema = br#"{"type": "object", "properties": {"t": {"type": "number"}, "position": {"type": "number"},
+                      "u_supp": {"type": "number"}, "u_ex": {"type": "number"}}}"#;
+    let schema = w.add_schema("acme.ClutchSample", "jsonschema", schema).unwrap();
+    let channel = w.add_channel(schema, "/measurements", "json", &Default::default()).unwrap();
+    for i in 0..50u32 {
+        let header = mcap::records::MessageHeader { channel_id: channel, sequence: i, log_time: 0, publish_time: 0 };
+        let m = format!(r#"{{"t": {}, "position": 0.001, "u_supp": 0.5, "u_ex": 0}}"#, f64::from(i) * 1e-3);
+        w.write_to_known_channel(&header, m.as_bytes()).unwrap();
+    }
+    w.finish().unwrap();
+    let o = clutch(&["doctor", path.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stdout(&o));
+    assert!(stdout(&o).contains("note: /measurements has schema \"acme.ClutchSample\""), "{}", stdout(&o));
+}
+
+#[test]
+fn a_replay_of_damaged_metadata_carries_none_of_it_and_says_so() {
+    let d = empty_dir("metadata");
+    let input = d.join("in.mcap");
+    simulated(&input);
+    let bytes = std::fs::read(&input).unwrap();
+    let find = |needle: &[u8]| bytes.windows(needle.len()).position(|w| w == needle).unwrap();
+    let (i, o) = (d.join("damaged.mcap"), d.join("out.mcap"));
+    // One flip in the epoch, one in the true parameters: each would flow into the output.
+    for (what, at) in [("epoch_ns", find(b"1767225600000000000") + 9), ("truth_params", find(b"truth_params") + 40)] {
+        let mut damaged = bytes.clone();
+        damaged[at] ^= 0x01;
+        std::fs::write(&i, &damaged).unwrap();
+        let r = clutch(&["replay", i.to_str().unwrap(), "--out", o.to_str().unwrap(), "-q"]);
+        assert_clean_failure(&r, 1, "input damaged");
+        let doc = clutch(&["doctor", o.to_str().unwrap()]);
+        assert_clean_failure(&doc, 1, "is not healthy");
+        assert!(stdout(&doc).contains("made by replaying a damaged input"), "{what}: {}", stdout(&doc));
+        let cols = clutch_lab::recording::read_columns(&o).unwrap();
+        assert!(!cols.metadata.contains_key("truth_params") && !cols.metadata.contains_key("scenario"), "{what}");
+        assert_eq!(cols.metadata["clutch"]["epoch_ns"], "1767225600000000000", "{what}");
+        assert_eq!(cols.measurements.t.len(), 1001, "{what}");
+        // The damaged input itself is reported, metadata first.
+        let doc = clutch(&["doctor", i.to_str().unwrap()]);
+        assert!(stdout(&doc).contains("problem: metadata: the metadata records read have CRC"), "{}", stdout(&doc));
+    }
 }

@@ -5,10 +5,14 @@ use std::path::PathBuf;
 use clutch_lab::experiment::ObservedRun;
 use clutch_lab::metadata;
 use clutch_lab::observers::ObserverSpec;
-use clutch_lab::recording::{read_columns, Recorder};
+use clutch_lab::recording::{
+    doctor, read_columns, Columns, Recorder, RecorderOptions, INPUT_DAMAGE_KEY, REPLAY_METADATA, SIMULATION_EPOCH_NS,
+};
 use clutch_lab::replay::{replay_file, ReplayError};
 use clutch_model::Scenario;
 use clutch_observer::{Config, Order};
+use proptest::prelude::*;
+use proptest::test_runner::{Config as PtConfig, TestRunner};
 
 fn dir(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("clutch-replay-tests-{}-{name}", std::process::id()));
@@ -94,9 +98,15 @@ fn a_truncated_input_replays_up_to_the_damage() {
     assert!(e.to_string().contains("cut.mcap"), "{e}");
     // Complete 1 s chunks replayed: more than 2 s of the 5 s.
     assert!(r.samples > 2000 && r.samples < 5001, "{}", r.samples);
-    // The output itself is complete and healthy.
-    assert_eq!(read_columns(&out).unwrap().measurements.t.len() as u64, r.samples);
-    assert!(clutch_lab::recording::doctor(&out).is_healthy());
+    // The output itself is complete; its only problem is the recorded input damage. The
+    // metadata before the cut is verified by the recorder's CRC and copied.
+    let cols = read_columns(&out).unwrap();
+    assert_eq!(cols.measurements.t.len() as u64, r.samples);
+    assert!(cols.metadata.contains_key("truth_params"));
+    assert!(cols.metadata[REPLAY_METADATA][INPUT_DAMAGE_KEY].contains("truncated"));
+    let report = doctor(&out);
+    assert_eq!(report.problems.len(), 1, "{report}");
+    assert!(report.problems[0].contains("damaged input") && report.damage_offset.is_none(), "{report}");
 }
 
 #[test]
@@ -117,4 +127,98 @@ fn inputs_that_cannot_replay_give_clear_errors() {
     let e = replay_file(&empty, &out, &specs(), |_| {}).unwrap_err();
     assert!(matches!(e, ReplayError::NoMeasurements { .. }), "{e}");
     assert!(!out.exists());
+}
+
+/// Proptest cases: 64, or a thirtieth of `CLUTCH_PROPTEST_CASES` (each case replays a file).
+fn cases() -> u32 {
+    std::env::var("CLUTCH_PROPTEST_CASES").ok().and_then(|s| s.parse::<u32>().ok()).map_or(64, |n| (n / 30).max(64))
+}
+
+/// Byte ranges `[start, end)` of the metadata records and of the summary section (to the
+/// end of the file) of an intact recording.
+fn metadata_and_summary(bytes: &[u8]) -> Vec<(usize, usize)> {
+    let summary = mcap::Summary::read(bytes).unwrap().unwrap();
+    let mut ranges: Vec<(usize, usize)> =
+        summary.metadata_indexes.iter().map(|m| (m.offset as usize, (m.offset + m.length) as usize)).collect();
+    // The footer: opcode, length, summary start, summary offset start, CRC; then the magic.
+    let footer = bytes.len() - 8 - 29;
+    let summary_start = u64::from_le_bytes(bytes[footer + 9..footer + 17].try_into().unwrap()) as usize;
+    ranges.push((summary_start, bytes.len()));
+    ranges
+}
+
+#[test]
+fn damaged_metadata_or_summary_never_replays_into_a_clean_output() {
+    let d = dir("metadata-damage");
+    // A recording with its own epoch (not the simulation default), so that a wrong epoch in
+    // the output would show.
+    let epoch_ns = SIMULATION_EPOCH_NS + 86_400_123_456_789;
+    let sc = Scenario { duration: 2.0, ..Scenario::realistic() };
+    let live = d.join("live.mcap");
+    let md = metadata::simulation_metadata("realistic", &sc, &specs());
+    let mut rec =
+        Recorder::create_with(&live, &md, RecorderOptions { epoch_ns, ..RecorderOptions::default() }).unwrap();
+    let mut run = ObservedRun::start(&sc, &specs()).unwrap();
+    while let Some((s, _)) = run.next_sample() {
+        rec.write_simulated(&s, run.observers().named()).unwrap();
+    }
+    rec.finish().unwrap();
+    let bytes = std::fs::read(&live).unwrap();
+    let one = vec![ObserverSpec::new("full", Config::default())];
+    let intact = d.join("intact.mcap");
+    replay_file(&live, &intact, &one, |_| {}).unwrap();
+    let want: Columns = read_columns(&intact).unwrap();
+    assert_eq!(want.metadata["clutch"]["epoch_ns"], epoch_ns.to_string());
+    let ranges = metadata_and_summary(&bytes);
+
+    let (input, out) = (d.join("damaged.mcap"), d.join("out.mcap"));
+    let older = b"an older output that a failed replay must leave alone".to_vec();
+    let flip = (0..ranges.len(), any::<prop::sample::Index>(), 1..=255u8);
+    let mut runner = TestRunner::new(PtConfig { cases: cases(), failure_persistence: None, ..PtConfig::default() });
+    let (replayed, refused) = (std::cell::Cell::new(0), std::cell::Cell::new(0));
+    runner
+        .run(&prop::collection::vec(flip, 1..=3), |flips| {
+            let mut damaged = bytes.clone();
+            for (r, at, xor) in &flips {
+                let (start, end) = ranges[*r];
+                damaged[start + at.index(end - start)] ^= xor;
+            }
+            std::fs::write(&input, &damaged).unwrap();
+            std::fs::write(&out, &older).unwrap();
+            match replay_file(&input, &out, &one, |_| {}) {
+                Err(e) => {
+                    // The damage was found before any measurement: nothing replaced.
+                    prop_assert!(matches!(&e, ReplayError::Input(r) if r.is_damage()), "{e}");
+                    prop_assert_eq!(std::fs::read(&out).unwrap(), older.clone());
+                    refused.set(refused.get() + 1);
+                }
+                Ok(r) => {
+                    // Every flip is noticed, and the output says so.
+                    prop_assert!(r.input_damage.is_some(), "damage {flips:?} unnoticed");
+                    let report = doctor(&out);
+                    prop_assert!(!report.is_healthy() && report.input_damage.is_some(), "{report}");
+                    // No message changed: the measurements, truth and estimates are those of
+                    // the intact input's replay, and so are the log times (the epoch).
+                    let got = read_columns(&out).unwrap();
+                    prop_assert_eq!(&got.measurements, &want.measurements);
+                    prop_assert_eq!(&got.truth, &want.truth);
+                    prop_assert_eq!(&got.estimates, &want.estimates);
+                    prop_assert_eq!(&got.metadata["clutch"]["epoch_ns"], &want.metadata["clutch"]["epoch_ns"]);
+                    // No metadata record carries a damaged value: each is the intact one or
+                    // absent (the input's were dropped as unverified).
+                    for (name, record) in &got.metadata {
+                        if name != "clutch" && name != REPLAY_METADATA {
+                            prop_assert_eq!(Some(record), want.metadata.get(name), "record {}", name);
+                        }
+                    }
+                    prop_assert!(got.metadata[REPLAY_METADATA].contains_key(INPUT_DAMAGE_KEY));
+                    replayed.set(replayed.get() + 1);
+                }
+            }
+            Ok(())
+        })
+        .unwrap();
+    // Both outcomes occur: content flips replay (marked), structure flips stop at the start.
+    let (replayed, refused) = (replayed.get(), refused.get());
+    assert!(replayed > 0 && refused > 0, "replayed {replayed}, refused {refused}");
 }
