@@ -19,18 +19,20 @@ exception                 raised for (Rust type)                     ``kind`` va
 :class:`ConfigError`      ``clutch_observer::ConfigError``: gains,   ``gain``,
                           settings or first sample the observer      ``gamma_not_positive_definite``,
                           cannot use (its ``Params`` variant raises  ``out_of_range``,
-                          :class:`ParamError`)                       ``initial_outside_box``,
+                          :class:`ParamError`); also a repeated      ``initial_outside_box``,
+                          observer name                              ``euler_unstable``,
                                                                      ``first_sample``,
                                                                      ``unknown_option``,
-                                                                     ``state_mismatch``
-:class:`RecordingError`   ``clutch_lab::recording::RecordingError``: a   ``not_mcap``, ``truncated``,
-                          file that is not a valid recording; has    ``unfinished``, ``damaged``,
-                          ``offset``, the byte where damage starts   ``unsupported_compression``,
-                          (or ``None``)                              ``wrong_encoding``,
-                                                                     ``decode``,
+                                                                     ``state_mismatch``,
+                                                                     ``duplicate_name``
+:class:`RecordingError`   ``clutch_lab::recording::RecordingError``: ``not_mcap``, ``truncated``,
+                          a file that is not a valid recording, or   ``unfinished``, ``damaged``,
+                          an output that is its input; has           ``unsupported_compression``,
+                          ``offset``, the byte where damage starts   ``wrong_encoding``,
+                          (or ``None``)                              ``decode``,
                                                                      ``invalid_time``,
                                                                      ``invalid_estimate_name``,
-                                                                     ``encode``
+                                                                     ``encode``, ``same_file``
 :class:`InputError`       arrays handed to the binding: wrong        ``shape``, ``dtype``,
                           dimension, dtype, unequal lengths, empty   ``length``, ``empty``
 ========================  =========================================  =====================

@@ -150,6 +150,12 @@ def write_recording(
     optional, NaN = not measured); ``truth`` ``y``, ``v``, ``z``, ``m_a``, ``m_b``,
     ``p_a``, ``p_b``; each estimate the fields of :class:`~clutch.Estimates`. All arrays
     have the length of ``t``. Returns ``{"messages", "chunks", "topic_messages"}``.
+
+    The arrays and estimate names are checked before anything is opened, and the file is
+    written beside ``path`` and renamed over it only when complete: after any error an
+    existing ``path`` is byte for byte as it was. Bad arrays raise
+    :class:`~clutch.InputError`, a bad name :class:`~clutch.RecordingError`
+    (``invalid_estimate_name``), an unwritable place an :class:`OSError` subclass.
     """
     m = dict(measurements.as_dict() if isinstance(measurements, Columns) else measurements)
     est = None if estimates is None else {name: _as_dict(e) for name, e in estimates.items()}
@@ -167,7 +173,17 @@ def replay(input: PathLike, output: PathLike, observers: Optional[Observers] = N
 
     Any file whose ``/measurements`` channel follows the documented schema replays,
     whoever wrote it. Returns ``samples``, ``messages``, ``chunks``, ``topic_messages``,
-    ``input_damage`` (text, or ``None``) and ``last`` (name -> last ``Estimate``).
+    ``input_damage`` (text, or ``None``; a damaged input is replayed up to the damage and
+    the output records it, which ``clutch doctor`` reports), ``input_metadata``
+    (``"verified"``, ``"unverified"`` or ``"damaged: ..."``: the input's metadata records
+    are copied only when verified) and ``last`` (name -> last ``Estimate``).
+
+    The observers are checked, and ``output`` is compared with ``input`` by identity (the
+    same file under another spelling, a symbolic or a hard link raises
+    :class:`~clutch.RecordingError` with ``kind == "same_file"``), before either is
+    opened. ``output`` is replaced only when the replay succeeds: after any error an
+    existing ``output`` is byte for byte as it was. A repeated observer name raises
+    :class:`~clutch.ConfigError` (``duplicate_name``).
     """
     if observers is None:
         obs = _clutch.paper_observers(None)

@@ -85,13 +85,13 @@ def test_the_official_reader_decodes_every_message(recording: clutch.Recording, 
     assert metadata["params"] == recording.metadata["params"]
 
 
-def foreign_file(path: Path, run: clutch.Run, n: int) -> None:
-    """A recording made by another program: the official writer, our measurement schema,
-    an unrelated topic in between, no p_a_meas."""
+def foreign_file(path: Path, run: clutch.Run, n: int, schema_name: str = "clutch.Measurement") -> None:
+    """A recording made by another program: the official writer, our measurement schema
+    (under ``schema_name``), an unrelated topic in between, no p_a_meas."""
     with open(path, "wb") as f:
         w = Writer(f)
         w.start(profile="", library="someone-else 1.0")
-        sid = w.register_schema("clutch.Measurement", "jsonschema", json.dumps(MEASUREMENT_SCHEMA).encode())
+        sid = w.register_schema(schema_name, "jsonschema", json.dumps(MEASUREMENT_SCHEMA).encode())
         cid = w.register_channel("/measurements", "json", sid)
         other = w.register_channel("/camera/status", "cbor", 0)
         for i in range(n):
@@ -232,3 +232,99 @@ def test_the_rust_doctor_passes_a_file_written_from_python(written: Path) -> Non
     r = subprocess.run([str(exe), "doctor", str(written)], capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, r.stdout + r.stderr
     assert "every check passed" in r.stdout
+
+
+def test_replay_refuses_its_input_under_every_spelling(written: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    src = tmp_path / "in.mcap"
+    src.write_bytes(written.read_bytes())
+    original = src.read_bytes()
+    (tmp_path / "soft.mcap").symlink_to("in.mcap")
+    os.link(src, tmp_path / "hard.mcap")
+    monkeypatch.chdir(tmp_path)
+    parent = Path("..") / tmp_path.name / "in.mcap"
+    for source, target in [
+        ("in.mcap", "in.mcap"),
+        ("in.mcap", "./in.mcap"),
+        ("in.mcap", str(src)),
+        ("in.mcap", parent),
+        ("in.mcap", "soft.mcap"),
+        ("in.mcap", Path("hard.mcap")),
+        ("soft.mcap", "in.mcap"),
+    ]:
+        with pytest.raises(clutch.RecordingError) as info:
+            clutch.replay(source, target, {"full": clutch.Config()})
+        assert info.value.kind == "same_file", (source, target)
+        assert src.read_bytes() == original, (source, target)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["hard.mcap", "in.mcap", "soft.mcap"]
+
+
+def test_failed_replays_and_writes_leave_the_existing_output(written: Path, tmp_path: Path) -> None:
+    out = tmp_path / "out.mcap"
+    out.write_bytes(b"an older file")
+    empty = tmp_path / "empty.mcap"
+    with open(empty, "wb") as f:
+        w = Writer(f)
+        w.start(profile="", library="someone-else 1.0")
+        w.finish()
+    cut = tmp_path / "cut.mcap"
+    cut.write_bytes(written.read_bytes()[:2000])
+    before = sorted(p.name for p in tmp_path.iterdir())
+    failures: list[tuple[object, type[BaseException], str]] = [
+        (lambda: clutch.replay(empty, out, {"full": clutch.Config()}), clutch.RecordingError, "no_measurements"),
+        (lambda: clutch.replay(cut, out, {"full": clutch.Config()}), clutch.RecordingError, "truncated"),
+        (lambda: clutch.replay(written, out, {"bad name": clutch.Config()}), clutch.RecordingError, "invalid_estimate_name"),
+        (lambda: clutch.replay(written, out, [("a", clutch.Config()), ("a", clutch.Config(order="reduced"))]),
+         clutch.ConfigError, "duplicate_name"),
+        (lambda: clutch.replay(tmp_path / "missing.mcap", out, {"full": clutch.Config()}), FileNotFoundError, ""),
+    ]
+    m = {"t": [0.0, 0.001], "position": [0.0, 1e-5], "u_supp": [0.0, 0.5], "u_ex": [0.0, 0.0]}
+    est = clutch.run_observer(clutch.Config(), m["position"], m["u_supp"], m["u_ex"])
+    failures += [
+        (lambda: clutch.write_recording(out, m, estimates={"bad name!": est}), clutch.RecordingError,
+         "invalid_estimate_name"),
+        (lambda: clutch.write_recording(out, {**m, "u_ex": [0.0]}), clutch.InputError, "length"),
+    ]
+    for call, exc, kind in failures:
+        with pytest.raises(exc) as info:
+            call()  # type: ignore[operator]
+        if kind:
+            assert getattr(info.value, "kind") == kind
+        assert out.read_bytes() == b"an older file", kind
+        assert sorted(p.name for p in tmp_path.iterdir()) == before, kind
+    # A directory is not replaced: the operating system's error.
+    with pytest.raises(IsADirectoryError):
+        clutch.write_recording(tmp_path, m)
+    # Success replaces the file, through a symbolic link too (the link stays).
+    (tmp_path / "link.mcap").symlink_to("out.mcap")
+    clutch.write_recording(tmp_path / "link.mcap", m, estimates={"full": est})
+    assert (tmp_path / "link.mcap").is_symlink()
+    assert clutch.read_recording(out).estimates["full"] == est
+
+
+def test_a_replay_copies_only_verified_metadata(written: Path, tmp_path: Path) -> None:
+    data = bytearray(written.read_bytes())
+    at = data.index(b"truth_params") + 40
+    data[at] ^= 1
+    damaged, out = tmp_path / "damaged.mcap", tmp_path / "out.mcap"
+    damaged.write_bytes(bytes(data))
+    report = clutch.replay(damaged, out, {"full": clutch.Config()})
+    assert report["input_metadata"].startswith("damaged: ") and report["input_damage"] is not None
+    back = clutch.read_recording(out)
+    assert "truth_params" not in back.metadata and "input_damage" in back.metadata["replay"]
+    assert len(back.measurements) == len(clutch.read_recording(written).measurements)
+    intact = clutch.replay(written, tmp_path / "intact.mcap", {"full": clutch.Config()})
+    assert intact["input_metadata"] == "verified" and intact["input_damage"] is None
+
+
+@pytest.mark.skipif(rust_program() is None, reason="the Rust `clutch` program is not built")
+def test_the_rust_doctor_accepts_another_schema_name(run: clutch.Run, tmp_path: Path) -> None:
+    # The official writer, our fields under a schema name of its own: the reader needs the
+    # fields, not the name, so doctor passes it and notes the name.
+    exe = rust_program()
+    assert exe is not None
+    src = tmp_path / "acme.mcap"
+    foreign_file(src, run, 500, schema_name="acme.ClutchSample")
+    r = subprocess.run([str(exe), "doctor", str(src)], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert 'note: /measurements has schema "acme.ClutchSample"' in r.stdout
+    assert clutch.replay(src, tmp_path / "out.mcap", {"full": clutch.Config()})["samples"] == 500

@@ -70,7 +70,12 @@ impl OutputFile {
     pub fn create(path: impl AsRef<Path>) -> io::Result<Self> {
         let path = path.as_ref();
         match fs::metadata(path) {
-            Ok(m) if m.is_dir() => Err(io::Error::new(io::ErrorKind::IsADirectory, "is a directory")),
+            // The operating system's own error (EISDIR), so that callers see its errno.
+            Ok(m) if m.is_dir() => Err(OpenOptions::new()
+                .write(true)
+                .open(path)
+                .err()
+                .unwrap_or_else(|| io::Error::new(io::ErrorKind::IsADirectory, "is a directory"))),
             Ok(m) if !m.is_file() => {
                 let file = OpenOptions::new().write(true).truncate(true).open(path)?;
                 Ok(Self { file: BufWriter::with_capacity(BUFFER, file), target: path.to_owned(), temp: None })

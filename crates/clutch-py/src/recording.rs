@@ -7,7 +7,8 @@ use std::path::PathBuf;
 use clutch_lab::metadata;
 use clutch_lab::observers::ObserverSpec;
 use clutch_lab::recording::{
-    read_columns, EstimateRecord, MeasurementColumns, MetadataMap, Recorder, RecordingSummary, TruthColumns,
+    is_estimate_name, read_columns, EstimateRecord, MeasurementColumns, MetadataMap, MetadataStatus, Recorder,
+    RecordingError, RecordingSummary, TruthColumns,
 };
 use clutch_observer::ESTIMATE_FIELDS;
 use pyo3::prelude::*;
@@ -119,8 +120,10 @@ fn estimate_records(name: &str, t: &[f64], d: &Bound<'_, PyDict>) -> PyResult<Ve
         .collect())
 }
 
-/// Write arrays into a new recording at `path` (replacing it), sample by sample as a live
-/// recorder would: each measurement, then the truth and every estimate at its time.
+/// Write arrays into a new recording at `path`, sample by sample as a live recorder would:
+/// each measurement, then the truth and every estimate at its time. The arrays and names are
+/// checked first; the file is written beside `path` and renamed over it only when complete,
+/// so an existing file is replaced only on success.
 ///
 /// `measurements` needs `t`, `position`, `u_supp`, `u_ex` (`p_a_meas` optional, NaN =
 /// not measured); `truth`, if given, `y`, `v`, `z`, `m_a`, `m_b`, `p_a`, `p_b`; each
@@ -154,6 +157,11 @@ pub fn write_recording<'py>(
     if let Some(e) = estimates {
         for (name, d) in e.iter() {
             let name: String = name.extract()?;
+            // Checked before the file is opened.
+            if !is_estimate_name(&name) {
+                let e = RecordingError::InvalidEstimateName { name };
+                return Err(recording_error(&e));
+            }
             let d = d
                 .cast::<PyDict>()
                 .map_err(|_| input_error("dtype", &name, format!("estimates[{name:?}] must be a dict of arrays")))?;
@@ -207,10 +215,13 @@ pub fn params_from_metadata(record: BTreeMap<String, String>) -> Option<Params> 
 
 /// Replay the measurements of the recording `input` with `observers` (pairs of a name and
 /// a `Config`) and write `output`: the measurements, the truth if the input has one, and
-/// every observer's estimates (`clutch_lab::replay`, the GIL released). Returns `samples`,
-/// `messages`, `chunks`, `topic_messages`, `input_damage` (the error text if the input
-/// was damaged part-way: everything before it was replayed) and `last` (name -> the last
-/// `Estimate`).
+/// every observer's estimates (`clutch_lab::replay`, the GIL released). The observers are
+/// checked and `output` must not be `input` (by identity) before either is opened; an
+/// existing `output` is replaced only on success. Returns `samples`, `messages`, `chunks`,
+/// `topic_messages`, `input_damage` (the error text if the input was damaged: everything
+/// before the damage was replayed, and the output records it), `input_metadata`
+/// (`verified`, `unverified` or `damaged: ...`; the input's metadata is copied only when
+/// verified) and `last` (name -> the last `Estimate`).
 #[pyfunction]
 pub fn replay<'py>(
     py: Python<'py>,
@@ -228,8 +239,18 @@ pub fn replay<'py>(
         .item("chunks", report.output.chunks)?
         .item("topic_messages", report.output.topic_messages)?
         .item("input_damage", report.input_damage.map(|e| e.to_string()))?
+        .item("input_metadata", metadata_label(&report.input_metadata))?
         .item("last", last)?
         .finish())
+}
+
+/// `verified`, `unverified` or `damaged: <why>`.
+fn metadata_label(status: &MetadataStatus) -> String {
+    match status {
+        MetadataStatus::Verified => "verified".to_owned(),
+        MetadataStatus::Damaged(why) => format!("damaged: {why}"),
+        _ => "unverified".to_owned(),
+    }
 }
 
 fn replay_error(e: &clutch_lab::replay::ReplayError) -> PyErr {

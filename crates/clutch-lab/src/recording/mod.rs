@@ -28,8 +28,15 @@
 //! omitted and reads back as `None`).
 //!
 //! **Metadata.** Named string maps describe the run: the recorder always writes `clutch`
-//! (`crate`, `crate_version`, `schema_version`, `epoch_ns`); callers add e.g. `params`,
-//! `gains`, `scenario`. They come before the first chunk.
+//! (`crate`, `crate_version`, `schema_version`, `epoch_ns`, and `metadata_crc32`, the CRC of
+//! all these records: [`METADATA_CRC_KEY`]); callers add e.g. `params`, `gains`, `scenario`.
+//! They come before the first chunk, and the reader checks them there
+//! ([`Reader::metadata_status`]). A replay adds `replay` ([`REPLAY_METADATA`]), which marks an
+//! output made from a damaged input ([`INPUT_DAMAGE_KEY`]).
+//!
+//! **Writing.** [`Recorder::create`] writes a temporary file beside the target and renames it
+//! over the target at [`finish`](Recorder::finish) (see [`OutputFile`](crate::output::OutputFile)):
+//! a failed run leaves an existing file as it was.
 //!
 //! **Chunks.** zstd-compressed chunks with CRCs, message indexes, and a summary section with
 //! statistics, chunk and metadata indexes, and the data and summary section CRCs. A chunk is
