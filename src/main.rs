@@ -109,11 +109,14 @@ enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
     },
-    /// Run observers over the measurements of a recording and write a new recording.
+    /// Run observers over the measurements of a recording and write a new recording. A
+    /// damaged input is replayed up to the damage, its metadata copied only if verified; the
+    /// output records the damage (`doctor` reports it) and the exit status is 1.
     Replay {
         /// Input recording (MCAP with a `/measurements` channel of the documented schema).
         input: PathBuf,
-        /// Output recording.
+        /// Output recording: not the input (under any spelling or link); replaced only when
+        /// the replay succeeds.
         #[arg(long)]
         out: PathBuf,
         #[command(flatten)]
@@ -134,7 +137,8 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
-    /// Check a recording: CRCs, counts against the summary, schemas of our channels.
+    /// Check a recording: CRCs (the metadata's too), counts against the summary, that our
+    /// channels have what the reader needs, and the damage a replay recorded.
     Doctor {
         /// Recording.
         file: PathBuf,

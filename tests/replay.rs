@@ -6,7 +6,8 @@ use clutch_lab::experiment::ObservedRun;
 use clutch_lab::metadata;
 use clutch_lab::observers::ObserverSpec;
 use clutch_lab::recording::{
-    doctor, read_columns, Columns, Recorder, RecorderOptions, INPUT_DAMAGE_KEY, REPLAY_METADATA, SIMULATION_EPOCH_NS,
+    doctor, read_columns, Columns, MetadataStatus, Recorder, RecorderOptions, INPUT_DAMAGE_KEY, REPLAY_METADATA,
+    SIMULATION_EPOCH_NS,
 };
 use clutch_lab::replay::{replay_file, ReplayError};
 use clutch_model::Scenario;
@@ -221,4 +222,61 @@ fn damaged_metadata_or_summary_never_replays_into_a_clean_output() {
     // Both outcomes occur: content flips replay (marked), structure flips stop at the start.
     let (replayed, refused) = (replayed.get(), refused.get());
     assert!(replayed > 0 && refused > 0, "replayed {replayed}, refused {refused}");
+}
+
+/// A recording of "another program" (the mcap crate's writer, no metadata CRC): a metadata
+/// record `site` and `samples` measurements of the clean scenario.
+fn foreign_recording(path: &std::path::Path, samples: usize) {
+    let mut w = mcap::Writer::new(std::io::BufWriter::new(std::fs::File::create(path).unwrap())).unwrap();
+    let site = std::collections::BTreeMap::from([("name".to_string(), "test stand 3".to_string())]);
+    w.write_metadata(&mcap::records::Metadata { name: "site".into(), metadata: site }).unwrap();
+    let schema = clutch_lab::recording::MEASUREMENT_SCHEMA.as_bytes();
+    let schema = w.add_schema("acme.Sample", "jsonschema", schema).unwrap();
+    let channel = w.add_channel(schema, "/measurements", "json", &Default::default()).unwrap();
+    let sc = Scenario { duration: 3.0, ..Scenario::clean() };
+    for (i, s) in sc.simulate().unwrap().take(samples).enumerate() {
+        let log_time = 1_000 + i as u64 * 1_000_000;
+        let header =
+            mcap::records::MessageHeader { channel_id: channel, sequence: 0, log_time, publish_time: log_time };
+        let m = clutch_lab::recording::Measurement::of(&s);
+        w.write_to_known_channel(&header, &serde_json::to_vec(&m).unwrap()).unwrap();
+    }
+    w.finish().unwrap();
+}
+
+#[test]
+fn foreign_metadata_is_copied_only_when_the_data_section_checks() {
+    let d = dir("foreign-metadata");
+    let (input, out) = (d.join("foreign.mcap"), d.join("out.mcap"));
+    foreign_recording(&input, 3000);
+    let one = vec![ObserverSpec::new("full", Config::default())];
+    // Intact: checked by a pass to the data section CRC, then copied.
+    let r = replay_file(&input, &out, &one, |_| {}).unwrap();
+    assert!(r.input_metadata.is_verified() && r.input_damage.is_none());
+    let cols = read_columns(&out).unwrap();
+    assert_eq!(cols.metadata["site"]["name"], "test stand 3");
+    assert_eq!(cols.metadata[REPLAY_METADATA]["input_metadata"], "copied");
+    assert!(doctor(&out).is_healthy(), "{}", doctor(&out));
+    // One changed byte in it: the data section CRC fails, nothing is copied, the output says
+    // why, and every sample is still there (the chunks are intact).
+    let bytes = std::fs::read(&input).unwrap();
+    let at = bytes.windows(7).position(|w| w == b"stand 3").unwrap();
+    let mut damaged = bytes.clone();
+    damaged[at] ^= 0x20;
+    std::fs::write(&input, &damaged).unwrap();
+    let r = replay_file(&input, &out, &one, |_| {}).unwrap();
+    assert!(matches!(r.input_metadata, MetadataStatus::Damaged(_)) && r.input_damage.is_some());
+    assert_eq!(r.samples, 3000);
+    let cols = read_columns(&out).unwrap();
+    assert!(!cols.metadata.contains_key("site"));
+    assert!(cols.metadata[REPLAY_METADATA]["input_metadata"].starts_with("not copied: damaged"));
+    assert!(!doctor(&out).is_healthy());
+    // Cut short: the CRC is never reached, so the metadata is not copied either.
+    std::fs::write(&input, &bytes[..bytes.len() * 7 / 10]).unwrap();
+    let r = replay_file(&input, &out, &one, |_| {}).unwrap();
+    assert_eq!(r.input_metadata, MetadataStatus::Unverified);
+    let cols = read_columns(&out).unwrap();
+    assert!(!cols.metadata.contains_key("site"));
+    assert!(cols.metadata[REPLAY_METADATA]["input_metadata"].starts_with("not copied: it could not be verified"));
+    assert!(cols.metadata[REPLAY_METADATA][INPUT_DAMAGE_KEY].contains("truncated"));
 }

@@ -107,9 +107,10 @@ pub fn replay_file(
     let reader = Reader::open(input).map_err(ReplayError::Input)?;
     let file = input.display().to_string();
     // Metadata without a CRC of its own is checked by a pass to the data section CRC
-    // (without decompressing) before any of it is used.
+    // (without decompressing) before any of it is used; only in a regular file, which can
+    // be read twice (not a pipe).
     let metadata = match reader.metadata_status() {
-        MetadataStatus::Unverified => match File::open(input) {
+        MetadataStatus::Unverified if std::fs::metadata(input).is_ok_and(|m| m.is_file()) => match File::open(input) {
             Ok(f) => check_data_section(BufReader::with_capacity(1 << 16, f)),
             Err(_) => MetadataStatus::Unverified,
         },
