@@ -24,6 +24,7 @@ import argparse
 import collections
 import os
 import random
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -144,6 +145,7 @@ def main() -> int:
     print(f"  {len(failures):5d}  failed checks")
     for f in failures[:20]:
         print(f"    {f}")
+    shutil.rmtree(work)
     return 1 if failures else 0
 
 
