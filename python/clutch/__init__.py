@@ -5,7 +5,9 @@ Classes with the names of the Rust types (keyword-only constructors, paper defau
 readable reprs, equality, pickling, immutable: ``replace(field=value)`` gives a changed
 copy): :class:`Params` (Table I), :class:`Gains` (Table IV), :class:`Config` (the
 observer configuration, with :class:`TravelGating`, :class:`GammaSchedule`,
-:class:`ProjectionBox`, :class:`InputPolicy`), :class:`Scenario` (a simulated run).
+:class:`ProjectionBox`, :class:`InputPolicy`, and the robustness options :class:`Friction`,
+:class:`ExtraAdaptation` with its :class:`Law`, :class:`Leakage`; ``Config.paper()`` is the
+paper's observer, ``Config()`` the project's default), :class:`Scenario` (a simulated run).
 
 - :func:`simulate` runs a scenario: a :class:`Run` of named numpy arrays.
 - :func:`run_observer` runs the observer over whole arrays (the GIL released): an
@@ -42,7 +44,11 @@ from ._clutch import (
     GainCondition,
     GammaSchedule,
     Gains,
+    ExtraAdaptation,
+    Friction,
     InputPolicy,
+    Law,
+    Leakage,
     Observer,
     ObserverState,
     Params,
@@ -71,6 +77,10 @@ __all__ = [
     "GammaSchedule",
     "ProjectionBox",
     "InputPolicy",
+    "Friction",
+    "Law",
+    "ExtraAdaptation",
+    "Leakage",
     "Scenario",
     "Run",
     "simulate",

@@ -4,17 +4,27 @@
 //! Any MCAP file whose `/measurements` channel follows the documented schema replays,
 //! whoever wrote it. Estimates already in the input are not copied. The input is streamed:
 //! memory stays bounded by one chunk whatever the length of the recording.
+//!
+//! The input's metadata records are copied only when they are verified (their CRC, or the
+//! data section CRC in a pass over the file first); the output never carries a record that
+//! differs from what was written. An output made from a damaged input says so: its `replay`
+//! record has [`INPUT_DAMAGE_KEY`], which [`doctor`](crate::recording::doctor) reports.
 
+use std::collections::BTreeMap;
 use std::fs::File;
-use std::io::{BufWriter, Read, Seek, Write};
+use std::io::{BufReader, Read, Seek, Write};
 use std::path::Path;
 
+use clutch_model::Shortest;
 use clutch_observer::Estimate;
 
 use crate::metadata;
-use crate::observers::{ObserverError, ObserverSet, ObserverSpec};
+use crate::observers::{self, ObserverError, ObserverSet, ObserverSpec};
+use crate::output::{same_file, OutputFile};
 use crate::recording::{
-    EstimateRecord, Item, MetadataMap, Reader, Recorder, RecorderOptions, RecordingError, RecordingSummary,
+    check_data_section, EstimateRecord, Item, MetadataMap, MetadataStatus, Reader, Recorder, RecorderOptions,
+    RecordingError, RecordingSummary, CLUTCH_METADATA, INPUT_DAMAGE_KEY, INPUT_METADATA_KEY, REPLAY_METADATA,
+    SIMULATION_EPOCH_NS,
 };
 
 /// Errors of a replay.
@@ -34,7 +44,11 @@ pub enum ReplayError {
         file: String,
     },
     /// Measurement times go backwards.
-    #[error("{file}: measurement at t = {t} s follows t = {previous} s (times must not decrease)")]
+    #[error(
+        "{file}: measurement at t = {} s follows t = {} s (times must not decrease)",
+        Shortest(*.t),
+        Shortest(*.previous)
+    )]
     OutOfOrder {
         /// The input.
         file: String,
@@ -60,50 +74,98 @@ pub struct ReplayReport {
     pub input_damage: Option<RecordingError>,
     /// The last estimate of each observer, in the order given.
     pub last: Vec<(String, Estimate<f64>)>,
+    /// What was known of the input's metadata: copied into the output only when
+    /// [`Verified`](MetadataStatus::Verified).
+    pub input_metadata: MetadataStatus,
 }
 
 /// Replay `input` into `output` with the observers `specs`; `progress` sees the number of
 /// measurements done every 10 000.
 ///
+/// The observers are checked and `output` is compared with `input` (by identity:
+/// [`same_file`]) before either is opened. The output is written through an [`OutputFile`]:
+/// an existing `output` is replaced only when the replay succeeds, and stays byte for byte as
+/// it was after any error.
+///
 /// # Errors
-/// An unreadable input, an unwritable output, an input without measurements, measurement
-/// times that decrease, or an invalid observer configuration. Damage after the start of the
-/// input is not an error: it is reported in [`ReplayReport::input_damage`].
+/// Invalid observers (a bad or repeated name, an invalid configuration), an output that is
+/// the input ([`RecordingError::SameFile`]), an unreadable input, an unwritable output, an
+/// input without measurements, or measurement times that decrease. Damage after the start of
+/// the input is not an error: it is reported in [`ReplayReport::input_damage`].
 pub fn replay_file(
     input: &Path,
     output: &Path,
     specs: &[ObserverSpec],
     progress: impl FnMut(u64),
 ) -> Result<ReplayReport, ReplayError> {
+    // Everything that can be checked is checked before a file is opened.
+    observers::validate(specs)?;
+    if same_file(input, output) {
+        let e = RecordingError::SameFile { input: input.to_owned(), output: output.to_owned() };
+        return Err(ReplayError::Output(e));
+    }
     let reader = Reader::open(input).map_err(ReplayError::Input)?;
     let file = input.display().to_string();
-    let out = File::create(output)
+    // Metadata without a CRC of its own is checked by a pass to the data section CRC
+    // (without decompressing) before any of it is used; only in a regular file, which can
+    // be read twice (not a pipe).
+    let metadata = match reader.metadata_status() {
+        MetadataStatus::Unverified if std::fs::metadata(input).is_ok_and(|m| m.is_file()) => match File::open(input) {
+            Ok(f) => check_data_section(BufReader::with_capacity(1 << 16, f)),
+            Err(_) => MetadataStatus::Unverified,
+        },
+        status => status.clone(),
+    };
+    let out = OutputFile::create(output)
         .map_err(|source| ReplayError::Output(RecordingError::Create { path: output.to_owned(), source }))?;
-    let result = replay(reader, BufWriter::new(out), &file, specs, progress);
-    if matches!(
-        result,
-        Err(ReplayError::NoMeasurements { .. } | ReplayError::OutOfOrder { .. } | ReplayError::Observer(_))
-    ) {
-        // Nothing useful was written: do not leave a file that looks like a replay.
-        let _ = std::fs::remove_file(output);
-    }
-    result
+    // Dropped on an error, the output file removes its temporary file: an existing output
+    // stays as it was.
+    let label = output.display().to_string();
+    let (mut out, report) = replay_into(reader, &metadata, out, &file, &label, specs, progress)?;
+    out.commit().map_err(|e| ReplayError::Output(RecordingError::Write { file: label, source: e.into() }))?;
+    Ok(report)
 }
 
-/// Metadata of the replay's output: the input's, without the writer's own record and the
-/// input's observers, plus the new observers and where the data came from.
-fn output_metadata(input: &MetadataMap, file: &str, specs: &[ObserverSpec]) -> MetadataMap {
-    let mut md: MetadataMap = input
-        .iter()
-        .filter(|(k, _)| {
-            k.as_str() != crate::recording::CLUTCH_METADATA && !k.starts_with("observer.") && !k.starts_with("gains.")
-        })
-        .map(|(k, v)| (k.clone(), v.clone()))
-        .collect();
-    let mut replay = std::collections::BTreeMap::new();
+/// Metadata of the replay's output: the input's records, if `status` says they are as
+/// written, without the writer's own record and the input's observers; the new observers;
+/// and the `replay` record: where the data came from, whether the input's metadata was
+/// copied, and the input's damage if it is known to be damaged (or was made from a damaged
+/// file itself).
+fn output_metadata(input: &MetadataMap, status: &MetadataStatus, file: &str, specs: &[ObserverSpec]) -> MetadataMap {
+    let mut replay = BTreeMap::new();
     replay.insert("source".to_string(), file.to_string());
     replay.insert("observers".to_string(), specs.iter().map(|s| s.name.as_str()).collect::<Vec<_>>().join(","));
-    md.insert("replay".into(), replay);
+    let mut md = MetadataMap::new();
+    match status {
+        MetadataStatus::Verified => {
+            md = input
+                .iter()
+                .filter(|(k, _)| {
+                    k.as_str() != CLUTCH_METADATA
+                        && k.as_str() != REPLAY_METADATA
+                        && !k.starts_with("observer.")
+                        && !k.starts_with("gains.")
+                })
+                .map(|(k, v)| (k.clone(), v.clone()))
+                .collect();
+            replay.insert(INPUT_METADATA_KEY.to_string(), "copied".to_string());
+            if let Some(damage) = input.get(REPLAY_METADATA).and_then(|r| r.get(INPUT_DAMAGE_KEY)) {
+                replay.insert(
+                    INPUT_DAMAGE_KEY.to_string(),
+                    format!("the input was replayed from a damaged file: {damage}"),
+                );
+            }
+        }
+        MetadataStatus::Damaged(why) => {
+            replay.insert(INPUT_METADATA_KEY.to_string(), format!("not copied: damaged: {why}"));
+            replay.insert(INPUT_DAMAGE_KEY.to_string(), format!("metadata: {why}"));
+        }
+        _ => {
+            let why = "not copied: it could not be verified (no metadata CRC, and no data section CRC reached)";
+            replay.insert(INPUT_METADATA_KEY.to_string(), why.to_string());
+        }
+    }
+    md.insert(REPLAY_METADATA.into(), replay);
     metadata::add_observers(&mut md, specs);
     md
 }
@@ -113,21 +175,40 @@ fn output_metadata(input: &MetadataMap, file: &str, specs: &[ObserverSpec]) -> M
 /// # Errors
 /// As [`replay_file`].
 pub fn replay<R: Read, W: Write + Seek>(
-    mut reader: Reader<R>,
+    reader: Reader<R>,
     writer: W,
     file: &str,
     specs: &[ObserverSpec],
-    mut progress: impl FnMut(u64),
+    progress: impl FnMut(u64),
 ) -> Result<ReplayReport, ReplayError> {
-    let md = output_metadata(reader.metadata(), file, specs);
-    let epoch_ns = reader
-        .metadata()
-        .get(crate::recording::CLUTCH_METADATA)
-        .and_then(|m| m.get("epoch_ns"))
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(crate::recording::SIMULATION_EPOCH_NS);
-    let mut rec = Recorder::new(writer, &md, RecorderOptions { epoch_ns, ..RecorderOptions::default() })
-        .map_err(ReplayError::Output)?;
+    observers::validate(specs)?;
+    let metadata = reader.metadata_status().clone();
+    replay_into(reader, &metadata, writer, file, "<memory>", specs, progress).map(|(_, report)| report)
+}
+
+/// The streaming core: replays into `writer` (errors name it `label`) and hands it back
+/// finished. `metadata` is what is known of the input's metadata.
+fn replay_into<R: Read, W: Write + Seek>(
+    mut reader: Reader<R>,
+    metadata: &MetadataStatus,
+    writer: W,
+    file: &str,
+    label: &str,
+    specs: &[ObserverSpec],
+    mut progress: impl FnMut(u64),
+) -> Result<(W, ReplayReport), ReplayError> {
+    let md = output_metadata(reader.metadata(), metadata, file, specs);
+    // The epoch of the log times: from verified metadata; else, in a file of ours, the one
+    // the first message's log time implies (a chunk's CRC protects it); else the default.
+    let recorded = reader.metadata().get(CLUTCH_METADATA).and_then(|m| m.get("epoch_ns")).and_then(|s| s.parse().ok());
+    let epoch_ns = match metadata {
+        MetadataStatus::Verified => recorded,
+        _ => reader.implied_epoch_ns().filter(|_| reader.is_ours()),
+    }
+    .unwrap_or(SIMULATION_EPOCH_NS);
+    let options = RecorderOptions { epoch_ns, ..RecorderOptions::default() };
+    let mut rec =
+        Recorder::with_label(writer, &md, options, label.to_owned(), |_| Ok(())).map_err(ReplayError::Output)?;
     let mut observers: Option<ObserverSet> = None;
     let mut samples = 0u64;
     let mut previous = f64::NEG_INFINITY;
@@ -169,7 +250,18 @@ pub fn replay<R: Read, W: Write + Seek>(
             None => Err(ReplayError::NoMeasurements { file: file.to_string() }),
         };
     }
-    let output = rec.finish().map_err(ReplayError::Output)?;
+    if let Some(e) = &input_damage {
+        // Found after the data started: a second `replay` record, after the data, says so.
+        let mut marked = md.get(REPLAY_METADATA).cloned().unwrap_or_default();
+        let text = match marked.get(INPUT_DAMAGE_KEY) {
+            Some(before) => format!("{before}; {e}"),
+            None => e.to_string(),
+        };
+        marked.insert(INPUT_DAMAGE_KEY.to_string(), text);
+        rec.write_metadata(REPLAY_METADATA, marked).map_err(ReplayError::Output)?;
+    }
+    let (writer, output) = rec.finish_into_inner().map_err(ReplayError::Output)?;
     let last = observers.map(|set| set.named().map(|(n, e)| (n.to_owned(), *e)).collect()).unwrap_or_default();
-    Ok(ReplayReport { samples, output, input_damage, last })
+    let input_metadata = metadata.clone();
+    Ok((writer, ReplayReport { samples, output, input_damage, last, input_metadata }))
 }

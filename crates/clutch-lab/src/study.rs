@@ -295,7 +295,7 @@ impl Study {
         if self.observers.is_empty() {
             return Err(StudyError::Empty("no observer"));
         }
-        check_unique("observer", self.observers.iter().map(|o| o.name.as_str()))?;
+        crate::observers::validate(&self.observers)?;
         check_unique("scenario", self.scenarios.iter().map(|s| s.name.as_str()))?;
         for s in &self.scenarios {
             s.scenario.simulate_fed_back().map_err(|e| StudyError::Scenario(format!("{}: {e}", s.name)))?;
@@ -307,9 +307,6 @@ impl Study {
                     )));
                 }
             }
-        }
-        for o in &self.observers {
-            o.config.validate().map_err(|source| ObserverError { name: o.name.clone(), source })?;
         }
         Ok(())
     }

@@ -1,6 +1,6 @@
 //! The one error type of this crate.
 
-use clutch_model::ParamError;
+use clutch_model::{ParamError, Shortest};
 
 /// An observer configuration that cannot be used, or a first sample it cannot start from.
 #[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
@@ -10,7 +10,7 @@ pub enum ConfigError {
     #[error(transparent)]
     Params(#[from] ParamError),
     /// A gain is negative, zero where it must be positive, or not finite.
-    #[error("gain {field} = {value} must be {requirement}")]
+    #[error("gain {field} = {} must be {requirement}", Shortest(*.value))]
     Gain {
         /// Gain name as in [`Gains`](crate::Gains).
         field: &'static str,
@@ -19,8 +19,35 @@ pub enum ConfigError {
         /// What the value must be.
         requirement: &'static str,
     },
+    /// An injection gain is too large for the explicit Euler sub-step: on its own, the
+    /// injection would make the estimate diverge (`rate h >= 2`, with `rate = l_y` for (18a)
+    /// and `l_v / M` for (18b)).
+    #[error(
+        "gain {field} = {} is too large for the sub-step h = {} s: {field} h{per_mass} = {} per sub-step, \
+         explicit Euler needs less than 2 (lower the gain or raise discretisation.substeps)",
+        Shortest(*.value),
+        Shortest(*.step),
+        Shortest(*.product),
+        per_mass = if *.field == "l_v" { " / M" } else { "" }
+    )]
+    EulerUnstable {
+        /// `l_y` or `l_v`.
+        field: &'static str,
+        /// The gain given.
+        value: f64,
+        /// The sub-step `h = sample_period / substeps`, s.
+        step: f64,
+        /// `rate h`, which must stay below 2.
+        product: f64,
+    },
     /// The adaptation gain matrix Gamma is not symmetric positive definite.
-    #[error("gamma = [[{g11}, {g12}], [{g21}, {g22}]] must be symmetric positive definite")]
+    #[error(
+        "gamma = [[{}, {}], [{}, {}]] must be symmetric positive definite",
+        Shortest(*.g11),
+        Shortest(*.g12),
+        Shortest(*.g21),
+        Shortest(*.g22)
+    )]
     GammaNotPositiveDefinite {
         /// `Gamma[0][0]`.
         g11: f64,
@@ -32,7 +59,12 @@ pub enum ConfigError {
         g22: f64,
     },
     /// A setting is outside its allowed range.
-    #[error("setting {field} = {value} outside [{min}, {max}]")]
+    #[error(
+        "setting {field} = {} outside [{}, {}]",
+        Shortest(*.value),
+        Shortest(*.min),
+        Shortest(*.max)
+    )]
     OutOfRange {
         /// Setting name.
         field: &'static str,
@@ -44,7 +76,12 @@ pub enum ConfigError {
         max: f64,
     },
     /// An initial parameter estimate lies outside the projection box.
-    #[error("initial {field} = {value} outside the projection box [{min}, {max}]")]
+    #[error(
+        "initial {field} = {} outside the projection box [{}, {}]",
+        Shortest(*.value),
+        Shortest(*.min),
+        Shortest(*.max)
+    )]
     InitialOutsideBox {
         /// `theta_hat[0]`, `theta_hat[1]` or `d_hat`.
         field: &'static str,
@@ -64,7 +101,12 @@ pub enum ConfigError {
         expected: &'static str,
     },
     /// The first sample, from which the observer starts, is not a usable position.
-    #[error("first position sample {value} m is not finite or outside [{min}, {max}] m")]
+    #[error(
+        "first position sample {} m is not finite or outside [{}, {}] m",
+        Shortest(*.value),
+        Shortest(*.min),
+        Shortest(*.max)
+    )]
     FirstSample {
         /// The position given, m.
         value: f64,

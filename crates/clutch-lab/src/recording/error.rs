@@ -2,6 +2,8 @@
 
 use std::path::PathBuf;
 
+use clutch_model::Shortest;
+
 /// Why a recording could not be written or read.
 ///
 /// `file` fields name the file (or `<memory>` for an in-memory stream); `offset` fields are
@@ -16,6 +18,15 @@ pub enum RecordingError {
         path: PathBuf,
         /// The operating system's reason.
         source: std::io::Error,
+    },
+    /// The output would replace the input: the same file by identity (another spelling, a
+    /// symbolic or a hard link), checked before anything is opened.
+    #[error("{} is the input file {} (by device and inode): the output must be another file", output.display(), input.display())]
+    SameFile {
+        /// The input as given.
+        input: PathBuf,
+        /// The output as given.
+        output: PathBuf,
     },
     /// The input file could not be opened.
     #[error("cannot open {}: {source}", path.display())]
@@ -124,7 +135,10 @@ pub enum RecordingError {
         source: serde_json::Error,
     },
     /// A sample time cannot be mapped to an MCAP log time.
-    #[error("{topic}: sample time t = {t} s is not finite or outside the nanosecond range of the log time")]
+    #[error(
+        "{topic}: sample time t = {} s is not finite or outside the nanosecond range of the log time",
+        Shortest(*.t)
+    )]
     InvalidTime {
         /// The topic of the record.
         topic: String,

@@ -28,8 +28,15 @@
 //! omitted and reads back as `None`).
 //!
 //! **Metadata.** Named string maps describe the run: the recorder always writes `clutch`
-//! (`crate`, `crate_version`, `schema_version`, `epoch_ns`); callers add e.g. `params`,
-//! `gains`, `scenario`. They come before the first chunk.
+//! (`crate`, `crate_version`, `schema_version`, `epoch_ns`, and `metadata_crc32`, the CRC of
+//! all these records: [`METADATA_CRC_KEY`]); callers add e.g. `params`, `gains`, `scenario`.
+//! They come before the first chunk, and the reader checks them there
+//! ([`Reader::metadata_status`]). A replay adds `replay` ([`REPLAY_METADATA`]), which marks an
+//! output made from a damaged input ([`INPUT_DAMAGE_KEY`]).
+//!
+//! **Writing.** [`Recorder::create`] writes a temporary file beside the target and renames it
+//! over the target at [`finish`](Recorder::finish) (see [`OutputFile`](crate::output::OutputFile)):
+//! a failed run leaves an existing file as it was.
 //!
 //! **Chunks.** zstd-compressed chunks with CRCs, message indexes, and a summary section with
 //! statistics, chunk and metadata indexes, and the data and summary section CRCs. A chunk is
@@ -61,6 +68,7 @@
 
 mod doctor;
 mod error;
+mod integrity;
 mod reader;
 mod schema;
 mod walk;
@@ -74,12 +82,14 @@ pub type MetadataMap = BTreeMap<String, BTreeMap<String, String>>;
 
 pub use doctor::{doctor, ChannelReport, DamagedChunk, Report};
 pub use error::RecordingError;
+pub(crate) use integrity::check_data_section;
+pub use integrity::{MetadataStatus, INPUT_DAMAGE_KEY, INPUT_METADATA_KEY, METADATA_CRC_KEY, REPLAY_METADATA};
 pub use reader::{read_columns, ChannelInfo, Columns, Item, Reader};
 pub use schema::{
-    EstimateColumns, EstimateRecord, Measurement, MeasurementColumns, TruthColumns, TruthRecord, ESTIMATE_SCHEMA,
-    ESTIMATE_SCHEMA_NAME, ESTIMATE_TOPIC_PREFIX, MEASUREMENT_SCHEMA, MEASUREMENT_SCHEMA_NAME, MEASUREMENT_TOPIC,
-    MESSAGE_ENCODING, SCHEMA_ENCODING, SCHEMA_VERSION, SIMULATION_EPOCH_NS, TRUTH_SCHEMA, TRUTH_SCHEMA_NAME,
-    TRUTH_TOPIC,
+    is_estimate_name, EstimateColumns, EstimateRecord, Measurement, MeasurementColumns, TruthColumns, TruthRecord,
+    ESTIMATE_SCHEMA, ESTIMATE_SCHEMA_NAME, ESTIMATE_TOPIC_PREFIX, MEASUREMENT_SCHEMA, MEASUREMENT_SCHEMA_NAME,
+    MEASUREMENT_TOPIC, MESSAGE_ENCODING, SCHEMA_ENCODING, SCHEMA_VERSION, SIMULATION_EPOCH_NS, TRUTH_SCHEMA,
+    TRUTH_SCHEMA_NAME, TRUTH_TOPIC,
 };
 pub use walk::{MAX_CHUNK_BYTES, MAX_RECORD_BYTES};
 pub use writer::{

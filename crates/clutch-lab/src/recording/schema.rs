@@ -35,8 +35,9 @@ pub const SCHEMA_ENCODING: &str = "jsonschema";
 /// Version of this layout, written into the `clutch` metadata record as `schema_version`.
 ///
 /// - `1`: the first layout.
-/// - `2`: estimates carry the further adapted parameters `f_hat`, `c_supp_scale` and
-///   `c_ex_scale`. Files of version 1 read as before, those fields NaN.
+/// - `2`: the `clutch` record carries `metadata_crc32`, and estimates carry the further
+///   adapted parameters `f_hat`, `c_supp_scale` and `c_ex_scale`. Files of version 1 read as
+///   before, those fields NaN.
 pub const SCHEMA_VERSION: &str = "2";
 
 /// Start of simulated time on the Unix epoch: 2026-01-01T00:00:00Z = 1 767 225 600 s,
@@ -451,12 +452,15 @@ impl Topic {
     }
 }
 
-/// Checks an observer name for use in `/estimate/<name>`: 1 to 64 ASCII letters, digits,
+/// Whether `name` can form the topic `/estimate/<name>`: 1 to 64 ASCII letters, digits,
 /// `_`, `-` or `.`.
+pub fn is_estimate_name(name: &str) -> bool {
+    (1..=64).contains(&name.len()) && name.bytes().all(|b| b.is_ascii_alphanumeric() || matches!(b, b'_' | b'-' | b'.'))
+}
+
+/// Checks an observer name for use in `/estimate/<name>` (see [`is_estimate_name`]).
 pub(crate) fn check_estimate_name(name: &str) -> Result<(), RecordingError> {
-    let ok = (1..=64).contains(&name.len())
-        && name.bytes().all(|b| b.is_ascii_alphanumeric() || matches!(b, b'_' | b'-' | b'.'));
-    if ok {
+    if is_estimate_name(name) {
         Ok(())
     } else {
         Err(RecordingError::InvalidEstimateName { name: name.to_owned() })
