@@ -1,7 +1,10 @@
 //! Observer update per 1 ms sample (10 sub-steps of 0.1 ms), f64 and f32, full and reduced
-//! order, default configuration (travel gating, Gamma schedule and projection on), on the
-//! samples of a simulated realistic run. The per-sub-step cost is the per-sample time over
-//! 10; `substeps = 1` isolates one sub-step plus the per-sample work.
+//! order, for the paper's configuration (`Config::paper()`: travel gating, Gamma schedule,
+//! projection) and the project's default (`Config::default()`: robust friction, further
+//! adapted Coulomb level and conductance scales, leakage), on the samples of a simulated
+//! realistic run: the same run compares the cost of the two (the default must stay within
+//! 1.5x the paper's). The per-sub-step cost is the per-sample time over 10;
+//! `substeps = 1` isolates one sub-step plus the per-sample work.
 
 use std::hint::black_box;
 
@@ -25,10 +28,18 @@ fn samples() -> (Vec<Sample<f64>>, Vec<Sample<f32>>) {
 fn bench_update<T: Real>(c: &mut Criterion, name: &str, samples: &[Sample<T>]) {
     let mut g = c.benchmark_group(format!("observer_update_{name}"));
     g.throughput(Throughput::Elements(1));
-    for (order, substeps) in [(Order::Full, 10), (Order::Reduced, 10), (Order::Full, 1)] {
+    let cases = [
+        ("paper", Config::paper(), Order::Full, 10),
+        ("paper", Config::paper(), Order::Reduced, 10),
+        ("paper", Config::paper(), Order::Full, 1),
+        ("default", Config::default(), Order::Full, 10),
+        ("default", Config::default(), Order::Reduced, 10),
+        ("default", Config::default(), Order::Full, 1),
+    ];
+    for (which, base, order, substeps) in cases {
         let cfg: Config<T> =
-            Config::<f64> { order, discretisation: Discretisation::Interval { substeps }, ..Config::default() }.cast();
-        let id = BenchmarkId::new(format!("{order:?}"), format!("{substeps}_substeps"));
+            Config::<f64> { order, discretisation: Discretisation::Interval { substeps }, ..base }.cast();
+        let id = BenchmarkId::new(format!("{which}_{order:?}"), format!("{substeps}_substeps"));
         g.bench_function(id, |b| {
             let mut obs = Observer::new(cfg, samples[0]).expect("config");
             let mut i = 1;

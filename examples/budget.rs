@@ -1,9 +1,9 @@
 //! Timing of the observer update against the 0.1 ms sub-step budget of the ECU.
 //!
 //! `cargo run --release --example budget` prints ns per 1 ms sample and per 0.1 ms
-//! sub-step for f32 and f64, full and reduced order, with the default configuration
-//! (travel gating, Gamma schedule and projection on), on samples of a simulated realistic
-//! run. The criterion benches (`cargo bench`) measure the same with statistics.
+//! sub-step for f32 and f64, full and reduced order, with the paper's configuration and
+//! the project's default, on samples of a simulated realistic run. The criterion benches
+//! (`cargo bench --bench observer`) measure the same with statistics.
 
 use std::hint::black_box;
 use std::time::Instant;
@@ -11,11 +11,11 @@ use std::time::Instant;
 use clutch_model::{Duties, Real, Scenario};
 use clutch_observer::{Config, Observer, Order, Sample};
 
-fn measure<T: Real>(order: Order, samples: &[Sample<T>], repeats: usize) -> f64
+fn measure<T: Real>(base: Config<f64>, order: Order, samples: &[Sample<T>], repeats: usize) -> f64
 where
     Config<T>: Copy,
 {
-    let cfg: Config<T> = Config::<f64> { order, ..Config::default() }.cast();
+    let cfg: Config<T> = Config::<f64> { order, ..base }.cast();
     let mut best = f64::INFINITY;
     for _ in 0..repeats {
         let mut obs = Observer::new(cfg, samples[0]).expect("valid configuration");
@@ -40,17 +40,19 @@ fn main() {
         .collect();
     let n = f64::from(clutch_observer::DEFAULT_SUBSTEPS);
     println!("observer update on {} samples of the realistic scenario (best of 5)", run.len() - 1);
-    println!("{:<16} {:>12} {:>14} {:>22}", "", "ns/sample", "ns/sub-step", "of the 0.1 ms budget");
-    for order in [Order::Full, Order::Reduced] {
-        for (name, ns) in [("f64", measure(order, &s64, 5)), ("f32", measure(order, &s32, 5))] {
-            let per_step = ns / n;
-            println!(
-                "{:<16} {:>12.1} {:>14.1} {:>21.3}%",
-                format!("{order:?} {name}"),
-                ns,
-                per_step,
-                per_step / 1e5 * 100.0
-            );
+    println!("{:<24} {:>12} {:>14} {:>22}", "", "ns/sample", "ns/sub-step", "of the 0.1 ms budget");
+    for (which, base) in [("paper", Config::paper()), ("default", Config::default())] {
+        for order in [Order::Full, Order::Reduced] {
+            for (name, ns) in [("f64", measure(base, order, &s64, 5)), ("f32", measure(base, order, &s32, 5))] {
+                let per_step = ns / n;
+                println!(
+                    "{:<24} {:>12.1} {:>14.1} {:>21.3}%",
+                    format!("{which} {order:?} {name}"),
+                    ns,
+                    per_step,
+                    per_step / 1e5 * 100.0
+                );
+            }
         }
     }
 }

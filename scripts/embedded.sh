@@ -106,7 +106,7 @@ if [[ $bless -eq 1 && ${#failures[@]} -eq 0 ]]; then
     echo "# Instructions per Observer::update on a Cortex-M4F: QEMU 'mps2-an386' with -icount, counted"
     echo "# with SysTick (embedded/firmware/src/counter.rs), mean and max over the $(field full updates)"
     echo "# samples of embedded/data/samples.bin (Scenario::realistic() with injected faults, 10 Euler"
-    echo "# sub-steps per sample); f32 (hardware FPU) and f64 (software floating point)."
+    echo "# sub-steps per sample, Config::default()); f32 (hardware FPU) and f64 (software floating point)."
     echo "# scripts/embedded.sh fails if a measured value exceeds its recorded one by more than"
     echo "# $tolerance %; 'scripts/embedded.sh --bless' rewrites this file."
     for k in "${keys[@]}"; do echo "$k ${measured[$k]}"; done

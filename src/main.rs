@@ -15,7 +15,11 @@ use clutch_lab::recording::{self, Recorder};
 use clutch_lab::replay::replay_file;
 use clutch_lab::report::{report_file, FileReport, ReportOptions};
 use clutch_lab::reproduce;
-use clutch_model::{PlantKind, RunSummary, Scenario, SensorConfig, Shortest};
+use clutch_lab::study::{Study, StudyOptions, StudyScenario};
+use clutch_model::{
+    Feedback, FeedbackPosition, PlantKind, RunSummary, Scenario, SensorConfig, Shortest, Tracking, TrackingMetrics,
+    UNSTABLE_ERROR,
+};
 use clutch_observer::{Config, Order};
 
 /// Adaptive nonlinear observer for an electropneumatic clutch actuator: simulate the
@@ -46,7 +50,8 @@ enum PlantArg {
 
 #[derive(Debug, Args)]
 struct ScenarioArgs {
-    /// Scenario: `realistic` (the test-truck stand-in) or `clean`.
+    /// Scenario: `realistic` (the test-truck stand-in) or `clean`, with `+`/`-` modifiers
+    /// (`clean+pwm`, `realistic-sensor`, `clean+mismatch`; see `clutch study --help`).
     #[arg(long, default_value = "realistic")]
     scenario: String,
     /// Simulated time, s.
@@ -105,9 +110,46 @@ enum Command {
         scenario: ScenarioArgs,
         #[command(flatten)]
         observers: ObserverArgs,
+        /// Feed the tracking controller the estimates of this observer (one of the
+        /// observers run) instead of the true state, as an ECU would: its v_hat, z_hat,
+        /// p_hat_A and p_hat_B with the measured position (`NAME:y_hat` for its position
+        /// estimate). The summary then compares the tracking with that of true feedback.
+        #[arg(long)]
+        feedback: Option<String>,
         /// Recording to write (MCAP).
         #[arg(long)]
         out: Option<PathBuf>,
+    },
+    /// A study: every scenario with every seed, each run feeding all observers the same
+    /// samples, in parallel on all cores; prints Table V (mean ± sd over the seeds, final
+    /// parameters) and the tracking table as Markdown, and writes them with `--out` and
+    /// `--json`. The results do not depend on `--threads`.
+    Study {
+        /// Scenarios, comma separated: `realistic`, `clean`, with `+`/`-` modifiers (`clean+pwm`,
+        /// `realistic-sensor`, ...) and `@observer` to feed the controller that observer's
+        /// estimates (`realistic@default_ic1`).
+        #[arg(long, value_delimiter = ',', default_value = "realistic")]
+        scenarios: Vec<String>,
+        /// Seeds: `1-8` (a range), `1,3,5` or `4`.
+        #[arg(long, default_value = "1-8", value_parser = seed_list)]
+        seeds: SeedList,
+        /// Simulated time of each run, s.
+        #[arg(long, default_value_t = 150.0)]
+        duration: f64,
+        #[command(flatten)]
+        observers: ObserverArgs,
+        /// Worker threads [default: every core].
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Write each run's recording into this folder (`<scenario>-seed<k>.mcap`).
+        #[arg(long)]
+        record_dir: Option<PathBuf>,
+        /// Write the Markdown tables to this file too.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Write every result (per run and summary) as JSON to this file.
+        #[arg(long)]
+        json: Option<PathBuf>,
     },
     /// Run observers over the measurements of a recording and write a new recording. A
     /// damaged input is replayed up to the damage, its metadata copied only if verified; the
@@ -209,9 +251,39 @@ fn pair(text: &str) -> std::result::Result<(f64, f64), String> {
     }
 }
 
+/// The seeds of a study.
+#[derive(Debug, Clone)]
+struct SeedList(Vec<u64>);
+
+/// Parse `1-8`, `1,3,5` or `4` (comma-separated seeds and inclusive ranges).
+fn seed_list(text: &str) -> std::result::Result<SeedList, String> {
+    let mut seeds = Vec::new();
+    for part in text.split(',') {
+        let part = part.trim();
+        let number = |t: &str| t.trim().parse::<u64>().map_err(|e| format!("seed {t:?} in {text:?}: {e}"));
+        match part.split_once('-') {
+            Some((a, b)) => {
+                let (a, b) = (number(a)?, number(b)?);
+                if a > b {
+                    return Err(format!("seed range {part:?}: the first seed is after the last"));
+                }
+                if b - a >= 100_000 {
+                    return Err(format!("seed range {part:?}: more than 100000 seeds"));
+                }
+                seeds.extend(a..=b);
+            }
+            None => seeds.push(number(part)?),
+        }
+    }
+    let mut seen = std::collections::BTreeSet::new();
+    if let Some(dup) = seeds.iter().find(|s| !seen.insert(**s)) {
+        return Err(format!("seed {dup} is given twice in {text:?}"));
+    }
+    Ok(SeedList(seeds))
+}
+
 fn make_scenario(a: &ScenarioArgs) -> Result<Scenario> {
-    let mut sc = Scenario::by_name(&a.scenario)
-        .ok_or_else(|| format!("unknown scenario {:?} (expected clean or realistic)", a.scenario))?;
+    let mut sc = Scenario::parse(&a.scenario).map_err(|e| e.to_string())?;
     if !(a.duration.is_finite() && a.duration > 0.0) {
         return Err(format!("duration {} s must be positive", Shortest(a.duration)).into());
     }
@@ -229,6 +301,17 @@ fn make_scenario(a: &ScenarioArgs) -> Result<Scenario> {
     }
     sc.validate().map_err(|e| format!("scenario: {e}"))?;
     Ok(sc)
+}
+
+/// The observers the arguments describe, validated (names, configurations); `fallback`
+/// when the arguments name none (no `--observers`, no `--config`).
+fn observer_specs_or(a: &ObserverArgs, fallback: impl FnOnce() -> Vec<ObserverSpec>) -> Result<Vec<ObserverSpec>> {
+    if a.observers.is_none() && a.config.is_none() && a.theta0.is_none() && a.d0.is_none() {
+        let specs = fallback();
+        observers::validate(&specs).map_err(|e| e.to_string())?;
+        return Ok(specs);
+    }
+    observer_specs(a)
 }
 
 /// The observers the arguments describe, validated (names, configurations).
@@ -304,20 +387,58 @@ fn done(quiet: bool, label: &str, start: Instant) {
     }
 }
 
-fn simulate(quiet: bool, sa: &ScenarioArgs, oa: &ObserverArgs, out: Option<&Path>) -> Result<()> {
+/// The `--feedback` argument: `NAME` or `NAME:y_hat`.
+fn feedback_of(arg: &str, specs: &[ObserverSpec]) -> Result<Feedback> {
+    let (name, position) = match arg.split_once(':') {
+        None => (arg, FeedbackPosition::Measured),
+        Some((name, "y_hat")) => (name, FeedbackPosition::Estimated),
+        Some((_, other)) => {
+            return Err(format!("--feedback {arg:?}: {other:?} is not a position (expected NAME or NAME:y_hat)").into())
+        }
+    };
+    if !specs.iter().any(|o| o.name == name) {
+        let names: Vec<&str> = specs.iter().map(|o| o.name.as_str()).collect();
+        return Err(format!("--feedback {name:?} is not among the observers run ({})", names.join(", ")).into());
+    }
+    Ok(Feedback::Observer { observer: name.to_owned(), position })
+}
+
+fn simulate(
+    quiet: bool,
+    sa: &ScenarioArgs,
+    oa: &ObserverArgs,
+    feedback: Option<&str>,
+    out: Option<&Path>,
+) -> Result<()> {
     let start = Instant::now();
     // Everything is validated before a file is opened.
-    let sc = make_scenario(sa)?;
+    let mut sc = make_scenario(sa)?;
     let specs = observer_specs(oa)?;
+    if let Some(arg) = feedback {
+        sc.feedback = feedback_of(arg, &specs)?;
+    }
     let mut summary = RunSummary::default();
+    let mut tracking = Tracking::for_scenario(&sc).map_err(|e| e.to_string())?;
     let mut text = String::new();
+    let mut pr = progress(quiet, "simulate");
     match out {
-        None => {
-            let mut pr = progress(quiet, "simulate");
+        None if sc.feedback == Feedback::Truth => {
             let sim = sc.simulate().map_err(|e| e.to_string())?;
             let total = sim.len_total() as f64;
             for s in sim {
                 summary.add(&s);
+                tracking.add_sample(&s);
+                if s.k % 1000 == 0 {
+                    pr(s.k as f64 / total);
+                }
+            }
+        }
+        None => {
+            let mut run = ObservedRun::start(&sc, &specs).map_err(|e| e.to_string())?;
+            let total = run.len_total() as f64;
+            while let Some((s, _)) = run.next_sample() {
+                summary.add(&s);
+                tracking.add_sample(&s);
                 if s.k % 1000 == 0 {
                     pr(s.k as f64 / total);
                 }
@@ -328,9 +449,9 @@ fn simulate(quiet: bool, sa: &ScenarioArgs, oa: &ObserverArgs, out: Option<&Path
             let mut rec = Recorder::create(path, &md).map_err(|e| e.to_string())?;
             let mut run = ObservedRun::start(&sc, &specs).map_err(|e| e.to_string())?;
             let total = run.len_total() as f64;
-            let mut pr = progress(quiet, "simulate");
             while let Some((s, est)) = run.next_sample() {
                 summary.add(&s);
+                tracking.add_sample(&s);
                 let named = specs.iter().map(|o| o.name.as_str()).zip(est);
                 rec.write_simulated(&s, named).map_err(|e| e.to_string())?;
                 if s.k % 1000 == 0 {
@@ -342,15 +463,110 @@ fn simulate(quiet: bool, sa: &ScenarioArgs, oa: &ObserverArgs, out: Option<&Path
                 writeln!(text, "recording          {} ({} messages, {} chunks)", path.display(), s.messages, s.chunks);
         }
     }
+    let fed = tracking.metrics();
+    // With observer feedback, the same run with true feedback for comparison.
+    let truth = if sc.feedback == Feedback::Truth {
+        None
+    } else {
+        let base = Scenario { feedback: Feedback::Truth, ..sc.clone() };
+        let mut t = Tracking::for_scenario(&base).map_err(|e| e.to_string())?;
+        for s in base.simulate().map_err(|e| e.to_string())? {
+            t.add_sample(&s);
+        }
+        Some(t.metrics())
+    };
     done(quiet, "simulate", start);
     let _ = writeln!(text, "samples            {}", summary.samples);
-    let (rms, max) = (summary.rms_tracking * 1e3, summary.max_tracking * 1e3);
-    let _ = writeln!(text, "tracking error     rms {rms:.3} mm, max {max:.3} mm");
+    let _ = writeln!(text, "controller fed     {}", sc.feedback.label());
+    let mm = |m: &TrackingMetrics| {
+        format!(
+            "rms {:.3} mm, max {:.3} mm (last 10 s {:.3} mm), overshoot {:.3} mm, slip rms {:.3} mm",
+            m.all.rms * 1e3,
+            m.all.max_abs * 1e3,
+            m.settled.max_abs * 1e3,
+            m.step.max_overshoot * 1e3,
+            m.slip.rms * 1e3
+        )
+    };
+    let _ = writeln!(text, "tracking error     {}", mm(&fed));
+    if let Some(t) = &truth {
+        let _ = writeln!(text, "  true feedback    {}", mm(t));
+        if !fed.stable() {
+            let _ = writeln!(text, "  UNSTABLE         the loop closed on the observer's estimates did not settle");
+        }
+    }
     let _ =
         writeln!(text, "p_A range          {:.1} - {:.1} kPa", summary.p_a_range.0 / 1e3, summary.p_a_range.1 / 1e3);
     let _ =
         writeln!(text, "p_B range          {:.1} - {:.1} kPa", summary.p_b_range.0 / 1e3, summary.p_b_range.1 / 1e3);
-    emit(&text)
+    emit(&text)?;
+    if fed.stable() {
+        Ok(())
+    } else {
+        Err(format!("the tracking loop went unstable (error beyond {} mm in the last 10 s)", UNSTABLE_ERROR * 1e3)
+            .into())
+    }
+}
+
+struct StudyArgs<'a> {
+    scenarios: &'a [String],
+    seeds: &'a SeedList,
+    duration: f64,
+    observers: &'a ObserverArgs,
+    threads: Option<usize>,
+    record_dir: Option<&'a Path>,
+    out: Option<&'a Path>,
+    json: Option<&'a Path>,
+}
+
+fn study(quiet: bool, a: &StudyArgs<'_>) -> Result<()> {
+    if !(a.duration.is_finite() && a.duration > 0.0) {
+        return Err(format!("duration {} s must be positive", Shortest(a.duration)).into());
+    }
+    if a.threads == Some(0) {
+        return Err("--threads 0: at least one thread".to_owned().into());
+    }
+    let observers = observer_specs_or(a.observers, observers::comparison_set)?;
+    let mut scenarios = Vec::with_capacity(a.scenarios.len());
+    for name in a.scenarios {
+        scenarios.push(StudyScenario::parse(name, a.duration).map_err(|e| e.to_string())?);
+    }
+    let (out, json) = (a.out.map(Path::to_path_buf), a.json.map(Path::to_path_buf));
+    if let (Some(o), Some(j)) = (&out, &json) {
+        if o == j || clutch_lab::output::same_file(o, j) {
+            return Err(format!("--out and --json name the same file {}", o.display()).into());
+        }
+    }
+    if let Some(dir) = a.record_dir {
+        std::fs::create_dir_all(dir).map_err(|e| format!("--record-dir {}: {e}", dir.display()))?;
+    }
+    let study = Study { scenarios, seeds: a.seeds.0.clone(), observers };
+    let options = StudyOptions { threads: a.threads, record_dir: a.record_dir.map(Path::to_path_buf) };
+    let start = Instant::now();
+    let last = std::sync::Mutex::new(Instant::now());
+    let result = study
+        .run(&options, &|done, all| {
+            if quiet {
+                return;
+            }
+            let Ok(mut last) = last.lock() else { return };
+            if done == all || last.elapsed().as_secs_f64() > 0.5 {
+                *last = Instant::now();
+                let el = start.elapsed().as_secs_f64();
+                note(format_args!("\rstudy: {done}/{all} runs, {el:.1} s"));
+            }
+        })
+        .map_err(|e| e.to_string())?;
+    done(quiet, "study", start);
+    let markdown = result.to_markdown();
+    if let Some(path) = &out {
+        clutch_lab::output::write(path, &markdown).map_err(|e| format!("{}: {e}", path.display()))?;
+    }
+    if let Some(path) = &json {
+        clutch_lab::output::write(path, format!("{}\n", result.to_json()))
+            .map_err(|e| format!("{}: {e}", path.display()))?;
+    }
+    emit(&markdown)
 }
 
 fn replay(quiet: bool, input: &Path, out: &Path, oa: &ObserverArgs) -> Result<()> {
@@ -504,7 +720,22 @@ fn main() -> ExitCode {
         Command::Reproduce { out_dir, duration, seed } => reproduce::reproduce(out_dir, *duration, *seed, q)
             .map_err(|e| Failure::Error(e.to_string()))
             .and_then(|text| emit(&text)),
-        Command::Simulate { scenario, observers, out } => simulate(q, scenario, observers, out.as_deref()),
+        Command::Simulate { scenario, observers, feedback, out } => {
+            simulate(q, scenario, observers, feedback.as_deref(), out.as_deref())
+        }
+        Command::Study { scenarios, seeds, duration, observers, threads, record_dir, out, json } => study(
+            q,
+            &StudyArgs {
+                scenarios,
+                seeds,
+                duration: *duration,
+                observers,
+                threads: *threads,
+                record_dir: record_dir.as_deref(),
+                out: out.as_deref(),
+                json: json.as_deref(),
+            },
+        ),
         Command::Replay { input, out, observers } => replay(q, input, out, observers),
         Command::Report { file, window, times, json } => report(file, *window, times.as_deref(), *json),
         Command::Doctor { file } => doctor(file),

@@ -109,7 +109,11 @@ fn reproduce_writes_recording_and_report() {
     assert!(d.join("realistic.mcap").metadata().unwrap().len() > 100_000);
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(d.join("report.json")).unwrap()).unwrap();
-    assert_eq!(json["channels"].as_array().unwrap().len(), 4);
+    // The paper's four observers and the default from both initial conditions.
+    let channels = json["channels"].as_array().unwrap();
+    assert_eq!(channels.len(), 6);
+    assert!(md.contains("| default_ic1 |") && md.contains("| default_ic2 |"), "{md}");
+    assert!(md.contains("Tracking") && md.contains("observer `default_ic1`"), "{md}");
 }
 
 #[test]
@@ -475,4 +479,164 @@ fn a_replay_of_damaged_metadata_carries_none_of_it_and_says_so() {
         let doc = clutch(&["doctor", i.to_str().unwrap()]);
         assert!(stdout(&doc).contains("problem: metadata: the metadata records read have CRC"), "{}", stdout(&doc));
     }
+}
+
+/// A JSON value without its wall times and thread count (the only fields that may differ
+/// between two runs of a study).
+fn without_timing(mut v: serde_json::Value) -> serde_json::Value {
+    if let Some(o) = v.as_object_mut() {
+        o.remove("wall_s");
+        o.remove("threads");
+        for value in o.values_mut() {
+            *value = without_timing(value.take());
+        }
+    } else if let Some(a) = v.as_array_mut() {
+        for value in a.iter_mut() {
+            *value = without_timing(value.take());
+        }
+    }
+    v
+}
+
+#[test]
+fn study_runs_a_grid_writes_markdown_and_json_and_ignores_the_thread_count() {
+    let d = empty_dir("study");
+    let run = |threads: &str, tag: &str| {
+        let (md, json) = (d.join(format!("{tag}.md")), d.join(format!("{tag}.json")));
+        let o = clutch(&[
+            "study",
+            "--scenarios",
+            "clean,realistic-sensor",
+            "--seeds",
+            "1-2",
+            "--duration",
+            "3",
+            "--observers",
+            "full,reduced",
+            "--threads",
+            threads,
+            "--out",
+            md.to_str().unwrap(),
+            "--json",
+            json.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        assert!(stderr(&o).contains("study: 4/4 runs"), "progress: {}", stderr(&o));
+        let text = stdout(&o);
+        assert!(text.contains("Table V over 2 seeds") && text.contains("| realistic-sensor | reduced |"), "{text}");
+        assert_eq!(std::fs::read_to_string(&md).unwrap(), text);
+        let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+        assert_eq!(v["runs"].as_array().unwrap().len(), 4);
+        assert_eq!(v["seeds"], serde_json::json!([1, 2]));
+        v
+    };
+    let one = run("1", "one");
+    let two = run("2", "two");
+    assert_eq!(one["threads"], 1);
+    assert_eq!(two["threads"], 2);
+    assert_eq!(without_timing(one), without_timing(two));
+    // Without observers named: the paper's four and the default from both initial conditions.
+    let o = clutch(&["study", "--scenarios", "clean", "--seeds", "3", "--duration", "2", "-q"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    for name in ["full_ic1", "reduced_ic2", "default_ic1", "default_ic2"] {
+        assert!(stdout(&o).contains(&format!("| clean | {name} |")), "{name}: {}", stdout(&o));
+    }
+    // Recordings on request, one per run.
+    let rec = d.join("recordings");
+    let o = clutch(&[
+        "study",
+        "--scenarios",
+        "clean",
+        "--seeds",
+        "1,2",
+        "--duration",
+        "1",
+        "--observers",
+        "full",
+        "--record-dir",
+        rec.to_str().unwrap(),
+        "-q",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(names(&rec), ["clean-seed1.mcap", "clean-seed2.mcap"]);
+}
+
+#[test]
+fn study_arguments_are_checked_before_anything_runs() {
+    let d = empty_dir("study-errors");
+    let md = d.join("t.md");
+    let base = ["study", "--duration", "1", "--observers", "full"];
+    let with = |extra: &[&str]| {
+        let mut args: Vec<&str> = base.to_vec();
+        args.extend_from_slice(extra);
+        clutch(&args)
+    };
+    assert_clean_failure(&with(&["--seeds", "3-1"]), 2, "after the last");
+    assert_clean_failure(&with(&["--seeds", "1,1"]), 2, "given twice");
+    assert_clean_failure(&with(&["--seeds", "x"]), 2, "seed");
+    assert_clean_failure(&with(&["--scenarios", "moon"]), 1, "unknown scenario part");
+    assert_clean_failure(&with(&["--scenarios", "clean,clean"]), 1, "used twice");
+    assert_clean_failure(&with(&["--scenarios", "clean@kalman"]), 1, "kalman");
+    assert_clean_failure(&with(&["--threads", "0"]), 1, "at least one thread");
+    assert_clean_failure(&with(&["--out", md.to_str().unwrap(), "--json", md.to_str().unwrap()]), 1, "same file");
+    assert!(names(&d).is_empty(), "{:?}", names(&d));
+}
+
+#[test]
+fn simulate_with_observer_feedback_reports_both_trackings() {
+    let d = empty_dir("feedback");
+    let out = d.join("fed.mcap");
+    let o = clutch(&[
+        "simulate",
+        "--scenario",
+        "clean",
+        "--duration",
+        "6",
+        "--observers",
+        "full",
+        "--feedback",
+        "full",
+        // Started at the truth, as an ECU starts from its stored calibration: 6 s are too
+        // short for a start far from it to converge (the loop would not settle).
+        "--theta0",
+        "4,5",
+        "--d0",
+        "2000",
+        "--out",
+        out.to_str().unwrap(),
+        "-q",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = stdout(&o);
+    assert!(text.contains("controller fed     observer full"), "{text}");
+    assert!(text.contains("true feedback") && !text.contains("UNSTABLE"), "{text}");
+    assert!(clutch(&["doctor", out.to_str().unwrap()]).status.success());
+    // Without a recording too, and with the position estimate.
+    let o = clutch(&[
+        "simulate",
+        "--duration",
+        "3",
+        "--observers",
+        "full",
+        "--feedback",
+        "full:y_hat",
+        "--theta0",
+        "4,5",
+        "--d0",
+        "2000",
+        "-q",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout(&o).contains("observer full, y_hat"), "{}", stdout(&o));
+    // A loop that does not settle is reported, with exit status 1: 3 s from (10, 10).
+    let o = clutch(&["simulate", "--duration", "3", "--observers", "full", "--feedback", "full", "-q"]);
+    assert!(stdout(&o).contains("UNSTABLE"), "{}", stdout(&o));
+    assert_clean_failure(&o, 1, "went unstable");
+    // The fed observer must be among those run.
+    assert_clean_failure(
+        &clutch(&["simulate", "--duration", "1", "--observers", "full", "--feedback", "reduced"]),
+        1,
+        "not among the observers",
+    );
+    assert_clean_failure(&clutch(&["simulate", "--duration", "1", "--feedback", "full:x"]), 1, "not a position");
 }

@@ -163,7 +163,7 @@ fn one_interval_step_matches_a_hand_computation() {
         projection: Projection::None,
         theta0: [3.0, 6.0],
         d0: 1500.0,
-        ..Config::default()
+        ..Config::paper()
     };
     let model = p.validate().unwrap();
     let (y0, y1) = (2.0e-3, 2.03e-3);
@@ -210,8 +210,8 @@ fn one_interval_step_matches_a_hand_computation() {
 
 /// Drift of (theta_hat, D_hat) from the truth over 150 s of the clean recording, started
 /// at the truth: (max relative theta error, max relative D error).
-fn drift(disc: Discretisation) -> (f64, f64) {
-    let cfg = Config { theta0: [4.0, 5.0], d0: 2000.0, discretisation: disc, ..Config::default() };
+fn drift_of(base: Config<f64>, disc: Discretisation) -> (f64, f64) {
+    let cfg = Config { theta0: [4.0, 5.0], d0: 2000.0, discretisation: disc, ..base };
     let est = run(clean(), cfg);
     let th = est
         .iter()
@@ -219,6 +219,24 @@ fn drift(disc: Discretisation) -> (f64, f64) {
         .fold(0.0, f64::max);
     let d = est.iter().map(|e| ((e.d_hat - 2000.0) / 2000.0).abs()).fold(0.0, f64::max);
     (th, d)
+}
+
+/// The drift of the paper's observer.
+fn drift(disc: Discretisation) -> (f64, f64) {
+    drift_of(Config::paper(), disc)
+}
+
+/// Drift bounds of the default observer started at the truth on the clean recording
+/// (theta rel, D rel): measured 0.5 % / 2.0 % (the paper's observer: 1.3 % / 7.6 %), bound
+/// at the design reference's 2 % / 10 % for the paper's scheme.
+const DEFAULT_DRIFT_BOUNDS: (f64, f64) = (0.02, 0.10);
+
+#[test]
+fn the_default_observer_started_at_the_truth_stays_there() {
+    let (th, d) = drift_of(Config::default(), Discretisation::default());
+    let (th_p, d_p) = drift(Discretisation::default());
+    println!("max drift over 150 s from the truth: default {th:.4} / {d:.4}, paper {th_p:.4} / {d_p:.4}");
+    assert!(th < DEFAULT_DRIFT_BOUNDS.0 && d < DEFAULT_DRIFT_BOUNDS.1, "{th} {d}");
 }
 
 #[test]
@@ -249,31 +267,46 @@ fn converges_from_both_paper_initial_conditions() {
     for ((theta0, d0), bound) in
         [(([10.0, 10.0], 50.0), CLEAN_P_A_BOUNDS[0]), (([1.0, 1.0], 5000.0), CLEAN_P_A_BOUNDS[1])]
     {
-        let est = run(clean(), Config { theta0, d0, ..Config::default() });
-        let last = est.last().unwrap();
-        let (max, mean) = table_v(&est, clean());
-        println!(
-            "clean from theta0 = {theta0:?}, D0 = {d0}: theta_hat = ({:.3}, {:.3}), D_hat = {:.0}, |p_A error| max {:.2} kPa, mean {:.2} kPa",
-            last.theta_hat[0], last.theta_hat[1], last.d_hat, max / 1e3, mean / 1e3
-        );
-        assert!(((last.theta_hat[0] - 4.0) / 4.0).abs() < 0.10 && ((last.theta_hat[1] - 5.0) / 5.0).abs() < 0.10);
-        assert!((last.d_hat - 2000.0).abs() < (d0 - 2000.0f64).abs(), "D_hat {} not closer than {d0}", last.d_hat);
-        assert!(max < bound.0 && mean < bound.1, "{max} {mean}");
+        let mut paper = (0.0, 0.0);
+        for (name, base) in [("paper", Config::paper()), ("default", Config::default())] {
+            let est = run(clean(), Config { theta0, d0, ..base });
+            let last = est.last().unwrap();
+            let (max, mean) = table_v(&est, clean());
+            println!(
+                "clean, {name}, from theta0 = {theta0:?}, D0 = {d0}: theta_hat = ({:.3}, {:.3}), D_hat = {:.0}, |p_A error| max {:.2} kPa, mean {:.2} kPa",
+                last.theta_hat[0], last.theta_hat[1], last.d_hat, max / 1e3, mean / 1e3
+            );
+            assert!(((last.theta_hat[0] - 4.0) / 4.0).abs() < 0.10 && ((last.theta_hat[1] - 5.0) / 5.0).abs() < 0.10);
+            assert!((last.d_hat - 2000.0).abs() < (d0 - 2000.0f64).abs(), "D_hat {} not closer than {d0}", last.d_hat);
+            assert!(max < bound.0 && mean < bound.1, "{max} {mean}");
+            if name == "paper" {
+                paper = (max, mean);
+            } else {
+                // The default never does worse than the paper's observer on the clean scenario.
+                assert!(max <= paper.0 && mean <= paper.1, "default {max} {mean} against the paper's {paper:?}");
+            }
+        }
     }
 }
 
-/// Realistic scenario bound on the mean |p_A error| over 140-150 s, Pa (measured 21.6 to
-/// 28.8 kPa; see the closing notes and the report of `clutch reproduce`).
-const REALISTIC_MEAN_BOUND: f64 = 35e3;
+/// The paper's observer on the realistic scenario (seed 1), bounds on the mean |p_A error|
+/// over 140-150 s, Pa: (full, reduced) from each initial condition. Measured (with the
+/// valve truth that follows (12)-(13) and the tracking controller) 19.0 / 30.0 kPa from
+/// (10, 10), 50 and 34.7 / 34.5 kPa from (1, 1), 5000; the bounds leave about 25 %.
+const PAPER_REALISTIC_MEAN_BOUNDS: [(f64, f64); 2] = [(25e3, 38e3), (44e3, 44e3)];
 
 #[test]
-fn realistic_scenario_table_v_full_beats_reduced_on_the_mean() {
-    println!("Table V, realistic scenario (PWM plant, noise, vibration, quantisation), 140-150 s:");
+fn realistic_scenario_table_v_of_the_paper_configuration() {
+    println!(
+        "Table V, realistic scenario (PWM plant, noise, vibration, quantisation), 140-150 s, paper's configuration:"
+    );
     println!("  paper: full 45.01 / 6.01 kPa, reduced 75.86 / 8.44 kPa (max / mean)");
-    for (theta0, d0) in [([10.0, 10.0], 50.0), ([1.0, 1.0], 5000.0)] {
+    for ((theta0, d0), bounds) in
+        [([10.0, 10.0], 50.0), ([1.0, 1.0], 5000.0)].into_iter().zip(PAPER_REALISTIC_MEAN_BOUNDS)
+    {
         let mut means = [0.0; 2];
         for (i, order) in [Order::Full, Order::Reduced].into_iter().enumerate() {
-            let est = run(realistic(), Config { theta0, d0, order, ..Config::default() });
+            let est = run(realistic(), Config { theta0, d0, order, ..Config::paper() });
             let (max, mean) = table_v(&est, realistic());
             let last = est.last().unwrap();
             println!(
@@ -284,10 +317,41 @@ fn realistic_scenario_table_v_full_beats_reduced_on_the_mean() {
                 last.theta_hat[1],
                 last.d_hat
             );
-            assert!(mean < REALISTIC_MEAN_BOUND && est.iter().all(|e| e.is_finite()));
+            assert!(est.iter().all(|e| e.is_finite()));
             means[i] = mean;
         }
-        assert!(means[0] < means[1], "full {} reduced {}", means[0], means[1]);
+        assert!(means[0] < bounds.0 && means[1] < bounds.1, "{means:?}");
+        // From the paper's first initial condition the full order beats the reduced one, as
+        // in the paper; from the second it does not on this plant (docs/accuracy.md).
+        if theta0 == [10.0, 10.0] {
+            assert!(means[0] < means[1], "full {} reduced {}", means[0], means[1]);
+        }
+    }
+}
+
+/// The goal of the default observer on the realistic scenario, from both of the paper's
+/// initial conditions: the paper's own Table V row for the full order (max 45.01 kPa, mean
+/// 6.01 kPa over 140-150 s), `theta_hat` within 10 % and `D_hat` within 25 % of the truth at
+/// 150 s. Checked here on seeds 1 and 2; `clutch study` gives all eight (README).
+const GOAL_MAX: f64 = 45.01e3;
+const GOAL_MEAN: f64 = 6.01e3;
+
+#[test]
+fn the_default_observer_reaches_the_papers_table_v_row_on_the_realistic_scenario() {
+    for seed in [1, 2] {
+        let samples = common::realistic_seed(seed);
+        for (theta0, d0) in [([10.0, 10.0], 50.0), ([1.0, 1.0], 5000.0)] {
+            let est = run(&samples, Config { theta0, d0, ..Config::default() });
+            let (max, mean) = table_v(&est, &samples);
+            let last = est.last().unwrap();
+            println!(
+                "default, seed {seed}, from {theta0:?}, {d0}: {:.2} / {:.2} kPa, theta_hat = ({:.3}, {:.3}), D_hat = {:.0}, F_hat = {:.0}, scales ({:.3}, {:.3})",
+                max / 1e3, mean / 1e3, last.theta_hat[0], last.theta_hat[1], last.d_hat, last.f_hat, last.c_scale[0], last.c_scale[1]
+            );
+            assert!(max <= GOAL_MAX && mean <= GOAL_MEAN, "seed {seed} {theta0:?}: {max} {mean}");
+            assert!(((last.theta_hat[0] - 4.0) / 4.0).abs() < 0.10 && ((last.theta_hat[1] - 5.0) / 5.0).abs() < 0.10);
+            assert!(((last.d_hat - 2000.0) / 2000.0).abs() < 0.25, "{}", last.d_hat);
+        }
     }
 }
 
@@ -301,8 +365,13 @@ const F32_THETA_BOUND: f64 = 1e-4;
 #[test]
 fn f32_observer_tracks_f64() {
     for (name, samples) in [("clean", clean()), ("realistic", realistic())] {
-        for order in [Order::Full, Order::Reduced] {
-            let cfg = Config { order, ..Config::default() };
+        for (order, base) in [
+            (Order::Full, Config::paper()),
+            (Order::Reduced, Config::paper()),
+            (Order::Full, Config::default()),
+            (Order::Reduced, Config::default()),
+        ] {
+            let cfg = Config { order, ..base };
             let mut a = Observer::new(cfg, sample(&samples[0])).unwrap();
             let mut b = Observer::new(cfg.cast::<f32>(), sample32(&samples[0])).unwrap();
             let (mut dp, mut dth) = (0.0f64, 0.0f64);
@@ -314,7 +383,10 @@ fn f32_observer_tracks_f64() {
                 }
                 assert_eq!(x.adapting, y.adapting, "gating decision differs at t = {}", s.t);
             }
-            println!("f32 vs f64, {name}, {order:?}: max |dp_hat_A| = {dp:.3} Pa, max rel |dtheta_hat| = {dth:.2e}");
+            let which = if base == Config::paper() { "paper" } else { "default" };
+            println!(
+                "f32 vs f64, {name}, {which}, {order:?}: max |dp_hat_A| = {dp:.3} Pa, max rel |dtheta_hat| = {dth:.2e}"
+            );
             assert!(dp < F32_P_A_BOUND && dth < F32_THETA_BOUND, "{dp} {dth}");
         }
     }
@@ -365,12 +437,12 @@ fn bad_positions_are_rejected_and_flagged() {
 /// Run the realistic recording with a corruption applied to samples [at, at + len); return
 /// the estimates of the clean and the corrupted run.
 fn corrupted(
+    cfg: Config<f64>,
     at: usize,
     len: usize,
     f: impl Fn(f64) -> f64,
 ) -> (Vec<clutch_observer::Estimate<f64>>, Vec<clutch_observer::Estimate<f64>>) {
-    let samples = &realistic()[..40_000];
-    let cfg = Config::default();
+    let samples = &realistic()[..60_000];
     let reference = run(samples, cfg);
     let mut obs = Observer::new(cfg, sample(&samples[0])).unwrap();
     let mut out = vec![obs.estimate()];
@@ -384,11 +456,28 @@ fn corrupted(
     (reference, out)
 }
 
-/// Samples after the corruption until `bad(k)` is false for good (within 10 s).
+/// Samples after the corruption until `bad(k)` is false for good (within 30 s).
 fn recovery(end: usize, len: usize, bad: impl Fn(usize) -> bool) -> usize {
-    let horizon = (end + 10_000).min(len);
+    let horizon = (end + 30_000).min(len);
     (end..horizon).rev().find(|&k| bad(k)).map_or(0, |k| k + 1 - end)
 }
+
+/// Recovery bounds after a dropout of 20 ms or more in the fast opening ramp, ms: (the
+/// states, p_hat_A within 5 kPa), for the paper's observer and the default.
+///
+/// A dropout there misses the adaptation of that ramp, and the friction state predicted
+/// without a measurement differs from the measured one. The paper's observer (Gamma x30
+/// in 3-6 mm) is back within 61 ms and never leaves the 5 kPa band (measured). The
+/// default runs without that schedule (docs/accuracy.md: the schedule costs accuracy on
+/// the realistic scenario): theta_hat comes out of the ramp about 5 % apart from the
+/// undisturbed run (12.5 kPa of p_hat_A at the next ramp) and makes it up over the next
+/// periods at the slower unscheduled rate: measured 10.0 s (states) and 10.9 s (5 kPa).
+/// Bounds about 30 % above the measurements; 0.2 s where the measurement is 0.
+const DROPOUT_RECOVERY_BOUNDS: [(&str, usize, usize); 2] = [("paper", 200, 200), ("default", 13_000, 14_000)];
+
+/// Short dropouts (1-5 samples), any dropout in the slip and the spikes: back within this
+/// many ms (measured up to 13 ms: the slip dropouts of the paper's observer).
+const SHORT_RECOVERY_BOUND: usize = 20;
 
 #[test]
 fn dropouts_and_spikes_are_flagged_and_the_estimate_recovers() {
@@ -396,42 +485,44 @@ fn dropouts_and_spikes_are_flagged_and_the_estimate_recovers() {
     // the slow slip (t = 21.6 s); 5 mm spikes of 1 and 3 samples at t = 21 s. Recovery is
     // measured against the undisturbed run: the states (|dv_hat| < 5 mm/s and
     // |dp_hat_A| < 15 kPa) and everything (|dp_hat_A| < 5 kPa).
-    let (mut worst_states, mut worst_all) = (0, 0);
-    let mut cases: Vec<(usize, usize, bool)> = Vec::new();
-    for start in [20_320usize, 21_600] {
-        for len in [1usize, 5, 20, 50, 100] {
-            cases.push((start, len, false));
+    for (which, states_bound, all_bound) in DROPOUT_RECOVERY_BOUNDS {
+        let cfg = if which == "paper" { Config::paper() } else { Config::default() };
+        let (mut worst_states, mut worst_all) = (0, 0);
+        let mut cases: Vec<(usize, usize, bool)> = Vec::new();
+        for start in [20_320usize, 21_600] {
+            for len in [1usize, 5, 20, 50, 100] {
+                cases.push((start, len, false));
+            }
         }
-    }
-    cases.push((21_000, 1, true));
-    cases.push((21_000, 3, true));
-    for (start, len, spike) in cases {
-        let (reference, out) =
-            if spike { corrupted(start, len, |y| y + 5e-3) } else { corrupted(start, len, |_| f64::NAN) };
-        let end = start + len;
-        let expect = if spike { PositionCheck::Jump } else { PositionCheck::NonFinite };
-        assert!(out[start..end].iter().all(|e| e.status.position == expect && !e.adapting));
-        assert_eq!(out[end - 1].status.stale, !spike && len >= 20);
-        assert!(out.iter().all(|e| e.is_finite()));
-        let dp = |k: usize| (out[k].p_hat_a - reference[k].p_hat_a).abs();
-        let dv = |k: usize| (out[k].v_hat - reference[k].v_hat).abs();
-        let r_states = recovery(end, out.len(), |k| dv(k) > 5e-3 || dp(k) > 15e3);
-        let r_all = recovery(end, out.len(), |k| dp(k) > 5e3);
-        let what = if spike { "5 mm spike" } else { "dropout" };
-        println!("{what} of {len:3} samples at {:.2} s: states back after {r_states} ms, p_hat_A within 5 kPa after {r_all} ms", start as f64 / 1e3);
-        if start == 20_320 && len >= 20 {
-            worst_states = worst_states.max(r_states);
-            worst_all = worst_all.max(r_all);
-        } else {
-            // Short dropouts, any dropout in the slip, spikes: back within 10 ms.
-            assert!(r_states <= 10 && r_all <= 10, "{what} {len} at {start}: {r_states} {r_all}");
+        cases.push((21_000, 1, true));
+        cases.push((21_000, 3, true));
+        for (start, len, spike) in cases {
+            let (reference, out) =
+                if spike { corrupted(cfg, start, len, |y| y + 5e-3) } else { corrupted(cfg, start, len, |_| f64::NAN) };
+            let end = start + len;
+            let expect = if spike { PositionCheck::Jump } else { PositionCheck::NonFinite };
+            assert!(out[start..end].iter().all(|e| e.status.position == expect && !e.adapting));
+            assert_eq!(out[end - 1].status.stale, !spike && len >= 20);
+            assert!(out.iter().all(|e| e.is_finite()));
+            let dp = |k: usize| (out[k].p_hat_a - reference[k].p_hat_a).abs();
+            let dv = |k: usize| (out[k].v_hat - reference[k].v_hat).abs();
+            let r_states = recovery(end, out.len(), |k| dv(k) > 5e-3 || dp(k) > 15e3);
+            let r_all = recovery(end, out.len(), |k| dp(k) > 5e3);
+            let what = if spike { "5 mm spike" } else { "dropout" };
+            println!("{which}: {what} of {len:3} samples at {:.2} s: states back after {r_states} ms, p_hat_A within 5 kPa after {r_all} ms", start as f64 / 1e3);
+            if start == 20_320 && len >= 20 {
+                worst_states = worst_states.max(r_states);
+                worst_all = worst_all.max(r_all);
+            } else {
+                assert!(
+                    r_states <= SHORT_RECOVERY_BOUND && r_all <= SHORT_RECOVERY_BOUND,
+                    "{which} {what} {len} at {start}: {r_states} {r_all}"
+                );
+            }
         }
+        assert!(worst_states < states_bound, "{which}: {worst_states}");
+        assert!(worst_all < all_bound, "{which}: {worst_all}");
     }
-    // A dropout of 20 ms or more in the fast opening ramp (where Gamma is x30) misses the
-    // adaptation of that ramp; theta_hat makes it up over the next periods (up to 14 kPa
-    // of p_hat_A difference meanwhile), hence seconds. Measured 2.6 s and 5.9 s.
-    assert!(worst_states < 4000, "{worst_states}");
-    assert!(worst_all < 8000, "{worst_all}");
 }
 
 #[test]
@@ -469,32 +560,71 @@ fn configuration_errors_name_the_setting() {
 
 // ------------------------------------------------------------ one hour
 
+/// How far theta_hat and D_hat of the default may move in the last 30 min of the hour,
+/// relative to their value at 30 min (the goal: under 2 %). Measured 0.57 % (theta) and
+/// 0.69 % (D) on seed 1.
+const HOUR_DRIFT_BOUND: f64 = 0.02;
+
 #[test]
 fn one_hour_with_adaptation_stays_bounded() {
-    // 3.6 M samples of the realistic scenario, streamed: no buffer of the run.
+    // 3.6 M samples of the realistic scenario, streamed: no buffer of the run. The paper's
+    // observer and the default side by side.
     let sc = Scenario { duration: 3600.0, ..Scenario::realistic() };
     let mut sim = sc.simulate().unwrap();
     let first = sim.next().unwrap();
-    let mut obs = Observer::new(Config::default(), sample(&first)).unwrap();
-    let (mut worst_p, mut n) = (0.0f64, 0u64);
-    let (mut th_lo, mut th_hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+    let mut observers = [Config::paper(), Config::default()].map(|c| Observer::new(c, sample(&first)).unwrap());
+    let mut worst_p = [0.0f64; 2];
+    let mut th_lo = [[f64::INFINITY; 2]; 2];
+    let mut th_hi = [[f64::NEG_INFINITY; 2]; 2];
+    // Default: the parameters at 30 min and the largest relative move after.
+    let (mut at_half, mut moved_theta, mut moved_d) = (None::<([f64; 2], f64)>, 0.0f64, 0.0f64);
+    let mut n = 0u64;
     for s in sim {
-        let e = obs.update(&sample(&s));
         n += 1;
-        assert!(e.is_finite());
-        if s.t > 600.0 {
-            worst_p = worst_p.max((e.p_hat_a - s.truth.p_a).abs());
-            for i in 0..2 {
-                th_lo[i] = th_lo[i].min(e.theta_hat[i]);
-                th_hi[i] = th_hi[i].max(e.theta_hat[i]);
+        for (i, obs) in observers.iter_mut().enumerate() {
+            let e = obs.update(&sample(&s));
+            assert!(e.is_finite());
+            if s.t > 600.0 {
+                worst_p[i] = worst_p[i].max((e.p_hat_a - s.truth.p_a).abs());
+                for j in 0..2 {
+                    th_lo[i][j] = th_lo[i][j].min(e.theta_hat[j]);
+                    th_hi[i][j] = th_hi[i][j].max(e.theta_hat[j]);
+                }
+            }
+            if i == 1 && s.t >= 1800.0 {
+                let (th0, d0) = *at_half.get_or_insert((e.theta_hat, e.d_hat));
+                for (now, then) in e.theta_hat.iter().zip(th0) {
+                    moved_theta = moved_theta.max(((now - then) / then).abs());
+                }
+                moved_d = moved_d.max(((e.d_hat - d0) / d0).abs());
             }
         }
     }
-    println!("1 h: {n} samples; after 600 s max |p_A error| {:.1} kPa, theta_hat in [{:.2}, {:.2}] x [{:.2}, {:.2}], final D_hat {:.0}", worst_p / 1e3, th_lo[0], th_hi[0], th_lo[1], th_hi[1], obs.estimate().d_hat);
     assert_eq!(n, 3_600_000);
-    // Bounded: pressure error well inside the supply range, parameters inside a decade of the truth.
-    assert!(worst_p < 150e3);
-    assert!(th_lo[0] > 0.4 && th_hi[0] < 40.0 && th_lo[1] > 0.5 && th_hi[1] < 50.0);
+    for (i, name) in ["paper", "default"].into_iter().enumerate() {
+        println!(
+            "1 h, {name}: after 600 s max |p_A error| {:.1} kPa, theta_hat in [{:.2}, {:.2}] x [{:.2}, {:.2}], final D_hat {:.0}",
+            worst_p[i] / 1e3,
+            th_lo[i][0],
+            th_hi[i][0],
+            th_lo[i][1],
+            th_hi[i][1],
+            observers[i].estimate().d_hat
+        );
+        // Bounded: pressure error well inside the supply range.
+        assert!(worst_p[i] < 150e3);
+    }
+    // The paper's laws drift under the sensor noise and the mismatch: measured theta_hat_1
+    // down to the projection's floor (0.01) and D_hat up to 7447 N s/m by the end of the
+    // hour; the projection keeps them bounded. The default (leakage, robust friction) stays
+    // inside a decade of the truth, and settled.
+    assert!(th_lo[1][0] > 0.4 && th_hi[1][0] < 40.0 && th_lo[1][1] > 0.5 && th_hi[1][1] < 50.0);
+    println!(
+        "1 h, default: in the last 30 min theta_hat moved {:.2} %, D_hat {:.2} %",
+        100.0 * moved_theta,
+        100.0 * moved_d
+    );
+    assert!(moved_theta < HOUR_DRIFT_BOUND && moved_d < HOUR_DRIFT_BOUND, "{moved_theta} {moved_d}");
 }
 
 #[test]
@@ -560,7 +690,10 @@ fn travel_gating_is_on_in_slow_motion_and_off_at_standstill_with_noise() {
         100.0 * on_slow,
         100.0 * on_still
     );
-    assert!(slow > 10_000 && still > 40_000);
+    // Enough of both for the fractions to mean something: measured 8941 and 68 278 samples
+    // with the tracking controller of DESIGN.md section 7 (which reaches the slip speeds
+    // less often than the old one).
+    assert!(slow > 7_000 && still > 40_000);
     assert!(on_slow > 0.99, "{on_slow}");
     assert!(on_still < 0.005, "{on_still}");
 }

@@ -1,7 +1,7 @@
 //! Studies: the grid runs in parallel with the same results for any number of threads, is
 //! checked before anything runs, and aggregates over seeds.
 
-use clutch_lab::observers::ObserverSpec;
+use clutch_lab::observers::{ObserverError, ObserverSpec};
 use clutch_lab::study::{Stat, Study, StudyError, StudyOptions, StudyScenario};
 use clutch_observer::{Config, Order};
 
@@ -49,7 +49,14 @@ fn results_are_the_same_for_one_and_two_threads() {
 fn the_study_is_checked_before_anything_runs() {
     let mut s = study(1.0);
     s.observers.push(ObserverSpec::new("full", Config::paper()));
-    assert!(matches!(s.run(&StudyOptions::default(), &|_, _| {}), Err(StudyError::Duplicate { .. })));
+    // Observer names are checked with the observers (each names a channel).
+    assert!(matches!(
+        s.run(&StudyOptions::default(), &|_, _| {}),
+        Err(StudyError::Observer(ObserverError::DuplicateName { .. }))
+    ));
+    let mut s = study(1.0);
+    s.scenarios.push(s.scenarios[0].clone());
+    assert!(matches!(s.run(&StudyOptions::default(), &|_, _| {}), Err(StudyError::Duplicate { kind: "scenario", .. })));
     let mut s = study(1.0);
     s.seeds.clear();
     assert!(matches!(s.run(&StudyOptions::default(), &|_, _| {}), Err(StudyError::Empty(_))));

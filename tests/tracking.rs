@@ -144,3 +144,51 @@ fn samples_of_a_jittered_run_are_classified_by_their_own_period() {
     }
     assert!(differs >= 6, "the jitter should move most pieces: {differs} of 18");
 }
+
+/// Observer feedback on `realistic` (seed 1, 150 s), largest error in the last 10 s, m:
+/// measured 0.84 mm with the default observer from the paper's first initial condition
+/// feeding the controller (0.79 mm with the true state). Over the first 40 s, while
+/// theta_hat converges from (10, 10), the error reaches 7.3 mm: the whole-run maximum shows
+/// the convergence, the settled part the loop. Bound about 40 % above the measurement.
+const FED_SETTLED_MAX_BOUND: f64 = 1.2e-3;
+
+#[test]
+fn a_loop_closed_on_the_default_observer_stays_stable_and_tracks() {
+    use clutch_lab::experiment::ObservedRun;
+    use clutch_lab::observers::ObserverSpec;
+    use clutch_model::{Feedback, FeedbackPosition};
+    use clutch_observer::Config;
+
+    let truth = track(&Scenario::realistic());
+    let specs = vec![ObserverSpec::new("default_ic1", Config::default())];
+    for position in [FeedbackPosition::Measured, FeedbackPosition::Estimated] {
+        let sc = Scenario {
+            feedback: Feedback::Observer { observer: "default_ic1".into(), position },
+            ..Scenario::realistic()
+        };
+        // The plain simulator cannot run it: it needs the observers.
+        assert!(sc.simulate().is_err());
+        let mut run = ObservedRun::start(&sc, &specs).unwrap();
+        let mut tr = Tracking::for_scenario(&sc).unwrap();
+        let mut n = 0;
+        while let Some((s, est)) = run.next_sample() {
+            tr.add_sample(&s);
+            assert!(est[0].is_finite());
+            n += 1;
+        }
+        let fed = tr.metrics();
+        println!(
+            "{position:?} position: settled max {:.3} mm (true state {:.3}), whole-run max {:.3} mm, RMS {:.3} mm (true state {:.3})",
+            fed.settled.max_abs * 1e3,
+            truth.settled.max_abs * 1e3,
+            fed.all.max_abs * 1e3,
+            fed.all.rms * 1e3,
+            truth.all.rms * 1e3
+        );
+        assert_eq!(n, 150_001);
+        assert!(fed.stable() && truth.stable());
+        assert!(fed.settled.max_abs < FED_SETTLED_MAX_BOUND, "{}", fed.settled.max_abs);
+        // The observer's loop is not better than the truth's, and it is a different run.
+        assert!(fed.all.rms > truth.all.rms);
+    }
+}

@@ -58,6 +58,7 @@ from ._clutch import (
     __version__,
     gain_condition,
     paper_observers,
+    comparison_observers,
     table_v,
 )
 from .errors import ClutchError, ConfigError, InputError, ParamError, RecordingError
@@ -99,6 +100,7 @@ __all__ = [
     "run_experiment",
     "recording_of",
     "paper_observers",
+    "comparison_observers",
     "table_v",
     "study",
     "StudyResult",

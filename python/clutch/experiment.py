@@ -6,12 +6,12 @@ from __future__ import annotations
 from typing import Dict, Mapping, Optional, Sequence, Tuple, Union
 
 from . import _clutch
-from ._clutch import Config, Scenario, paper_observers, table_v
-from .observer import Estimates, run_observer
+from ._clutch import Config, Scenario, comparison_observers, paper_observers, table_v
+from .observer import Estimates
 from .recording import Measurements, Recording, Truth
-from .simulation import Run, simulate
+from .simulation import Run
 
-__all__ = ["run_experiment", "paper_observers", "table_v", "recording_of"]
+__all__ = ["run_experiment", "paper_observers", "comparison_observers", "table_v", "recording_of"]
 
 
 def recording_of(
@@ -41,11 +41,19 @@ def run_experiment(
     scenario: Optional[Scenario] = None,
     observers: Union[Mapping[str, Config], Sequence[Tuple[str, Config]], None] = None,
 ) -> Recording:
-    """Simulate ``scenario`` (default: the realistic 150 s run) and run each observer
-    (name -> ``Config``; default: the paper's four, :func:`paper_observers`) over its
-    measured samples: a :class:`Recording` with the measurements, the truth and every
-    observer's estimates, ready for :mod:`clutch.figures` or :meth:`Recording.write`."""
-    run = simulate(scenario)
-    obs = list(observers.items()) if isinstance(observers, Mapping) else list(observers or _clutch.paper_observers(None))
-    estimates = {name: run_observer(cfg, run.y_meas, run.u_supp, run.u_ex) for name, cfg in obs}
-    return recording_of(run, estimates, dict(obs))
+    """Simulate ``scenario`` (default: the realistic 150 s run) with each observer (name ->
+    ``Config``; default: :func:`comparison_observers`, the paper's four and the project's
+    default from both initial conditions) fed every sample as it is simulated, in Rust with
+    the GIL released: a :class:`Recording` with the measurements, the truth and every
+    observer's estimates, ready for :mod:`clutch.figures` or :meth:`Recording.write`.
+
+    A scenario whose controller is fed an observer's estimates
+    (``Scenario(feedback="name")`` or ``Scenario.parse("realistic@name")``) needs that
+    observer among ``observers`` (:class:`~clutch.ParamError`, ``kind ==
+    "feedback_observer"``, otherwise)."""
+    sc = scenario if scenario is not None else Scenario()
+    obs = list(observers.items()) if isinstance(observers, Mapping) else list(observers or comparison_observers())
+    columns, estimates = _clutch.simulate_observed(sc, obs)
+    run = Run(columns, sc)
+    est = {name: Estimates(cols, t=run.t) for name, cols in estimates}
+    return recording_of(run, est, dict(obs))

@@ -167,7 +167,8 @@ Observers = Union[Mapping[str, Config], Sequence[Tuple[str, Config]]]
 
 def replay(input: PathLike, output: PathLike, observers: Optional[Observers] = None) -> Dict[str, Any]:
     """Replay the measurements of the recording ``input`` with ``observers`` (name ->
-    ``Config``; default: the paper's four, :func:`clutch.paper_observers`) and write
+    ``Config``; default: the paper's four and the project's default from both initial
+    conditions, :func:`clutch.comparison_observers`) and write
     ``output`` with the measurements, the truth if any and the new estimates, streaming,
     in Rust (``clutch_lab::replay``).
 
@@ -186,7 +187,7 @@ def replay(input: PathLike, output: PathLike, observers: Optional[Observers] = N
     :class:`~clutch.ConfigError` (``duplicate_name``).
     """
     if observers is None:
-        obs = _clutch.paper_observers(None)
+        obs = _clutch.comparison_observers()
     elif isinstance(observers, Mapping):
         obs = list(observers.items())
     else:

@@ -96,7 +96,8 @@ def study(
     record_dir: Union[str, "os.PathLike[str]", None] = None,
 ) -> StudyResult:
     """Run every scenario with every seed, each run feeding all ``observers`` (name ->
-    ``Config``; default: the paper's four, :func:`clutch.paper_observers`) the same samples,
+    ``Config``; default: the paper's four and the project's default from both initial
+    conditions, :func:`clutch.comparison_observers`) the same samples,
     on ``threads`` worker threads (default: every core), in Rust with the GIL released.
 
     A scenario is a name (``"realistic"``, ``"clean"``, with ``+``/``-`` modifiers such as
@@ -107,7 +108,7 @@ def study(
     :class:`~clutch.InputError` before anything runs.
     """
     if observers is None:
-        obs = _clutch.paper_observers(None)
+        obs = _clutch.comparison_observers()
     elif isinstance(observers, Mapping):
         obs = list(observers.items())
     else:

@@ -5,6 +5,7 @@ estimates agree bit for bit."""
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 import clutch
 
@@ -40,6 +41,51 @@ def test_table_v_equals_the_rust_experiment_bit_for_bit(realistic: clutch.Scenar
 
 def test_run_experiment_holds_every_observer(realistic: clutch.Scenario) -> None:
     rec = clutch.run_experiment(realistic.replace(duration=1.0))
-    assert sorted(rec.estimates) == ["full_ic1", "full_ic2", "reduced_ic1", "reduced_ic2"]
+    assert sorted(rec.estimates) == [
+        "default_ic1", "default_ic2", "full_ic1", "full_ic2", "reduced_ic1", "reduced_ic2"]
     assert rec.truth is not None and len(rec.truth) == len(rec.measurements) == 1001
     assert rec.true_params() == realistic.truth
+
+
+def test_the_comparison_is_the_papers_four_and_the_default() -> None:
+    paper = clutch.paper_observers()
+    assert all(cfg.replace(theta0=(10.0, 10.0), d0=50.0, order="full") == clutch.Config.paper() for _, cfg in paper)
+    names = [n for n, _ in clutch.comparison_observers()]
+    assert names == ["full_ic1", "reduced_ic1", "full_ic2", "reduced_ic2", "default_ic1", "default_ic2"]
+    default = dict(clutch.comparison_observers())["default_ic1"]
+    assert default == clutch.Config() and default != clutch.Config.paper()
+
+
+def test_run_experiment_streams_like_simulate_then_run_observer(realistic: clutch.Scenario) -> None:
+    sc = realistic.replace(duration=2.0)
+    cfg = clutch.Config()
+    rec = clutch.run_experiment(sc, {"d": cfg})
+    run = clutch.simulate(sc)
+    est = clutch.run_observer(cfg, run.y_meas, run.u_supp, run.u_ex)
+    assert np.array_equal(rec.estimates["d"].p_hat_a, est.p_hat_a)
+    assert np.array_equal(rec.measurements.position, run.y_meas)
+
+
+def test_a_loop_closed_on_an_observer(realistic: clutch.Scenario) -> None:
+    # Started at the truth, as an ECU from its calibration; the controller uses the
+    # observer's estimates, so the run differs from the true-state one but tracks.
+    cfg = clutch.Config(theta0=(4.0, 5.0), d0=2000.0)
+    fed = realistic.replace(duration=3.0, feedback="d")
+    assert fed.feedback == "d" and clutch.Scenario.parse("realistic@d:y_hat").feedback == "d:y_hat"
+    rec = clutch.run_experiment(fed, {"d": cfg})
+    truth = clutch.run_experiment(fed.replace(feedback=None), {"d": cfg})
+    assert not np.array_equal(rec.truth.y, truth.truth.y)
+    err = np.abs(rec.truth.y - clutch.simulate(fed.replace(feedback=None)).reference)
+    assert np.all(np.isfinite(err)) and err.max() < 2e-3
+    # The observer must be among those run; the plain simulator cannot feed one.
+    with pytest.raises(clutch.ParamError) as e:
+        clutch.run_experiment(fed, {"other": cfg})
+    assert e.value.kind == "feedback_observer"
+    with pytest.raises(clutch.ParamError) as e:
+        clutch.simulate(fed)
+    assert e.value.kind == "feedback_needs_observers"
+    with pytest.raises(clutch.ParamError):
+        realistic.replace(feedback="d:x")
+    with pytest.raises(clutch.ParamError) as e:
+        clutch.Scenario.parse("realistic+rain")
+    assert e.value.kind == "unknown_scenario"

@@ -33,13 +33,16 @@ def assert_same(batch: clutch.Estimates, steps: list[clutch.Estimate]) -> None:
 
 
 @pytest.mark.parametrize("order", ["full", "reduced"])
-def test_batch_equals_stepping_bit_for_bit(run: clutch.Run, order: str) -> None:
-    cfg = Config(order=order)
+@pytest.mark.parametrize("base", ["paper", "default"])
+def test_batch_equals_stepping_bit_for_bit(run: clutch.Run, order: str, base: str) -> None:
+    cfg = (Config.paper() if base == "paper" else Config()).replace(order=order)
     batch = run_observer(cfg, run.y_meas, run.u_supp, run.u_ex)
     assert_same(batch, step_all(cfg, run.y_meas, run.u_supp, run.u_ex))
-    # The observer adapted somewhere and tracks the pressure.
+    # The observer adapted somewhere. The paper's, with its Gamma x30 in 3-6 mm, tracks the
+    # pressure within seconds; the default converges over tens of seconds from (10, 10).
     assert batch.adapting.any() and not batch.adapting.all()
-    assert np.abs(batch.p_hat_a - run.p_a)[-1000:].mean() < 30e3
+    if base == "paper":
+        assert np.abs(batch.p_hat_a - run.p_a)[-1000:].mean() < 30e3
 
 
 def test_first_estimate_is_the_initial_one(run: clutch.Run, config: Config) -> None:

@@ -34,7 +34,10 @@ def test_paper_defaults() -> None:
     assert (c.order, c.discretisation, c.substeps, c.theta0, c.d0, c.sample_period) == (
         "full", "interval", 10, (10.0, 10.0), 50.0, 1e-3)
     assert c.gating == TravelGating(window=60, min_travel=0.05e-3)
-    assert c.schedule == GammaSchedule(lo=3e-3, hi=6e-3, factor=30.0)
+    # The default runs without the paper's Gamma schedule (docs/accuracy.md); the paper's
+    # observer has it.
+    assert c.schedule is None
+    assert Config.paper().schedule == GammaSchedule(lo=3e-3, hi=6e-3, factor=30.0)
     s = Scenario()
     assert (s.plant, s.duration, s.seed, s.noise_std) == ("pwm", 150.0, 1, 0.02e-3)
     assert Scenario.clean().plant == "mean_value" and Scenario.clean().noise_std is None

@@ -129,8 +129,9 @@ def test_replaying_a_simulated_recording_gives_the_live_estimates(
     assert back.truth == recording.truth
     for name in ("full", "reduced"):
         assert back.estimates[name] == recording.estimates[name], name
-    # The default observers are the paper's four.
-    assert sorted(clutch.replay(written, out)["last"]) == ["full_ic1", "full_ic2", "reduced_ic1", "reduced_ic2"]
+    # The default observers are the paper's four and the project's default, both initial conditions.
+    assert sorted(clutch.replay(written, out)["last"]) == [
+        "default_ic1", "default_ic2", "full_ic1", "full_ic2", "reduced_ic1", "reduced_ic2"]
 
 
 def test_damaged_and_missing_files(written: Path, tmp_path: Path) -> None:

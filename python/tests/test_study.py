@@ -31,9 +31,13 @@ def test_study_checks_its_arguments_first(tmp_path: Path) -> None:
         clutch.study(["realistic+rain"], seeds=[1], duration=1.0)
     with pytest.raises(clutch.InputError):
         clutch.study(["realistic"], seeds=[], duration=1.0)
-    with pytest.raises(clutch.InputError):
+    with pytest.raises(clutch.ConfigError) as e:
         clutch.study(["realistic"], seeds=[1], observers=[("a", clutch.Config()), ("a", clutch.Config())],
                      duration=1.0)
+    assert e.value.kind == "duplicate_name"
+    with pytest.raises(clutch.InputError) as e2:
+        clutch.study(["clean", "clean"], seeds=[1], observers={"a": clutch.Config()}, duration=1.0)
+    assert e2.value.kind == "duplicate"
 
 
 def test_study_records_each_run_when_asked(tmp_path: Path) -> None:

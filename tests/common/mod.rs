@@ -18,6 +18,14 @@ pub fn realistic() -> &'static [SimSample] {
     RUN.get_or_init(|| Scenario::realistic().simulate().unwrap().collect())
 }
 
+/// The 150 s `realistic` run with `seed`.
+pub fn realistic_seed(seed: u64) -> Vec<SimSample> {
+    if seed == 1 {
+        return realistic().to_vec();
+    }
+    Scenario { seed, ..Scenario::realistic() }.simulate().unwrap().collect()
+}
+
 pub fn sample(s: &SimSample) -> Sample<f64> {
     Sample { position: s.y_meas, duties: s.duties }
 }

@@ -35,6 +35,17 @@ impl ObserverSpec {
     }
 }
 
+/// The observers `clutch reproduce` compares: the paper's four ([`ObserverSpec::paper_set`]
+/// of [`Config::paper`]) and the project's default from both initial conditions,
+/// `default_ic1` and `default_ic2`.
+pub fn comparison_set() -> Vec<ObserverSpec> {
+    let mut v = ObserverSpec::paper_set(&Config::paper());
+    let d = Config::default();
+    v.push(ObserverSpec::new("default_ic1", d));
+    v.push(ObserverSpec::new("default_ic2", Config { theta0: [1.0, 1.0], d0: 5000.0, ..d }));
+    v
+}
+
 /// A set of observers that cannot start.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]

@@ -6,13 +6,12 @@ use std::io::Write as _;
 use std::path::Path;
 use std::time::Instant;
 
-use clutch_model::{Scenario, Shortest};
-use clutch_observer::Config;
+use clutch_model::{Feedback, Scenario, Shortest, Tracking, TrackingMetrics};
 
-use crate::experiment::{self, ExperimentError, ObserverResult, Scoring};
+use crate::experiment::{self, ExperimentError, ObservedRun, ObserverResult, Scoring};
 use crate::metadata;
 use crate::metrics::PAPER_TABLE_V;
-use crate::observers::ObserverSpec;
+use crate::observers::{comparison_set, ObserverSpec};
 use crate::recording::{Recorder, RecordingError};
 use crate::report::{report_file, ReportOptions};
 
@@ -43,18 +42,29 @@ fn kpa(x: Option<f64>) -> String {
     x.map_or_else(|| "-".to_string(), |v| format!("{:.2}", v / 1e3))
 }
 
+/// The observer that feeds the controller in the closed-loop comparison.
+const FEEDBACK_OBSERVER: &str = "default_ic1";
+
 /// Table V of the live run beside the paper's numbers, as Markdown.
 fn table_v(results: &[ObserverResult], window: (f64, f64)) -> String {
     let mut s = String::new();
     let _ = writeln!(s, "### Table V: |p̂_A - p_A| over {:.0} s ≤ t ≤ {:.0} s (kPa)\n", window.0, window.1);
-    let _ = writeln!(s, "| observer | θ̂(0), D̂(0) | max vs true | mean vs true | max vs measured | mean vs measured |");
-    let _ = writeln!(s, "|---|---|---:|---:|---:|---:|");
+    let _ = writeln!(
+        s,
+        "| observer | configuration | θ̂(0), D̂(0) | max vs true | mean vs true | max vs measured | mean vs measured |"
+    );
+    let _ = writeln!(s, "|---|---|---|---:|---:|---:|---:|");
     for r in results {
         let c = &r.spec.config;
         let t = &r.score.table_v;
+        let kind = if r.spec.config == clutch_observer::Config::paper() || r.spec.name.starts_with("reduced") {
+            "paper"
+        } else {
+            "default"
+        };
         let _ = writeln!(
             s,
-            "| {} | ({}, {}), {} | {} | {} | {} | {} |",
+            "| {} | {kind} | ({}, {}), {} | {} | {} | {} | {} |",
             r.spec.name,
             c.theta0[0],
             c.theta0[1],
@@ -66,8 +76,48 @@ fn table_v(results: &[ObserverResult], window: (f64, f64)) -> String {
         );
     }
     for (name, max, mean) in PAPER_TABLE_V {
-        let _ = writeln!(s, "| paper, {name} order | test truck | | | {max:.2} | {mean:.2} |");
+        let _ = writeln!(s, "| paper, {name} order | test truck | | | | {max:.2} | {mean:.2} |");
     }
+    s
+}
+
+/// Tracking per segment of the reference, true-state feedback against observer feedback, mm.
+fn tracking_table(truth: &TrackingMetrics, fed: &TrackingMetrics, observer: &str) -> String {
+    let mut s = String::new();
+    let _ =
+        writeln!(s, "### Tracking of the reference (mm): controller fed the true state, or observer `{observer}`\n");
+    let _ = writeln!(s, "| segment | RMS, true state | max, true state | RMS, observer | max, observer |");
+    let _ = writeln!(s, "|---|---:|---:|---:|---:|");
+    let rows = [
+        ("engaged", truth.engaged, fed.engaged),
+        ("ramp up", truth.ramp_up, fed.ramp_up),
+        ("hold", truth.hold, fed.hold),
+        ("ramp down", truth.ramp_down, fed.ramp_down),
+        ("slip", truth.slip, fed.slip),
+        ("close", truth.close, fed.close),
+        ("all", truth.all, fed.all),
+        ("last 10 s (settled)", truth.settled, fed.settled),
+    ];
+    for (name, a, b) in rows {
+        let _ = writeln!(
+            s,
+            "| {name} | {:.3} | {:.3} | {:.3} | {:.3} |",
+            a.rms * 1e3,
+            a.max_abs * 1e3,
+            b.rms * 1e3,
+            b.max_abs * 1e3
+        );
+    }
+    let _ = writeln!(
+        s,
+        "| overshoot of the 9 mm step | | {:.3} | | {:.3} |",
+        truth.step.max_overshoot * 1e3,
+        fed.step.max_overshoot * 1e3
+    );
+    let verdict =
+        |t: &TrackingMetrics| if t.stable() { "stable" } else { "UNSTABLE (an error above 2 mm once settled)" };
+    let _ =
+        writeln!(s, "\nLoop with the true state: {}; with observer `{observer}`: {}.", verdict(truth), verdict(fed));
     s
 }
 
@@ -85,7 +135,7 @@ pub fn reproduce(out_dir: &Path, duration: f64, seed: u64, quiet: bool) -> Resul
     // Everything is checked before a file is opened.
     let sc = Scenario { duration, seed, ..Scenario::realistic() };
     sc.validate().map_err(ExperimentError::from)?;
-    let specs = ObserverSpec::paper_set(&Config::default());
+    let specs = comparison_set();
     crate::observers::validate(&specs).map_err(ExperimentError::from)?;
     std::fs::create_dir_all(out_dir)
         .map_err(|source| ReproduceError::Io { path: out_dir.display().to_string(), source })?;
@@ -97,7 +147,9 @@ pub fn reproduce(out_dir: &Path, duration: f64, seed: u64, quiet: bool) -> Resul
     let mut write_err = None;
     let mut last_print = 0.0;
     let total = (sc.sample_count() + 1) as f64;
+    let mut tracking = Tracking::for_scenario(&sc).map_err(ExperimentError::from)?;
     let results = experiment::run(&sc, &specs, &scoring, |s, est| {
+        tracking.add_sample(s);
         if write_err.is_none() {
             let named = specs.iter().map(|o| o.name.as_str()).zip(est);
             write_err = rec.write_simulated(s, named).err();
@@ -113,6 +165,16 @@ pub fn reproduce(out_dir: &Path, duration: f64, seed: u64, quiet: bool) -> Resul
         return Err(e.into());
     }
     let summary = rec.finish()?;
+    // The same run with the controller fed the default observer's estimates, as an ECU
+    // would run it: not recorded, only its tracking.
+    let fed_spec: Vec<ObserverSpec> = specs.iter().filter(|o| o.name == FEEDBACK_OBSERVER).cloned().collect();
+    let fed_sc = Scenario { feedback: Feedback::observer(FEEDBACK_OBSERVER), ..sc.clone() };
+    let mut fed_run = ObservedRun::start(&fed_sc, &fed_spec)?;
+    let mut fed_tracking = Tracking::for_scenario(&fed_sc).map_err(ExperimentError::from)?;
+    while let Some((s, _)) = fed_run.next_sample() {
+        fed_tracking.add_sample(&s);
+    }
+    let (truth_tracking, fed_tracking) = (tracking.metrics(), fed_tracking.metrics());
     let wall = start.elapsed().as_secs_f64();
     if !quiet {
         let _ = writeln!(std::io::stderr(), "\rreproduce: done in {wall:.1} s");
@@ -125,9 +187,11 @@ pub fn reproduce(out_dir: &Path, duration: f64, seed: u64, quiet: bool) -> Resul
     let _ = writeln!(
         md_text,
         "Realistic scenario (PWM valves, sensor noise 0.02 mm, quantisation 0.01 mm, 30 Hz vibration, valve conductances +5 % / -5 %, Coulomb friction +10 %, K_z -10 % against the observer's model), {duration} s, seed {seed}; \
-         full- and reduced-order observers from both initial conditions of the paper, Table IV gains, travel gating, Γ ×30 in 3-6 mm.\n"
+         full- and reduced-order observers from both initial conditions of the paper: the paper's configuration (`Config::paper()`: Table IV gains, travel gating, Γ ×30 in 3-6 mm) and the project's default (`Config::default()`, docs/accuracy.md).\n"
     );
     md_text.push_str(&table_v(&results, window));
+    md_text.push('\n');
+    md_text.push_str(&tracking_table(&truth_tracking, &fed_tracking, FEEDBACK_OBSERVER));
     let _ = writeln!(
         md_text,
         "\nThe paper compares its estimates with a production pressure sensor on the truck; \"vs measured\" is the same comparison here (sensor noise 2 kPa). \"vs true\" uses the simulated pressure.\n"
@@ -155,12 +219,24 @@ pub fn reproduce(out_dir: &Path, duration: f64, seed: u64, quiet: bool) -> Resul
     let mut out = table_v(&results, window);
     let _ = writeln!(out);
     for r in &results {
+        let e = &r.score.last;
         let _ = writeln!(
             out,
-            "{:<12} final theta_hat = ({:.3}, {:.3}), D_hat = {:.0}   (truth (4, 5), 2000)",
-            r.spec.name, r.score.last.theta_hat[0], r.score.last.theta_hat[1], r.score.last.d_hat
+            "{:<12} final theta_hat = ({:.3}, {:.3}), D_hat = {:.0}, F_hat = {:.0}, scales ({:.3}, {:.3})   (truth (4, 5), 2000, {:.0}, ({:.2}, {:.2}))",
+            r.spec.name,
+            e.theta_hat[0],
+            e.theta_hat[1],
+            e.d_hat,
+            e.f_hat,
+            e.c_scale[0],
+            e.c_scale[1],
+            sc.truth.f,
+            sc.truth.c_supp / sc.nominal.c_supp,
+            sc.truth.c_ex / sc.nominal.c_ex
         );
     }
+    let _ = writeln!(out);
+    out.push_str(&tracking_table(&truth_tracking, &fed_tracking, FEEDBACK_OBSERVER));
     let _ = writeln!(
         out,
         "\nwrote {} ({:.1} MB), {} and {} in {wall:.1} s",

@@ -232,6 +232,8 @@ pub struct TrackingRow {
     pub max: Option<Stat>,
     /// Largest overshoot of the 9 mm step in each run.
     pub overshoot: Option<Stat>,
+    /// Largest error in the last 10 s (settled), m.
+    pub settled_max: Option<Stat>,
     /// RMS per segment: engaged, ramp up, hold, ramp down, slip, close.
     pub segment_rms: Vec<(String, Option<Stat>)>,
     /// Largest error per segment, in the same order.
@@ -468,6 +470,7 @@ impl Study {
                     rms: stat(&|t| t.all.rms),
                     max: stat(&|t| t.all.max_abs),
                     overshoot: stat(&|t| t.step.max_overshoot),
+                    settled_max: stat(&|t| t.settled.max_abs),
                     segment_rms: per(false),
                     segment_max: per(true),
                     unstable: of.iter().filter(|r| !r.stable).count(),
@@ -567,23 +570,24 @@ impl StudyResult {
             let _ = writeln!(s, "| paper (test truck) | {name} order | | | {max:.2} | {mean:.2} | | | |");
         }
         let _ = writeln!(s, "\n### Tracking of the reference, mm (mean ± sd over the seeds)\n");
-        let _ = write!(s, "| scenario | controller fed | RMS | max | overshoot |");
+        let _ = write!(s, "| scenario | controller fed | RMS | max | max, last 10 s | overshoot |");
         let names: Vec<String> =
             self.tracking.first().map(|t| t.segment_rms.iter().map(|(n, _)| n.clone()).collect()).unwrap_or_default();
         for n in &names {
             let _ = write!(s, " RMS {n} |");
         }
         let _ = writeln!(s, " unstable runs |");
-        let _ = writeln!(s, "|---|---|---:|---:|---:|{}---:|", "---:|".repeat(names.len()));
+        let _ = writeln!(s, "|---|---|---:|---:|---:|---:|{}---:|", "---:|".repeat(names.len()));
         let mm = |x: &Option<Stat>| x.map_or_else(|| "-".to_owned(), |s| s.text(1e3, 3));
         for t in &self.tracking {
             let _ = write!(
                 s,
-                "| {} | {} | {} | {} | {} |",
+                "| {} | {} | {} | {} | {} | {} |",
                 t.scenario,
                 t.feedback,
                 mm(&t.rms),
                 mm(&t.max),
+                mm(&t.settled_max),
                 mm(&t.overshoot)
             );
             for (_, v) in &t.segment_rms {

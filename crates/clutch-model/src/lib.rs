@@ -38,7 +38,7 @@ pub use real::Real;
 pub use reference::{Phase, Reference, ReferenceConfig, Segment};
 pub use rng::Rng;
 pub use sensor::{Sensor, SensorConfig, Vibration};
-pub use tracking::{SegmentMetrics, StepMetrics, Tracking, TrackingMetrics, UNSTABLE_ERROR};
+pub use tracking::{SegmentMetrics, StepMetrics, Tracking, TrackingMetrics, SETTLED_WINDOW, UNSTABLE_ERROR};
 pub use valve::{Duties, Opening};
 
 #[cfg(feature = "std")]

@@ -140,7 +140,41 @@ macro_rules! impl_real {
     };
 }
 
-impl_real!(f32, libm::sqrtf, libm::expf, libm::fabsf, libm::roundf);
+/// `VSQRT.F32` of the FPU: the argument and the result in `s0` (the hard-float procedure
+/// call standard), one instruction of 14 cycles on a Cortex-M4F where `libm::sqrtf` is an
+/// integer routine of some 40 instructions, called up to four times per observer sub-step.
+/// A naked function, because an inline `asm!` cannot name a single-precision register on
+/// a target without double precision. The `.fpu` directive tells the assembler what every
+/// hard-float Cortex-M has (the naked body is assembled without the target's features).
+/// The `nop` after the return is never executed: it makes the body 8 bytes, so that the
+/// next 4-aligned function follows without the linker's fill between them, which a
+/// disassembler decodes as a stray branch (the firmware's call-graph check reads the
+/// disassembly).
+#[cfg(all(target_arch = "arm", target_abi = "eabihf"))]
+#[allow(unsafe_code)]
+#[unsafe(naked)]
+extern "C" fn vsqrt_f32(x: f32) -> f32 {
+    // SAFETY (of the naked function): it reads s0, writes s0 and returns; it touches no
+    // memory, no stack and no other register, as the procedure call standard allows.
+    core::arch::naked_asm!(".fpu fpv4-sp-d16", "vsqrt.f32 s0, s0", "bx lr", "nop")
+}
+
+/// Square root of an f32: `VSQRT.F32` on a hard-float Arm target, `libm::sqrtf`
+/// elsewhere. Both are the correctly rounded IEEE 754 square root, so the results are the
+/// same bits (the firmware check compares every estimate with the host's).
+#[inline]
+fn sqrt_f32(x: f32) -> f32 {
+    #[cfg(all(target_arch = "arm", target_abi = "eabihf"))]
+    {
+        vsqrt_f32(x)
+    }
+    #[cfg(not(all(target_arch = "arm", target_abi = "eabihf")))]
+    {
+        libm::sqrtf(x)
+    }
+}
+
+impl_real!(f32, sqrt_f32, libm::expf, libm::fabsf, libm::roundf);
 impl_real!(f64, libm::sqrt, libm::exp, libm::fabs, libm::round);
 
 #[cfg(test)]

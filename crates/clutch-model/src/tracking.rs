@@ -13,10 +13,17 @@
 
 use crate::reference::{Phase, Reference};
 
-/// A tracking error this large, m, flags a loop that went unstable: 2 mm is several times
-/// the largest error of the true-state loop on `realistic` (about 0.5 mm, on a jittered
-/// ramp down), and a quarter of the stroke the reference uses.
+/// A tracking error this large once the run has settled (the last 10 s, the Table V
+/// window), m, flags a loop that went unstable: 2 mm is several times the largest error of
+/// the true-state loop on `realistic` (about 0.8 mm, on a jittered ramp down), and a
+/// quarter of the stroke the reference uses. A loop closed on an observer that starts far
+/// from the truth tracks badly until the observer has converged (several mm in the first
+/// tens of seconds): that is convergence, reported by the whole-run maximum, not
+/// instability.
 pub const UNSTABLE_ERROR: f64 = 2e-3;
+
+/// How long before the end of a scenario the settled part starts, s (the Table V window).
+pub const SETTLED_WINDOW: f64 = 10.0;
 
 /// Error statistics of one segment (or of the whole run). Positions in metres.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -61,14 +68,19 @@ pub struct TrackingMetrics {
     pub close: SegmentMetrics,
     /// Every sample.
     pub all: SegmentMetrics,
+    /// The settled part: the samples from [`Tracking::settled_from`] on (the last 10 s of a
+    /// scenario).
+    pub settled: SegmentMetrics,
     /// The opening steps (ramp up and hold).
     pub step: StepMetrics,
 }
 
 impl TrackingMetrics {
-    /// True if the loop tracked: every error finite and below [`UNSTABLE_ERROR`].
+    /// True if the loop tracked: every error finite and, once settled, below
+    /// [`UNSTABLE_ERROR`] (a run without settled samples is judged on all of them).
     pub fn stable(&self) -> bool {
-        self.all.max_abs.is_finite() && self.all.rms.is_finite() && self.all.max_abs < UNSTABLE_ERROR
+        let judged = if self.settled.samples > 0 { &self.settled } else { &self.all };
+        self.all.max_abs.is_finite() && self.all.rms.is_finite() && judged.max_abs < UNSTABLE_ERROR
     }
 
     /// The metrics of one phase.
@@ -119,6 +131,8 @@ pub struct Tracking {
     reference: Reference,
     phases: [Sums; 6],
     all: Sums,
+    settled_from: f64,
+    settled: Sums,
     steps: u64,
     overshoot_max: f64,
     overshoot_sum: f64,
@@ -144,11 +158,18 @@ impl Tracking {
             reference,
             phases: [Sums::default(); 6],
             all: Sums::default(),
+            settled_from: f64::INFINITY,
+            settled: Sums::default(),
             steps: 0,
             overshoot_max: 0.0,
             overshoot_sum: 0.0,
             open: None,
         }
+    }
+
+    /// The same accumulator with the settled part starting at `t` s (none by default).
+    pub fn settled_from(self, t: f64) -> Self {
+        Self { settled_from: t, ..self }
     }
 
     /// The reference that classifies the samples.
@@ -173,6 +194,9 @@ impl Tracking {
             s.add(e);
         }
         self.all.add(e);
+        if t >= self.settled_from {
+            self.settled.add(e);
+        }
         match seg.phase {
             Phase::RampUp | Phase::Hold => {
                 // The open level of this period: the end of its ramp up, the level of its hold.
@@ -211,6 +235,7 @@ impl Tracking {
             slip: m(Phase::Slip),
             close: m(Phase::Close),
             all: done.all.metrics(),
+            settled: done.settled.metrics(),
             step: StepMetrics { steps: done.steps, max_overshoot: done.overshoot_max, mean_overshoot },
         }
     }
@@ -225,12 +250,14 @@ mod std_glue {
     use crate::simulator::SimSample;
 
     impl Tracking {
-        /// An accumulator for runs of `scenario` (its reference configuration and seed).
+        /// An accumulator for runs of `scenario` (its reference configuration and seed),
+        /// settled over its last [`SETTLED_WINDOW`](super::SETTLED_WINDOW) s.
         ///
         /// # Errors
         /// An invalid reference configuration.
         pub fn for_scenario(scenario: &Scenario) -> Result<Self, ParamError> {
-            Ok(Self::new(Reference::new(scenario.reference, scenario.seed)?))
+            let settled = (scenario.duration - super::SETTLED_WINDOW).max(0.0);
+            Ok(Self::new(Reference::new(scenario.reference, scenario.seed)?).settled_from(settled))
         }
 
         /// Add a simulated sample: its reference and its true position.
@@ -289,5 +316,28 @@ mod tests {
         assert!((m.step.mean_overshoot - 0.1e-3).abs() < 1e-12);
         // metrics() does not consume the open step.
         assert_eq!(tr.metrics(), m);
+    }
+
+    #[test]
+    fn stability_is_judged_on_the_settled_part() {
+        let r = Reference::new(ReferenceConfig::default(), 0).unwrap();
+        // A 5 mm error while converging, then 1 mm once settled (from 10 s): stable.
+        let mut tr = Tracking::new(r).settled_from(10.0);
+        tr.add(1.0, 9e-3, 4e-3);
+        tr.add(11.0, 9e-3, 8e-3);
+        let m = tr.metrics();
+        assert_eq!(m.settled.samples, 1);
+        assert!((m.settled.max_abs - 1e-3).abs() < 1e-12 && (m.all.max_abs - 5e-3).abs() < 1e-12);
+        assert!(m.stable());
+        // 2.5 mm once settled: unstable.
+        tr.add(12.0, 9e-3, 6.5e-3);
+        assert!(!tr.metrics().stable());
+        // Without a settled part, every sample counts.
+        let mut tr = Tracking::new(r);
+        tr.add(1.0, 9e-3, 4e-3);
+        assert!(tr.metrics().settled.samples == 0 && !tr.metrics().stable());
+        tr = Tracking::new(r);
+        tr.add(1.0, 9e-3, 8.5e-3);
+        assert!(tr.metrics().stable());
     }
 }

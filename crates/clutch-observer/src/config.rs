@@ -192,8 +192,9 @@ impl Default for Config<f64> {
     /// made robust to a noisy position sensor and to the calibration mismatch of a
     /// production actuator (each choice measured with the study runner, docs/accuracy.md):
     ///
-    /// - friction (18c): [`Friction::robust`] (speed `|v_hat|` less 0.02 m/s, the deflection at
-    ///   rest driven by `dy/dt` low-passed over 0.3 s, `z_hat` bounded);
+    /// - friction (18c): [`Friction::robust`] (speed `|dy/dt|` low-passed over 5 ms less
+    ///   0.01 m/s, the deflection at rest driven by `dy/dt` low-passed over 0.3 s, `z_hat`
+    ///   bounded);
     /// - further adapted parameters: the Coulomb level (gain 3000 N/m, within 150-600 N) and
     ///   the conductance scales (gain 3 1/m, within 0.5-2);
     /// - leakage toward the nominal model at 0.05 1/s for `theta`, `D` and the further

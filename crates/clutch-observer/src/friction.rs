@@ -19,14 +19,29 @@ use crate::error::{check_range, ConfigError};
 pub enum FrictionSpeed<T> {
     /// `|dy/dt|` of the sample interval, as the paper writes (18c).
     Measured,
-    /// `|v_hat|` at the start of the interval, less `dead_band` (m/s), floored at 0.
+    /// `|v_hat|` at the start of the interval, less `dead_band` (m/s), floored at 0. The speed
+    /// then depends on the observer's own state: at standstill `v_hat`, `z_hat` and the
+    /// friction force can drive each other into a self-excited oscillation (seen early in
+    /// the clean scenario, far from the truth), which a measured speed cannot.
     Estimated {
         /// Speeds up to this are taken as standstill, m/s.
         dead_band: T,
     },
-    /// `dy/dt` low-passed (time constant [`Friction::filter_tau`]), its magnitude less
-    /// `dead_band` (m/s), floored at 0: the noise averages out before the magnitude is taken.
+    /// The smaller of `|v_hat|` and `|dy/dt|`, less `dead_band` (m/s), floored at 0: sliding
+    /// only where the estimate and the measurement agree that the piston moves. At rest the
+    /// measured speed cuts the loop of [`Estimated`](Self::Estimated); in motion the estimate
+    /// keeps the sensor noise out.
+    Agreed {
+        /// Speeds up to this are taken as standstill, m/s.
+        dead_band: T,
+    },
+    /// `dy/dt` low-passed with time constant `tau` (s), its magnitude less `dead_band`
+    /// (m/s), floored at 0: the noise averages out before the magnitude is taken, and the
+    /// speed stays a function of the measurement (as the paper's), so that the friction state
+    /// cannot excite itself through `v_hat`.
     Filtered {
+        /// Time constant of the speed's low-pass, s.
+        tau: T,
         /// Speeds up to this are taken as standstill, m/s.
         dead_band: T,
     },
@@ -45,9 +60,12 @@ pub enum FrictionDrive {
     /// `dy/dt` low-passed with [`Friction::filter_tau`]: the deflection follows the smoothed
     /// position.
     Filtered,
-    /// The low-passed `dy/dt` while the speed of (18c) is zero (at rest, within the dead
-    /// band), `v_hat` while sliding: smooth presliding at rest, no filter lag when motion
-    /// starts or reverses.
+    /// The low-passed `dy/dt` at rest, `v_hat` in motion, blended by the speed signal of
+    /// (18c) before its dead band: `v_f + min(1, s / dead_band) (v_hat - v_f)`. Smooth
+    /// presliding at rest, and `v_hat` as soon as the speed signal reaches the dead band, so
+    /// that `z_hat` turns over with the piston when motion starts or reverses. The rule is
+    /// continuous (a threshold that rounding flips would part `f32` from `f64` runs). With
+    /// the measured speed, which has no dead band, it is `v_hat`.
     FilteredAtRest,
 }
 
@@ -72,8 +90,8 @@ pub struct Friction<T> {
     pub speed: FrictionSpeed<T>,
     /// The velocity that drives (18c). Paper: `Estimate`.
     pub drive: FrictionDrive,
-    /// Time constant of the first-order low-pass of `dy/dt` that the `Filtered` speed and
-    /// drive use, s. Default 10 ms (unused by the paper's choices).
+    /// Time constant of the first-order low-pass of `dy/dt` that the `Filtered` and
+    /// `FilteredAtRest` drives use, s (unused by the paper's choices).
     pub filter_tau: T,
     /// Whether `z_hat` is bounded. Paper: `Free`.
     pub state: FrictionState,
@@ -88,27 +106,33 @@ impl Default for Friction<f64> {
 
 impl<T> FrictionSpeed<T> {
     /// The names of the speeds, as the Python binding spells them.
-    pub const NAMES: [&'static str; 3] = ["measured", "estimated", "filtered"];
+    pub const NAMES: [&'static str; 4] = ["measured", "estimated", "agreed", "filtered"];
 
     /// This speed's name (one of [`NAMES`](Self::NAMES)).
     pub fn name(&self) -> &'static str {
         match self {
             Self::Measured => "measured",
             Self::Estimated { .. } => "estimated",
+            Self::Agreed { .. } => "agreed",
             Self::Filtered { .. } => "filtered",
         }
     }
 
-    /// The speed called `name`, with `dead_band` (m/s) where it has one.
+    /// The speed called `name`, with `dead_band` (m/s) and the filter's `tau` (s) where it
+    /// has them.
     ///
     /// # Errors
     /// A name that is not one of [`NAMES`](Self::NAMES).
-    pub fn from_name(name: &str, dead_band: T) -> Result<Self, ConfigError> {
+    pub fn from_name(name: &str, dead_band: T, tau: T) -> Result<Self, ConfigError> {
         match name {
             "measured" => Ok(Self::Measured),
             "estimated" => Ok(Self::Estimated { dead_band }),
-            "filtered" => Ok(Self::Filtered { dead_band }),
-            _ => Err(ConfigError::UnknownName { kind: "friction speed", expected: "measured, estimated, filtered" }),
+            "agreed" => Ok(Self::Agreed { dead_band }),
+            "filtered" => Ok(Self::Filtered { tau, dead_band }),
+            _ => Err(ConfigError::UnknownName {
+                kind: "friction speed",
+                expected: "measured, estimated, agreed, filtered",
+            }),
         }
     }
 
@@ -116,7 +140,17 @@ impl<T> FrictionSpeed<T> {
     pub fn dead_band(&self) -> Option<&T> {
         match self {
             Self::Measured => None,
-            Self::Estimated { dead_band } | Self::Filtered { dead_band } => Some(dead_band),
+            Self::Estimated { dead_band } | Self::Agreed { dead_band } | Self::Filtered { dead_band, .. } => {
+                Some(dead_band)
+            }
+        }
+    }
+
+    /// The time constant of the speed's low-pass, s (`None` unless filtered).
+    pub fn tau(&self) -> Option<&T> {
+        match self {
+            Self::Filtered { tau, .. } => Some(tau),
+            Self::Measured | Self::Estimated { .. } | Self::Agreed { .. } => None,
         }
     }
 }
@@ -190,12 +224,14 @@ impl Friction<f64> {
     }
 
     /// The default, chosen by the study of docs/accuracy.md for a noisy position sensor:
-    /// the speed `|v_hat|` less a 0.02 m/s dead band (the noise of `v_hat` at rest is
-    /// about 5 mm/s), the deflection at rest driven by `dy/dt` low-passed over 0.3 s,
-    /// `z_hat` bounded.
+    /// the speed `|dy/dt|` low-passed over 5 ms (the noise of 1 ms differences, 0.028 m/s
+    /// RMS, falls to about 0.009 m/s) less a 0.01 m/s dead band, the deflection at rest
+    /// driven by `dy/dt` low-passed over 0.3 s and blended into `v_hat` up to 0.01 m/s,
+    /// `z_hat` bounded. Both speed and blend are functions of the measurement, as in the
+    /// paper, so the friction state cannot excite itself (see [`FrictionSpeed::Estimated`]).
     pub fn robust() -> Self {
         Self {
-            speed: FrictionSpeed::Estimated { dead_band: 0.02 },
+            speed: FrictionSpeed::Filtered { tau: 0.005, dead_band: 0.01 },
             drive: FrictionDrive::FilteredAtRest,
             filter_tau: 0.3,
             state: FrictionState::Bounded,
@@ -210,7 +246,10 @@ impl<T: Real> Friction<T> {
         let speed = match self.speed {
             FrictionSpeed::Measured => FrictionSpeed::Measured,
             FrictionSpeed::Estimated { dead_band } => FrictionSpeed::Estimated { dead_band: c(dead_band) },
-            FrictionSpeed::Filtered { dead_band } => FrictionSpeed::Filtered { dead_band: c(dead_band) },
+            FrictionSpeed::Agreed { dead_band } => FrictionSpeed::Agreed { dead_band: c(dead_band) },
+            FrictionSpeed::Filtered { tau, dead_band } => {
+                FrictionSpeed::Filtered { tau: c(tau), dead_band: c(dead_band) }
+            }
         };
         Friction { speed, drive: self.drive, filter_tau: c(self.filter_tau), state: self.state }
     }
@@ -223,7 +262,11 @@ impl<T: Real> Friction<T> {
     pub fn validate(&self) -> Result<(), ConfigError> {
         match self.speed {
             FrictionSpeed::Measured => {}
-            FrictionSpeed::Estimated { dead_band } | FrictionSpeed::Filtered { dead_band } => {
+            FrictionSpeed::Estimated { dead_band } | FrictionSpeed::Agreed { dead_band } => {
+                check_range("friction.speed.dead_band", dead_band, 0.0, 1.0)?;
+            }
+            FrictionSpeed::Filtered { tau, dead_band } => {
+                check_range("friction.speed.tau", tau, 1e-4, 10.0)?;
                 check_range("friction.speed.dead_band", dead_band, 0.0, 1.0)?;
             }
         }
@@ -231,9 +274,9 @@ impl<T: Real> Friction<T> {
         Ok(())
     }
 
-    /// True if the `dy/dt` low-pass is used.
-    pub(crate) fn filters(&self) -> bool {
-        matches!(self.speed, FrictionSpeed::Filtered { .. }) || self.drive != FrictionDrive::Estimate
+    /// True if the drive's `dy/dt` low-pass is used.
+    pub(crate) fn filters_drive(&self) -> bool {
+        self.drive != FrictionDrive::Estimate
     }
 
     /// `max(|s| - dead_band, 0)`.
@@ -267,7 +310,8 @@ mod tests {
             (1.5, 1.0, -1.0, 0.2)
         );
         assert!(Friction { filter_tau: 0.0, ..free }.validate().is_err());
-        assert!(Friction { speed: FrictionSpeed::Filtered { dead_band: 2.0 }, ..free }.validate().is_err());
+        assert!(Friction { speed: FrictionSpeed::Filtered { tau: 0.01, dead_band: 2.0 }, ..free }.validate().is_err());
+        assert!(Friction { speed: FrictionSpeed::Filtered { tau: 0.0, dead_band: 0.01 }, ..free }.validate().is_err());
         assert!(Friction { speed: FrictionSpeed::Estimated { dead_band: -1.0 }, ..free }.validate().is_err());
     }
 }

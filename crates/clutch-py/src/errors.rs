@@ -31,6 +31,7 @@ fn param_error_with_message(e: &ParamError, message: String) -> PyErr {
         ParamError::KnotsOutOfOrder { .. } => ("knots_out_of_order", Some("knots")),
         ParamError::VolumeBAtStroke { .. } => ("volume_b_at_stroke", Some("v_b0")),
         ParamError::OutOfRange { field, .. } => ("out_of_range", Some(*field)),
+        ParamError::FeedbackNeedsObservers => ("feedback_needs_observers", Some("feedback")),
         _ => ("other", None),
     };
     py::ParamError::new_err((message, kind, field))
@@ -91,6 +92,7 @@ pub fn experiment_error(e: &ExperimentError) -> PyErr {
     match e {
         ExperimentError::Scenario(p) => param_error(p),
         ExperimentError::Observer(o) => observer_error(o),
+        ExperimentError::FeedbackObserver { .. } => param_kind_error("feedback_observer", "feedback", e.to_string()),
         _ => input_error("empty", "scenario", e.to_string()),
     }
 }

@@ -1,7 +1,7 @@
 //! The paper's experiment through `clutch_lab::experiment`: its four observers and Table V, as
 //! the Rust program computes them.
 
-use clutch_lab::experiment::{run, Scoring};
+use clutch_lab::experiment::{run, ObservedRun, Scoring};
 use clutch_lab::metrics::table_v_window;
 use clutch_lab::observers::ObserverSpec;
 use pyo3::prelude::*;
@@ -10,21 +10,29 @@ use pyo3::types::PyDict;
 use crate::arrays::Columns;
 use crate::config::Config;
 use crate::errors::experiment_error;
-use crate::observer::Estimate;
+use crate::observer::{Estimate, EstimateColumns};
 use crate::scenario::Scenario;
 
-/// The four observers of the paper's comparison on top of `base`: `full_ic1`,
-/// `reduced_ic1` (`theta0 = (10, 10)`, `d0 = 50`), `full_ic2`, `reduced_ic2`
-/// (`theta0 = (1, 1)`, `d0 = 5000`), as `(name, Config)` pairs.
+/// The four observers of the paper's comparison on top of `base` (default:
+/// `Config.paper()`, the paper's observer): `full_ic1`, `reduced_ic1`
+/// (`theta0 = (10, 10)`, `d0 = 50`), `full_ic2`, `reduced_ic2` (`theta0 = (1, 1)`,
+/// `d0 = 5000`), as `(name, Config)` pairs.
 #[pyfunction]
 #[pyo3(signature = (base = None))]
 pub fn paper_observers(base: Option<Config>) -> PyResult<Vec<(String, Config)>> {
-    let base = base.map_or_else(clutch_observer::Config::default, |c| *c.rust());
+    let base = base.map_or_else(clutch_observer::Config::paper, |c| *c.rust());
     ObserverSpec::paper_set(&base).into_iter().map(|s| Ok((s.name, Config::from_rust(s.config)?))).collect()
 }
 
+/// The observers `clutch reproduce` compares: the paper's four (`paper_observers()`) and
+/// the project's default from both initial conditions, `default_ic1` and `default_ic2`.
+#[pyfunction]
+pub fn comparison_observers() -> PyResult<Vec<(String, Config)>> {
+    clutch_lab::observers::comparison_set().into_iter().map(|s| Ok((s.name, Config::from_rust(s.config)?))).collect()
+}
+
 /// Table V as `clutch_lab::experiment::run` computes it in one streaming pass (the GIL
-/// released): for each `(name, Config)` in `observers` (default: `paper_observers()`), the
+/// released): for each `(name, Config)` in `observers` (default: `comparison_observers()`), the
 /// max and mean of `|p_hat_A - p_A|` (Pa) over `window` (default: the last 10 s) against
 /// the true and the measured pressure, the last `Estimate`, and the samples with
 /// adaptation on and with a non-ok status. A list of `dict`s in the order given.
@@ -39,7 +47,7 @@ pub fn table_v<'py>(
     let sc = scenario.0.clone();
     let specs: Vec<ObserverSpec> = match observers {
         Some(o) => o.into_iter().map(|(name, c)| ObserverSpec::new(name, *c.rust())).collect(),
-        None => ObserverSpec::paper_set(&clutch_observer::Config::default()),
+        None => clutch_lab::observers::comparison_set(),
     };
     let window = window.unwrap_or_else(|| table_v_window(sc.duration));
     let scoring = Scoring { window, times: Vec::new() };
@@ -62,4 +70,41 @@ pub fn table_v<'py>(
                 .finish())
         })
         .collect()
+}
+
+/// Simulate `scenario` with `observers` (pairs of a name and a `Config`) fed every sample
+/// as it is simulated, in Rust with the GIL released: what a scenario whose controller is
+/// fed an observer's estimates (`Scenario(feedback=...)`) needs, and the same results as
+/// `simulate` then `run_observer` for any other. Returns the run's columns (`RUN_FIELDS`)
+/// and each observer's estimate columns, in the order given.
+#[pyfunction]
+pub fn simulate_observed<'py>(
+    py: Python<'py>,
+    scenario: &Scenario,
+    observers: Vec<(String, Config)>,
+) -> PyResult<(Bound<'py, PyDict>, Vec<(String, Bound<'py, PyDict>)>)> {
+    let sc = scenario.0.clone();
+    let specs: Vec<ObserverSpec> = observers.into_iter().map(|(name, c)| ObserverSpec::new(name, *c.rust())).collect();
+    let names: Vec<String> = specs.iter().map(|s| s.name.clone()).collect();
+    let (run, columns) = py
+        .detach(|| {
+            let mut observed = ObservedRun::start(&sc, &specs)?;
+            let n = usize::try_from(observed.len_total()).unwrap_or(0).saturating_add(1);
+            let mut run = clutch_model::Run::default();
+            let mut columns: Vec<EstimateColumns> = specs.iter().map(|_| EstimateColumns::with_capacity(n)).collect();
+            while let Some((s, est)) = observed.next_sample() {
+                run.push(&s);
+                for (c, e) in columns.iter_mut().zip(est) {
+                    c.push(e);
+                }
+            }
+            Ok::<_, clutch_lab::experiment::ExperimentError>((run, columns))
+        })
+        .map_err(|e| experiment_error(&e))?;
+    let mut cols = Columns::new(py);
+    for (name, column) in run.into_named() {
+        cols = cols.f64(name, column)?;
+    }
+    let estimates = names.into_iter().zip(columns).map(|(n, c)| Ok((n, c.into_dict(py)?))).collect::<PyResult<_>>()?;
+    Ok((cols.finish(), estimates))
 }

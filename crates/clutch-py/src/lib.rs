@@ -48,6 +48,8 @@ fn _clutch(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(lyapunov::lyapunov, m)?)?;
     m.add_function(wrap_pyfunction!(lyapunov::load_basis, m)?)?;
     m.add_function(wrap_pyfunction!(experiment::paper_observers, m)?)?;
+    m.add_function(wrap_pyfunction!(experiment::comparison_observers, m)?)?;
+    m.add_function(wrap_pyfunction!(experiment::simulate_observed, m)?)?;
     m.add_function(wrap_pyfunction!(experiment::table_v, m)?)?;
     m.add_function(wrap_pyfunction!(study::study, m)?)?;
     m.add("STATUS_LABELS", observer::STATUS_LABELS)?;

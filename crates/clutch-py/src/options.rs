@@ -15,6 +15,11 @@ fn friction_default() -> RustFriction<f64> {
     RustFriction::default()
 }
 
+/// The default time constant of the filtered speed: that of the default friction speed.
+fn speed_tau_default() -> f64 {
+    friction_default().speed.tau().copied().unwrap_or(0.005)
+}
+
 /// The default dead band: that of the default friction speed.
 fn dead_band_default() -> f64 {
     friction_default().speed.dead_band().copied().unwrap_or(0.0)
@@ -36,6 +41,7 @@ impl Record for Friction {
         kwargs!(py, {
             speed: f.speed.name(),
             dead_band: f.speed.dead_band().copied().unwrap_or(dead_band_default()),
+            speed_tau: f.speed.tau().copied().unwrap_or(speed_tau_default()),
             drive: f.drive.name(),
             filter_tau: f.filter_tau,
             state: f.state.name(),
@@ -50,11 +56,11 @@ fn option<T>(argument: &str, value: &str, parsed: Result<T, clutch_observer::Con
 record_methods!(Friction {
     #[new]
     #[pyo3(signature = (*, speed = friction_default().speed.name(), dead_band = dead_band_default(),
-        drive = friction_default().drive.name(), filter_tau = friction_default().filter_tau,
-        state = friction_default().state.name()))]
-    fn new(speed: &str, dead_band: f64, drive: &str, filter_tau: f64, state: &str) -> PyResult<Self> {
+        speed_tau = speed_tau_default(), drive = friction_default().drive.name(),
+        filter_tau = friction_default().filter_tau, state = friction_default().state.name()))]
+    fn new(speed: &str, dead_band: f64, speed_tau: f64, drive: &str, filter_tau: f64, state: &str) -> PyResult<Self> {
         let f = RustFriction {
-            speed: option("speed", speed, FrictionSpeed::from_name(speed, dead_band))?,
+            speed: option("speed", speed, FrictionSpeed::from_name(speed, dead_band, speed_tau))?,
             drive: option("drive", drive, drive.parse())?,
             filter_tau,
             state: option("state", state, state.parse())?,
@@ -73,6 +79,8 @@ record_methods!(Friction {
     #[getter] fn speed(&self) -> &'static str { self.0.speed.name() }
     /// Dead band of the estimated or filtered speed, m/s.
     #[getter] fn dead_band(&self) -> f64 { self.0.speed.dead_band().copied().unwrap_or(dead_band_default()) }
+    /// Time constant of the filtered speed's low-pass, s.
+    #[getter] fn speed_tau(&self) -> f64 { self.0.speed.tau().copied().unwrap_or(speed_tau_default()) }
     /// `"estimate"`, `"filtered"` or `"filtered_at_rest"`.
     #[getter] fn drive(&self) -> &'static str { self.0.drive.name() }
     /// Time constant of the `dy/dt` low-pass, s.

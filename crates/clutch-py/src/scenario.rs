@@ -1,6 +1,6 @@
 //! `Scenario` (a newtype over `clutch_model::Scenario`) and `simulate`.
 
-use clutch_model::{Integrator, PlantKind, Scenario as RustScenario, Vibration};
+use clutch_model::{Feedback, FeedbackPosition, Integrator, PlantKind, Scenario as RustScenario, Vibration};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
@@ -44,10 +44,33 @@ fn vibration(v: Option<Vibration>) -> Option<(f64, f64)> {
     v.map(|v| (v.amplitude, v.frequency))
 }
 
+/// The `feedback` keyword: `None` for the true state, `"name"` or `"name:y_hat"`.
+fn feedback_arg(feedback: Option<&str>) -> PyResult<Feedback> {
+    let Some(text) = feedback else { return Ok(Feedback::Truth) };
+    let (name, position) = match text.split_once(':') {
+        None => (text, FeedbackPosition::Measured),
+        Some((name, "y_hat")) => (name, FeedbackPosition::Estimated),
+        Some(_) => return Err(unknown_param_option("feedback", text, "\"<observer>\", \"<observer>:y_hat\"")),
+    };
+    if name.is_empty() {
+        return Err(unknown_param_option("feedback", text, "\"<observer>\", \"<observer>:y_hat\""));
+    }
+    Ok(Feedback::Observer { observer: name.to_owned(), position })
+}
+
+/// The `feedback` keyword of a scenario, as the constructor takes it.
+fn feedback_text(f: &Feedback) -> Option<String> {
+    match f {
+        Feedback::Truth => None,
+        Feedback::Observer { observer, position: FeedbackPosition::Measured } => Some(observer.clone()),
+        Feedback::Observer { observer, position: FeedbackPosition::Estimated } => Some(format!("{observer}:y_hat")),
+    }
+}
+
 impl Scenario {
     fn check(sc: RustScenario) -> PyResult<Self> {
         // Building the simulator validates every setting; nothing is integrated yet.
-        sc.simulate().map_err(|e| param_error(&e))?;
+        sc.validate().map_err(|e| param_error(&e))?;
         Ok(Self(sc))
     }
 
@@ -72,6 +95,7 @@ impl Record for Scenario {
             quantum: s.sensor.quantum,
             vibration: vibration(s.sensor.vibration),
             pressure_noise_std: s.sensor.pressure_noise_std,
+            feedback: feedback_text(&s.feedback),
         })
     }
 }
@@ -82,7 +106,7 @@ record_methods!(Scenario {
         duration = r().duration, seed = r().seed, sample_period = r().sample_period,
         truth_substeps = r().truth_substeps, integrator = "rk4", noise_std = r().sensor.noise_std,
         quantum = r().sensor.quantum, vibration = self::vibration(r().sensor.vibration),
-        pressure_noise_std = r().sensor.pressure_noise_std))]
+        pressure_noise_std = r().sensor.pressure_noise_std, feedback = None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         nominal: Params,
@@ -97,6 +121,7 @@ record_methods!(Scenario {
         quantum: Option<f64>,
         vibration: Option<(f64, f64)>,
         pressure_noise_std: Option<f64>,
+        feedback: Option<&str>,
     ) -> PyResult<Self> {
         let plant = match plant {
             "mean_value" => PlantKind::MeanValue,
@@ -117,6 +142,7 @@ record_methods!(Scenario {
             sample_period,
             truth_substeps,
             integrator,
+            feedback: feedback_arg(feedback)?,
             ..r()
         };
         sc.sensor.noise_std = noise_std;
@@ -139,6 +165,19 @@ record_methods!(Scenario {
     #[pyo3(signature = (*, duration = r().duration, seed = r().seed))]
     fn realistic(duration: f64, seed: u64) -> PyResult<Self> {
         Self::with(r(), duration, seed)
+    }
+
+    /// The scenario a name describes, as `clutch study --scenarios` reads it: `"realistic"`
+    /// or `"clean"`, then `+`/`-` modifiers (`pwm`, `noise`, `quantisation`, `vibration`,
+    /// `sensor`, `conductances`, `friction`, `mismatch`, `load`), then optionally
+    /// `@observer` (`@observer:y_hat`) to feed the controller that observer's estimates:
+    /// `Scenario.parse("clean+pwm")`, `Scenario.parse("realistic@full")`.
+    #[staticmethod]
+    #[pyo3(signature = (spec, *, duration = r().duration, seed = r().seed))]
+    fn parse(spec: &str, duration: f64, seed: u64) -> PyResult<Self> {
+        let base = RustScenario::parse(spec)
+            .map_err(|e| crate::errors::param_kind_error("unknown_scenario", "spec", e.to_string()))?;
+        Self::with(base, duration, seed)
     }
 
     fn __eq__(&self, other: &Bound<'_, PyAny>) -> PyResult<bool> {
@@ -171,6 +210,9 @@ record_methods!(Scenario {
     #[getter] fn vibration(&self) -> Option<(f64, f64)> { vibration(self.0.sensor.vibration) }
     /// Pressure measurement noise standard deviation, Pa, or `None`.
     #[getter] fn pressure_noise_std(&self) -> Option<f64> { self.0.sensor.pressure_noise_std }
+    /// What the controller is fed: `None` for the true state, else the observer's name
+    /// (`"name:y_hat"` when its position estimate is used too).
+    #[getter] fn feedback(&self) -> Option<String> { feedback_text(&self.0.feedback) }
     /// Number of samples the run yields, the initial one included.
     #[getter] fn samples(&self) -> u64 { self.0.sample_count() + 1 }
 });

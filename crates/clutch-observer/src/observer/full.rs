@@ -22,7 +22,7 @@ use crate::gains::Gains;
 ///
 /// The volumes use the measured `y`, not `y_hat`. `input.gamma` is the Gamma in force (the
 /// schedule applied); `input.opening` the valve opening (12)-(13) of the duties.
-#[inline]
+#[inline(always)]
 pub fn full_order_rhs<T: Real>(
     model: &Model<T>,
     gains: &Gains<T>,

@@ -89,6 +89,7 @@ impl<T: Real> Observer<T> {
             y_prev: y0,
             delta_prev: T::ZERO,
             dy_dt_filtered: T::ZERO,
+            speed_filtered: T::ZERO,
         };
         let mut state = ObserverState { integrated, history, settle_left: 0, last: Estimate::default(), samples: 1 };
         let scheme = Scheme::new(&cfg, &model);

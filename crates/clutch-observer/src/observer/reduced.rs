@@ -16,7 +16,7 @@ use crate::gains::Gains;
 ///
 /// The other equations are those of [`full_order_rhs`](super::full_order_rhs). The returned
 /// `y_hat` rate is `dy/dt`, so that a reported `y_hat` follows the measurement.
-#[inline]
+#[inline(always)]
 pub fn reduced_order_rhs<T: Real>(
     model: &Model<T>,
     gains: &Gains<T>,

@@ -23,8 +23,9 @@ pub(crate) struct Scheme<T> {
     inv_n: T,
     /// `K_z / F`, 1/m.
     kz_over_f: T,
-    /// Gain of the `dy/dt` low-pass per sample, `1 - exp(-Ts / tau)` (`Filtered` speed or
-    /// drive), 0 when unused.
+    /// Gain per sample of the drive's `dy/dt` low-pass, `1 - exp(-Ts / tau)`, 0 when unused.
+    drive_filter: T,
+    /// The same for the `Filtered` speed's low-pass.
     speed_filter: T,
 }
 
@@ -52,18 +53,19 @@ impl<T: Real> Scheme<T> {
             inv_ts: T::ONE / cfg.sample_period,
             inv_n: T::ONE / T::from_u32(u32::from(n)),
             kz_over_f: p.k_z / p.f,
-            speed_filter: if cfg.friction.filters() {
+            drive_filter: if cfg.friction.filters_drive() {
                 T::ONE - (-(cfg.sample_period / cfg.friction.filter_tau)).exp()
             } else {
                 T::ZERO
             },
+            speed_filter: cfg.friction.speed.tau().map_or(T::ZERO, |&tau| T::ONE - (-(cfg.sample_period / tau)).exp()),
         }
     }
 
     /// One explicit Euler sub-step of length `h` (design ref. 5), with the exact update
     /// of the `|dy/dt| z_hat` part of (18c): `z' = z exp(-(K_z/F)|dy/dt| h) + (K_z/F) h v_hat`.
     /// Plain Euler of that term is unstable once `(K_z/F)|dy/dt| h > 2`.
-    #[inline]
+    #[inline(always)]
     fn substep(
         &self,
         cfg: &Config<T>,
@@ -151,12 +153,16 @@ impl<T: Real> Scheme<T> {
                 // dy/dt = (y_k - y_(k-1)) / Ts, constant on the interval; y interpolated at
                 // the middle of each sub-step.
                 let dy_dt = delta * self.inv_ts;
-                let speed = self.friction_speed(cfg, x, dy_dt);
+                let (speed, raw) = self.friction_speed(cfg, x, dy_dt);
                 let z_decay = (-(self.kz_over_f * speed * h)).exp();
                 let z_drive = match cfg.friction.drive {
                     FrictionDrive::Estimate => None,
                     FrictionDrive::Filtered => Some(x.dy_dt_filtered),
-                    FrictionDrive::FilteredAtRest => (speed == T::ZERO).then_some(x.dy_dt_filtered),
+                    FrictionDrive::FilteredAtRest => cfg.friction.speed.dead_band().map(|&db| {
+                        // v_f + min(1, s_raw / dead_band) (v_hat - v_f), see FrictionDrive.
+                        let w = if db > T::ZERO { (raw / db).min(T::ONE) } else { T::ONE };
+                        x.dy_dt_filtered + w * (x.v_hat - x.dy_dt_filtered)
+                    }),
                 };
                 for i in 0..self.substeps {
                     let frac = (T::from_u32(u32::from(i)) + T::HALF) * self.inv_n;
@@ -180,18 +186,23 @@ impl<T: Real> Scheme<T> {
         }
     }
 
-    /// The speed in (18c) for an interval with displacement rate `dy_dt` (and, for the
-    /// filtered speed, the filter's update).
+    /// The speed in (18c) for an interval with displacement rate `dy_dt`, and the speed
+    /// signal before the dead band; updates the low-passes.
     #[inline]
-    fn friction_speed(&self, cfg: &Config<T>, x: &mut Integrated<T>, dy_dt: T) -> T {
-        if cfg.friction.filters() {
-            x.dy_dt_filtered += self.speed_filter * (dy_dt - x.dy_dt_filtered);
+    fn friction_speed(&self, cfg: &Config<T>, x: &mut Integrated<T>, dy_dt: T) -> (T, T) {
+        if cfg.friction.filters_drive() {
+            x.dy_dt_filtered += self.drive_filter * (dy_dt - x.dy_dt_filtered);
         }
-        match cfg.friction.speed {
-            FrictionSpeed::Measured => dy_dt.abs(),
-            FrictionSpeed::Estimated { dead_band } => Friction::beyond(x.v_hat, dead_band),
-            FrictionSpeed::Filtered { dead_band } => Friction::beyond(x.dy_dt_filtered, dead_band),
-        }
+        let (raw, dead_band) = match cfg.friction.speed {
+            FrictionSpeed::Measured => (dy_dt.abs(), T::ZERO),
+            FrictionSpeed::Estimated { dead_band } => (x.v_hat.abs(), dead_band),
+            FrictionSpeed::Agreed { dead_band } => (x.v_hat.abs().min(dy_dt.abs()), dead_band),
+            FrictionSpeed::Filtered { dead_band, .. } => {
+                x.speed_filtered += self.speed_filter * (dy_dt - x.speed_filtered);
+                (x.speed_filtered.abs(), dead_band)
+            }
+        };
+        (Friction::beyond(raw, dead_band), raw)
     }
 
     /// Predict an interval without a measurement: no injection (`l_y = 0` and

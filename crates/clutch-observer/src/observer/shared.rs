@@ -33,7 +33,7 @@ pub struct RhsInput<T> {
 /// Everything of (18b)-(20) that the two orders share; `y_phi` is where `phi` is evaluated
 /// (`y_hat` in the full order, the measured `y` in the reduced one). The returned `y_hat`
 /// rate is zero: each order sets its own.
-#[inline]
+#[inline(always)]
 pub(crate) fn shared_rhs<T: Real>(
     model: &Model<T>,
     g: &Gains<T>,
@@ -92,7 +92,7 @@ pub(crate) fn shared_rhs<T: Real>(
 }
 
 /// Right-hand side of the chosen order (section 4 of the design reference).
-#[inline]
+#[inline(always)]
 pub fn observer_rhs<T: Real>(
     order: Order,
     model: &Model<T>,

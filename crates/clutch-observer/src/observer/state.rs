@@ -49,8 +49,10 @@ pub(crate) struct Integrated<T> {
     pub(crate) y_prev: T,
     /// Displacement of the last interval (used by `PaperImpulse`).
     pub(crate) delta_prev: T,
-    /// `dy/dt` low-passed for [`FrictionSpeed::Filtered`](crate::FrictionSpeed), m/s.
+    /// `dy/dt` low-passed for the filtered friction drives, m/s.
     pub(crate) dy_dt_filtered: T,
+    /// `dy/dt` low-passed for [`FrictionSpeed::Filtered`](crate::FrictionSpeed), m/s.
+    pub(crate) speed_filtered: T,
 }
 
 impl<T: clutch_model::Real> Integrated<T> {
@@ -87,6 +89,7 @@ impl<T: clutch_model::Real> Integrated<T> {
             self.y_prev,
             self.delta_prev,
             self.dy_dt_filtered,
+            self.speed_filtered,
         ]
         .iter()
         .all(|x| x.is_finite())
