@@ -34,12 +34,17 @@ class StudyResult:
             ``adapting`` (fraction of samples), ``flagged``).
         summary: one ``dict`` per scenario and observer with ``{n, mean, sd, min, max}``
             of each metric over the seeds.
+        tracking: one ``dict`` per scenario: what the controller was fed (``feedback``),
+            ``rms``, ``max``, ``settled_max`` (the last 10 s), ``overshoot``, per segment
+            ``segment_rms`` and ``segment_max`` (m, ``{n, mean, sd, min, max}``) and the
+            number of ``unstable`` runs.
         threads: worker threads used; wall_s: wall time of the study, s.
     """
 
     seeds: List[int]
     runs: List[Dict[str, Any]]
     summary: List[Dict[str, Any]]
+    tracking: List[Dict[str, Any]]
     threads: int
     wall_s: float
 
@@ -49,6 +54,7 @@ class StudyResult:
         self.seeds = list(data["seeds"])
         self.runs = list(data["runs"])
         self.summary = list(data["summary"])
+        self.tracking = list(data["tracking"])
         self.threads = int(data["threads"])
         self.wall_s = float(data["wall_s"])
 
@@ -62,14 +68,15 @@ class StudyResult:
 
     def rows(self) -> List[Dict[str, Any]]:
         """One flat ``dict`` per run and observer: ``scenario``, ``seed``, ``observer``, the
-        Table V metrics (Pa), ``theta_hat_1``, ``theta_hat_2``, ``d_hat``, ``adapting``,
-        ``flagged`` and the run's ``wall_s``."""
+        Table V metrics (Pa), ``theta_hat_1``, ``theta_hat_2``, ``d_hat``, ``f_hat``,
+        ``c_supp_scale``, ``c_ex_scale``, ``adapting``, ``flagged`` and the run's ``wall_s``."""
         out = []
         for run in self.runs:
             for o in run["observers"]:
                 row = {"scenario": run["scenario"], "seed": run["seed"], **o}
                 th = row.pop("theta_hat")
                 row["theta_hat_1"], row["theta_hat_2"] = th
+                row["c_supp_scale"], row["c_ex_scale"] = row.pop("c_scale")
                 row["wall_s"] = run["wall_s"]
                 out.append(row)
         return out

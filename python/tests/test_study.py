@@ -46,3 +46,16 @@ def test_study_records_each_run_when_asked(tmp_path: Path) -> None:
     assert r.runs[0]["scenario"] == "mine"
     rec = clutch.read_recording(tmp_path / "mine-seed3.mcap")
     assert len(rec.measurements) == 1001 and "full" in rec.estimates
+
+
+def test_study_with_a_loop_closed_on_an_observer() -> None:
+    cfg = clutch.Config(theta0=(4.0, 5.0), d0=2000.0)
+    r = clutch.study(["clean", "clean@d"], seeds=[1], observers={"d": cfg}, duration=3.0)
+    fed = [t for t in r.tracking if t["scenario"] == "clean@d"][0]
+    assert fed["feedback"] == "observer d" and fed["unstable"] == 0
+    assert [t["feedback"] for t in r.tracking] == ["truth", "observer d"]
+    assert fed["rms"]["mean"] > [t for t in r.tracking if t["scenario"] == "clean"][0]["rms"]["mean"]
+    row = r.rows()[0]
+    assert row["f_hat"] > 0 and "c_supp_scale" in row and "c_scale" not in row
+    with pytest.raises(clutch.ParamError):
+        clutch.study(["clean@nobody"], seeds=[1], observers={"d": cfg}, duration=1.0)

@@ -102,8 +102,9 @@ fn check_names(specs: &[ObserverSpec]) -> Result<(), ObserverError> {
 
 /// The observers of a JSON configuration file, the format of `clutch replay --config`
 /// (README.md): one [`Config`] for every observer the command line names, or
-/// `{"observers": [{"name": .., "config": {..}}, ..]}`. Missing fields take the defaults;
-/// an unknown field at any level is an error that names it.
+/// `{"observers": [{"name": .., "base": "paper", "config": {..}}, ..]}`. Missing fields take
+/// those of the entry's `base`: `"default"` ([`Config::default`], also without `base`) or
+/// `"paper"` ([`Config::paper`]); an unknown field at any level is an error that names it.
 #[derive(Debug, Clone, PartialEq)]
 pub enum ConfigFile {
     /// One configuration for every observer.
@@ -117,13 +118,71 @@ pub enum ConfigFile {
     Named(Vec<ObserverSpec>),
 }
 
+/// The configuration an entry of a [`ConfigFile`] starts from.
+#[derive(Debug, Clone, Copy, Default, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+enum Base {
+    /// [`Config::default`].
+    #[default]
+    Default,
+    /// [`Config::paper`].
+    Paper,
+}
+
 /// One entry of the `observers` list of a [`ConfigFile`].
 #[derive(Debug, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
 struct NamedEntry {
     name: String,
     #[serde(default)]
-    config: Config<f64>,
+    base: Option<Base>,
+    #[serde(default)]
+    config: Option<serde_json::Value>,
+}
+
+/// True for the JSON of an enum variant with data, `{"Travel": {..}}`: one key, capitalised.
+fn is_variant(m: &serde_json::Map<String, serde_json::Value>) -> bool {
+    m.len() == 1 && m.keys().all(|k| k.starts_with(|c: char| c.is_ascii_uppercase()))
+}
+
+/// `patch` laid over `base`: structs merged field by field; an enum variant (`"Measured"`,
+/// `{"Travel": {..}}`) replaced by another variant and merged with the same one; anything
+/// else replaced.
+fn merge(base: &mut serde_json::Value, patch: serde_json::Value) {
+    match (base, patch) {
+        (serde_json::Value::Object(b), serde_json::Value::Object(p))
+            if !(is_variant(&p) && (!is_variant(b) || b.keys().ne(p.keys()))) =>
+        {
+            for (k, v) in p {
+                match b.get_mut(&k) {
+                    Some(slot) => merge(slot, v),
+                    None => {
+                        b.insert(k, v);
+                    }
+                }
+            }
+        }
+        (slot, v) => *slot = v,
+    }
+}
+
+impl NamedEntry {
+    /// The entry's configuration: its `config` over its `base`.
+    fn config(self) -> Result<ObserverSpec, String> {
+        let name = self.name;
+        let context = |e: serde_json::Error| format!("observer {name:?}: {e}");
+        let config = match (self.base, self.config) {
+            (None | Some(Base::Default), None) => Config::default(),
+            (Some(Base::Paper), None) => Config::paper(),
+            (None | Some(Base::Default), Some(v)) => serde_json::from_value(v).map_err(context)?,
+            (Some(Base::Paper), Some(v)) => {
+                let mut merged = serde_json::to_value(Config::<f64>::paper()).map_err(context)?;
+                merge(&mut merged, v);
+                serde_json::from_value(merged).map_err(context)?
+            }
+        };
+        Ok(ObserverSpec { name, config })
+    }
 }
 
 /// The `{"observers": [..]}` form of a [`ConfigFile`].
@@ -147,7 +206,7 @@ impl ConfigFile {
             if list.observers.is_empty() {
                 return Err("the observer list is empty".to_owned());
             }
-            Ok(Self::Named(list.observers.into_iter().map(|n| ObserverSpec::new(n.name, n.config)).collect()))
+            Ok(Self::Named(list.observers.into_iter().map(NamedEntry::config).collect::<Result<_, _>>()?))
         } else {
             let config = Box::new(serde_json::from_str(text).map_err(|e| e.to_string())?);
             Ok(Self::One { config, sets_order: value.get("order").is_some() })
@@ -207,5 +266,60 @@ impl ObserverSet {
     /// The latest estimate of each observer with its name.
     pub fn named(&self) -> impl Iterator<Item = (&str, &Estimate<f64>)> {
         self.specs.iter().map(|s| s.name.as_str()).zip(&self.estimates)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clutch_observer::{Discretisation, FrictionSpeed, Gating};
+
+    fn named(text: &str) -> Vec<ObserverSpec> {
+        match ConfigFile::from_json(text) {
+            Ok(ConfigFile::Named(v)) => v,
+            other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
+    fn entries_start_from_their_base() {
+        let v = named(
+            r#"{"observers": [
+                {"name": "d"},
+                {"name": "p", "base": "paper"},
+                {"name": "p2", "base": "paper", "config": {"theta0": [1, 1], "d0": 5000, "order": "Reduced"}},
+                {"name": "p3", "base": "paper", "config": {"gains": {"l_v": 3000}, "schedule": null,
+                    "friction": {"speed": {"Filtered": {"tau": 0.005, "dead_band": 0.01}}},
+                    "discretisation": {"PaperImpulse": {"substeps": 10}}, "gating": {"Travel": {"window": 30}}}},
+                {"name": "d2", "base": "default", "config": {"d0": 60}}
+            ]}"#,
+        );
+        assert_eq!(v[0].config, Config::default());
+        assert_eq!(v[1].config, Config::paper());
+        let p = Config::<f64>::paper();
+        assert_eq!(v[2].config, Config { theta0: [1.0, 1.0], d0: 5000.0, order: Order::Reduced, ..p });
+        let c = v[3].config;
+        assert_eq!(c.gains.l_v, 3000.0);
+        assert_eq!(c.gains.l_m, p.gains.l_m);
+        assert!(c.schedule.is_none());
+        assert_eq!(c.friction.speed, FrictionSpeed::Filtered { tau: 0.005, dead_band: 0.01 });
+        assert_eq!(c.friction.drive, p.friction.drive);
+        assert_eq!(c.discretisation, Discretisation::PaperImpulse { substeps: 10 });
+        match (c.gating, p.gating) {
+            (Gating::Travel { window, min_travel }, Gating::Travel { min_travel: m, .. }) => {
+                assert_eq!((window, min_travel), (30, m));
+            }
+            other => panic!("{other:?}"),
+        }
+        assert_eq!(v[4].config, Config { d0: 60.0, ..Config::default() });
+    }
+
+    #[test]
+    fn a_bad_base_or_field_is_an_error_that_names_it() {
+        let e = ConfigFile::from_json(r#"{"observers": [{"name": "x", "base": "kalman"}]}"#).unwrap_err();
+        assert!(e.contains("kalman"), "{e}");
+        let e = ConfigFile::from_json(r#"{"observers": [{"name": "x", "base": "paper", "config": {"gainz": {}}}]}"#)
+            .unwrap_err();
+        assert!(e.contains("gainz") && e.contains("observer \"x\""), "{e}");
     }
 }

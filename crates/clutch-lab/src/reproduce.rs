@@ -57,10 +57,16 @@ fn table_v(results: &[ObserverResult], window: (f64, f64)) -> String {
     for r in results {
         let c = &r.spec.config;
         let t = &r.score.table_v;
-        let kind = if r.spec.config == clutch_observer::Config::paper() || r.spec.name.starts_with("reduced") {
+        // The configuration apart from the initial estimates and the order.
+        let kind = |base: clutch_observer::Config<f64>| {
+            clutch_observer::Config { theta0: base.theta0, d0: base.d0, order: base.order, ..*c } == base
+        };
+        let kind = if kind(clutch_observer::Config::paper()) {
             "paper"
-        } else {
+        } else if kind(clutch_observer::Config::default()) {
             "default"
+        } else {
+            "custom"
         };
         let _ = writeln!(
             s,

@@ -548,13 +548,13 @@ impl StudyResult {
         );
         let _ = writeln!(
             s,
-            "| scenario | observer | max vs true | mean vs true | max vs measured | mean vs measured | θ̂_1 | θ̂_2 | D̂ (N s/m) |"
+            "| scenario | observer | max vs true | mean vs true | max vs measured | mean vs measured | θ̂_1 | θ̂_2 | D̂ (N s/m) | F̂ (N) | conductance scales |"
         );
-        let _ = writeln!(s, "|---|---|---:|---:|---:|---:|---:|---:|---:|");
+        let _ = writeln!(s, "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
         for r in &self.summary {
             let _ = writeln!(
                 s,
-                "| {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+                "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {}, {} |",
                 r.scenario,
                 r.observer,
                 kpa(&r.max_true),
@@ -563,11 +563,14 @@ impl StudyResult {
                 kpa(&r.mean_measured),
                 plain(&r.theta_hat_1, 3),
                 plain(&r.theta_hat_2, 3),
-                plain(&r.d_hat, 0)
+                plain(&r.d_hat, 0),
+                plain(&r.f_hat, 1),
+                plain(&r.c_supp_scale, 3),
+                plain(&r.c_ex_scale, 3)
             );
         }
         for (name, max, mean) in PAPER_TABLE_V {
-            let _ = writeln!(s, "| paper (test truck) | {name} order | | | {max:.2} | {mean:.2} | | | |");
+            let _ = writeln!(s, "| paper (test truck) | {name} order | | | {max:.2} | {mean:.2} | | | | | |");
         }
         let _ = writeln!(s, "\n### Tracking of the reference, mm (mean ± sd over the seeds)\n");
         let _ = write!(s, "| scenario | controller fed | RMS | max | max, last 10 s | overshoot |");

@@ -72,6 +72,9 @@ pub fn table_v<'py>(
         .collect()
 }
 
+/// The columns of a simulated run and each observer's estimate columns, by name.
+type ObservedColumns<'py> = (Bound<'py, PyDict>, Vec<(String, Bound<'py, PyDict>)>);
+
 /// Simulate `scenario` with `observers` (pairs of a name and a `Config`) fed every sample
 /// as it is simulated, in Rust with the GIL released: what a scenario whose controller is
 /// fed an observer's estimates (`Scenario(feedback=...)`) needs, and the same results as
@@ -82,7 +85,7 @@ pub fn simulate_observed<'py>(
     py: Python<'py>,
     scenario: &Scenario,
     observers: Vec<(String, Config)>,
-) -> PyResult<(Bound<'py, PyDict>, Vec<(String, Bound<'py, PyDict>)>)> {
+) -> PyResult<ObservedColumns<'py>> {
     let sc = scenario.0.clone();
     let specs: Vec<ObserverSpec> = observers.into_iter().map(|(name, c)| ObserverSpec::new(name, *c.rust())).collect();
     let names: Vec<String> = specs.iter().map(|s| s.name.clone()).collect();

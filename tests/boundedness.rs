@@ -1,0 +1,227 @@
+//! The observer's robust laws outside Proposition 1 (leakage toward the nominal model, the
+//! further adapted Coulomb level and conductance scales, the filtered friction speed, the
+//! bounded friction state): no Lyapunov decrease is claimed for them, so this checks what
+//! is claimed instead, boundedness. Long runs (20 s, 20 000 samples) on random admissible
+//! inputs, a plant whose Coulomb level and valve conductances differ from the model, and
+//! random sensor noise: every estimate stays finite, every adapted parameter inside its
+//! box, and the Lyapunov function (26) of the error stays bounded.
+
+use clutch_model::{Duties, Integrator, Model, Params, PlantState, Rng};
+use clutch_observer::lyapunov::{Domain, Weights};
+use clutch_observer::{
+    gain_condition, lyapunov, Config, ExtraAdaptation, Friction, FrictionDrive, FrictionSpeed, FrictionState, Law,
+    Leakage, Observer, ObserverVector, Projection, Sample,
+};
+use proptest::prelude::*;
+use proptest::test_runner::{Config as PtConfig, RngSeed, TestRunner};
+
+fn cases() -> u32 {
+    std::env::var("CLUTCH_BOUNDEDNESS_CASES").ok().and_then(|s| s.parse().ok()).unwrap_or(64)
+}
+
+/// A runner over a fixed sequence of random cases (`CLUTCH_BOUNDEDNESS_CASES` of them), so
+/// that the bounds below stand on the cases they were measured on.
+fn runner() -> TestRunner {
+    TestRunner::new(PtConfig {
+        cases: cases(),
+        failure_persistence: None,
+        rng_seed: RngSeed::Fixed(20_261_214),
+        ..PtConfig::default()
+    })
+}
+
+/// One random run: the observer's options, the plant's mismatch and the input.
+#[derive(Debug, Clone, Copy)]
+struct Case {
+    speed: u8,
+    drive: u8,
+    leakage: f64,
+    gain_scale: f64,
+    theta0: [f64; 2],
+    d0: f64,
+    f_ratio: f64,
+    c_ratio: [f64; 2],
+    noise: f64,
+    seed: u64,
+}
+
+fn case() -> impl Strategy<Value = Case> {
+    (
+        (0u8..3, 0u8..3, 0.0..0.2f64, 0.0..2.0f64),
+        ((1.0..20.0f64, 1.0..20.0f64), 10.0..1e4f64),
+        (0.8..1.2f64, (0.9..1.1f64, 0.9..1.1f64), 0.0..5e-5f64, any::<u64>()),
+    )
+        .prop_map(|((speed, drive, leakage, gain_scale), ((t1, t2), d0), (f_ratio, (cs, ce), noise, seed))| Case {
+            speed,
+            drive,
+            leakage,
+            gain_scale,
+            theta0: [t1, t2],
+            d0,
+            f_ratio,
+            c_ratio: [cs, ce],
+            noise,
+            seed,
+        })
+}
+
+/// The default observer with the options of `c`; with `free`, the friction state unbounded
+/// (the paper's), the control that shows the property can fail.
+fn config(c: &Case, free: bool) -> Config<f64> {
+    let d = Config::default();
+    let speed = match c.speed {
+        0 => FrictionSpeed::Filtered { tau: 0.005, dead_band: 0.01 },
+        1 => FrictionSpeed::Estimated { dead_band: 0.01 },
+        _ => FrictionSpeed::Agreed { dead_band: 0.01 },
+    };
+    let drive = [FrictionDrive::FilteredAtRest, FrictionDrive::Filtered, FrictionDrive::Estimate][usize::from(c.drive)];
+    let law = |l: Option<Law<f64>>| l.map(|l| Law { gain: l.gain * c.gain_scale, ..l });
+    Config {
+        friction: Friction {
+            speed,
+            drive,
+            state: if free { FrictionState::Free } else { FrictionState::Bounded },
+            ..Friction::robust()
+        },
+        leakage: Leakage { theta: c.leakage, d: c.leakage, extra: c.leakage },
+        extra_adaptation: ExtraAdaptation {
+            coulomb: law(d.extra_adaptation.coulomb),
+            conductances: law(d.extra_adaptation.conductances),
+        },
+        theta0: c.theta0,
+        d0: c.d0,
+        ..d
+    }
+}
+
+/// Piecewise-constant random duties: pieces of 5-500 ms, each valve closed half the time.
+struct Input {
+    rng: Rng,
+    left: u32,
+    duties: Duties<f64>,
+}
+
+impl Input {
+    fn next(&mut self) -> Duties<f64> {
+        if self.left == 0 {
+            self.left = 5 + (self.rng.uniform() * 495.0) as u32;
+            let pick = |r: &mut Rng| if r.uniform() < 0.5 { 0.0 } else { r.uniform() };
+            let supp = pick(&mut self.rng);
+            let ex = pick(&mut self.rng);
+            self.duties = Duties { supp, ex };
+        }
+        self.left -= 1;
+        self.duties
+    }
+}
+
+/// Largest V over the run relative to max(V(0), V_1), where V_1 is V of a moderate error
+/// (1 mm, 0.1 m/s, 0.5 in z, 50 kPa in both chambers, 1 in each theta, 500 N s/m): the
+/// quantity the property bounds.
+fn run(c: &Case, free: bool) -> Result<f64, TestCaseError> {
+    let nominal = Params::default();
+    let model: Model<f64> = nominal.validate().map_err(|e| TestCaseError::fail(e.to_string()))?;
+    let truth_params = Params {
+        f: nominal.f * c.f_ratio,
+        c_supp: nominal.c_supp * c.c_ratio[0],
+        c_ex: nominal.c_ex * c.c_ratio[1],
+        ..nominal
+    };
+    let plant: Model<f64> = truth_params.validate().map_err(|e| TestCaseError::fail(e.to_string()))?;
+    let cfg = config(c, free);
+    let gains = cfg.gains;
+    let weights = Weights::new(&model, &Domain::standard(&model), gain_condition(&model, &gains, None).best_alpha);
+    let mut rng = Rng::new(c.seed, 1);
+    let mut input = Input { rng: Rng::new(c.seed, 2), left: 0, duties: Duties::CLOSED };
+    let mut x: PlantState<f64> = plant.rest_state(0.0);
+    let measure = |x: &PlantState<f64>, rng: &mut Rng| x.y + c.noise * rng.normal();
+    let mut obs = Observer::new(cfg, Sample { position: measure(&x, &mut rng), duties: Duties::CLOSED })
+        .map_err(|e| TestCaseError::fail(e.to_string()))?;
+    let v_of = |x: &PlantState<f64>, e: &ObserverVector<f64>| lyapunov(&model, &gains, &weights, x, e);
+    let v0 = v_of(&x, &obs.state().vector()).ok_or_else(|| TestCaseError::fail("V undefined"))?;
+    let p = *model.params();
+    let pa = model.pressure_a(x.m_a, x.y);
+    let pb = model.pressure_b(x.m_b, x.y);
+    let moderate = ObserverVector {
+        y_hat: x.y + 1e-3,
+        v_hat: x.v + 0.1,
+        z_hat: x.z + 0.5,
+        m_hat_a: model.mass_a(pa + 50e3, x.y),
+        m_hat_b: model.mass_b(pb + 50e3, x.y),
+        theta_hat: [p.theta[0] + 1.0, p.theta[1] + 1.0],
+        d_hat: p.d + 500.0,
+        f_hat: p.f,
+        c_scale: [1.0, 1.0],
+    };
+    let v1 = v_of(&x, &moderate).ok_or_else(|| TestCaseError::fail("V undefined"))?;
+    let reference = v0.max(v1);
+    let (Projection::Box { theta_min, theta_max, d_min, d_max }, Some(coulomb), Some(scales)) =
+        (cfg.projection, cfg.extra_adaptation.coulomb, cfg.extra_adaptation.conductances)
+    else {
+        return Err(TestCaseError::fail("the default has a projection box and both further laws"));
+    };
+    let h = 1e-4;
+    let mut worst = 0.0f64;
+    for k in 1..=20_000u32 {
+        let u = input.next();
+        for i in 0..10 {
+            let t = f64::from(k - 1) * 1e-3 + f64::from(i) * h;
+            let dx = |_: f64, s: &PlantState<f64>| plant.end_stop_rate(s, plant.rhs(s, u));
+            x = plant.end_stop_clamp(Integrator::Rk4.step(dx, t, x, h));
+        }
+        prop_assert!(x.is_finite(), "plant left its domain at {k} ms: {x:?}");
+        let e = obs.update(&Sample { position: measure(&x, &mut rng), duties: u });
+        prop_assert!(e.is_finite(), "{k} ms: {e:?}");
+        for (i, th) in e.theta_hat.into_iter().enumerate() {
+            prop_assert!((theta_min[i]..=theta_max[i]).contains(&th), "theta_hat {th} at {k} ms");
+        }
+        prop_assert!((d_min..=d_max).contains(&e.d_hat), "D_hat {} at {k} ms", e.d_hat);
+        prop_assert!((coulomb.min..=coulomb.max).contains(&e.f_hat), "F_hat {} at {k} ms", e.f_hat);
+        for s in e.c_scale {
+            prop_assert!((scales.min..=scales.max).contains(&s), "scale {s} at {k} ms");
+        }
+        if !free {
+            prop_assert!(e.z_hat.abs() <= 1.0, "z_hat {} at {k} ms", e.z_hat);
+        }
+        let v = v_of(&x, &obs.state().vector()).ok_or_else(|| TestCaseError::fail("V undefined"))?;
+        worst = worst.max(v / reference);
+    }
+    Ok(worst)
+}
+
+/// Bound on max V / max(V(0), V_1) over a run (see `run`): measured up to 40.8 over the
+/// default 64 cases and 47.6 over 200; the free friction state of the control reaches
+/// 2093 within the first 24 cases (and 8e16 within 200). About three times the largest
+/// bounded measurement.
+const V_RATIO_BOUND: f64 = 150.0;
+
+#[test]
+fn the_robust_laws_keep_estimates_parameters_and_v_bounded() {
+    let mut runner = runner();
+    let worst = std::cell::Cell::new(0.0f64);
+    runner
+        .run(&case(), |c| {
+            let r = run(&c, false)?;
+            worst.set(worst.get().max(r));
+            prop_assert!(r <= V_RATIO_BOUND, "max V / reference = {r} for {c:?}");
+            Ok(())
+        })
+        .unwrap();
+    println!("largest max V / max(V(0), V_1) over {} runs of 20 s: {:.3}", cases(), worst.get());
+}
+
+#[test]
+fn an_unbounded_friction_state_breaks_the_bound() {
+    // Control: the same runs with the friction state left free, which the study found to
+    // diverge with the filtered speed; the property must catch it.
+    let mut runner = runner();
+    let worst = std::cell::Cell::new(0.0f64);
+    let result = runner.run(&case(), |c| {
+        let r = run(&c, true)?;
+        worst.set(worst.get().max(r));
+        prop_assert!(r <= V_RATIO_BOUND, "max V / reference = {r}");
+        Ok(())
+    });
+    println!("free friction state: largest max V / reference {:.3}", worst.get());
+    assert!(result.is_err(), "the free friction state stayed within the bound: the property cannot fail");
+}
