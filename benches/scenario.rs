@@ -6,7 +6,7 @@ use std::hint::black_box;
 use clutch_lab::experiment::{self, ObservedRun, Scoring};
 use clutch_lab::metadata;
 use clutch_lab::observers::ObserverSpec;
-use clutch_lab::recording::{Recorder, RecorderOptions};
+use clutch_lab::recording::{Encoding, Recorder, RecorderOptions};
 use clutch_model::Scenario;
 use clutch_observer::{Config, Order};
 use criterion::{criterion_group, criterion_main, Criterion};
@@ -29,19 +29,24 @@ fn benches(c: &mut Criterion) {
             black_box(r)
         })
     });
-    g.bench_function("simulate_observe_record", |b| {
-        b.iter(|| {
-            let md = metadata::simulation_metadata("realistic", &sc, &specs);
-            let mut rec =
-                Recorder::new(std::io::Cursor::new(Vec::with_capacity(64 << 20)), &md, RecorderOptions::default())
-                    .expect("recorder");
-            let mut run = ObservedRun::start(&sc, &specs).expect("run");
-            while let Some((s, _)) = run.next_sample() {
-                rec.write_simulated(&s, run.observers().named()).expect("write");
-            }
-            black_box(rec.finish_into_inner().expect("finish").0.into_inner().len())
-        })
-    });
+    // Recording in the default encoding (protobuf) and in JSON, the encoding of earlier files.
+    for (name, encoding) in
+        [("simulate_observe_record", Encoding::Protobuf), ("simulate_observe_record_json", Encoding::Json)]
+    {
+        g.bench_function(name, |b| {
+            b.iter(|| {
+                let md = metadata::simulation_metadata("realistic", &sc, &specs);
+                let options = RecorderOptions { encoding, ..RecorderOptions::default() };
+                let mut rec =
+                    Recorder::new(std::io::Cursor::new(Vec::with_capacity(64 << 20)), &md, options).expect("recorder");
+                let mut run = ObservedRun::start(&sc, &specs).expect("run");
+                while let Some((s, _)) = run.next_sample() {
+                    rec.write_simulated(&s, run.observers().named()).expect("write");
+                }
+                black_box(rec.finish_into_inner().expect("finish").0.into_inner().len())
+            })
+        });
+    }
     g.finish();
 }
 

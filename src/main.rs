@@ -8,11 +8,12 @@ use std::time::Instant;
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use clutch_lab::experiment::ObservedRun;
+use clutch_lab::fleet::{self, FleetOptions};
 use clutch_lab::metadata;
 use clutch_lab::metrics::{at_time, REPORT_TIMES};
 use clutch_lab::observers::{self, ConfigFile, ObserverSpec};
-use clutch_lab::recording::{self, Recorder};
-use clutch_lab::replay::replay_file;
+use clutch_lab::recording::{self, Encoding, Recorder, RecorderOptions};
+use clutch_lab::replay::{replay_file_with, ReplayOptions};
 use clutch_lab::report::{report_file, FileReport, ReportOptions};
 use clutch_lab::reproduce;
 use clutch_lab::study::{Study, StudyOptions, StudyScenario};
@@ -70,7 +71,8 @@ struct ScenarioArgs {
 
 #[derive(Debug, Args)]
 struct ObserverArgs {
-    /// Observers to run, comma separated: `full`, `reduced` [default: full,reduced].
+    /// Observers to run, comma separated: `full`, `reduced` [default: full,reduced]; `none`
+    /// for none (`simulate` and `replay` then record the measurements and the truth only).
     #[arg(long, value_delimiter = ',')]
     observers: Option<Vec<String>>,
     /// Initial load parameters theta0, `a,b` (default 10,10).
@@ -102,6 +104,9 @@ enum Command {
         /// Seed.
         #[arg(long, default_value_t = 1)]
         seed: u64,
+        /// Message encoding of the recording: `protobuf` (compact, the default) or `json`.
+        #[arg(long, default_value = "protobuf", value_parser = encoding)]
+        encoding: Encoding,
     },
     /// Simulate a scenario; print a summary, and with `--out` record measurements, truth
     /// and the observers' estimates.
@@ -119,6 +124,9 @@ enum Command {
         /// Recording to write (MCAP).
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Message encoding of the recording: `protobuf` (compact, the default) or `json`.
+        #[arg(long, default_value = "protobuf", value_parser = encoding)]
+        encoding: Encoding,
     },
     /// A study: every scenario with every seed, each run feeding all observers the same
     /// samples, in parallel on all cores; prints Table V (mean ± sd over the seeds, final
@@ -144,6 +152,9 @@ enum Command {
         /// Write each run's recording into this folder (`<scenario>-seed<k>.mcap`).
         #[arg(long)]
         record_dir: Option<PathBuf>,
+        /// Message encoding of the recordings: `protobuf` (compact, the default) or `json`.
+        #[arg(long, default_value = "protobuf", value_parser = encoding)]
+        encoding: Encoding,
         /// Write the Markdown tables to this file too.
         #[arg(long)]
         out: Option<PathBuf>,
@@ -151,18 +162,38 @@ enum Command {
         #[arg(long)]
         json: Option<PathBuf>,
     },
-    /// Run observers over the measurements of a recording and write a new recording. A
+    /// Run observers over the measurements of recordings and write new recordings. A
     /// damaged input is replayed up to the damage, its metadata copied only if verified; the
-    /// output records the damage (`doctor` reports it) and the exit status is 1.
+    /// output records the damage (`doctor` reports it) and the exit status is 1. With
+    /// `--out-dir`, every input (files, folders of `*.mcap`, glob patterns) is replayed on
+    /// all cores into that folder, and a summary table lists each file and observer (Table
+    /// V over its last 10 s, final parameters, status); a damaged or unreadable file is
+    /// listed and does not stop the others.
     Replay {
-        /// Input recording (MCAP with a `/measurements` channel of the documented schema).
-        input: PathBuf,
-        /// Output recording: not the input (under any spelling or link); replaced only when
-        /// the replay succeeds.
+        /// Input recordings (MCAP with a `/measurements` channel of the documented schema).
+        #[arg(required = true)]
+        inputs: Vec<PathBuf>,
+        /// Output recording of a single input: not the input (under any spelling or link);
+        /// replaced only when the replay succeeds.
+        #[arg(long, conflicts_with = "out_dir", required_unless_present = "out_dir")]
+        out: Option<PathBuf>,
+        /// Folder for the outputs of many inputs, each named as its input.
         #[arg(long)]
-        out: PathBuf,
+        out_dir: Option<PathBuf>,
+        /// Worker threads with `--out-dir` [default: every core].
+        #[arg(long, requires = "out_dir")]
+        threads: Option<usize>,
+        /// With `--out-dir`: write the summary table (Markdown) to this file too.
+        #[arg(long, requires = "out_dir")]
+        summary: Option<PathBuf>,
+        /// With `--out-dir`: write the summary as JSON to this file.
+        #[arg(long, requires = "out_dir")]
+        json: Option<PathBuf>,
         #[command(flatten)]
         observers: ObserverArgs,
+        /// Message encoding of the recording: `protobuf` (compact, the default) or `json`.
+        #[arg(long, default_value = "protobuf", value_parser = encoding)]
+        encoding: Encoding,
     },
     /// Table V, parameter values and load curves of a recording.
     Report {
@@ -243,6 +274,11 @@ fn finite(text: &str) -> std::result::Result<f64, String> {
 }
 
 /// Parse `a,b` into two finite numbers.
+/// A `--encoding` value.
+fn encoding(text: &str) -> std::result::Result<Encoding, String> {
+    text.parse()
+}
+
 fn pair(text: &str) -> std::result::Result<(f64, f64), String> {
     let parts: Vec<&str> = text.split(',').collect();
     match parts.as_slice() {
@@ -353,6 +389,14 @@ fn observer_specs(a: &ObserverArgs) -> Result<Vec<ObserverSpec>> {
                 base.d0 = d0;
             }
             let names = a.observers.clone().unwrap_or_else(|| vec!["full".into(), "reduced".into()]);
+            if names == ["none"] {
+                if a.theta0.is_some() || a.d0.is_some() || a.config.is_some() {
+                    return Err("--observers none runs no observer: --theta0, --d0 and --config do not apply"
+                        .to_owned()
+                        .into());
+                }
+                return Ok(Vec::new());
+            }
             let mut specs = Vec::new();
             for name in names {
                 let order: Order = name
@@ -409,6 +453,7 @@ fn simulate(
     oa: &ObserverArgs,
     feedback: Option<&str>,
     out: Option<&Path>,
+    encoding: Encoding,
 ) -> Result<()> {
     let start = Instant::now();
     // Everything is validated before a file is opened.
@@ -446,7 +491,8 @@ fn simulate(
         }
         Some(path) => {
             let md = metadata::simulation_metadata(&sa.scenario, &sc, &specs);
-            let mut rec = Recorder::create(path, &md).map_err(|e| e.to_string())?;
+            let options = RecorderOptions { encoding, ..RecorderOptions::default() };
+            let mut rec = Recorder::create_with(path, &md, options).map_err(|e| e.to_string())?;
             let mut run = ObservedRun::start(&sc, &specs).map_err(|e| e.to_string())?;
             let total = run.len_total() as f64;
             while let Some((s, est)) = run.next_sample() {
@@ -515,6 +561,7 @@ struct StudyArgs<'a> {
     observers: &'a ObserverArgs,
     threads: Option<usize>,
     record_dir: Option<&'a Path>,
+    encoding: Encoding,
     out: Option<&'a Path>,
     json: Option<&'a Path>,
 }
@@ -541,7 +588,8 @@ fn study(quiet: bool, a: &StudyArgs<'_>) -> Result<()> {
         std::fs::create_dir_all(dir).map_err(|e| format!("--record-dir {}: {e}", dir.display()))?;
     }
     let study = Study { scenarios, seeds: a.seeds.0.clone(), observers };
-    let options = StudyOptions { threads: a.threads, record_dir: a.record_dir.map(Path::to_path_buf) };
+    let options =
+        StudyOptions { threads: a.threads, record_dir: a.record_dir.map(Path::to_path_buf), encoding: a.encoding };
     let start = Instant::now();
     let last = std::sync::Mutex::new(Instant::now());
     let result = study
@@ -569,14 +617,67 @@ fn study(quiet: bool, a: &StudyArgs<'_>) -> Result<()> {
     emit(&markdown)
 }
 
-fn replay(quiet: bool, input: &Path, out: &Path, oa: &ObserverArgs) -> Result<()> {
+/// `replay --out-dir`: every input into the folder, on all cores, and the summary.
+#[allow(clippy::too_many_arguments)]
+fn replay_fleet(
+    quiet: bool,
+    args: &[PathBuf],
+    dir: &Path,
+    oa: &ObserverArgs,
+    threads: Option<usize>,
+    encoding: Encoding,
+    summary: Option<&Path>,
+    json: Option<&Path>,
+) -> Result<()> {
+    // Everything is checked before a file is opened.
+    let specs = observer_specs(oa)?;
+    if threads == Some(0) {
+        return Err("--threads must be at least 1".to_owned().into());
+    }
+    let inputs = fleet::resolve_inputs(args).map_err(|e| e.to_string())?;
+    let outputs = fleet::output_paths(&inputs, dir).map_err(|e| e.to_string())?;
+    std::fs::create_dir_all(dir).map_err(|e| format!("--out-dir {}: {e}", dir.display()))?;
+    let bar = if quiet {
+        indicatif::ProgressBar::hidden()
+    } else {
+        let bar = indicatif::ProgressBar::new(inputs.len() as u64);
+        if let Ok(style) =
+            indicatif::ProgressStyle::with_template("replay {bar:30} {pos}/{len} files, {elapsed_precise}, eta {eta}")
+        {
+            bar.set_style(style);
+        }
+        bar
+    };
+    let options = FleetOptions { threads, replay: ReplayOptions { encoding } };
+    let report = fleet::replay_many(&inputs, &outputs, &specs, options, &|done, _| bar.set_position(done as u64))
+        .map_err(|e| e.to_string())?;
+    bar.finish_and_clear();
+    let markdown = report.to_markdown();
+    if let Some(path) = summary {
+        clutch_lab::output::write(path, &markdown).map_err(|e| format!("{}: {e}", path.display()))?;
+    }
+    if let Some(path) = json {
+        clutch_lab::output::write(path, format!("{}\n", report.to_json()))
+            .map_err(|e| format!("{}: {e}", path.display()))?;
+    }
+    emit(&markdown)?;
+    let bad = report.count("damaged") + report.count("failed");
+    if bad > 0 {
+        return Err(
+            format!("{bad} of {} files were damaged or could not be replayed (listed above)", inputs.len()).into()
+        );
+    }
+    Ok(())
+}
+
+fn replay(quiet: bool, input: &Path, out: &Path, oa: &ObserverArgs, encoding: Encoding) -> Result<()> {
     let start = Instant::now();
     let specs = observer_specs(oa)?;
     let label = "replay";
     let mut last = Instant::now();
     // `replay_file` refuses an output that is the input and replaces the output only on
     // success.
-    let report = replay_file(input, out, &specs, |n| {
+    let report = replay_file_with(input, out, &specs, ReplayOptions { encoding }, |n| {
         if !quiet && start.elapsed().as_secs_f64() > 1.0 && last.elapsed().as_secs_f64() > 0.5 {
             last = Instant::now();
             note(format_args!("\r{label}: {n} samples"));
@@ -717,13 +818,15 @@ fn main() -> ExitCode {
     };
     let q = cli.quiet;
     let result = match &cli.command {
-        Command::Reproduce { out_dir, duration, seed } => reproduce::reproduce(out_dir, *duration, *seed, q)
-            .map_err(|e| Failure::Error(e.to_string()))
-            .and_then(|text| emit(&text)),
-        Command::Simulate { scenario, observers, feedback, out } => {
-            simulate(q, scenario, observers, feedback.as_deref(), out.as_deref())
+        Command::Reproduce { out_dir, duration, seed, encoding } => {
+            reproduce::reproduce(out_dir, *duration, *seed, *encoding, q)
+                .map_err(|e| Failure::Error(e.to_string()))
+                .and_then(|text| emit(&text))
         }
-        Command::Study { scenarios, seeds, duration, observers, threads, record_dir, out, json } => study(
+        Command::Simulate { scenario, observers, feedback, out, encoding } => {
+            simulate(q, scenario, observers, feedback.as_deref(), out.as_deref(), *encoding)
+        }
+        Command::Study { scenarios, seeds, duration, observers, threads, record_dir, encoding, out, json } => study(
             q,
             &StudyArgs {
                 scenarios,
@@ -732,11 +835,19 @@ fn main() -> ExitCode {
                 observers,
                 threads: *threads,
                 record_dir: record_dir.as_deref(),
+                encoding: *encoding,
                 out: out.as_deref(),
                 json: json.as_deref(),
             },
         ),
-        Command::Replay { input, out, observers } => replay(q, input, out, observers),
+        Command::Replay { inputs, out: Some(out), observers, encoding, .. } => match &inputs[..] {
+            [input] => replay(q, input, out, observers, *encoding),
+            _ => Err("--out takes one input; give --out-dir for many".to_owned().into()),
+        },
+        Command::Replay { inputs, out: None, out_dir: Some(dir), threads, summary, json, observers, encoding } => {
+            replay_fleet(q, inputs, dir, observers, *threads, *encoding, summary.as_deref(), json.as_deref())
+        }
+        Command::Replay { .. } => Err("give --out or --out-dir".to_owned().into()),
         Command::Report { file, window, times, json } => report(file, *window, times.as_deref(), *json),
         Command::Doctor { file } => doctor(file),
     };

@@ -640,3 +640,134 @@ fn simulate_with_observer_feedback_reports_both_trackings() {
     );
     assert_clean_failure(&clutch(&["simulate", "--duration", "1", "--feedback", "full:x"]), 1, "not a position");
 }
+
+#[test]
+fn measurements_only_recordings_and_both_encodings() {
+    let d = empty_dir("logger");
+    let p = |n: &str| d.join(n).to_str().unwrap().to_owned();
+    // `--observers none`: measurements and truth only, as a logger (plus the simulator) writes.
+    let o = clutch(&["simulate", "--duration", "3", "--observers", "none", "--out", &p("log.mcap"), "-q"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = clutch(&["doctor", &p("log.mcap")]);
+    let text = stdout(&o);
+    assert!(o.status.success() && text.contains("/measurements") && !text.contains("/estimate/"), "{text}");
+    let o = clutch(&["simulate", "--observers", "none", "--d0", "5", "--duration", "1"]);
+    assert_clean_failure(&o, 1, "--observers none runs no observer");
+    // The same run in JSON: readable, larger, the same measurements; a replay of either writes
+    // the same protobuf file.
+    let o = clutch(&[
+        "simulate",
+        "--duration",
+        "3",
+        "--observers",
+        "none",
+        "--encoding",
+        "json",
+        "--out",
+        &p("log.json.mcap"),
+        "-q",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let (pb, js) =
+        (std::fs::metadata(p("log.mcap")).unwrap().len(), std::fs::metadata(p("log.json.mcap")).unwrap().len());
+    assert!(js > pb * 3 / 2, "json {js} B, protobuf {pb} B");
+    for (input, out) in [("log.mcap", "a.mcap"), ("log.json.mcap", "b.mcap")] {
+        let o = clutch(&["replay", &p(input), "--out", &p(out), "--observers", "full", "-q"]);
+        assert!(o.status.success(), "{}", stderr(&o));
+    }
+    let (a, b) = (std::fs::read(p("a.mcap")).unwrap(), std::fs::read(p("b.mcap")).unwrap());
+    assert!(a.len() > 1000);
+    let measurements = |path: String| clutch_lab::recording::read_columns(path).unwrap().measurements;
+    assert_eq!(measurements(p("a.mcap")), measurements(p("b.mcap")));
+    // A replay without observers re-encodes: JSON in, protobuf out, the same measurements.
+    let o = clutch(&["replay", &p("log.json.mcap"), "--out", &p("c.mcap"), "--observers", "none", "-q"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(measurements(p("c.mcap")), measurements(p("log.json.mcap")));
+    let o = clutch(&["simulate", "--encoding", "cbor", "--duration", "1"]);
+    assert_clean_failure(&o, 2, "unknown encoding \"cbor\"");
+}
+
+#[test]
+fn replay_of_a_fleet_lists_every_file_and_never_stops_at_a_bad_one() {
+    let d = empty_dir("fleet");
+    let runs = d.join("runs");
+    std::fs::create_dir_all(runs.join("day2")).unwrap();
+    for (k, name) in [(1, "runs/a.mcap"), (2, "runs/day2/b.mcap"), (3, "runs/c.mcap")] {
+        let seed = k.to_string();
+        let o = clutch(&[
+            "simulate",
+            "--duration",
+            "11",
+            "--seed",
+            &seed,
+            "--observers",
+            "none",
+            "--out",
+            d.join(name).to_str().unwrap(),
+            "-q",
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+    }
+    let a = std::fs::read(runs.join("a.mcap")).unwrap();
+    std::fs::write(runs.join("d-cut.mcap"), &a[..a.len() / 2]).unwrap();
+    std::fs::write(runs.join("notes.txt"), "not a recording").unwrap();
+    let out = d.join("out");
+    let (md, js) = (d.join("summary.md"), d.join("summary.json"));
+    let args = |threads: &str, out: &Path| {
+        vec![
+            "replay".to_owned(),
+            runs.to_str().unwrap().to_owned(),
+            d.join("missing.mcap").to_str().unwrap().to_owned(),
+            "--out-dir".to_owned(),
+            out.to_str().unwrap().to_owned(),
+            "--observers".to_owned(),
+            "full,reduced".to_owned(),
+            "--threads".to_owned(),
+            threads.to_owned(),
+            "--summary".to_owned(),
+            md.to_str().unwrap().to_owned(),
+            "--json".to_owned(),
+            js.to_str().unwrap().to_owned(),
+            "-q".to_owned(),
+        ]
+    };
+    let o = Command::new(env!("CARGO_BIN_EXE_clutch")).args(args("2", &out)).output().unwrap();
+    // Exit 1 (two bad files), after replaying the rest and writing the summary.
+    assert_clean_failure(&o, 1, "2 of 5 files were damaged or could not be replayed");
+    assert_eq!(names(&out), ["a.mcap", "b.mcap", "c.mcap", "d-cut.mcap"]);
+    let text = stdout(&o);
+    assert_eq!(std::fs::read_to_string(&md).unwrap(), text);
+    assert!(text.contains("Replayed 5 files on 2 threads") && text.contains("3 ok, 1 damaged"), "{text}");
+    assert!(text.contains("| full |") && text.contains("missing.mcap (failed)"), "{text}");
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&js).unwrap()).unwrap();
+    assert_eq!((v["files"].as_u64(), v["ok"].as_u64(), v["failed"].as_u64()), (Some(5), Some(3), Some(1)));
+    let rows = v["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 3 * 2 + 2 + 1);
+    let ok = rows.iter().find(|r| r["file"].as_str().unwrap().ends_with("c.mcap") && r["observer"] == "full").unwrap();
+    assert!(ok["mean_vs_true_kpa"].as_f64().unwrap() > 0.0 && ok["theta_hat_1"].as_f64().is_some(), "{ok}");
+    // One thread gives the same outputs, byte for byte.
+    let one = d.join("one");
+    let o = Command::new(env!("CARGO_BIN_EXE_clutch")).args(args("1", &one)).output().unwrap();
+    assert_eq!(o.status.code(), Some(1));
+    for name in ["a.mcap", "b.mcap", "c.mcap", "d-cut.mcap"] {
+        assert_eq!(std::fs::read(out.join(name)).unwrap(), std::fs::read(one.join(name)).unwrap(), "{name}");
+    }
+    // Refused before anything runs: two inputs of one name, --out with many inputs.
+    let o = clutch(&[
+        "replay",
+        runs.join("a.mcap").to_str().unwrap(),
+        out.join("a.mcap").to_str().unwrap(),
+        "--out-dir",
+        d.join("x").to_str().unwrap(),
+    ]);
+    assert_clean_failure(&o, 1, "would both write");
+    assert!(!d.join("x").exists());
+    let o = clutch(&[
+        "replay",
+        runs.join("a.mcap").to_str().unwrap(),
+        runs.join("c.mcap").to_str().unwrap(),
+        "--out",
+        d.join("y.mcap").to_str().unwrap(),
+    ]);
+    assert_clean_failure(&o, 1, "--out takes one input");
+}

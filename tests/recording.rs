@@ -8,7 +8,7 @@ use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 use clutch_lab::recording::{
-    doctor, read_columns, EstimateRecord, Item, Measurement, MetadataMap, MetadataStatus, Reader, Recorder,
+    doctor, read_columns, Encoding, EstimateRecord, Item, Measurement, MetadataMap, MetadataStatus, Reader, Recorder,
     RecorderOptions, RecordingError, TruthRecord, SIMULATION_EPOCH_NS,
 };
 use clutch_model::Rng;
@@ -73,7 +73,7 @@ impl Synth {
             )
         };
         let full = estimate(r, 1.0, "ok");
-        let statuses = ["ok", "rejected", "stale", "duty_clamped"];
+        let statuses = ["ok", "rejected_jump", "stale", "duty_clamped"];
         let status = statuses[(r.next_u64() % 4) as usize];
         let reduced = estimate(r, 2.0, status);
         [
@@ -140,7 +140,33 @@ fn same(a: &[Item], b: &[Item]) -> bool {
     a.len() == b.len() && a.iter().zip(b).all(|(x, y)| bits(x) == bits(y))
 }
 
-/// A synthetic run of `samples` sample times, recorded in memory.
+/// An item as a file of `encoding` stores it: protobuf keeps the measurements and every `t`
+/// as `double` and the other numbers as `float`.
+fn stored(item: Item, encoding: Encoding) -> Item {
+    if encoding == Encoding::Json {
+        return item;
+    }
+    let f = |x: f64| f64::from(x as f32);
+    match item {
+        Item::Measurement(m) => Item::Measurement(m),
+        Item::Truth(r) => Item::Truth(TruthRecord {
+            t: r.t,
+            y: f(r.y),
+            v: f(r.v),
+            z: f(r.z),
+            m_a: f(r.m_a),
+            m_b: f(r.m_b),
+            p_a: f(r.p_a),
+            p_b: f(r.p_b),
+        }),
+        Item::Estimate { name, record } => Item::Estimate {
+            name,
+            record: EstimateRecord::from_values(record.t, record.values().map(f), record.adapting, record.status),
+        },
+    }
+}
+
+/// A synthetic run of `samples` sample times, recorded in memory; the items as stored.
 fn record(seed: u64, samples: u64, options: RecorderOptions) -> (Vec<u8>, Vec<Item>) {
     let mut synth = Synth::new(seed);
     let mut rec = Recorder::new(Cursor::new(Vec::new()), &metadata(), options).unwrap();
@@ -148,7 +174,7 @@ fn record(seed: u64, samples: u64, options: RecorderOptions) -> (Vec<u8>, Vec<It
     for _ in 0..samples {
         for item in synth.next_sample() {
             write_item(&mut rec, &item).unwrap();
-            items.push(item);
+            items.push(stored(item, options.encoding));
         }
     }
     let (cursor, summary) = rec.finish_into_inner().unwrap();
@@ -211,6 +237,15 @@ fn round_trip_is_bit_exact() {
             hard.push(x);
         }
     }
+    for encoding in [Encoding::Protobuf, Encoding::Json] {
+        round_trip(&hard, encoding);
+    }
+}
+
+/// Writes 1000 sample times of every channel with numbers from `hard`, reads them back and
+/// checks them bit for bit against what the encoding stores, and checks the MCAP framing
+/// with the mcap crate's own reader.
+fn round_trip(hard: &[f64], encoding: Encoding) {
     let mut items = Vec::new();
     let mut xs = hard.iter().copied().cycle();
     let mut x = || xs.next().unwrap();
@@ -225,18 +260,19 @@ fn round_trip_is_bit_exact() {
         }));
         items.push(Item::Truth(TruthRecord { t, y: x(), v: x(), z: x(), m_a: x(), m_b: x(), p_a: x(), p_b: x() }));
         for (name, status) in [("full", "ok"), ("reduced", "duty_clamped")] {
+            // JSON carries any text; protobuf the labels of the status enum.
+            let status = match encoding {
+                Encoding::Json => format!("{status} \"quoted\" \\ {k}"),
+                Encoding::Protobuf => clutch_observer::Status::LABELS[(k as usize) % 9].to_owned(),
+            };
             items.push(Item::Estimate {
                 name: name.to_owned(),
-                record: EstimateRecord::from_values(
-                    t,
-                    std::array::from_fn(|_| x()),
-                    k % 3 == 0,
-                    format!("{status} \"quoted\" \\ {k}"),
-                ),
+                record: EstimateRecord::from_values(t, std::array::from_fn(|_| x()), k % 3 == 0, status),
             });
         }
     }
-    let mut rec = Recorder::new(Cursor::new(Vec::new()), &metadata(), RecorderOptions::default()).unwrap();
+    let options = RecorderOptions { encoding, ..RecorderOptions::default() };
+    let mut rec = Recorder::new(Cursor::new(Vec::new()), &metadata(), options).unwrap();
     for item in &items {
         write_item(&mut rec, item).unwrap();
     }
@@ -245,7 +281,8 @@ fn round_trip_is_bit_exact() {
 
     let (back, error, meta) = read_all(&bytes);
     assert!(error.is_none(), "{error:?}");
-    assert!(same(&back, &items), "items differ after the round trip");
+    let want: Vec<Item> = items.iter().cloned().map(|i| stored(i, encoding)).collect();
+    assert!(same(&back, &want), "{encoding}: items differ after the round trip");
     let meta = meta.unwrap();
     let mut want = metadata();
     let ours = &meta["clutch"];
@@ -267,11 +304,22 @@ fn round_trip_is_bit_exact() {
         assert_eq!(msg.sequence, *seq, "{}", msg.channel.topic);
         *seq += 1;
         let schema = msg.channel.schema.as_ref().unwrap();
-        assert_eq!((schema.encoding.as_str(), msg.channel.message_encoding.as_str()), ("jsonschema", "json"));
+        assert_eq!(
+            (schema.encoding.as_str(), msg.channel.message_encoding.as_str()),
+            (encoding.schema_encoding(), encoding.message_encoding())
+        );
         n += 1;
     }
     assert_eq!(n, items.len());
     assert_eq!(next_seq.keys().collect::<Vec<_>>(), ["/estimate/full", "/estimate/reduced", "/measurements", "/truth"]);
+
+    // Protobuf refuses a status that is not a label, naming it.
+    if encoding == Encoding::Protobuf {
+        let mut rec = Recorder::new(Cursor::new(Vec::new()), &metadata(), options).unwrap();
+        let bad = EstimateRecord::from_values(0.0, [0.0; clutch_observer::ESTIMATE_FIELD_COUNT], false, "oops".into());
+        let e = rec.write_estimate("full", &bad).unwrap_err();
+        assert!(e.to_string().contains("\"oops\" is not one of ok, duty_clamped"), "{e}");
+    }
 }
 
 #[test]
@@ -283,7 +331,7 @@ fn file_round_trip_into_columns() {
     for _ in 0..2500 {
         for item in synth.next_sample() {
             write_item(&mut rec, &item).unwrap();
-            items.push(item);
+            items.push(stored(item, Encoding::default()));
         }
     }
     let summary = rec.finish().unwrap();
@@ -540,7 +588,7 @@ fn killed_recorder_leaves_all_but_the_last_chunk() {
     let mut synth = Synth::new(CHILD_SEED);
     let mut expected = Vec::new();
     while expected.len() < got.len() {
-        expected.extend(synth.next_sample());
+        expected.extend(synth.next_sample().map(|i| stored(i, Encoding::default())));
     }
     assert!(same(&got, &expected[..got.len()]));
     assert!(matches!(error, Some(RecordingError::Truncated { .. })), "{error:?}");
@@ -851,4 +899,121 @@ fn metadata_is_checked_before_the_data() {
     assert!(matches!(reader.next(), Some(Err(RecordingError::Truncated { .. }))));
     assert_eq!(reader.metadata_status(), &MetadataStatus::Unverified);
     assert_eq!(reader.metadata()["params"]["p_s"], "8e5");
+}
+
+/// A `FileDescriptorSet` with one proto3 message `acme.Sample` of the given fields
+/// `(name, number, type)`.
+fn acme_descriptor(fields: &[(&str, i32, prost_types::field_descriptor_proto::Type)]) -> Vec<u8> {
+    use prost::Message as _;
+    use prost_types::{DescriptorProto, FieldDescriptorProto, FileDescriptorProto, FileDescriptorSet};
+    let field = fields
+        .iter()
+        .map(|(name, number, ty)| FieldDescriptorProto {
+            name: Some((*name).to_owned()),
+            number: Some(*number),
+            r#type: Some(*ty as i32),
+            label: Some(prost_types::field_descriptor_proto::Label::Optional as i32),
+            ..FieldDescriptorProto::default()
+        })
+        .collect();
+    let file = FileDescriptorProto {
+        name: Some("acme/sample.proto".into()),
+        package: Some("acme".into()),
+        message_type: vec![DescriptorProto { name: Some("Sample".into()), field, ..DescriptorProto::default() }],
+        syntax: Some("proto3".into()),
+        ..FileDescriptorProto::default()
+    };
+    FileDescriptorSet { file: vec![file] }.encode_to_vec()
+}
+
+#[test]
+fn protobuf_from_another_writer_reads_by_field_name() {
+    use prost_types::field_descriptor_proto::Type;
+    // Another numbering, a float position, an extra int field and a string that we skip,
+    // another schema name, no p_a_meas: read by name, the extras skipped.
+    let set = acme_descriptor(&[
+        ("counter", 1, Type::Int64),
+        ("u_ex", 3, Type::Double),
+        ("t", 7, Type::Double),
+        ("position", 9, Type::Float),
+        ("u_supp", 20, Type::Double),
+        ("note", 21, Type::String),
+    ]);
+    let path = temp_path("acme.mcap");
+    let mut w = mcap::Writer::new(std::io::BufWriter::new(std::fs::File::create(&path).unwrap())).unwrap();
+    let schema = w.add_schema("acme.Sample", "protobuf", &set).unwrap();
+    let channel = w.add_channel(schema, "/measurements", "protobuf", &BTreeMap::new()).unwrap();
+    for k in 0..500u32 {
+        let t = f64::from(k) * 1e-3;
+        let mut m = Vec::new();
+        // counter (varint, field 1), u_ex (fixed64, 3), t (fixed64, 7), position (fixed32, 9),
+        // u_supp (fixed64, 20: a two-byte key), note (length-delimited, 21).
+        m.extend([0x08, (k % 100) as u8]);
+        m.push(3 << 3 | 1);
+        m.extend(0.25f64.to_le_bytes());
+        m.push(7 << 3 | 1);
+        m.extend(t.to_le_bytes());
+        m.push(9 << 3 | 5);
+        m.extend((0.001f32 * k as f32).to_le_bytes());
+        m.extend([(20 << 3 | 1) as u8 | 0x80, 0x01]);
+        m.extend(0.5f64.to_le_bytes());
+        m.extend([(21 << 3 | 2) as u8 | 0x80, 0x01, 2, b'h', b'i']);
+        let header = mcap::records::MessageHeader {
+            channel_id: channel,
+            sequence: k,
+            log_time: SIMULATION_EPOCH_NS + u64::from(k) * 1_000_000,
+            publish_time: SIMULATION_EPOCH_NS + u64::from(k) * 1_000_000,
+        };
+        w.write_to_known_channel(&header, &m).unwrap();
+    }
+    w.finish().unwrap();
+    drop(w);
+    let cols = read_columns(&path).unwrap();
+    assert_eq!(cols.measurements.t.len(), 500);
+    assert_eq!(cols.measurements.t[123], 0.123);
+    assert_eq!(cols.measurements.position[123], f64::from(0.001f32 * 123.0));
+    assert!(cols.measurements.u_supp.iter().all(|u| *u == 0.5) && cols.measurements.u_ex.iter().all(|u| *u == 0.25));
+    assert!(cols.measurements.p_a_meas.iter().all(|p| p.is_nan()));
+    let report = doctor(&path);
+    assert!(report.is_healthy(), "{report}");
+    assert!(
+        report.to_string().contains("has schema \"acme.Sample\", documented as \"clutch.Measurement\""),
+        "{report}"
+    );
+    std::fs::remove_file(&path).unwrap();
+}
+
+#[test]
+fn protobuf_schemas_the_reader_cannot_use_are_reported() {
+    use prost_types::field_descriptor_proto::Type;
+    for (fields, want) in [
+        (
+            vec![("t", 1, Type::Double), ("u_supp", 2, Type::Double), ("u_ex", 3, Type::Double)],
+            "lacks the fields position",
+        ),
+        (
+            vec![
+                ("t", 1, Type::Double),
+                ("position", 2, Type::String),
+                ("u_supp", 3, Type::Double),
+                ("u_ex", 4, Type::Double),
+            ],
+            "gives field position the type string, the reader needs double or float",
+        ),
+    ] {
+        let path = temp_path("acme-bad.mcap");
+        let mut w = mcap::Writer::new(std::io::BufWriter::new(std::fs::File::create(&path).unwrap())).unwrap();
+        let schema = w.add_schema("acme.Sample", "protobuf", &acme_descriptor(&fields)).unwrap();
+        let channel = w.add_channel(schema, "/measurements", "protobuf", &BTreeMap::new()).unwrap();
+        let header = mcap::records::MessageHeader { channel_id: channel, sequence: 0, log_time: 0, publish_time: 0 };
+        w.write_to_known_channel(&header, &[]).unwrap();
+        w.finish().unwrap();
+        drop(w);
+        let report = doctor(&path);
+        assert!(!report.is_healthy());
+        assert!(report.to_string().contains(want), "{report}");
+        let e = read_columns(&path).unwrap_err();
+        assert!(matches!(e, RecordingError::Schema { .. }) && e.to_string().contains(want), "{e}");
+        std::fs::remove_file(&path).unwrap();
+    }
 }

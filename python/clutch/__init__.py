@@ -14,7 +14,8 @@ paper's observer, ``Config()`` the project's default), :class:`Scenario` (a simu
   :class:`Estimates` of named arrays. :class:`Observer` steps one sample at a time;
   ``Observer.state()`` / ``restore()`` snapshot it.
 - :func:`read_recording`, :func:`write_recording`, :func:`replay`: MCAP files through the
-  Rust recording layer; :func:`run_experiment` simulates and observes in one go.
+  Rust recording layer; :func:`run_experiment` simulates and observes in one go;
+  :func:`replay_many` replays a fleet of recordings on all cores or on a Dask cluster.
 - :func:`study` runs a grid of scenarios x seeds x observers on all cores: mean ± sd.
 - :func:`gain_condition` and :func:`lyapunov`: Proposition 1's condition (30) and V (26).
 - :mod:`clutch.figures` (``pip install clutch[figures]``): the paper's Fig. 4-6 as PNG,
@@ -63,6 +64,7 @@ from ._clutch import (
 )
 from .errors import ClutchError, ConfigError, InputError, ParamError, RecordingError
 from .experiment import recording_of, run_experiment
+from .fleet import replay_many
 from .lyapunov import load_curve, lyapunov
 from .observer import Estimates, run_observer
 from .recording import Measurements, Recording, Truth, read_recording, replay, write_recording
@@ -97,6 +99,7 @@ __all__ = [
     "read_recording",
     "write_recording",
     "replay",
+    "replay_many",
     "run_experiment",
     "recording_of",
     "paper_observers",

@@ -524,8 +524,24 @@ def write_recording(
     truth: Optional[Dict[str, Any]] = None,
     estimates: Optional[Dict[str, Any]] = None,
     metadata: Optional[Dict[str, Dict[str, str]]] = None,
+    encoding: str = "protobuf",
 ) -> Dict[str, Any]: ...
-def replay(input: _Path, output: _Path, observers: Sequence[Tuple[str, Config]]) -> Dict[str, Any]: ...
+def replay(
+    input: _Path, output: _Path, observers: Sequence[Tuple[str, Config]], encoding: str = "protobuf"
+) -> Dict[str, Any]: ...
+def replay_rows(
+    input: _Path, output: _Path, observers: Sequence[Tuple[str, Config]], encoding: str = "protobuf"
+) -> str: ...
+def replay_many(
+    inputs: Sequence[_Path],
+    out_dir: _Path,
+    observers: Sequence[Tuple[str, Config]],
+    threads: Optional[int] = None,
+    encoding: str = "protobuf",
+) -> Tuple[str, str]: ...
+def fleet_plan(
+    inputs: Sequence[_Path], out_dir: _Path, observers: Sequence[Tuple[str, Config]]
+) -> Tuple[List[str], List[str]]: ...
 def simulation_metadata(
     scenario: Scenario, observers: Sequence[Tuple[str, Config]] = ..., name: str = "custom"
 ) -> Dict[str, Dict[str, str]]: ...

@@ -93,9 +93,9 @@ class Recording:
                 return p
         return Params()
 
-    def write(self, path: PathLike) -> Dict[str, Any]:
+    def write(self, path: PathLike, encoding: str = "protobuf") -> Dict[str, Any]:
         """Write this recording to ``path`` (see :func:`write_recording`)."""
-        return write_recording(path, self.measurements, self.truth, self.estimates, self.metadata)
+        return write_recording(path, self.measurements, self.truth, self.estimates, self.metadata, encoding=encoding)
 
     def __repr__(self) -> str:
         truth = "with truth" if self.truth is not None else "no truth"
@@ -141,10 +141,15 @@ def write_recording(
     truth: Union[Truth, Mapping[str, npt.ArrayLike], None] = None,
     estimates: Optional[Mapping[str, Union[Estimates, Mapping[str, npt.ArrayLike]]]] = None,
     metadata: Optional[Metadata] = None,
+    encoding: str = "protobuf",
 ) -> Dict[str, Any]:
     """Write arrays into a new recording at ``path`` through the Rust recorder (zstd
     chunks of 1 s, indexes, summary), sample by sample: each measurement, then the truth
-    and every estimate at its time.
+    and every estimate at its time. ``measurements`` alone make the file a logger writes.
+
+    ``encoding``: ``"protobuf"`` (compact; the truth and the estimates stored as 32-bit
+    floats, the measurements and times as 64-bit) or ``"json"`` (every number as 64-bit,
+    bit for bit). ``docs/recording.md`` describes both.
 
     ``measurements`` needs ``t``, ``position``, ``u_supp``, ``u_ex`` (``p_a_meas``
     optional, NaN = not measured); ``truth`` ``y``, ``v``, ``z``, ``m_a``, ``m_b``,
@@ -159,13 +164,15 @@ def write_recording(
     """
     m = dict(measurements.as_dict() if isinstance(measurements, Columns) else measurements)
     est = None if estimates is None else {name: _as_dict(e) for name, e in estimates.items()}
-    return _clutch.write_recording(os.fspath(path), m, _as_dict(truth), est, metadata)
+    return _clutch.write_recording(os.fspath(path), m, _as_dict(truth), est, metadata, encoding)
 
 
 Observers = Union[Mapping[str, Config], Sequence[Tuple[str, Config]]]
 
 
-def replay(input: PathLike, output: PathLike, observers: Optional[Observers] = None) -> Dict[str, Any]:
+def replay(
+    input: PathLike, output: PathLike, observers: Optional[Observers] = None, encoding: str = "protobuf"
+) -> Dict[str, Any]:
     """Replay the measurements of the recording ``input`` with ``observers`` (name ->
     ``Config``; default: the paper's four and the project's default from both initial
     conditions, :func:`clutch.comparison_observers`) and write
@@ -184,7 +191,9 @@ def replay(input: PathLike, output: PathLike, observers: Optional[Observers] = N
     :class:`~clutch.RecordingError` with ``kind == "same_file"``), before either is
     opened. ``output`` is replaced only when the replay succeeds: after any error an
     existing ``output`` is byte for byte as it was. A repeated observer name raises
-    :class:`~clutch.ConfigError` (``duplicate_name``).
+    :class:`~clutch.ConfigError` (``duplicate_name``). ``encoding`` is that of the output
+    (see :func:`write_recording`); an empty ``observers`` copies the measurements (and the
+    truth) only. :func:`clutch.replay_many` replays many files at once.
     """
     if observers is None:
         obs = _clutch.comparison_observers()
@@ -192,4 +201,4 @@ def replay(input: PathLike, output: PathLike, observers: Optional[Observers] = N
         obs = list(observers.items())
     else:
         obs = list(observers)
-    return _clutch.replay(os.fspath(input), os.fspath(output), obs)
+    return _clutch.replay(os.fspath(input), os.fspath(output), obs, encoding)

@@ -7,6 +7,7 @@ import json
 import os
 import subprocess
 from pathlib import Path
+from typing import TypeVar
 
 import numpy as np
 import pytest
@@ -34,6 +35,18 @@ MEASUREMENT_SCHEMA = {
 }
 
 
+C = TypeVar("C", clutch.Truth, clutch.Estimates)
+
+
+def stored(cols: C) -> C:
+    """``cols`` as a protobuf file stores them: every float column but ``t`` as float32."""
+    d = {k: (v.astype(np.float32).astype(np.float64) if k != "t" and v.dtype == np.float64 else v)
+         for k, v in cols.as_dict().items()}
+    if isinstance(cols, clutch.Estimates):
+        return clutch.Estimates(d, t=cols.t)  # type: ignore[return-value]
+    return type(cols)(d)
+
+
 @pytest.fixture(scope="module")
 def recording(realistic: clutch.Scenario) -> clutch.Recording:
     observers = {"full": clutch.Config(), "reduced": clutch.Config(order="reduced")}
@@ -50,22 +63,59 @@ def written(recording: clutch.Recording, tmp_path_factory: pytest.TempPathFactor
     return path
 
 
-def test_round_trip_is_exact(recording: clutch.Recording, written: Path) -> None:
+def test_round_trip_is_exact(recording: clutch.Recording, written: Path, tmp_path: Path) -> None:
+    # Protobuf (the default): measurements and times exact, the rest float32; JSON: all exact.
+    as_json = tmp_path / "run-json.mcap"
+    recording.write(as_json, encoding="json")
+    assert as_json.stat().st_size > 1.8 * written.stat().st_size
+    for path, keep in ((written, stored), (as_json, lambda c: c)):
+        back = clutch.read_recording(path)
+        assert back.measurements == recording.measurements
+        assert recording.truth is not None
+        assert back.truth == keep(recording.truth)
+        assert sorted(back.estimates) == ["full", "reduced"]
+        for name, est in recording.estimates.items():
+            assert back.estimates[name] == keep(est), name
+            assert back.estimates[name].t is not None and np.array_equal(back.estimates[name].t, recording.t)
+    with pytest.raises(clutch.InputError, match="unknown encoding"):
+        recording.write(tmp_path / "x.mcap", encoding="cbor")
+    assert not (tmp_path / "x.mcap").exists()
     back = clutch.read_recording(written)
-    assert back.measurements == recording.measurements
-    assert back.truth == recording.truth
-    assert sorted(back.estimates) == ["full", "reduced"]
-    for name, est in recording.estimates.items():
-        assert back.estimates[name] == est, name
-        assert back.estimates[name].t is not None and np.array_equal(back.estimates[name].t, recording.t)
     assert back.metadata["truth_params"] == recording.metadata["truth_params"]
     assert back.metadata["clutch"]["schema_version"] == "2"
     assert back.true_params() == recording.true_params()
 
 
-def test_the_official_reader_decodes_every_message(recording: clutch.Recording, written: Path) -> None:
+def test_the_official_reader_decodes_protobuf(recording: clutch.Recording, written: Path) -> None:
+    # The official reader with the official protobuf decoder, from the schemas in the file.
+    from mcap_protobuf.decoder import DecoderFactory
+
+    counts: dict[str, int] = {}
+    positions, p_hat, statuses = [], [], set()
+    with open(written, "rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        for schema, channel, message, proto in reader.iter_decoded_messages():
+            assert channel.message_encoding == "protobuf" and schema is not None and schema.encoding == "protobuf"
+            counts[channel.topic] = counts.get(channel.topic, 0) + 1
+            assert message.log_time == EPOCH_NS + round(proto.t * 1e9)
+            if channel.topic == "/measurements":
+                assert schema.name == "clutch.Measurement"
+                positions.append(proto.position)
+            elif channel.topic == "/estimate/full":
+                p_hat.append(proto.p_hat_a)
+                statuses.add(proto.DESCRIPTOR.fields_by_name["status"].enum_type.values_by_number[proto.status].name)
+    n = len(recording.measurements)
+    assert counts == {"/measurements": n, "/truth": n, "/estimate/full": n, "/estimate/reduced": n}
+    assert np.array_equal(np.array(positions), recording.measurements.position)  # double: exact
+    assert np.array_equal(np.array(p_hat), stored(recording.estimates["full"]).p_hat_a)  # float
+    assert statuses <= set(clutch.STATUS_LABELS) and "ok" in statuses
+
+
+def test_the_official_reader_decodes_json(recording: clutch.Recording, tmp_path: Path) -> None:
     counts: dict[str, int] = {}
     positions = []
+    written = tmp_path / "run-json.mcap"
+    recording.write(written, encoding="json")
     with open(written, "rb") as f:
         reader = make_reader(f)
         for schema, channel, message in reader.iter_messages():
@@ -116,7 +166,7 @@ def test_a_file_from_the_official_writer_replays(run: clutch.Run, tmp_path: Path
     assert report["samples"] == n and report["input_damage"] is None
     replayed = clutch.read_recording(out)
     direct = clutch.run_observer(cfg, run.y_meas[:n], run.u_supp[:n], run.u_ex[:n])
-    assert replayed.estimates["full"] == direct  # the Rust replay and the batch agree bit for bit
+    assert replayed.estimates["full"] == stored(direct)  # the Rust replay and the batch agree bit for bit
     assert report["last"]["full"].p_hat_a == direct.p_hat_a[-1]
 
 
@@ -126,9 +176,9 @@ def test_replaying_a_simulated_recording_gives_the_live_estimates(
     out = tmp_path / "replay.mcap"
     clutch.replay(written, out, [("full", clutch.Config()), ("reduced", clutch.Config(order="reduced"))])
     back = clutch.read_recording(out)
-    assert back.truth == recording.truth
+    assert recording.truth is not None and back.truth == stored(recording.truth)
     for name in ("full", "reduced"):
-        assert back.estimates[name] == recording.estimates[name], name
+        assert back.estimates[name] == stored(recording.estimates[name]), name
     # The default observers are the paper's four and the project's default, both initial conditions.
     assert sorted(clutch.replay(written, out)["last"]) == [
         "default_ic1", "default_ic2", "full_ic1", "full_ic2", "reduced_ic1", "reduced_ic2"]
@@ -174,7 +224,7 @@ def test_write_checks_its_arrays(tmp_path: Path) -> None:
     summary = clutch.write_recording(tmp_path / "c.mcap", m, estimates={"full": est}, metadata={"note": {"a": "b"}})
     assert summary["messages"] == 4
     back = clutch.read_recording(tmp_path / "c.mcap")
-    assert back.metadata["note"] == {"a": "b"} and back.estimates["full"] == est
+    assert back.metadata["note"] == {"a": "b"} and back.estimates["full"] == stored(est)
 
 
 def rust_program() -> "Path | None":
@@ -205,7 +255,8 @@ def test_batch_equals_the_recording_of_the_rust_program(tmp_path: Path) -> None:
     assert len(m) == 4001 and rec.truth is not None
     for name, cfg in clutch.paper_observers():
         recorded = rec.estimates[name]
-        assert clutch.run_observer(cfg, m.position, m.u_supp, m.u_ex) == clutch.Estimates(recorded.as_dict()), name
+        batch = stored(clutch.run_observer(cfg, m.position, m.u_supp, m.u_ex))
+        assert batch == clutch.Estimates(recorded.as_dict()), name
 
 
 @pytest.mark.skipif(rust_program() is None, reason="the Rust `clutch` program is not built")
@@ -299,7 +350,7 @@ def test_failed_replays_and_writes_leave_the_existing_output(written: Path, tmp_
     (tmp_path / "link.mcap").symlink_to("out.mcap")
     clutch.write_recording(tmp_path / "link.mcap", m, estimates={"full": est})
     assert (tmp_path / "link.mcap").is_symlink()
-    assert clutch.read_recording(out).estimates["full"] == est
+    assert clutch.read_recording(out).estimates["full"] == stored(est)
 
 
 def test_a_replay_copies_only_verified_metadata(written: Path, tmp_path: Path) -> None:

@@ -6,6 +6,7 @@ pub use clutch_model as model;
 pub use clutch_observer as observer;
 
 pub mod experiment;
+pub mod fleet;
 pub mod metadata;
 pub mod metrics;
 pub mod observers;

@@ -10,7 +10,7 @@
 //! differs from what was written. An output made from a damaged input says so: its `replay`
 //! record has [`INPUT_DAMAGE_KEY`], which [`doctor`](crate::recording::doctor) reports.
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, VecDeque};
 use std::fs::File;
 use std::io::{BufReader, Read, Seek, Write};
 use std::path::Path;
@@ -19,10 +19,11 @@ use clutch_model::Shortest;
 use clutch_observer::Estimate;
 
 use crate::metadata;
+use crate::metrics::{table_v_window, TableV, TABLE_V_SPAN};
 use crate::observers::{self, ObserverError, ObserverSet, ObserverSpec};
 use crate::output::{same_file, OutputFile};
 use crate::recording::{
-    check_data_section, EstimateRecord, Item, MetadataMap, MetadataStatus, Reader, Recorder, RecorderOptions,
+    check_data_section, Encoding, EstimateRecord, Item, MetadataMap, MetadataStatus, Reader, Recorder, RecorderOptions,
     RecordingError, RecordingSummary, CLUTCH_METADATA, INPUT_DAMAGE_KEY, INPUT_METADATA_KEY, REPLAY_METADATA,
     SIMULATION_EPOCH_NS,
 };
@@ -62,6 +63,82 @@ pub enum ReplayError {
     Observer(#[from] ObserverError),
 }
 
+/// How a replay writes its output.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct ReplayOptions {
+    /// Message encoding of the output (default protobuf).
+    pub encoding: Encoding,
+}
+
+/// Table V of one observer over the last [`TABLE_V_SPAN`] seconds of a replay.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ReplayScore {
+    /// Against the recorded truth (if the input has `/truth`) and against the measured
+    /// pressure (if it has `p_a_meas`); a side without data has no samples (`max()` is `None`).
+    pub table_v: TableV,
+}
+
+/// The last [`TABLE_V_SPAN`] seconds of a replay: every observer's `p_hat_A` and the
+/// measured pressure per sample, the true pressure per truth record. Bounded memory: a
+/// little more than the window is kept.
+#[derive(Debug, Default)]
+struct Trailing {
+    observers: usize,
+    /// `(t, p_a_meas or NaN)` per sample.
+    samples: VecDeque<(f64, f64)>,
+    /// `p_hat_A` of each observer per sample, `observers` values per sample.
+    p_hat: VecDeque<f64>,
+    /// `(t, p_a)` per truth record.
+    truth: VecDeque<(f64, f64)>,
+}
+
+impl Trailing {
+    /// Keep a little more than the window, for the rounding of sample times.
+    const KEEP: f64 = TABLE_V_SPAN + 0.5;
+
+    fn add_sample(&mut self, t: f64, p_a_meas: Option<f64>, estimates: impl Iterator<Item = f64>) {
+        self.samples.push_back((t, p_a_meas.unwrap_or(f64::NAN)));
+        self.p_hat.extend(estimates);
+        while self.samples.front().is_some_and(|(t0, _)| *t0 < t - Self::KEEP) {
+            self.samples.pop_front();
+            for _ in 0..self.observers {
+                self.p_hat.pop_front();
+            }
+        }
+    }
+
+    fn add_truth(&mut self, t: f64, p_a: f64) {
+        self.truth.push_back((t, p_a));
+        while self.truth.front().is_some_and(|(t0, _)| *t0 < t - Self::KEEP) {
+            self.truth.pop_front();
+        }
+    }
+
+    /// Table V of each observer over the last [`TABLE_V_SPAN`] s of the samples; truth
+    /// records are matched to samples by time.
+    fn scores(&self) -> Vec<ReplayScore> {
+        let Some(&(t_end, _)) = self.samples.back() else { return Vec::new() };
+        let (t0, t1) = table_v_window(t_end);
+        let mut out = vec![ReplayScore { table_v: TableV::new(t0, t1) }; self.observers];
+        let mut truth = self.truth.iter().peekable();
+        for (k, &(t, p_meas)) in self.samples.iter().enumerate() {
+            // The truth record of this sample time, if any (both streams are in time order).
+            while truth.peek().is_some_and(|(tt, _)| *tt < t - 0.5e-6) {
+                truth.next();
+            }
+            let p_true = truth.peek().filter(|(tt, _)| (tt - t).abs() <= 0.5e-6).map(|(_, p)| *p);
+            for (i, score) in out.iter_mut().enumerate() {
+                let Some(&p_hat) = self.p_hat.get(k * self.observers + i) else { continue };
+                if let Some(p) = p_true {
+                    score.table_v.vs_true.add(t, p_hat, p);
+                }
+                score.table_v.vs_measured.add(t, p_hat, p_meas);
+            }
+        }
+        out
+    }
+}
+
 /// What a replay did.
 #[derive(Debug)]
 pub struct ReplayReport {
@@ -77,6 +154,8 @@ pub struct ReplayReport {
     /// What was known of the input's metadata: copied into the output only when
     /// [`Verified`](MetadataStatus::Verified).
     pub input_metadata: MetadataStatus,
+    /// Table V of each observer (in the order given) over the last 10 s of the samples.
+    pub scores: Vec<(String, ReplayScore)>,
 }
 
 /// Replay `input` into `output` with the observers `specs`; `progress` sees the number of
@@ -96,6 +175,20 @@ pub fn replay_file(
     input: &Path,
     output: &Path,
     specs: &[ObserverSpec],
+    progress: impl FnMut(u64),
+) -> Result<ReplayReport, ReplayError> {
+    replay_file_with(input, output, specs, ReplayOptions::default(), progress)
+}
+
+/// [`replay_file`] with options.
+///
+/// # Errors
+/// As [`replay_file`].
+pub fn replay_file_with(
+    input: &Path,
+    output: &Path,
+    specs: &[ObserverSpec],
+    options: ReplayOptions,
     progress: impl FnMut(u64),
 ) -> Result<ReplayReport, ReplayError> {
     // Everything that can be checked is checked before a file is opened.
@@ -121,7 +214,8 @@ pub fn replay_file(
     // Dropped on an error, the output file removes its temporary file: an existing output
     // stays as it was.
     let label = output.display().to_string();
-    let (mut out, report) = replay_into(reader, &metadata, out, &file, &label, specs, progress)?;
+    let sink = Sink { writer: out, label: &label };
+    let (mut out, report) = replay_into(reader, &metadata, sink, &file, specs, options, progress)?;
     out.commit().map_err(|e| ReplayError::Output(RecordingError::Write { file: label, source: e.into() }))?;
     Ok(report)
 }
@@ -183,18 +277,25 @@ pub fn replay<R: Read, W: Write + Seek>(
 ) -> Result<ReplayReport, ReplayError> {
     observers::validate(specs)?;
     let metadata = reader.metadata_status().clone();
-    replay_into(reader, &metadata, writer, file, "<memory>", specs, progress).map(|(_, report)| report)
+    let sink = Sink { writer, label: "<memory>" };
+    replay_into(reader, &metadata, sink, file, specs, ReplayOptions::default(), progress).map(|(_, report)| report)
 }
 
-/// The streaming core: replays into `writer` (errors name it `label`) and hands it back
-/// finished. `metadata` is what is known of the input's metadata.
+/// Where a replay writes: the writer, and the name its errors give it.
+struct Sink<'a, W> {
+    writer: W,
+    label: &'a str,
+}
+
+/// The streaming core: replays into `sink` and hands its writer back finished. `metadata` is
+/// what is known of the input's metadata.
 fn replay_into<R: Read, W: Write + Seek>(
     mut reader: Reader<R>,
     metadata: &MetadataStatus,
-    writer: W,
+    sink: Sink<'_, W>,
     file: &str,
-    label: &str,
     specs: &[ObserverSpec],
+    options: ReplayOptions,
     mut progress: impl FnMut(u64),
 ) -> Result<(W, ReplayReport), ReplayError> {
     let md = output_metadata(reader.metadata(), metadata, file, specs);
@@ -206,13 +307,14 @@ fn replay_into<R: Read, W: Write + Seek>(
         _ => reader.implied_epoch_ns().filter(|_| reader.is_ours()),
     }
     .unwrap_or(SIMULATION_EPOCH_NS);
-    let options = RecorderOptions { epoch_ns, ..RecorderOptions::default() };
-    let mut rec =
-        Recorder::with_label(writer, &md, options, label.to_owned(), |_| Ok(())).map_err(ReplayError::Output)?;
+    let recorder = RecorderOptions { epoch_ns, encoding: options.encoding, ..RecorderOptions::default() };
+    let mut rec = Recorder::with_label(sink.writer, &md, recorder, sink.label.to_owned(), |_| Ok(()))
+        .map_err(ReplayError::Output)?;
     let mut observers: Option<ObserverSet> = None;
     let mut samples = 0u64;
     let mut previous = f64::NEG_INFINITY;
     let mut input_damage = None;
+    let mut trailing = Trailing { observers: specs.len(), ..Trailing::default() };
     for item in reader.by_ref() {
         match item {
             Ok(Item::Measurement(m)) => {
@@ -231,12 +333,16 @@ fn replay_into<R: Read, W: Write + Seek>(
                 for (name, e) in set.named() {
                     rec.write_estimate(name, &EstimateRecord::new(m.t, e)).map_err(ReplayError::Output)?;
                 }
+                trailing.add_sample(m.t, m.p_a_meas, set.named().map(|(_, e)| e.p_hat_a));
                 samples += 1;
                 if samples.is_multiple_of(10_000) {
                     progress(samples);
                 }
             }
-            Ok(Item::Truth(t)) => rec.write_truth(&t).map_err(ReplayError::Output)?,
+            Ok(Item::Truth(t)) => {
+                trailing.add_truth(t.t, t.p_a);
+                rec.write_truth(&t).map_err(ReplayError::Output)?;
+            }
             Ok(Item::Estimate { .. }) => {}
             Err(e) => {
                 input_damage = Some(e);
@@ -263,5 +369,6 @@ fn replay_into<R: Read, W: Write + Seek>(
     let (writer, output) = rec.finish_into_inner().map_err(ReplayError::Output)?;
     let last = observers.map(|set| set.named().map(|(n, e)| (n.to_owned(), *e)).collect()).unwrap_or_default();
     let input_metadata = metadata.clone();
-    Ok((writer, ReplayReport { samples, output, input_damage, last, input_metadata }))
+    let scores = specs.iter().map(|s| s.name.clone()).zip(trailing.scores()).collect();
+    Ok((writer, ReplayReport { samples, output, input_damage, last, input_metadata, scores }))
 }

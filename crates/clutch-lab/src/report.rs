@@ -223,7 +223,8 @@ pub fn report_file(path: &Path, opts: &ReportOptions) -> Result<FileReport, Reco
     })
 }
 
-fn kpa(x: Option<f64>) -> String {
+/// A pressure in Pa as kPa with two decimals, `-` when there is none.
+pub(crate) fn kpa(x: Option<f64>) -> String {
     x.map_or_else(|| "-".to_string(), |v| format!("{:.2}", v / 1e3))
 }
 

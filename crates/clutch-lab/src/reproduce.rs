@@ -12,8 +12,8 @@ use crate::experiment::{self, ExperimentError, ObservedRun, ObserverResult, Scor
 use crate::metadata;
 use crate::metrics::PAPER_TABLE_V;
 use crate::observers::{comparison_set, ObserverSpec};
-use crate::recording::{Recorder, RecordingError};
-use crate::report::{report_file, ReportOptions};
+use crate::recording::{Encoding, Recorder, RecorderOptions, RecordingError};
+use crate::report::{kpa, report_file, ReportOptions};
 
 /// Errors of `reproduce`.
 #[derive(Debug, thiserror::Error)]
@@ -36,10 +36,6 @@ pub enum ReproduceError {
     /// A bad argument.
     #[error("{0}")]
     Argument(String),
-}
-
-fn kpa(x: Option<f64>) -> String {
-    x.map_or_else(|| "-".to_string(), |v| format!("{:.2}", v / 1e3))
 }
 
 /// The observer that feeds the controller in the closed-loop comparison.
@@ -133,7 +129,13 @@ fn tracking_table(truth: &TrackingMetrics, fed: &TrackingMetrics, observer: &str
 ///
 /// # Errors
 /// Unwritable output, or an invalid setting.
-pub fn reproduce(out_dir: &Path, duration: f64, seed: u64, quiet: bool) -> Result<String, ReproduceError> {
+pub fn reproduce(
+    out_dir: &Path,
+    duration: f64,
+    seed: u64,
+    encoding: Encoding,
+    quiet: bool,
+) -> Result<String, ReproduceError> {
     if !(duration.is_finite() && duration > 0.0) {
         return Err(ReproduceError::Argument(format!("duration {} s must be positive", Shortest(duration))));
     }
@@ -147,7 +149,7 @@ pub fn reproduce(out_dir: &Path, duration: f64, seed: u64, quiet: bool) -> Resul
         .map_err(|source| ReproduceError::Io { path: out_dir.display().to_string(), source })?;
     let md = metadata::simulation_metadata("realistic", &sc, &specs);
     let path = out_dir.join("realistic.mcap");
-    let mut rec = Recorder::create(&path, &md)?;
+    let mut rec = Recorder::create_with(&path, &md, RecorderOptions { encoding, ..RecorderOptions::default() })?;
     let scoring = Scoring::paper(duration);
     let window = scoring.window;
     let mut write_err = None;

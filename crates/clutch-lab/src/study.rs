@@ -19,7 +19,7 @@ use crate::experiment::{ExperimentError, ObservedRun};
 use crate::metadata;
 use crate::metrics::{table_v_window, Scores, PAPER_TABLE_V};
 use crate::observers::{ObserverError, ObserverSpec};
-use crate::recording::{Recorder, RecordingError};
+use crate::recording::{Encoding, Recorder, RecorderOptions, RecordingError};
 
 /// A named scenario of a study (the name is how tables and files refer to it).
 #[derive(Debug, Clone)]
@@ -69,6 +69,8 @@ pub struct StudyOptions {
     /// Write each run's recording into this folder (`<scenario>-seed<k>.mcap`); `None`
     /// writes nothing.
     pub record_dir: Option<PathBuf>,
+    /// Message encoding of those recordings.
+    pub encoding: Encoding,
 }
 
 /// Errors of a study.
@@ -343,7 +345,7 @@ impl Study {
                 scope.spawn(|| loop {
                     let i = next.fetch_add(1, Ordering::Relaxed);
                     let Some(&(scenario, seed)) = units.get(i) else { break };
-                    let result = self.run_one(scenario, seed, options.record_dir.as_deref());
+                    let result = self.run_one(scenario, seed, options.record_dir.as_deref(), options.encoding);
                     let failed = result.is_err();
                     if let Ok(mut r) = results.lock() {
                         if let Some(slot) = r.get_mut(i) {
@@ -377,7 +379,13 @@ impl Study {
         })
     }
 
-    fn run_one(&self, scenario: usize, seed: u64, record_dir: Option<&Path>) -> Result<RunResult, StudyError> {
+    fn run_one(
+        &self,
+        scenario: usize,
+        seed: u64,
+        record_dir: Option<&Path>,
+        encoding: Encoding,
+    ) -> Result<RunResult, StudyError> {
         let start = Instant::now();
         let spec = self.scenarios.get(scenario).ok_or(StudyError::Empty("no scenario"))?;
         let sc = Scenario { seed, ..spec.scenario.clone() };
@@ -389,7 +397,9 @@ impl Study {
         let mut recorder = match record_dir {
             Some(dir) => {
                 let path = dir.join(format!("{}-seed{seed}.mcap", file_stem(&spec.name)));
-                Some(Recorder::create(path, &metadata::simulation_metadata(&spec.name, &sc, &self.observers))?)
+                let md = metadata::simulation_metadata(&spec.name, &sc, &self.observers);
+                let recorder = RecorderOptions { encoding, ..RecorderOptions::default() };
+                Some(Recorder::create_with(path, &md, recorder)?)
             }
             None => None,
         };

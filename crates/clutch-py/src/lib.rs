@@ -41,6 +41,9 @@ fn _clutch(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(recording::read_recording, m)?)?;
     m.add_function(wrap_pyfunction!(recording::write_recording, m)?)?;
     m.add_function(wrap_pyfunction!(recording::replay, m)?)?;
+    m.add_function(wrap_pyfunction!(recording::replay_rows, m)?)?;
+    m.add_function(wrap_pyfunction!(recording::replay_many, m)?)?;
+    m.add_function(wrap_pyfunction!(recording::fleet_plan, m)?)?;
     m.add_function(wrap_pyfunction!(recording::simulation_metadata, m)?)?;
     m.add_function(wrap_pyfunction!(recording::params_metadata, m)?)?;
     m.add_function(wrap_pyfunction!(recording::params_from_metadata, m)?)?;

@@ -4,12 +4,14 @@
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 
+use clutch_lab::fleet::{self, FileResult, FleetOptions};
 use clutch_lab::metadata;
 use clutch_lab::observers::ObserverSpec;
 use clutch_lab::recording::{
-    is_estimate_name, read_columns, EstimateRecord, MeasurementColumns, MetadataMap, MetadataStatus, Recorder,
-    RecordingError, RecordingSummary, TruthColumns,
+    is_estimate_name, read_columns, Encoding, EstimateRecord, MeasurementColumns, MetadataMap, MetadataStatus,
+    Recorder, RecorderOptions, RecordingError, RecordingSummary, TruthColumns,
 };
+use clutch_lab::replay::ReplayOptions;
 use clutch_observer::ESTIMATE_FIELDS;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -131,7 +133,8 @@ fn estimate_records(name: &str, t: &[f64], d: &Bound<'_, PyDict>) -> PyResult<Ve
 /// has the length of `t`. `metadata` adds named string maps. Returns the summary:
 /// `messages`, `chunks`, `topic_messages`.
 #[pyfunction]
-#[pyo3(signature = (path, measurements, truth = None, estimates = None, metadata = None))]
+#[pyo3(signature = (path, measurements, truth = None, estimates = None, metadata = None, encoding = "protobuf"))]
+#[allow(clippy::too_many_arguments)]
 pub fn write_recording<'py>(
     py: Python<'py>,
     path: PathBuf,
@@ -139,6 +142,7 @@ pub fn write_recording<'py>(
     truth: Option<&Bound<'py, PyDict>>,
     estimates: Option<&Bound<'py, PyDict>>,
     metadata: Option<MetadataMap>,
+    encoding: &str,
 ) -> PyResult<Bound<'py, PyDict>> {
     let m = named_columns(measurements, "measurements", |get| MeasurementColumns::from_named(get))?;
     let n = check_lengths(&m.lengths())?;
@@ -168,10 +172,12 @@ pub fn write_recording<'py>(
             est.push((name.clone(), estimate_records(&name, &m.t, d)?));
         }
     }
+    let encoding = encoding_of(encoding)?;
     let metadata = metadata.unwrap_or_default();
     let summary = py
         .detach(|| {
-            let mut rec = Recorder::create(&path, &metadata)?;
+            let mut rec =
+                Recorder::create_with(&path, &metadata, RecorderOptions { encoding, ..RecorderOptions::default() })?;
             for i in 0..n {
                 if let Some(measurement) = m.get(i) {
                     rec.write_measurement(&measurement)?;
@@ -223,15 +229,19 @@ pub fn params_from_metadata(record: BTreeMap<String, String>) -> Option<Params> 
 /// (`verified`, `unverified` or `damaged: ...`; the input's metadata is copied only when
 /// verified) and `last` (name -> the last `Estimate`).
 #[pyfunction]
+#[pyo3(signature = (input, output, observers, encoding = "protobuf"))]
 pub fn replay<'py>(
     py: Python<'py>,
     input: PathBuf,
     output: PathBuf,
     observers: Vec<(String, Config)>,
+    encoding: &str,
 ) -> PyResult<Bound<'py, PyDict>> {
+    let options = ReplayOptions { encoding: encoding_of(encoding)? };
     let specs: Vec<ObserverSpec> = observers.into_iter().map(|(name, c)| ObserverSpec::new(name, *c.rust())).collect();
-    let report =
-        py.detach(|| clutch_lab::replay::replay_file(&input, &output, &specs, |_| {})).map_err(|e| replay_error(&e))?;
+    let report = py
+        .detach(|| clutch_lab::replay::replay_file_with(&input, &output, &specs, options, |_| {}))
+        .map_err(|e| replay_error(&e))?;
     let last: BTreeMap<String, Estimate> = report.last.into_iter().map(|(n, e)| (n, Estimate(e))).collect();
     Ok(Columns::new(py)
         .item("samples", report.samples)?
@@ -268,5 +278,99 @@ fn replay_kind(e: &clutch_lab::replay::ReplayError) -> &'static str {
         ReplayError::NoMeasurements { .. } => "no_measurements",
         ReplayError::OutOfOrder { .. } => "out_of_order",
         _ => "other",
+    }
+}
+
+/// The encoding named `name` ("protobuf" or "json"), or `clutch.InputError`.
+pub fn encoding_of(name: &str) -> PyResult<Encoding> {
+    Encoding::parse(name).ok_or_else(|| {
+        input_error(
+            "value",
+            "encoding",
+            format!("unknown encoding {name:?} (expected one of {})", Encoding::NAMES.join(", ")),
+        )
+    })
+}
+
+/// The summary rows of one replayed file as JSON text (`clutch_lab::fleet::FleetRow`).
+fn rows_json(result: &FileResult) -> String {
+    serde_json::to_string(&result.rows()).unwrap_or_else(|e| format!("[{{\"error\": \"{e}\"}}]"))
+}
+
+/// Replay one file for a fleet (`clutch_lab::fleet`), the GIL released: the file's summary
+/// rows as JSON text. A damaged, missing or unreadable input is a row with its status and
+/// error, never an exception; invalid observers raise `clutch.ConfigError`.
+#[pyfunction]
+#[pyo3(signature = (input, output, observers, encoding = "protobuf"))]
+pub fn replay_rows(
+    py: Python<'_>,
+    input: PathBuf,
+    output: PathBuf,
+    observers: Vec<(String, Config)>,
+    encoding: &str,
+) -> PyResult<String> {
+    let options = FleetOptions { threads: Some(1), replay: ReplayOptions { encoding: encoding_of(encoding)? } };
+    let specs: Vec<ObserverSpec> = observers.into_iter().map(|(name, c)| ObserverSpec::new(name, *c.rust())).collect();
+    let report = py
+        .detach(|| fleet::replay_many(&[input], &[output], &specs, options, &|_, _| {}))
+        .map_err(|e| fleet_error(&e))?;
+    Ok(report.files.first().map_or_else(|| "[]".to_owned(), rows_json))
+}
+
+/// Replay many files on `threads` threads (default every core) into `out_dir`, the GIL
+/// released (`clutch_lab::fleet`): inputs are files, folders (their `*.mcap`) or glob
+/// patterns. Returns the summary rows as JSON text and the Markdown summary.
+#[pyfunction]
+#[pyo3(signature = (inputs, out_dir, observers, threads = None, encoding = "protobuf"))]
+pub fn replay_many(
+    py: Python<'_>,
+    inputs: Vec<PathBuf>,
+    out_dir: PathBuf,
+    observers: Vec<(String, Config)>,
+    threads: Option<usize>,
+    encoding: &str,
+) -> PyResult<(String, String)> {
+    let options = FleetOptions { threads, replay: ReplayOptions { encoding: encoding_of(encoding)? } };
+    if threads == Some(0) {
+        return Err(input_error("value", "threads", "threads must be at least 1".to_owned()));
+    }
+    let specs: Vec<ObserverSpec> = observers.into_iter().map(|(name, c)| ObserverSpec::new(name, *c.rust())).collect();
+    let report = py
+        .detach(|| {
+            let inputs = fleet::resolve_inputs(&inputs)?;
+            let outputs = fleet::output_paths(&inputs, &out_dir)?;
+            std::fs::create_dir_all(&out_dir)
+                .map_err(|source| fleet::FleetError::Folder { path: out_dir.clone(), source })?;
+            fleet::replay_many(&inputs, &outputs, &specs, options, &|_, _| {})
+        })
+        .map_err(|e| fleet_error(&e))?;
+    let rows = serde_json::to_string(&report.rows()).unwrap_or_else(|e| format!("[{{\"error\": \"{e}\"}}]"));
+    Ok((rows, report.to_markdown()))
+}
+
+/// The inputs `inputs` name (files, folders, glob patterns) and their outputs in `out_dir`,
+/// checked as `replay_many` checks them (and the observers), without replaying: the plan a
+/// Dask client submits file by file.
+#[pyfunction]
+pub fn fleet_plan(
+    inputs: Vec<PathBuf>,
+    out_dir: PathBuf,
+    observers: Vec<(String, Config)>,
+) -> PyResult<(Vec<String>, Vec<String>)> {
+    let specs: Vec<ObserverSpec> = observers.into_iter().map(|(name, c)| ObserverSpec::new(name, *c.rust())).collect();
+    clutch_lab::observers::validate(&specs).map_err(|e| observer_error(&e))?;
+    let inputs = fleet::resolve_inputs(&inputs).map_err(|e| fleet_error(&e))?;
+    let outputs = fleet::output_paths(&inputs, &out_dir).map_err(|e| fleet_error(&e))?;
+    let text = |v: Vec<PathBuf>| v.into_iter().map(|p| p.to_string_lossy().into_owned()).collect();
+    Ok((text(inputs), text(outputs)))
+}
+
+fn fleet_error(e: &fleet::FleetError) -> PyErr {
+    match e {
+        fleet::FleetError::Observer(x) => observer_error(x),
+        fleet::FleetError::Folder { source, .. } => {
+            pyo3::exceptions::PyOSError::new_err((source.raw_os_error().unwrap_or(0), e.to_string()))
+        }
+        other => input_error("value", "inputs", other.to_string()),
     }
 }

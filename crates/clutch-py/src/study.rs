@@ -57,7 +57,7 @@ pub fn study(
     }
     let observers = observers.into_iter().map(|(n, c)| ObserverSpec::new(n, *c.rust())).collect();
     let study = Study { scenarios: specs, seeds, observers };
-    let options = StudyOptions { threads, record_dir };
+    let options = StudyOptions { threads, record_dir, encoding: clutch_lab::recording::Encoding::default() };
     let result = py.detach(|| study.run(&options, &|_, _| {})).map_err(|e| study_error(&e))?;
     Ok((result.to_json(), result.to_markdown()))
 }

@@ -9,8 +9,9 @@ use std::path::{Path, PathBuf};
 use mcap::records::op;
 
 use super::integrity::{MetadataStatus, INPUT_DAMAGE_KEY, INPUT_METADATA_KEY, REPLAY_METADATA};
+use super::proto::{Layout, PROTOBUF_ENCODING};
 use super::reader::Reader;
-use super::schema::{Topic, MEASUREMENT_TOPIC, MESSAGE_ENCODING, SCHEMA_ENCODING};
+use super::schema::{Encoding, Topic, MEASUREMENT_TOPIC, SCHEMA_ENCODING};
 use super::walk::{verify_chunk, ChunkError, MAGIC_LEN, MAX_CHUNK_BYTES, MAX_RECORD_BYTES};
 use super::wire;
 
@@ -145,30 +146,46 @@ pub fn doctor(path: impl AsRef<Path>) -> Report {
         let Some(topic) = Topic::parse(&ch.topic) else {
             continue;
         };
-        // What the reader needs: the topic, the JSON message encoding and our field names
-        // with their types (the optional ones may be missing). The schema's name is
-        // documentation: another name is a note.
+        // What the reader needs: the topic, a message encoding it takes with the matching
+        // schema encoding, and our field names with their types (the optional ones may be
+        // missing). The schema's name is documentation: another name is a note.
         let (name, _) = topic.schema();
-        if ch.schema_encoding != SCHEMA_ENCODING {
-            report.notes.push(format!(
-                "{} has no JSON Schema (schema encoding {:?}): its fields were checked message by message only",
-                ch.topic, ch.schema_encoding
-            ));
-        } else {
-            for p in schema_problems(&topic, &ch.schema_data) {
-                report.problems.push(format!("{}: schema {:?} {p}", ch.topic, ch.schema_name));
+        match Encoding::of_message_encoding(&ch.message_encoding) {
+            None => report.problems.push(format!(
+                "{} has message encoding {:?}, expected one of {}",
+                ch.topic,
+                ch.message_encoding,
+                Encoding::NAMES.map(|n| format!("{n:?}")).join(", ")
+            )),
+            Some(Encoding::Protobuf) => {
+                if ch.schema_encoding != PROTOBUF_ENCODING {
+                    report.problems.push(format!(
+                        "{} has protobuf messages but schema encoding {:?}: the reader needs the FileDescriptorSet",
+                        ch.topic, ch.schema_encoding
+                    ));
+                } else if let Err(problems) = Layout::new(&ch.schema_name, &ch.schema_data, topic.proto_fields()) {
+                    for p in problems {
+                        report.problems.push(format!("{}: schema {:?} {p}", ch.topic, ch.schema_name));
+                    }
+                }
             }
-            if ch.schema_name != name {
-                report.notes.push(format!(
-                    "{} has schema {:?}, documented as {name:?}: the name is not needed to read it",
-                    ch.topic, ch.schema_name
-                ));
+            Some(Encoding::Json) => {
+                if ch.schema_encoding != SCHEMA_ENCODING {
+                    report.notes.push(format!(
+                        "{} has no JSON Schema (schema encoding {:?}): its fields were checked message by message only",
+                        ch.topic, ch.schema_encoding
+                    ));
+                } else {
+                    for p in schema_problems(&topic, &ch.schema_data) {
+                        report.problems.push(format!("{}: schema {:?} {p}", ch.topic, ch.schema_name));
+                    }
+                }
             }
         }
-        if ch.message_encoding != MESSAGE_ENCODING {
-            report.problems.push(format!(
-                "{} has message encoding {:?}, expected {MESSAGE_ENCODING:?}",
-                ch.topic, ch.message_encoding
+        if ch.schema_name != name {
+            report.notes.push(format!(
+                "{} has schema {:?}, documented as {name:?}: the name is not needed to read it",
+                ch.topic, ch.schema_name
             ));
         }
     }

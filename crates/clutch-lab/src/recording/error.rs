@@ -108,8 +108,8 @@ pub enum RecordingError {
         /// The compression named by the chunk.
         compression: String,
     },
-    /// One of our topics uses a message encoding other than JSON.
-    #[error("{file}: topic {topic} has message encoding {encoding:?}, expected \"json\"")]
+    /// One of our topics uses a message encoding other than protobuf or JSON.
+    #[error("{file}: topic {topic} has message encoding {encoding:?}, expected \"protobuf\" or \"json\"")]
     WrongEncoding {
         /// The file.
         file: String,
@@ -131,8 +131,20 @@ pub enum RecordingError {
         sequence: u32,
         /// Start of the chunk (or message record) that holds the message.
         offset: u64,
-        /// What serde_json reported.
-        source: serde_json::Error,
+        /// What the decoder reported.
+        source: DecodeError,
+    },
+    /// The protobuf schema of one of our topics cannot be read into our records.
+    #[error("{file}: topic {topic} has a protobuf schema {schema_name:?} the reader cannot use: {detail}")]
+    Schema {
+        /// The file.
+        file: String,
+        /// The topic.
+        topic: String,
+        /// The schema's name.
+        schema_name: String,
+        /// What is wrong with it.
+        detail: String,
     },
     /// A sample time cannot be mapped to an MCAP log time.
     #[error(
@@ -151,14 +163,25 @@ pub enum RecordingError {
         /// The name given.
         name: String,
     },
-    /// A record could not be encoded as JSON (does not happen for the types of this crate).
-    #[error("{topic}: cannot encode the record as JSON: {source}")]
+    /// A record could not be encoded (a status that is not one of the labels).
+    #[error("{topic}: cannot encode the record: {source}")]
     Encode {
         /// The topic.
         topic: String,
-        /// What serde_json reported.
-        source: serde_json::Error,
+        /// What the encoder reported.
+        source: DecodeError,
     },
+}
+
+/// Why a message does not decode (or a record does not encode).
+#[derive(Debug, thiserror::Error)]
+pub enum DecodeError {
+    /// A JSON message.
+    #[error(transparent)]
+    Json(#[from] serde_json::Error),
+    /// A protobuf message.
+    #[error("{0}")]
+    Protobuf(String),
 }
 
 /// An error and its sources, joined with ": " (the mcap crate's I/O error hides the

@@ -69,6 +69,7 @@
 mod doctor;
 mod error;
 mod integrity;
+mod proto;
 mod reader;
 mod schema;
 mod walk;
@@ -81,15 +82,16 @@ use std::collections::BTreeMap;
 pub type MetadataMap = BTreeMap<String, BTreeMap<String, String>>;
 
 pub use doctor::{doctor, ChannelReport, DamagedChunk, Report};
-pub use error::RecordingError;
+pub use error::{DecodeError, RecordingError};
 pub(crate) use integrity::check_data_section;
 pub use integrity::{MetadataStatus, INPUT_DAMAGE_KEY, INPUT_METADATA_KEY, METADATA_CRC_KEY, REPLAY_METADATA};
+pub use proto::PROTOBUF_ENCODING;
 pub use reader::{read_columns, ChannelInfo, Columns, Item, Reader};
 pub use schema::{
-    is_estimate_name, EstimateColumns, EstimateRecord, Measurement, MeasurementColumns, TruthColumns, TruthRecord,
-    ESTIMATE_SCHEMA, ESTIMATE_SCHEMA_NAME, ESTIMATE_TOPIC_PREFIX, MEASUREMENT_SCHEMA, MEASUREMENT_SCHEMA_NAME,
-    MEASUREMENT_TOPIC, MESSAGE_ENCODING, SCHEMA_ENCODING, SCHEMA_VERSION, SIMULATION_EPOCH_NS, TRUTH_SCHEMA,
-    TRUTH_SCHEMA_NAME, TRUTH_TOPIC,
+    is_estimate_name, Encoding, EstimateColumns, EstimateRecord, Measurement, MeasurementColumns, TruthColumns,
+    TruthRecord, ESTIMATE_SCHEMA, ESTIMATE_SCHEMA_NAME, ESTIMATE_TOPIC_PREFIX, MEASUREMENT_SCHEMA,
+    MEASUREMENT_SCHEMA_NAME, MEASUREMENT_TOPIC, MESSAGE_ENCODING, SCHEMA_ENCODING, SCHEMA_VERSION, SIMULATION_EPOCH_NS,
+    TRUTH_SCHEMA, TRUTH_SCHEMA_NAME, TRUTH_TOPIC,
 };
 pub use walk::{MAX_CHUNK_BYTES, MAX_RECORD_BYTES};
 pub use writer::{

@@ -5,11 +5,12 @@ use std::fs::File;
 use std::io::{BufReader, Read};
 use std::path::Path;
 
-use super::error::RecordingError;
+use super::error::{DecodeError, RecordingError};
 use super::integrity::{check_leading, MetadataStatus};
+use super::proto::{Layout, ProtoRecord};
 use super::schema::{
-    EstimateColumns, EstimateRecord, Measurement, MeasurementColumns, Topic, TruthColumns, TruthRecord,
-    ESTIMATE_SCHEMA_NAME, MEASUREMENT_SCHEMA_NAME, MESSAGE_ENCODING, TRUTH_SCHEMA_NAME,
+    Encoding, EstimateColumns, EstimateRecord, Measurement, MeasurementColumns, Topic, TruthColumns, TruthRecord,
+    ESTIMATE_SCHEMA_NAME, MEASUREMENT_SCHEMA_NAME, TRUTH_SCHEMA_NAME,
 };
 use super::walk::{Event, Walker};
 use super::wire;
@@ -33,7 +34,7 @@ pub enum Item {
 }
 
 impl Item {
-    /// The record's time `t`, s (from the JSON, not from the MCAP log time).
+    /// The record's time `t`, s (from the message, not from the MCAP log time).
     pub fn t(&self) -> f64 {
         match self {
             Self::Measurement(m) => m.t,
@@ -50,22 +51,57 @@ pub struct ChannelInfo {
     pub id: u16,
     /// Topic name.
     pub topic: String,
-    /// Message encoding ("json" for ours).
+    /// Message encoding ("protobuf" or "json" for ours).
     pub message_encoding: String,
     /// Name of the channel's schema ("" when it has none).
     pub schema_name: String,
-    /// Encoding of the channel's schema ("jsonschema" for ours).
+    /// Encoding of the channel's schema ("protobuf" or "jsonschema" for ours).
     pub schema_encoding: String,
-    /// The schema text.
+    /// The schema: a JSON Schema's text or a protobuf `FileDescriptorSet`.
     pub schema_data: Vec<u8>,
     /// Messages read on this channel so far.
     pub messages: u64,
 }
 
+/// How the messages of one of our channels decode.
+#[derive(Debug)]
+enum Codec {
+    Json,
+    Protobuf(Layout),
+    /// A protobuf schema that does not give our fields: the problems.
+    BadSchema(String),
+    /// A message encoding the reader does not take.
+    Unsupported,
+}
+
+impl Codec {
+    fn new(info: &ChannelInfo, topic: &Topic) -> Self {
+        match Encoding::of_message_encoding(&info.message_encoding) {
+            Some(Encoding::Json) => Self::Json,
+            Some(Encoding::Protobuf) => match Layout::new(&info.schema_name, &info.schema_data, topic.proto_fields()) {
+                Ok(layout) => Self::Protobuf(layout),
+                Err(problems) => Self::BadSchema(problems.join("; ")),
+            },
+            None => Self::Unsupported,
+        }
+    }
+
+    fn decode<R: serde::de::DeserializeOwned + ProtoRecord>(&self, bytes: &[u8]) -> Result<R, DecodeError> {
+        match self {
+            Self::Json => Ok(serde_json::from_slice(bytes)?),
+            Self::Protobuf(layout) => {
+                layout.decode(bytes).and_then(|slots| R::from_slots(&slots)).map_err(DecodeError::Protobuf)
+            }
+            Self::BadSchema(_) | Self::Unsupported => Err(DecodeError::Protobuf("no decoder".to_owned())),
+        }
+    }
+}
+
 #[derive(Debug)]
 struct ChannelEntry {
     info: ChannelInfo,
-    topic: Option<Topic>,
+    /// Our topic with its decoder, or `None` for a topic that is not ours.
+    topic: Option<(Topic, Codec)>,
     /// The sequence number the next message must carry (checked in files this crate wrote).
     next_sequence: u32,
 }
@@ -304,24 +340,36 @@ impl<R: Read> Reader<R> {
                     }
                     entry.next_sequence = header.sequence.wrapping_add(1);
                     entry.info.messages += 1;
-                    let Some(topic) = entry.topic.clone() else {
+                    let Some((topic, codec)) = &entry.topic else {
                         self.seen.foreign_messages += 1;
                         continue;
                     };
-                    if entry.info.message_encoding != MESSAGE_ENCODING {
-                        let e = RecordingError::WrongEncoding {
-                            file: self.walker.file.clone(),
-                            topic: entry.info.topic.clone(),
-                            encoding: entry.info.message_encoding.clone(),
-                        };
-                        return self.fail(e);
+                    match codec {
+                        Codec::Unsupported => {
+                            let e = RecordingError::WrongEncoding {
+                                file: self.walker.file.clone(),
+                                topic: entry.info.topic.clone(),
+                                encoding: entry.info.message_encoding.clone(),
+                            };
+                            return self.fail(e);
+                        }
+                        Codec::BadSchema(detail) => {
+                            let e = RecordingError::Schema {
+                                file: self.walker.file.clone(),
+                                topic: entry.info.topic.clone(),
+                                schema_name: entry.info.schema_name.clone(),
+                                detail: detail.clone(),
+                            };
+                            return self.fail(e);
+                        }
+                        Codec::Json | Codec::Protobuf(_) => {}
                     }
                     let bytes = self.walker.data(&data);
-                    let decoded = match &topic {
-                        Topic::Measurement => serde_json::from_slice(bytes).map(Item::Measurement),
-                        Topic::Truth => serde_json::from_slice(bytes).map(Item::Truth),
+                    let decoded = match topic {
+                        Topic::Measurement => codec.decode(bytes).map(Item::Measurement),
+                        Topic::Truth => codec.decode(bytes).map(Item::Truth),
                         Topic::Estimate(name) => {
-                            serde_json::from_slice(bytes).map(|record| Item::Estimate { name: name.clone(), record })
+                            codec.decode(bytes).map(|record| Item::Estimate { name: name.clone(), record })
                         }
                     };
                     return match decoded {
@@ -414,7 +462,10 @@ impl<R: Read> Reader<R> {
             schema_data: schema.map(|s| s.data.clone()).unwrap_or_default(),
             messages: 0,
         };
-        let topic = Topic::parse(&c.topic);
+        let topic = Topic::parse(&c.topic).map(|t| {
+            let codec = Codec::new(&info, &t);
+            (t, codec)
+        });
         self.channels.insert(c.id, ChannelEntry { info, topic, next_sequence: 0 });
         Ok(())
     }

@@ -12,6 +12,7 @@ use clutch_observer::{Estimate, Sample, ESTIMATE_FIELD_COUNT};
 use serde::{Deserialize, Serialize};
 
 use super::error::RecordingError;
+use super::proto::{self, Kind, ProtoField, ProtoRecord, Slots, PROTOBUF_ENCODING};
 
 /// Topic of the measurement channel.
 pub const MEASUREMENT_TOPIC: &str = "/measurements";
@@ -27,10 +28,79 @@ pub const TRUTH_SCHEMA_NAME: &str = "clutch.Truth";
 /// Schema name of [`EstimateRecord`].
 pub const ESTIMATE_SCHEMA_NAME: &str = "clutch.Estimate";
 
-/// MCAP message encoding of every channel.
+/// MCAP message encoding of JSON channels.
 pub const MESSAGE_ENCODING: &str = "json";
-/// MCAP schema encoding of every schema.
+/// MCAP schema encoding of the schemas of JSON channels.
 pub const SCHEMA_ENCODING: &str = "jsonschema";
+
+/// How the messages of a new recording are encoded. Readers take both.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Encoding {
+    /// Protobuf (proto2) messages described by a `FileDescriptorSet`: about half the bytes
+    /// of JSON in the file and several times faster to write and read; the measurements and
+    /// every `t` are `double`, the truth and the estimates `float` (see `docs/recording.md`).
+    #[default]
+    Protobuf,
+    /// JSON objects described by JSON Schemas: every number as an `f64`, readable as text.
+    Json,
+}
+
+impl Encoding {
+    /// The names [`parse`](Self::parse) takes, in declaration order.
+    pub const NAMES: [&'static str; 2] = ["protobuf", "json"];
+
+    /// The name of the encoding ("protobuf" or "json").
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Protobuf => "protobuf",
+            Self::Json => "json",
+        }
+    }
+
+    /// The encoding of a name in [`NAMES`](Self::NAMES).
+    pub fn parse(name: &str) -> Option<Self> {
+        match name {
+            "protobuf" => Some(Self::Protobuf),
+            "json" => Some(Self::Json),
+            _ => None,
+        }
+    }
+
+    /// The MCAP message encoding of its channels.
+    pub fn message_encoding(self) -> &'static str {
+        match self {
+            Self::Protobuf => PROTOBUF_ENCODING,
+            Self::Json => MESSAGE_ENCODING,
+        }
+    }
+
+    /// The MCAP schema encoding of its schemas.
+    pub fn schema_encoding(self) -> &'static str {
+        match self {
+            Self::Protobuf => PROTOBUF_ENCODING,
+            Self::Json => SCHEMA_ENCODING,
+        }
+    }
+
+    /// The encoding whose MCAP message encoding is `message_encoding`.
+    pub fn of_message_encoding(message_encoding: &str) -> Option<Self> {
+        [Self::Protobuf, Self::Json].into_iter().find(|e| e.message_encoding() == message_encoding)
+    }
+}
+
+impl std::fmt::Display for Encoding {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl std::str::FromStr for Encoding {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, String> {
+        Self::parse(s).ok_or_else(|| format!("unknown encoding {s:?} (expected one of {})", Self::NAMES.join(", ")))
+    }
+}
 
 /// Version of this layout, written into the `clutch` metadata record as `schema_version`.
 ///
@@ -154,6 +224,35 @@ macro_rules! measurement_record {
             }
         }
 
+        impl ProtoRecord for Measurement {
+            const MESSAGE: &'static str = "Measurement";
+            const PROTO_FIELDS: &'static [ProtoField] = &[
+                ProtoField { name: "t", kind: Kind::Double, required: true },
+                $(ProtoField { name: stringify!($name), kind: Kind::Double, required: true },)*
+                ProtoField { name: "p_a_meas", kind: Kind::Double, required: false },
+            ];
+
+            fn encode_proto(&self, out: &mut Vec<u8>) -> Result<(), String> {
+                let mut n = 1;
+                proto::put_double(out, n, self.t);
+                $(n += 1; proto::put_double(out, n, self.$name);)*
+                n += 1;
+                if let Some(p) = self.p_a_meas.filter(|p| p.is_finite()) {
+                    proto::put_double(out, n, p);
+                }
+                Ok(())
+            }
+
+            fn from_slots(s: &Slots) -> Result<Self, String> {
+                let f = Self::PROTO_FIELDS;
+                let mut i = 0;
+                let t = s.required(f, i)?;
+                $(i += 1; let $name = s.required(f, i)?;)*
+                i += 1;
+                Ok(Self { t, $($name,)* p_a_meas: s.get(i).filter(|p| p.is_finite()) })
+            }
+        }
+
         /// The measurement channel as columns (`p_a_meas` NaN where not measured).
         #[derive(Debug, Clone, Default, PartialEq)]
         pub struct MeasurementColumns {
@@ -244,6 +343,29 @@ macro_rules! truth_record {
             /// The truth of a simulated sample.
             pub fn of(sample: &SimSample) -> Self {
                 Self { t: sample.t, $($name: (|$x: &TruthSample| $get)(&sample.truth),)* }
+            }
+        }
+
+        impl ProtoRecord for TruthRecord {
+            const MESSAGE: &'static str = "Truth";
+            const PROTO_FIELDS: &'static [ProtoField] = &[
+                ProtoField { name: "t", kind: Kind::Double, required: true },
+                $(ProtoField { name: stringify!($name), kind: Kind::Float, required: true },)*
+            ];
+
+            fn encode_proto(&self, out: &mut Vec<u8>) -> Result<(), String> {
+                let mut n = 1;
+                proto::put_double(out, n, self.t);
+                $(n += 1; proto::put_float(out, n, self.$name);)*
+                Ok(())
+            }
+
+            fn from_slots(s: &Slots) -> Result<Self, String> {
+                let f = Self::PROTO_FIELDS;
+                let mut i = 0;
+                let t = s.required(f, i)?;
+                $(i += 1; let $name = s.required(f, i)?;)*
+                Ok(Self { t, $($name),* })
             }
         }
 
@@ -344,6 +466,35 @@ macro_rules! estimate_record {
             }
         }
 
+        impl ProtoRecord for EstimateRecord {
+            const MESSAGE: &'static str = "Estimate";
+            const PROTO_FIELDS: &'static [ProtoField] = &[
+                ProtoField { name: "t", kind: Kind::Double, required: true },
+                $(ProtoField { name: stringify!($name), kind: Kind::Float, required: false },)*
+                ProtoField { name: "adapting", kind: Kind::Bool, required: true },
+                ProtoField { name: "status", kind: Kind::Status, required: true },
+            ];
+
+            fn encode_proto(&self, out: &mut Vec<u8>) -> Result<(), String> {
+                let mut n = 1;
+                proto::put_double(out, n, self.t);
+                $(n += 1; proto::put_float(out, n, self.$name);)*
+                proto::put_bool(out, n + 1, self.adapting);
+                proto::put_status(out, n + 2, &self.status)
+            }
+
+            fn from_slots(s: &Slots) -> Result<Self, String> {
+                let f = Self::PROTO_FIELDS;
+                let mut i = 0;
+                let t = s.required(f, i)?;
+                // A number the message does not carry (written before the field existed) is NaN.
+                $(i += 1; let $name = s.get(i).unwrap_or(f64::NAN);)*
+                let adapting = s.required(f, i + 1)? != 0.0;
+                let status = s.status(f, i + 2)?;
+                Ok(Self { t, $($name,)* adapting, status })
+            }
+        }
+
         /// One estimate channel as columns.
         #[derive(Debug, Clone, Default, PartialEq)]
         pub struct EstimateColumns {
@@ -439,6 +590,15 @@ impl Topic {
                 .strip_prefix(ESTIMATE_TOPIC_PREFIX)
                 .filter(|name| !name.is_empty())
                 .map(|name| Self::Estimate(name.to_owned()))
+        }
+    }
+
+    /// The protobuf fields of this topic's record.
+    pub(crate) fn proto_fields(&self) -> &'static [ProtoField] {
+        match self {
+            Self::Measurement => Measurement::PROTO_FIELDS,
+            Self::Truth => TruthRecord::PROTO_FIELDS,
+            Self::Estimate(_) => EstimateRecord::PROTO_FIELDS,
         }
     }
 
@@ -551,6 +711,53 @@ mod tests {
         // The scalars of an estimate record are the observer's, in its order.
         assert_eq!(e.values()[5], 2e5);
         assert_eq!(EstimateRecord::FIELDS[1..=ESTIMATE_FIELD_COUNT], clutch_observer::ESTIMATE_FIELDS.map(|f| f.name));
+    }
+
+    #[test]
+    fn protobuf_fields_are_the_record_fields_and_the_docs_show_them() {
+        use super::proto::{descriptor_set, proto_source, Layout};
+        assert_eq!(Measurement::PROTO_FIELDS.iter().map(|f| f.name).collect::<Vec<_>>(), Measurement::FIELDS);
+        assert_eq!(TruthRecord::PROTO_FIELDS.iter().map(|f| f.name).collect::<Vec<_>>(), TruthRecord::FIELDS);
+        assert_eq!(EstimateRecord::PROTO_FIELDS.iter().map(|f| f.name).collect::<Vec<_>>(), EstimateRecord::FIELDS);
+        // Each descriptor set reads back into a layout for its own record.
+        for (name, fields, set) in [
+            (MEASUREMENT_SCHEMA_NAME, Measurement::PROTO_FIELDS, descriptor_set::<Measurement>()),
+            (TRUTH_SCHEMA_NAME, TruthRecord::PROTO_FIELDS, descriptor_set::<TruthRecord>()),
+            (ESTIMATE_SCHEMA_NAME, EstimateRecord::PROTO_FIELDS, descriptor_set::<EstimateRecord>()),
+        ] {
+            assert!(Layout::new(name, &set, fields).is_ok(), "{name}");
+        }
+        // docs/recording.md shows the schemas as they are.
+        let docs = include_str!("../../../../docs/recording.md");
+        let want = format!(
+            "<!-- proto:begin -->\n```proto\n{}\n{}\n{}```\n<!-- proto:end -->",
+            proto_source::<Measurement>(),
+            proto_source::<TruthRecord>(),
+            proto_source::<EstimateRecord>()
+        );
+        assert!(docs.contains(&want), "docs/recording.md should show:\n{want}");
+    }
+
+    #[test]
+    fn cut_protobuf_messages_are_errors_never_other_values() {
+        use super::proto::{descriptor_set, Layout};
+        let m = Measurement { t: 0.5, position: 1e-3, u_supp: 0.25, u_ex: 0.75, p_a_meas: Some(2e5) };
+        let mut bytes = Vec::new();
+        m.encode_proto(&mut bytes).unwrap();
+        let layout =
+            Layout::new(MEASUREMENT_SCHEMA_NAME, &descriptor_set::<Measurement>(), Measurement::PROTO_FIELDS).unwrap();
+        let decode = |b: &[u8]| layout.decode(b).and_then(|s| Measurement::from_slots(&s));
+        assert_eq!(decode(&bytes).unwrap(), m);
+        // Cut anywhere: an error, except where only the optional pressure is lost.
+        for n in 0..bytes.len() {
+            match decode(&bytes[..n]) {
+                Ok(back) => assert_eq!((n, back), (36, Measurement { p_a_meas: None, ..m.clone() })),
+                Err(e) => assert!(e.contains("missing") || e.contains("ends inside"), "{n}: {e}"),
+            }
+        }
+        // A field given the wrong wire type is named.
+        let e = decode(&[0x08, 0x01]).unwrap_err();
+        assert!(e.contains("field 1 has wire type 0"), "{e}");
     }
 
     #[test]

@@ -9,12 +9,13 @@ use clutch_observer::Estimate;
 use mcap::records::{MessageHeader, Metadata};
 use mcap::{Compression, WriteOptions, Writer};
 
-use super::error::RecordingError;
+use super::error::{DecodeError, RecordingError};
 use super::integrity::{metadata_crc, METADATA_CRC_KEY};
+use super::proto::{descriptor_set, ProtoRecord};
 use super::schema::{
-    check_estimate_name, log_time_ns, EstimateRecord, Measurement, TruthRecord, ESTIMATE_SCHEMA, ESTIMATE_SCHEMA_NAME,
-    ESTIMATE_TOPIC_PREFIX, MEASUREMENT_SCHEMA, MEASUREMENT_SCHEMA_NAME, MEASUREMENT_TOPIC, MESSAGE_ENCODING,
-    SCHEMA_ENCODING, SCHEMA_VERSION, SIMULATION_EPOCH_NS, TRUTH_SCHEMA, TRUTH_SCHEMA_NAME, TRUTH_TOPIC,
+    check_estimate_name, log_time_ns, Encoding, EstimateRecord, Measurement, TruthRecord, ESTIMATE_SCHEMA,
+    ESTIMATE_SCHEMA_NAME, ESTIMATE_TOPIC_PREFIX, MEASUREMENT_SCHEMA, MEASUREMENT_SCHEMA_NAME, MEASUREMENT_TOPIC,
+    SCHEMA_VERSION, SIMULATION_EPOCH_NS, TRUTH_SCHEMA, TRUTH_SCHEMA_NAME, TRUTH_TOPIC,
 };
 use super::MetadataMap;
 use crate::output::OutputFile;
@@ -53,6 +54,8 @@ pub struct RecorderOptions {
     pub chunk_bytes: u64,
     /// zstd level (1 to 19); 0 is zstd's default (3).
     pub compression_level: u32,
+    /// Message encoding. Default [`Encoding::Protobuf`].
+    pub encoding: Encoding,
 }
 
 impl Default for RecorderOptions {
@@ -62,6 +65,7 @@ impl Default for RecorderOptions {
             chunk_duration_ns: DEFAULT_CHUNK_DURATION_NS,
             chunk_bytes: DEFAULT_CHUNK_BYTES,
             compression_level: 0,
+            encoding: Encoding::Protobuf,
         }
     }
 }
@@ -112,7 +116,8 @@ pub struct Recorder<W: Write + Seek = OutputFile> {
     chunks: u64,
     written: u64,
     flushed: u64,
-    json: Vec<u8>,
+    /// The encoded message being written.
+    buf: Vec<u8>,
 }
 
 impl<W: Write + Seek> std::fmt::Debug for Recorder<W> {
@@ -205,7 +210,7 @@ impl<W: Write + Seek> Recorder<W> {
             chunks: 0,
             written: 0,
             flushed: 0,
-            json: Vec::with_capacity(512),
+            buf: Vec::with_capacity(512),
         })
     }
 
@@ -217,7 +222,9 @@ impl<W: Write + Seek> Recorder<W> {
     pub fn write_measurement(&mut self, m: &Measurement) -> Result<(), RecordingError> {
         let mut ch = match self.measurement.take() {
             Some(ch) => ch,
-            None => self.add_channel(0, MEASUREMENT_SCHEMA_NAME, MEASUREMENT_SCHEMA, MEASUREMENT_TOPIC)?,
+            None => {
+                self.add_channel::<Measurement>(0, MEASUREMENT_SCHEMA_NAME, MEASUREMENT_SCHEMA, MEASUREMENT_TOPIC)?
+            }
         };
         let r = self.write_record(&mut ch, m.t, m);
         self.measurement = Some(ch);
@@ -228,7 +235,7 @@ impl<W: Write + Seek> Recorder<W> {
     pub fn write_truth(&mut self, truth: &TruthRecord) -> Result<(), RecordingError> {
         let mut ch = match self.truth.take() {
             Some(ch) => ch,
-            None => self.add_channel(1, TRUTH_SCHEMA_NAME, TRUTH_SCHEMA, TRUTH_TOPIC)?,
+            None => self.add_channel::<TruthRecord>(1, TRUTH_SCHEMA_NAME, TRUTH_SCHEMA, TRUTH_TOPIC)?,
         };
         let r = self.write_record(&mut ch, truth.t, truth);
         self.truth = Some(ch);
@@ -243,7 +250,7 @@ impl<W: Write + Seek> Recorder<W> {
             None => {
                 check_estimate_name(name)?;
                 let topic = format!("{ESTIMATE_TOPIC_PREFIX}{name}");
-                self.add_channel(2, ESTIMATE_SCHEMA_NAME, ESTIMATE_SCHEMA, &topic)?
+                self.add_channel::<EstimateRecord>(2, ESTIMATE_SCHEMA_NAME, ESTIMATE_SCHEMA, &topic)?
             }
         };
         let r = self.write_record(&mut ch, estimate.t, estimate);
@@ -266,19 +273,26 @@ impl<W: Write + Seek> Recorder<W> {
         Ok(())
     }
 
-    fn add_channel(
+    /// Registers `topic` for records `R`, and their schema on first use (`slot` 0, 1, 2 for
+    /// measurements, truth, estimates).
+    fn add_channel<R: ProtoRecord>(
         &mut self,
         slot: usize,
         schema_name: &str,
-        schema: &str,
+        json_schema: &str,
         topic: &str,
     ) -> Result<ChannelState, RecordingError> {
+        let encoding = self.options.encoding;
         let schema_id = match self.schemas[slot] {
             Some(id) => id,
             None => {
+                let data = match encoding {
+                    Encoding::Protobuf => descriptor_set::<R>(),
+                    Encoding::Json => json_schema.as_bytes().to_vec(),
+                };
                 let id = self
                     .writer
-                    .add_schema(schema_name, SCHEMA_ENCODING, schema.as_bytes())
+                    .add_schema(schema_name, encoding.schema_encoding(), &data)
                     .map_err(|e| self.mcap_err(e))?;
                 self.schemas[slot] = Some(id);
                 id
@@ -286,22 +300,25 @@ impl<W: Write + Seek> Recorder<W> {
         };
         let id = self
             .writer
-            .add_channel(schema_id, topic, MESSAGE_ENCODING, &BTreeMap::new())
+            .add_channel(schema_id, topic, encoding.message_encoding(), &BTreeMap::new())
             .map_err(|e| self.mcap_err(e))?;
         Ok(ChannelState { id, topic: topic.to_owned(), next_sequence: 0 })
     }
 
-    fn write_record<T: serde::Serialize>(
+    fn write_record<T: serde::Serialize + ProtoRecord>(
         &mut self,
         ch: &mut ChannelState,
         t: f64,
         record: &T,
     ) -> Result<(), RecordingError> {
         let log_time = log_time_ns(self.options.epoch_ns, t, &ch.topic)?;
-        self.json.clear();
-        serde_json::to_writer(&mut self.json, record)
-            .map_err(|source| RecordingError::Encode { topic: ch.topic.clone(), source })?;
-        let size = MESSAGE_RECORD_OVERHEAD + self.json.len() as u64;
+        self.buf.clear();
+        let encoded = match self.options.encoding {
+            Encoding::Protobuf => record.encode_proto(&mut self.buf).map_err(DecodeError::Protobuf),
+            Encoding::Json => serde_json::to_writer(&mut self.buf, record).map_err(DecodeError::Json),
+        };
+        encoded.map_err(|source| RecordingError::Encode { topic: ch.topic.clone(), source })?;
+        let size = MESSAGE_RECORD_OVERHEAD + self.buf.len() as u64;
         if let Some(start) = self.chunk_start_ns {
             // Close the chunk before it spans more than chunk_duration_ns of sample time or
             // chunk_bytes of messages. (A time that runs backwards also closes it.)
@@ -312,7 +329,7 @@ impl<W: Write + Seek> Recorder<W> {
         }
         let header = MessageHeader { channel_id: ch.id, sequence: ch.next_sequence, log_time, publish_time: log_time };
         self.writer
-            .write_to_known_channel(&header, &self.json)
+            .write_to_known_channel(&header, &self.buf)
             .map_err(|source| RecordingError::Write { file: self.file.clone(), source })?;
         ch.next_sequence = ch.next_sequence.wrapping_add(1);
         self.chunk_start_ns.get_or_insert(log_time);

@@ -1,0 +1,99 @@
+"""Fleet replay: many recordings through the observers, one output per input, and one
+summary row per file and observer.
+
+    df = clutch.replay_many(["runs/"], {"default": clutch.Config()}, out_dir="replayed/")
+
+Without a Dask client the replay runs in Rust on every core (``clutch_lab::fleet``). With a
+``distributed.Client`` it runs one task per file on the cluster (Dask schedules; every
+worker needs this package installed and the files at the same paths, e.g. on shared
+storage):
+
+    from distributed import Client
+    client = Client("tcp://scheduler:8786")      # or Client(LocalCluster(n_workers=2))
+    df = clutch.replay_many(paths, configs, out_dir="/shared/replayed", client=client)
+
+Either way a damaged input is replayed up to its damage (status ``damaged``) and a missing
+or unreadable one is a row with status ``failed`` and its error; neither stops the others.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple, Union
+
+from . import _clutch
+from ._clutch import Config
+
+PathLike = Union[str, "os.PathLike[str]"]
+Observers = Union[Mapping[str, Config], Sequence[Tuple[str, Config]]]
+
+#: The columns of the result, in order (Table V in kPa over each file's last 10 s).
+COLUMNS = (
+    "file", "output", "status", "error", "samples", "observer",
+    "max_vs_true_kpa", "mean_vs_true_kpa", "max_vs_measured_kpa", "mean_vs_measured_kpa",
+    "theta_hat_1", "theta_hat_2", "d_hat", "f_hat", "wall_s",
+)
+
+
+def _observer_list(observers: Optional[Observers]) -> List[Tuple[str, Config]]:
+    if observers is None:
+        return list(_clutch.comparison_observers())
+    if isinstance(observers, Mapping):
+        return list(observers.items())
+    return list(observers)
+
+
+def replay_file_rows(
+    input: PathLike, output: PathLike, observers: Sequence[Tuple[str, Config]], encoding: str = "protobuf"
+) -> List[Dict[str, Any]]:
+    """Replay one file (in Rust, the GIL released) and return its summary rows: the task a
+    Dask worker runs. Never raises for the file itself (a damaged or missing input is a row
+    with its status and error); invalid observers raise :class:`~clutch.ConfigError`."""
+    rows: List[Dict[str, Any]] = json.loads(
+        _clutch.replay_rows(os.fspath(input), os.fspath(output), list(observers), encoding))
+    return rows
+
+
+def _frame(rows: List[Dict[str, Any]]) -> Any:
+    try:
+        import pandas as pd  # type: ignore[import-untyped,unused-ignore]
+    except ImportError as e:  # pragma: no cover - pandas is a test dependency
+        raise ImportError("replay_many() needs pandas: pip install pandas") from e
+    return pd.DataFrame(rows, columns=list(COLUMNS))
+
+
+def replay_many(
+    paths: Union[PathLike, Sequence[PathLike]],
+    observers: Optional[Observers] = None,
+    *,
+    out_dir: PathLike,
+    client: Any = None,
+    threads: Optional[int] = None,
+    encoding: str = "protobuf",
+) -> Any:
+    """Replay every recording of ``paths`` (files, folders of ``*.mcap``, glob patterns)
+    with ``observers`` (name -> ``Config``; default :func:`clutch.comparison_observers`)
+    into ``out_dir``, each output named as its input, and return a ``pandas.DataFrame``
+    with one row per file and observer (:data:`COLUMNS`; a failed file has one row without
+    an observer).
+
+    ``client``: a ``distributed.Client``; each file is then one task on its cluster (run by
+    :func:`replay_file_rows`), submitted with ``pure=False`` and gathered in input order.
+    Without one, the files are replayed locally in Rust on ``threads`` threads (default
+    every core). The outputs are the same bytes either way. Bad arguments (a bad glob, two
+    inputs with the same file name, invalid observers) raise before anything runs.
+    """
+    args = [paths] if isinstance(paths, (str, os.PathLike)) else list(paths)
+    obs = _observer_list(observers)
+    out = os.fspath(out_dir)
+    if client is None:
+        rows_text, _ = _clutch.replay_many([os.fspath(p) for p in args], out, obs, threads, encoding)
+        rows: List[Dict[str, Any]] = json.loads(rows_text)
+        return _frame(rows)
+    inputs, outputs = _clutch.fleet_plan([os.fspath(p) for p in args], out, obs)
+    Path(out).mkdir(parents=True, exist_ok=True)
+    futures = [client.submit(replay_file_rows, i, o, obs, encoding, pure=False) for i, o in zip(inputs, outputs)]
+    rows = [row for result in client.gather(futures) for row in result]
+    return _frame(rows)
