@@ -1,12 +1,12 @@
 //! MCAP write and read throughput: 20 s of a simulated run with measurements, truth and two
-//! estimate channels (80 000 messages).
+//! estimate channels (80 000 messages), in protobuf (the default) and in JSON.
 
 use std::hint::black_box;
 use std::io::Cursor;
 
 use clutch_lab::experiment::ObservedRun;
 use clutch_lab::observers::ObserverSpec;
-use clutch_lab::recording::{MetadataMap, Reader, Recorder, RecorderOptions};
+use clutch_lab::recording::{Encoding, MetadataMap, Reader, Recorder, RecorderOptions};
 use clutch_model::{Scenario, SimSample};
 use clutch_observer::{Config, Estimate, Order};
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
@@ -22,30 +22,30 @@ fn benches(c: &mut Criterion) {
     while let Some((s, e)) = run.next_sample() {
         rows.push((s, e.to_vec()));
     }
-    let write = |rows: &[(SimSample, Vec<Estimate<f64>>)]| {
-        let mut rec =
-            Recorder::new(Cursor::new(Vec::new()), &MetadataMap::new(), RecorderOptions::default()).expect("rec");
+    let write = |rows: &[(SimSample, Vec<Estimate<f64>>)], encoding: Encoding| {
+        let options = RecorderOptions { encoding, ..RecorderOptions::default() };
+        let mut rec = Recorder::new(Cursor::new(Vec::new()), &MetadataMap::new(), options).expect("rec");
         for (s, e) in rows {
             rec.write_simulated(s, specs.iter().map(|o| o.name.as_str()).zip(e)).expect("write");
         }
         rec.finish_into_inner().expect("finish").0.into_inner()
     };
-    let bytes = write(&rows);
     let messages = 4 * rows.len() as u64;
-
     let mut g = c.benchmark_group("mcap");
     g.sample_size(10);
-    g.throughput(Throughput::Elements(messages));
-    g.bench_function("write_messages", |b| b.iter(|| black_box(write(&rows).len())));
-    g.bench_function("read_messages", |b| {
-        b.iter(|| {
-            let n = Reader::new(&bytes[..]).expect("reader").filter(|i| i.is_ok()).count();
-            assert_eq!(n as u64, messages);
-            black_box(n)
-        })
-    });
-    g.throughput(Throughput::Bytes(bytes.len() as u64));
-    g.bench_function("read_bytes", |b| b.iter(|| black_box(Reader::new(&bytes[..]).expect("reader").count())));
+    for (name, encoding) in [("protobuf", Encoding::Protobuf), ("json", Encoding::Json)] {
+        let bytes = write(&rows, encoding);
+        eprintln!("mcap/{name}: {:.1} bytes per message in the file", bytes.len() as f64 / messages as f64);
+        g.throughput(Throughput::Elements(messages));
+        g.bench_function(format!("write_messages_{name}"), |b| b.iter(|| black_box(write(&rows, encoding).len())));
+        g.bench_function(format!("read_messages_{name}"), |b| {
+            b.iter(|| {
+                let n = Reader::new(&bytes[..]).expect("reader").filter(|i| i.is_ok()).count();
+                assert_eq!(n as u64, messages);
+                black_box(n)
+            })
+        });
+    }
     g.finish();
 }
 

@@ -653,8 +653,8 @@ fn measurements_only_recordings_and_both_encodings() {
     assert!(o.status.success() && text.contains("/measurements") && !text.contains("/estimate/"), "{text}");
     let o = clutch(&["simulate", "--observers", "none", "--d0", "5", "--duration", "1"]);
     assert_clean_failure(&o, 1, "--observers none runs no observer");
-    // The same run in JSON: readable, larger, the same measurements; a replay of either writes
-    // the same protobuf file.
+    // The same run in JSON: readable, larger, the same measurements; replays of either give the
+    // same estimates.
     let o = clutch(&[
         "simulate",
         "--duration",
@@ -675,10 +675,14 @@ fn measurements_only_recordings_and_both_encodings() {
         let o = clutch(&["replay", &p(input), "--out", &p(out), "--observers", "full", "-q"]);
         assert!(o.status.success(), "{}", stderr(&o));
     }
-    let (a, b) = (std::fs::read(p("a.mcap")).unwrap(), std::fs::read(p("b.mcap")).unwrap());
-    assert!(a.len() > 1000);
+    let (a, b) = (
+        clutch_lab::recording::read_columns(p("a.mcap")).unwrap(),
+        clutch_lab::recording::read_columns(p("b.mcap")).unwrap(),
+    );
+    assert_eq!(a.measurements, b.measurements);
+    assert_eq!(a.estimates, b.estimates);
+    assert_eq!(a.estimates["full"].t.len(), 3001);
     let measurements = |path: String| clutch_lab::recording::read_columns(path).unwrap().measurements;
-    assert_eq!(measurements(p("a.mcap")), measurements(p("b.mcap")));
     // A replay without observers re-encodes: JSON in, protobuf out, the same measurements.
     let o = clutch(&["replay", &p("log.json.mcap"), "--out", &p("c.mcap"), "--observers", "none", "-q"]);
     assert!(o.status.success(), "{}", stderr(&o));

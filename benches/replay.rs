@@ -1,0 +1,52 @@
+//! One hour of measurements (3.6 M samples, a logger's file: measurements only) replayed
+//! with one observer (`Config::default()`), streaming file to file: into protobuf (the
+//! default) from a protobuf input, and JSON to JSON (the format of earlier recordings).
+
+use std::hint::black_box;
+use std::path::Path;
+
+use clutch_lab::metadata;
+use clutch_lab::observers::ObserverSpec;
+use clutch_lab::recording::{Encoding, Measurement, Recorder, RecorderOptions};
+use clutch_lab::replay::{replay_file_with, ReplayOptions};
+use clutch_model::Scenario;
+use clutch_observer::Config;
+use criterion::{criterion_group, criterion_main, Criterion};
+
+fn write_hour(path: &Path, encoding: Encoding) {
+    let sc = Scenario { duration: 3600.0, ..Scenario::realistic() };
+    let options = RecorderOptions { encoding, ..RecorderOptions::default() };
+    let mut rec =
+        Recorder::create_with(path, &metadata::simulation_metadata("realistic", &sc, &[]), options).expect("recorder");
+    for s in sc.simulate().expect("scenario") {
+        rec.write_measurement(&Measurement::of(&s)).expect("write");
+    }
+    rec.finish().expect("finish");
+}
+
+fn benches(c: &mut Criterion) {
+    let dir = std::env::temp_dir().join(format!("clutch-bench-replay-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("dir");
+    let specs = vec![ObserverSpec::new("default", Config::default())];
+    let mut g = c.benchmark_group("replay_1h");
+    g.sample_size(10);
+    for (name, encoding) in [("protobuf", Encoding::Protobuf), ("json", Encoding::Json)] {
+        let input = dir.join(format!("hour-{name}.mcap"));
+        write_hour(&input, encoding);
+        let output = dir.join(format!("hour-{name}-replay.mcap"));
+        g.bench_function(name, |b| {
+            b.iter(|| {
+                let r = replay_file_with(&input, &output, &specs, ReplayOptions { encoding }, |_| {}).expect("replay");
+                black_box(r.samples)
+            })
+        });
+        let (i, o) =
+            (std::fs::metadata(&input).map_or(0, |m| m.len()), std::fs::metadata(&output).map_or(0, |m| m.len()));
+        eprintln!("replay_1h/{name}: input {:.1} MB, output {:.1} MB", i as f64 / 1e6, o as f64 / 1e6);
+    }
+    g.finish();
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+criterion_group!(replay, benches);
+criterion_main!(replay);
