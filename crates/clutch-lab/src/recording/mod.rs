@@ -5,9 +5,16 @@
 //!
 //! # Layout of a file
 //!
-//! Messages are JSON (`message_encoding` `"json"`) described by JSON Schemas (schema
-//! encoding `"jsonschema"`): one flat object of named scalars per message, so every field
-//! plots directly in Foxglove.
+//! Each message is one flat record of named scalars, so every field plots directly in
+//! Foxglove, in one of two encodings ([`Encoding`]; readers take both):
+//!
+//! - protobuf (the default; `message_encoding` and schema encoding `"protobuf"`, the schema
+//!   a `FileDescriptorSet`): proto2 messages whose fields are numbered in record order;
+//!   measurements and every `t` are `double`, the truth and the estimates `float`, `status`
+//!   the enum `clutch.Status`. The reader maps the file's own descriptor to our fields by
+//!   name, so other protobuf writers read too.
+//! - JSON (`"json"`, JSON Schemas with schema encoding `"jsonschema"`): every number an
+//!   `f64`, bit for bit.
 //!
 //! | topic | schema | fields (SI units) |
 //! |---|---|---|
@@ -20,12 +27,13 @@
 //! **Time.** A record at time `t` has log time and publish time
 //! `epoch_ns + round(t * 1e9)` ns since the Unix epoch; simulations use
 //! [`SIMULATION_EPOCH_NS`] (2026-01-01T00:00:00Z), and `epoch_ns` is in the `clutch`
-//! metadata record. Readers take `t` from the JSON field, which keeps the full `f64`; the log
+//! metadata record. Readers take `t` from the message, which keeps the full `f64`; the log
 //! time is for tools. Each channel numbers its messages 0, 1, 2, ... (`sequence`).
 //!
-//! **Numbers.** Finite values round-trip bit-exactly. JSON has no NaN or infinity: a
-//! non-finite value is written as `null` and reads back as NaN (a non-finite `p_a_meas` is
-//! omitted and reads back as `None`).
+//! **Numbers.** In JSON finite values round-trip bit-exactly; JSON has no NaN or infinity:
+//! a non-finite value is written as `null` and reads back as NaN (a non-finite `p_a_meas` is
+//! omitted and reads back as `None`, in protobuf too). In protobuf, `double` fields are
+//! exact and `float` fields are rounded to nearest, NaN and infinities kept.
 //!
 //! **Metadata.** Named string maps describe the run: the recorder always writes `clutch`
 //! (`crate`, `crate_version`, `schema_version`, `epoch_ns`, and `metadata_crc32`, the CRC of
