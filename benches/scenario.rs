@@ -29,16 +29,20 @@ fn benches(c: &mut Criterion) {
             black_box(r)
         })
     });
-    // Recording in the default encoding (protobuf) and in JSON, the encoding of earlier files.
-    for (name, encoding) in
-        [("simulate_observe_record", Encoding::Protobuf), ("simulate_observe_record_json", Encoding::Json)]
-    {
+    // Recording as files are recorded (protobuf, chunks written by the recorder's own thread),
+    // in JSON (the encoding of earlier files), and all on the simulating thread (as before).
+    for (name, encoding, background) in [
+        ("simulate_observe_record", Encoding::Protobuf, true),
+        ("simulate_observe_record_json", Encoding::Json, true),
+        ("simulate_observe_record_one_thread", Encoding::Protobuf, false),
+    ] {
         g.bench_function(name, |b| {
             b.iter(|| {
                 let md = metadata::simulation_metadata("realistic", &sc, &specs);
                 let options = RecorderOptions { encoding, ..RecorderOptions::default() };
-                let mut rec =
+                let rec =
                     Recorder::new(std::io::Cursor::new(Vec::with_capacity(64 << 20)), &md, options).expect("recorder");
+                let mut rec = if background { rec.in_background().expect("thread") } else { rec };
                 let mut run = ObservedRun::start(&sc, &specs).expect("run");
                 while let Some((s, _)) = run.next_sample() {
                     rec.write_simulated(&s, run.observers().named()).expect("write");

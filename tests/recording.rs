@@ -1017,3 +1017,44 @@ fn protobuf_schemas_the_reader_cannot_use_are_reported() {
         std::fs::remove_file(&path).unwrap();
     }
 }
+
+#[test]
+fn a_writer_thread_writes_the_same_bytes_and_reports_a_full_disk() {
+    // The same messages through a recorder with a writer thread and one without: the same
+    // bytes, and the flushed count catches up.
+    let options = RecorderOptions { chunk_duration_ns: 250_000_000, ..RecorderOptions::default() };
+    let (direct, items) = record(8, 3000, options);
+    let mut rec = Recorder::new(Cursor::new(Vec::new()), &metadata(), options).unwrap().in_background().unwrap();
+    let mut synth = Synth::new(8);
+    for _ in 0..3000 {
+        for item in synth.next_sample() {
+            write_item(&mut rec, &item).unwrap();
+        }
+    }
+    rec.flush().unwrap();
+    assert_eq!(rec.messages_flushed(), items.len() as u64);
+    let (cursor, summary) = rec.finish_into_inner().unwrap();
+    assert_eq!(summary.messages, items.len() as u64);
+    assert_eq!(cursor.into_inner(), direct);
+
+    // A full disk: reported by a later write, flush or finish, never a panic.
+    let mut rec = Recorder::new(FullDisk { inner: Cursor::new(Vec::new()), room: 100_000 }, &metadata(), options)
+        .unwrap()
+        .in_background()
+        .unwrap();
+    let mut synth = Synth::new(1);
+    let mut failure = None;
+    'outer: for _ in 0..3000 {
+        for item in synth.next_sample() {
+            if let Err(e) = write_item(&mut rec, &item) {
+                failure = Some(e);
+                break 'outer;
+            }
+        }
+    }
+    let failure = match failure {
+        Some(e) => e,
+        None => rec.finish().unwrap_err(),
+    };
+    assert!(failure.to_string().contains("no space left on device"), "{failure}");
+}

@@ -214,7 +214,7 @@ pub fn replay_file_with(
     // Dropped on an error, the output file removes its temporary file: an existing output
     // stays as it was.
     let label = output.display().to_string();
-    let sink = Sink { writer: out, label: &label };
+    let sink = Sink { writer: out, label: &label, start: Recorder::in_background };
     let (mut out, report) = replay_into(reader, &metadata, sink, &file, specs, options, progress)?;
     out.commit().map_err(|e| ReplayError::Output(RecordingError::Write { file: label, source: e.into() }))?;
     Ok(report)
@@ -277,14 +277,16 @@ pub fn replay<R: Read, W: Write + Seek>(
 ) -> Result<ReplayReport, ReplayError> {
     observers::validate(specs)?;
     let metadata = reader.metadata_status().clone();
-    let sink = Sink { writer, label: "<memory>" };
+    let sink = Sink { writer, label: "<memory>", start: Ok };
     replay_into(reader, &metadata, sink, file, specs, ReplayOptions::default(), progress).map(|(_, report)| report)
 }
 
-/// Where a replay writes: the writer, and the name its errors give it.
-struct Sink<'a, W> {
+/// Where a replay writes: the writer, the name its errors give it, and what the recorder
+/// becomes before the replay starts (for a file, one with a writer thread).
+struct Sink<'a, W: Write + Seek> {
     writer: W,
     label: &'a str,
+    start: fn(Recorder<W>) -> Result<Recorder<W>, RecordingError>,
 }
 
 /// The streaming core: replays into `sink` and hands its writer back finished. `metadata` is
@@ -308,8 +310,9 @@ fn replay_into<R: Read, W: Write + Seek>(
     }
     .unwrap_or(SIMULATION_EPOCH_NS);
     let recorder = RecorderOptions { epoch_ns, encoding: options.encoding, ..RecorderOptions::default() };
-    let mut rec = Recorder::with_label(sink.writer, &md, recorder, sink.label.to_owned(), |_| Ok(()))
+    let rec = Recorder::with_label(sink.writer, &md, recorder, sink.label.to_owned(), |_| Ok(()))
         .map_err(ReplayError::Output)?;
+    let mut rec = (sink.start)(rec).map_err(ReplayError::Output)?;
     let mut observers: Option<ObserverSet> = None;
     let mut samples = 0u64;
     let mut previous = f64::NEG_INFINITY;

@@ -80,6 +80,7 @@ mod integrity;
 mod proto;
 mod reader;
 mod schema;
+mod sink;
 mod walk;
 mod wire;
 mod writer;

@@ -6,8 +6,11 @@ use std::path::Path;
 
 use clutch_model::SimSample;
 use clutch_observer::Estimate;
-use mcap::records::{MessageHeader, Metadata};
-use mcap::{Compression, WriteOptions, Writer};
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Arc;
+
+use mcap::records::Metadata;
+use mcap::{Compression, WriteOptions};
 
 use super::error::{DecodeError, RecordingError};
 use super::integrity::{metadata_crc, METADATA_CRC_KEY};
@@ -17,6 +20,7 @@ use super::schema::{
     ESTIMATE_SCHEMA_NAME, ESTIMATE_TOPIC_PREFIX, MEASUREMENT_SCHEMA, MEASUREMENT_SCHEMA_NAME, MEASUREMENT_TOPIC,
     SCHEMA_VERSION, SIMULATION_EPOCH_NS, TRUTH_SCHEMA, TRUTH_SCHEMA_NAME, TRUTH_TOPIC,
 };
+use super::sink::{Backend, Batch, Op, Target};
 use super::MetadataMap;
 use crate::output::OutputFile;
 
@@ -83,7 +87,8 @@ pub struct RecordingSummary {
 
 #[derive(Debug, Clone)]
 struct ChannelState {
-    id: u16,
+    /// Channel index, in registration order.
+    id: usize,
     topic: String,
     next_sequence: u32,
 }
@@ -101,12 +106,18 @@ struct ChannelState {
 /// flushed so far. A recorder made by [`new`](Self::new) writes into its writer as it goes,
 /// and dropped without `finish` still tries to complete the file, but cannot report failure.
 pub struct Recorder<W: Write + Seek = OutputFile> {
-    writer: Writer<W>,
+    /// Where the chunks go; `None` once finished or after the writer thread failed.
+    backend: Option<Backend<W>>,
+    /// The operations of the open chunk, not yet handed to the backend.
+    batch: Batch,
     /// What `finish` does to the writer last: rename an [`OutputFile`] over its target.
     commit: fn(&mut W) -> std::io::Result<()>,
     file: String,
     options: RecorderOptions,
-    schemas: [Option<u16>; 3],
+    /// Schema index (in registration order) of measurements, truth, estimates.
+    schemas: [Option<usize>; 3],
+    schema_count: usize,
+    channel_count: usize,
     measurement: Option<ChannelState>,
     truth: Option<ChannelState>,
     estimates: BTreeMap<String, ChannelState>,
@@ -115,9 +126,8 @@ pub struct Recorder<W: Write + Seek = OutputFile> {
     chunk_bytes: u64,
     chunks: u64,
     written: u64,
-    flushed: u64,
-    /// The encoded message being written.
-    buf: Vec<u8>,
+    /// Messages that reached the operating system (updated by the backend).
+    flushed: Arc<AtomicU64>,
 }
 
 impl<W: Write + Seek> std::fmt::Debug for Recorder<W> {
@@ -126,7 +136,7 @@ impl<W: Write + Seek> std::fmt::Debug for Recorder<W> {
             .field("file", &self.file)
             .field("options", &self.options)
             .field("written", &self.written)
-            .field("flushed", &self.flushed)
+            .field("flushed", &self.messages_flushed())
             .field("chunks", &self.chunks)
             .finish_non_exhaustive()
     }
@@ -148,7 +158,7 @@ impl Recorder<OutputFile> {
         let path = path.as_ref();
         let file =
             OutputFile::create(path).map_err(|source| RecordingError::Create { path: path.to_owned(), source })?;
-        Self::with_label(file, metadata, options, path.display().to_string(), OutputFile::commit)
+        Self::with_label(file, metadata, options, path.display().to_string(), OutputFile::commit)?.in_background()
     }
 }
 
@@ -196,12 +206,17 @@ impl<W: Write + Seek> Recorder<W> {
         // The header and metadata reach the file now, so that even a run killed before its
         // first chunk leaves a file that says what it is.
         writer.flush().map_err(err)?;
+        let target = Target::new(writer);
+        let flushed = target.flushed();
         Ok(Self {
-            writer,
+            backend: Some(Backend::Direct(Box::new(target))),
+            batch: Batch::default(),
             commit,
             file,
             options,
             schemas: [None; 3],
+            schema_count: 0,
+            channel_count: 0,
             measurement: None,
             truth: None,
             estimates: BTreeMap::new(),
@@ -209,9 +224,33 @@ impl<W: Write + Seek> Recorder<W> {
             chunk_bytes: 0,
             chunks: 0,
             written: 0,
-            flushed: 0,
-            buf: Vec::with_capacity(512),
+            flushed,
         })
+    }
+
+    /// Hands the open chunk's operations to the backend (`flush`: close the chunk and flush
+    /// it to the operating system; `wait`: return once done).
+    fn submit(&mut self, flush: bool, wait: bool) -> Result<(), RecordingError> {
+        let mut batch = std::mem::take(&mut self.batch);
+        batch.flush = flush;
+        batch.messages = self.written;
+        let Some(backend) = self.backend.as_mut() else {
+            return Err(self.mcap_err(mcap::McapError::Io(std::io::Error::other(
+                "the recording failed earlier and cannot continue",
+            ))));
+        };
+        match backend.submit(batch, wait) {
+            Ok(()) => Ok(()),
+            Err(Some(e)) => Err(self.mcap_err(e)),
+            Err(None) => {
+                // The writer thread failed: its error, from joining it.
+                let (_, result) = self.backend.take().map(Backend::close).unwrap_or((None, Ok(())));
+                let e = result.err().unwrap_or_else(|| {
+                    mcap::McapError::Io(std::io::Error::other("the recorder's writer thread stopped"))
+                });
+                Err(self.mcap_err(e))
+            }
+        }
     }
 
     fn mcap_err(&self, source: mcap::McapError) -> RecordingError {
@@ -283,26 +322,27 @@ impl<W: Write + Seek> Recorder<W> {
         topic: &str,
     ) -> Result<ChannelState, RecordingError> {
         let encoding = self.options.encoding;
-        let schema_id = match self.schemas[slot] {
-            Some(id) => id,
+        let schema = match self.schemas[slot] {
+            Some(index) => index,
             None => {
                 let data = match encoding {
                     Encoding::Protobuf => descriptor_set::<R>(),
                     Encoding::Json => json_schema.as_bytes().to_vec(),
                 };
-                let id = self
-                    .writer
-                    .add_schema(schema_name, encoding.schema_encoding(), &data)
-                    .map_err(|e| self.mcap_err(e))?;
-                self.schemas[slot] = Some(id);
-                id
+                let encoding = encoding.schema_encoding();
+                self.batch.ops.push(Op::Schema { name: schema_name.to_owned(), encoding, data });
+                self.schemas[slot] = Some(self.schema_count);
+                self.schema_count += 1;
+                self.schema_count - 1
             }
         };
-        let id = self
-            .writer
-            .add_channel(schema_id, topic, encoding.message_encoding(), &BTreeMap::new())
-            .map_err(|e| self.mcap_err(e))?;
-        Ok(ChannelState { id, topic: topic.to_owned(), next_sequence: 0 })
+        if self.channel_count >= usize::from(u16::MAX) {
+            return Err(self.mcap_err(mcap::McapError::Io(std::io::Error::other("too many channels"))));
+        }
+        let encoding = encoding.message_encoding();
+        self.batch.ops.push(Op::Channel { schema, topic: topic.to_owned(), encoding });
+        self.channel_count += 1;
+        Ok(ChannelState { id: self.channel_count - 1, topic: topic.to_owned(), next_sequence: 0 })
     }
 
     fn write_record<T: serde::Serialize + ProtoRecord>(
@@ -312,25 +352,30 @@ impl<W: Write + Seek> Recorder<W> {
         record: &T,
     ) -> Result<(), RecordingError> {
         let log_time = log_time_ns(self.options.epoch_ns, t, &ch.topic)?;
-        self.buf.clear();
+        // Encoded at the end of the batch's data; taken back off if it does not encode.
+        let at = self.batch.data.len();
         let encoded = match self.options.encoding {
-            Encoding::Protobuf => record.encode_proto(&mut self.buf).map_err(DecodeError::Protobuf),
-            Encoding::Json => serde_json::to_writer(&mut self.buf, record).map_err(DecodeError::Json),
+            Encoding::Protobuf => record.encode_proto(&mut self.batch.data).map_err(DecodeError::Protobuf),
+            Encoding::Json => serde_json::to_writer(&mut self.batch.data, record).map_err(DecodeError::Json),
         };
-        encoded.map_err(|source| RecordingError::Encode { topic: ch.topic.clone(), source })?;
-        let size = MESSAGE_RECORD_OVERHEAD + self.buf.len() as u64;
+        if let Err(source) = encoded {
+            self.batch.data.truncate(at);
+            return Err(RecordingError::Encode { topic: ch.topic.clone(), source });
+        }
+        let len = self.batch.data.len() - at;
+        let size = MESSAGE_RECORD_OVERHEAD + len as u64;
         if let Some(start) = self.chunk_start_ns {
             // Close the chunk before it spans more than chunk_duration_ns of sample time or
             // chunk_bytes of messages. (A time that runs backwards also closes it.)
             let span_full = log_time < start || log_time - start >= self.options.chunk_duration_ns;
             if span_full || self.chunk_bytes + size > self.options.chunk_bytes {
-                self.flush()?;
+                // The new message starts the next batch.
+                let message = self.batch.data.split_off(at);
+                self.close_chunk(false)?;
+                self.batch.data = message;
             }
         }
-        let header = MessageHeader { channel_id: ch.id, sequence: ch.next_sequence, log_time, publish_time: log_time };
-        self.writer
-            .write_to_known_channel(&header, &self.buf)
-            .map_err(|source| RecordingError::Write { file: self.file.clone(), source })?;
+        self.batch.ops.push(Op::Message { channel: ch.id, sequence: ch.next_sequence, log_time, len });
         ch.next_sequence = ch.next_sequence.wrapping_add(1);
         self.chunk_start_ns.get_or_insert(log_time);
         self.chunk_bytes += size;
@@ -342,21 +387,26 @@ impl<W: Write + Seek> Recorder<W> {
     /// closed first). Unlike the records given at construction, it is covered only by the
     /// data section CRC. A reader's later record of a name replaces an earlier one.
     pub(crate) fn write_metadata(&mut self, name: &str, map: BTreeMap<String, String>) -> Result<(), RecordingError> {
-        self.flush()?;
-        self.writer.write_metadata(&Metadata { name: name.to_owned(), metadata: map }).map_err(|e| self.mcap_err(e))?;
-        self.writer.flush().map_err(|e| self.mcap_err(e))
+        self.close_chunk(false)?;
+        self.batch.ops.push(Op::Metadata(Metadata { name: name.to_owned(), metadata: map }));
+        self.submit(true, true)
     }
 
-    /// Closes the open chunk now (if any) and flushes it to the operating system.
-    pub fn flush(&mut self) -> Result<(), RecordingError> {
+    /// Closes the open chunk (if any): its operations go to the backend with a flush (on the
+    /// writer thread, if the recorder has one, without waiting for it).
+    fn close_chunk(&mut self, wait: bool) -> Result<(), RecordingError> {
         if self.chunk_start_ns.is_some() {
             self.chunks += 1;
         }
-        self.writer.flush().map_err(|e| self.mcap_err(e))?;
         self.chunk_start_ns = None;
         self.chunk_bytes = 0;
-        self.flushed = self.written;
-        Ok(())
+        self.submit(true, wait)
+    }
+
+    /// Closes the open chunk now (if any) and flushes it to the operating system; returns
+    /// once it is there.
+    pub fn flush(&mut self) -> Result<(), RecordingError> {
+        self.close_chunk(true)
     }
 
     /// Messages written so far.
@@ -365,9 +415,9 @@ impl<W: Write + Seek> Recorder<W> {
     }
 
     /// Messages in closed chunks that have been handed to the operating system: these survive
-    /// the recorder process being killed.
+    /// the recorder process being killed. With a writer thread, this follows the thread.
     pub fn messages_flushed(&self) -> u64 {
-        self.flushed
+        self.flushed.load(Ordering::Acquire)
     }
 
     /// Writes the last chunk and the summary section, flushes, and returns what was written.
@@ -377,7 +427,22 @@ impl<W: Write + Seek> Recorder<W> {
 
     /// Like [`finish`](Self::finish), and hands back the underlying writer.
     pub fn finish_into_inner(mut self) -> Result<(W, RecordingSummary), RecordingError> {
-        let summary = self.writer.finish().map_err(|e| self.mcap_err(e))?;
+        // The open chunk's operations, then the writer back from its thread.
+        if !self.batch.is_empty() {
+            self.submit(false, false)?;
+        }
+        let (target, result) = match self.backend.take() {
+            Some(backend) => backend.close(),
+            None => (None, Ok(())),
+        };
+        result.map_err(|e| self.mcap_err(e))?;
+        let Some(target) = target else {
+            return Err(self.mcap_err(mcap::McapError::Io(std::io::Error::other(
+                "the recording failed earlier and cannot be finished",
+            ))));
+        };
+        let mut writer = target.writer;
+        let summary = writer.finish().map_err(|e| self.mcap_err(e))?;
         let mut topic_messages = BTreeMap::new();
         let stats = summary.stats.unwrap_or_default();
         for (id, count) in &stats.channel_message_counts {
@@ -387,10 +452,39 @@ impl<W: Write + Seek> Recorder<W> {
         }
         let out =
             RecordingSummary { messages: stats.message_count, chunks: u64::from(stats.chunk_count), topic_messages };
-        let file = self.file;
-        let mut inner = self.writer.into_inner();
+        let file = std::mem::take(&mut self.file);
+        let mut inner = writer.into_inner();
         inner.flush().map_err(|e| RecordingError::Write { file: file.clone(), source: e.into() })?;
         (self.commit)(&mut inner).map_err(|e| RecordingError::Write { file, source: e.into() })?;
         Ok((inner, out))
+    }
+}
+
+impl<W: Write + Seek + Send + 'static> Recorder<W> {
+    /// The same recorder with a writer thread of its own: each closed chunk is framed,
+    /// compressed and written on that thread while the caller goes on (the bytes written are
+    /// the same). A write error then surfaces at a later write, [`flush`](Self::flush) or
+    /// [`finish`](Self::finish). [`create`](Recorder::create) recorders have one.
+    pub fn in_background(mut self) -> Result<Self, RecordingError> {
+        if let Some(Backend::Direct(target)) = self.backend.take() {
+            let backend = Backend::spawn(target).map_err(|e| self.mcap_err(mcap::McapError::Io(e)))?;
+            self.backend = Some(backend);
+        }
+        Ok(self)
+    }
+}
+
+impl<W: Write + Seek> Drop for Recorder<W> {
+    /// Dropped without [`finish`](Self::finish): the open chunk's messages are still handed
+    /// on and the writer is dropped (the mcap writer then completes the file if it can; an
+    /// [`OutputFile`] removes its temporary file). Errors cannot be reported here.
+    fn drop(&mut self) {
+        if let Some(mut backend) = self.backend.take() {
+            let batch = std::mem::take(&mut self.batch);
+            if !batch.is_empty() {
+                let _ = backend.submit(batch, false);
+            }
+            let _ = backend.close();
+        }
     }
 }
