@@ -1,6 +1,7 @@
 //! One hour of measurements (3.6 M samples, a logger's file: measurements only) replayed
 //! with one observer (`Config::default()`), streaming file to file: into protobuf (the
-//! default) from a protobuf input, and JSON to JSON (the format of earlier recordings).
+//! default) from a protobuf input, JSON to JSON (the format of earlier recordings), and
+//! protobuf without the recorder's writer thread.
 
 use std::hint::black_box;
 use std::path::Path;
@@ -30,13 +31,22 @@ fn benches(c: &mut Criterion) {
     let specs = vec![ObserverSpec::new("default", Config::default())];
     let mut g = c.benchmark_group("replay_1h");
     g.sample_size(10);
-    for (name, encoding) in [("protobuf", Encoding::Protobuf), ("json", Encoding::Json)] {
-        let input = dir.join(format!("hour-{name}.mcap"));
-        write_hour(&input, encoding);
+    // As `clutch replay` writes files (chunks on the recorder's own thread), in both
+    // encodings, and all on one thread as before.
+    for (name, encoding, writer_thread) in [
+        ("protobuf", Encoding::Protobuf, true),
+        ("json", Encoding::Json, true),
+        ("protobuf_one_thread", Encoding::Protobuf, false),
+    ] {
+        let input = dir.join(format!("hour-{}.mcap", encoding.name()));
+        if !input.exists() {
+            write_hour(&input, encoding);
+        }
         let output = dir.join(format!("hour-{name}-replay.mcap"));
+        let options = ReplayOptions { encoding, writer_thread };
         g.bench_function(name, |b| {
             b.iter(|| {
-                let r = replay_file_with(&input, &output, &specs, ReplayOptions { encoding }, |_| {}).expect("replay");
+                let r = replay_file_with(&input, &output, &specs, options, |_| {}).expect("replay");
                 black_box(r.samples)
             })
         });

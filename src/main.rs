@@ -648,7 +648,7 @@ fn replay_fleet(
         }
         bar
     };
-    let options = FleetOptions { threads, replay: ReplayOptions { encoding } };
+    let options = FleetOptions { threads, replay: ReplayOptions { encoding, ..ReplayOptions::default() } };
     let report = fleet::replay_many(&inputs, &outputs, &specs, options, &|done, _| bar.set_position(done as u64))
         .map_err(|e| e.to_string())?;
     bar.finish_and_clear();
@@ -677,7 +677,7 @@ fn replay(quiet: bool, input: &Path, out: &Path, oa: &ObserverArgs, encoding: En
     let mut last = Instant::now();
     // `replay_file` refuses an output that is the input and replaces the output only on
     // success.
-    let report = replay_file_with(input, out, &specs, ReplayOptions { encoding }, |n| {
+    let report = replay_file_with(input, out, &specs, ReplayOptions { encoding, ..ReplayOptions::default() }, |n| {
         if !quiet && start.elapsed().as_secs_f64() > 1.0 && last.elapsed().as_secs_f64() > 0.5 {
             last = Instant::now();
             note(format_args!("\r{label}: {n} samples"));

@@ -128,7 +128,8 @@ pub fn output_paths(inputs: &[PathBuf], out_dir: &Path) -> Result<Vec<PathBuf>, 
 pub struct FleetOptions {
     /// Worker threads (default: every core); the outputs do not depend on it.
     pub threads: Option<usize>,
-    /// How each file is replayed.
+    /// How each file is replayed (without a writer thread per file when the fleet uses
+    /// every core).
     pub replay: ReplayOptions,
 }
 
@@ -368,6 +369,8 @@ pub fn replay_many(
     let start = Instant::now();
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     let threads = options.threads.unwrap_or(cores).max(1).min(inputs.len());
+    // Every core replays a file: a writer thread per file would only compete for them.
+    let replay = ReplayOptions { writer_thread: threads < cores, ..options.replay };
     let next = AtomicUsize::new(0);
     let done = AtomicUsize::new(0);
     let results: Mutex<Vec<Option<FileResult>>> = Mutex::new((0..inputs.len()).map(|_| None).collect());
@@ -377,7 +380,7 @@ pub fn replay_many(
                 let i = next.fetch_add(1, Ordering::Relaxed);
                 let (Some(input), Some(output)) = (inputs.get(i), outputs.get(i)) else { break };
                 let t0 = Instant::now();
-                let outcome = match replay_file_with(input, output, specs, options.replay, |_| {}) {
+                let outcome = match replay_file_with(input, output, specs, replay, |_| {}) {
                     Ok(report) => Outcome::Replayed(Box::new(report)),
                     Err(e) => Outcome::Failed(e),
                 };

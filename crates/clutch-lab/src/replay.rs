@@ -64,10 +64,20 @@ pub enum ReplayError {
 }
 
 /// How a replay writes its output.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct ReplayOptions {
     /// Message encoding of the output (default protobuf).
     pub encoding: Encoding,
+    /// Write the output file's chunks on a thread of their own (default), so that
+    /// compression runs on another core ([`Recorder::in_background`]). A fleet that
+    /// already keeps every core busy replays without it.
+    pub writer_thread: bool,
+}
+
+impl Default for ReplayOptions {
+    fn default() -> Self {
+        Self { encoding: Encoding::default(), writer_thread: true }
+    }
 }
 
 /// Table V of one observer over the last [`TABLE_V_SPAN`] seconds of a replay.
@@ -214,7 +224,8 @@ pub fn replay_file_with(
     // Dropped on an error, the output file removes its temporary file: an existing output
     // stays as it was.
     let label = output.display().to_string();
-    let sink = Sink { writer: out, label: &label, start: Recorder::in_background };
+    let start = if options.writer_thread { Recorder::in_background } else { Ok };
+    let sink = Sink { writer: out, label: &label, start };
     let (mut out, report) = replay_into(reader, &metadata, sink, &file, specs, options, progress)?;
     out.commit().map_err(|e| ReplayError::Output(RecordingError::Write { file: label, source: e.into() }))?;
     Ok(report)

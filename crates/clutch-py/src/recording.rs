@@ -237,7 +237,7 @@ pub fn replay<'py>(
     observers: Vec<(String, Config)>,
     encoding: &str,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let options = ReplayOptions { encoding: encoding_of(encoding)? };
+    let options = ReplayOptions { encoding: encoding_of(encoding)?, ..ReplayOptions::default() };
     let specs: Vec<ObserverSpec> = observers.into_iter().map(|(name, c)| ObserverSpec::new(name, *c.rust())).collect();
     let report = py
         .detach(|| clutch_lab::replay::replay_file_with(&input, &output, &specs, options, |_| {}))
@@ -309,7 +309,9 @@ pub fn replay_rows(
     observers: Vec<(String, Config)>,
     encoding: &str,
 ) -> PyResult<String> {
-    let options = FleetOptions { threads: Some(1), replay: ReplayOptions { encoding: encoding_of(encoding)? } };
+    // A task of a Dask worker: one core, so no writer thread of its own.
+    let replay = ReplayOptions { encoding: encoding_of(encoding)?, writer_thread: false };
+    let options = FleetOptions { threads: Some(1), replay };
     let specs: Vec<ObserverSpec> = observers.into_iter().map(|(name, c)| ObserverSpec::new(name, *c.rust())).collect();
     let report = py
         .detach(|| fleet::replay_many(&[input], &[output], &specs, options, &|_, _| {}))
@@ -330,7 +332,10 @@ pub fn replay_many(
     threads: Option<usize>,
     encoding: &str,
 ) -> PyResult<(String, String)> {
-    let options = FleetOptions { threads, replay: ReplayOptions { encoding: encoding_of(encoding)? } };
+    let options = FleetOptions {
+        threads,
+        replay: ReplayOptions { encoding: encoding_of(encoding)?, ..ReplayOptions::default() },
+    };
     if threads == Some(0) {
         return Err(input_error("value", "threads", "threads must be at least 1".to_owned()));
     }
