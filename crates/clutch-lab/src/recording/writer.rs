@@ -103,8 +103,10 @@ struct ChannelState {
 /// (see [`OutputFile`]) that `finish` renames over it: until then an existing file of that
 /// name is untouched. Dropped without `finish` (after an error), it leaves the target as it
 /// was and removes the temporary file; killed, it leaves the temporary file with every chunk
-/// flushed so far. A recorder made by [`new`](Self::new) writes into its writer as it goes,
-/// and dropped without `finish` still tries to complete the file, but cannot report failure.
+/// flushed so far; it writes each closed chunk on a thread of its own
+/// ([`in_background`](Self::in_background)). A recorder made by [`new`](Self::new) writes each
+/// chunk into its writer when the chunk closes, on the caller's thread, and dropped without
+/// `finish` still tries to complete the file, but cannot report failure.
 pub struct Recorder<W: Write + Seek = OutputFile> {
     /// Where the chunks go; `None` once finished or after the writer thread failed.
     backend: Option<Backend<W>>,
