@@ -2,7 +2,8 @@
 # The whole test suite, from a fresh machine: installs what it needs (Rust components and
 # the thumbv7em target here; scripts/embedded.sh installs QEMU, scripts/python.sh creates
 # .venv with its tools), then runs formatting, lints, every Rust test, the no_std builds,
-# the no-panic proof, the firmware under QEMU and the Python suite. CI (.ci/run) calls
+# the no-panic proof, the firmware under QEMU, the Python suite and a recording read by
+# Foxglove's reader (scripts/foxglove.sh, Node.js). CI (.ci/run) calls
 # exactly this.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -35,6 +36,9 @@ step "embedded: f32 observer on an emulated Cortex-M4F (QEMU), bit-identical to 
 
 step "python: the package in its own virtual environment (.venv), stubtest, pytest"
 ./scripts/python.sh
+
+step "foxglove: a recording through Foxglove's reader and protobuf decoder (Node.js)"
+./scripts/foxglove.sh
 
 step "tiers: the observer core depends on neither pyo3 nor mcap"
 if cargo tree -p clutch-observer -e normal | grep -E '\b(pyo3|mcap|std)\b'; then
