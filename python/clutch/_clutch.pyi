@@ -572,4 +572,5 @@ def study(
     duration: float = 150.0,
     threads: Optional[int] = None,
     record_dir: Optional[str] = None,
+    encoding: str = "protobuf",
 ) -> Tuple[str, str]: ...

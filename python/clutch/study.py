@@ -101,6 +101,7 @@ def study(
     duration: float = 150.0,
     threads: Optional[int] = None,
     record_dir: Union[str, "os.PathLike[str]", None] = None,
+    encoding: str = "protobuf",
 ) -> StudyResult:
     """Run every scenario with every seed, each run feeding all ``observers`` (name ->
     ``Config``; default: the paper's four and the project's default from both initial
@@ -110,7 +111,8 @@ def study(
     A scenario is a name (``"realistic"``, ``"clean"``, with ``+``/``-`` modifiers such as
     ``"clean+pwm"`` or ``"realistic-sensor"``, lasting ``duration`` s) or a
     ``(name, Scenario)`` pair. The results do not depend on the number of threads. With
-    ``record_dir``, each run's recording is written there as ``<scenario>-seed<k>.mcap``.
+    ``record_dir`` (created if missing), each run's recording is written there as
+    ``<scenario>-seed<k>.mcap`` (in ``encoding``, ``"protobuf"`` or ``"json"``).
     Bad arguments raise :class:`~clutch.ParamError`, :class:`~clutch.ConfigError` or
     :class:`~clutch.InputError` before anything runs.
     """
@@ -121,5 +123,7 @@ def study(
     else:
         obs = list(observers)
     rec = None if record_dir is None else os.fspath(record_dir)
-    text, markdown = _clutch.study(list(scenarios), list(seeds), obs, duration, threads, rec)
+    if rec is not None:
+        os.makedirs(rec, exist_ok=True)  # as `clutch study --record-dir` does
+    text, markdown = _clutch.study(list(scenarios), list(seeds), obs, duration, threads, rec, encoding)
     return StudyResult(json.loads(text), markdown)

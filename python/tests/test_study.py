@@ -46,6 +46,14 @@ def test_study_records_each_run_when_asked(tmp_path: Path) -> None:
     assert r.runs[0]["scenario"] == "mine"
     rec = clutch.read_recording(tmp_path / "mine-seed3.mcap")
     assert len(rec.measurements) == 1001 and "full" in rec.estimates
+    # In JSON on request: the same measurements, every number as float64, a larger file.
+    clutch.study([("mine", sc)], seeds=[3], observers={"full": clutch.Config()}, record_dir=tmp_path / "j",
+                 encoding="json")
+    js = clutch.read_recording(tmp_path / "j" / "mine-seed3.mcap")
+    assert js.measurements == rec.measurements
+    assert (tmp_path / "j" / "mine-seed3.mcap").stat().st_size > (tmp_path / "mine-seed3.mcap").stat().st_size
+    with pytest.raises(clutch.InputError, match="unknown encoding"):
+        clutch.study([("mine", sc)], seeds=[3], observers={"full": clutch.Config()}, encoding="xml")
 
 
 def test_study_with_a_loop_closed_on_an_observer() -> None:

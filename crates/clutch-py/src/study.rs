@@ -35,10 +35,11 @@ fn study_error(e: &StudyError) -> PyErr {
 /// Run a study (`clutch_lab::study`): every scenario with every seed, each run feeding all
 /// `observers` (pairs of a name and a `Config`) the same samples, on `threads` worker
 /// threads (default: every core), the GIL released. `duration` (s) applies to scenarios
-/// given by name. With `record_dir`, each run's recording is written there. Returns the
+/// given by name. With `record_dir`, each run's recording is written there (in `encoding`). Returns the
 /// results as JSON text and as Markdown tables.
 #[pyfunction]
-#[pyo3(signature = (scenarios, seeds, observers, duration = 150.0, threads = None, record_dir = None))]
+#[pyo3(signature = (scenarios, seeds, observers, duration = 150.0, threads = None, record_dir = None, encoding = "protobuf"))]
+#[allow(clippy::too_many_arguments)]
 pub fn study(
     py: Python<'_>,
     scenarios: Vec<ScenarioArg>,
@@ -47,7 +48,9 @@ pub fn study(
     duration: f64,
     threads: Option<usize>,
     record_dir: Option<PathBuf>,
+    encoding: &str,
 ) -> PyResult<(String, String)> {
+    let encoding = crate::recording::encoding_of(encoding)?;
     let mut specs = Vec::with_capacity(scenarios.len());
     for s in scenarios {
         specs.push(match s {
@@ -57,7 +60,7 @@ pub fn study(
     }
     let observers = observers.into_iter().map(|(n, c)| ObserverSpec::new(n, *c.rust())).collect();
     let study = Study { scenarios: specs, seeds, observers };
-    let options = StudyOptions { threads, record_dir, encoding: clutch_lab::recording::Encoding::default() };
+    let options = StudyOptions { threads, record_dir, encoding };
     let result = py.detach(|| study.run(&options, &|_, _| {})).map_err(|e| study_error(&e))?;
     Ok((result.to_json(), result.to_markdown()))
 }
