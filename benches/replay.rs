@@ -32,11 +32,12 @@ fn benches(c: &mut Criterion) {
     let mut g = c.benchmark_group("replay_1h");
     g.sample_size(10);
     // As `clutch replay` writes files (chunks on the recorder's own thread), in both
-    // encodings, and all on one thread as before.
+    // encodings, and all on one thread (JSON on one thread is how replays wrote before).
     for (name, encoding, writer_thread) in [
         ("protobuf", Encoding::Protobuf, true),
         ("json", Encoding::Json, true),
         ("protobuf_one_thread", Encoding::Protobuf, false),
+        ("json_one_thread", Encoding::Json, false),
     ] {
         let input = dir.join(format!("hour-{}.mcap", encoding.name()));
         if !input.exists() {

@@ -30,11 +30,13 @@ fn benches(c: &mut Criterion) {
         })
     });
     // Recording as files are recorded (protobuf, chunks written by the recorder's own thread),
-    // in JSON (the encoding of earlier files), and all on the simulating thread (as before).
+    // in JSON (the encoding of earlier files), and all on the simulating thread (JSON on one
+    // thread is how recordings were written before).
     for (name, encoding, background) in [
         ("simulate_observe_record", Encoding::Protobuf, true),
         ("simulate_observe_record_json", Encoding::Json, true),
         ("simulate_observe_record_one_thread", Encoding::Protobuf, false),
+        ("simulate_observe_record_json_one_thread", Encoding::Json, false),
     ] {
         g.bench_function(name, |b| {
             b.iter(|| {

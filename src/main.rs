@@ -631,9 +631,8 @@ fn replay_fleet(
 ) -> Result<()> {
     // Everything is checked before a file is opened.
     let specs = observer_specs(oa)?;
-    if threads == Some(0) {
-        return Err("--threads must be at least 1".to_owned().into());
-    }
+    let options = FleetOptions { threads, replay: ReplayOptions { encoding, ..ReplayOptions::default() } };
+    options.validate().map_err(|e| format!("--threads: {e}"))?;
     let inputs = fleet::resolve_inputs(args).map_err(|e| e.to_string())?;
     let outputs = fleet::output_paths(&inputs, dir).map_err(|e| e.to_string())?;
     std::fs::create_dir_all(dir).map_err(|e| format!("--out-dir {}: {e}", dir.display()))?;
@@ -648,7 +647,6 @@ fn replay_fleet(
         }
         bar
     };
-    let options = FleetOptions { threads, replay: ReplayOptions { encoding, ..ReplayOptions::default() } };
     let report = fleet::replay_many(&inputs, &outputs, &specs, options, &|done, _| bar.set_position(done as u64))
         .map_err(|e| e.to_string())?;
     bar.finish_and_clear();

@@ -774,4 +774,7 @@ fn replay_of_a_fleet_lists_every_file_and_never_stops_at_a_bad_one() {
         d.join("y.mcap").to_str().unwrap(),
     ]);
     assert_clean_failure(&o, 1, "--out takes one input");
+    let o = clutch(&["replay", runs.to_str().unwrap(), "--out-dir", d.join("z").to_str().unwrap(), "--threads", "0"]);
+    assert_clean_failure(&o, 1, "--threads: threads must be at least 1");
+    assert!(!d.join("z").exists());
 }

@@ -757,26 +757,26 @@ impl Seek for FullDisk {
     }
 }
 
+/// Writes 3000 synthetic sample times (seed 1) and finishes: the first error, from a write or
+/// from `finish`; panics if there is none.
+fn first_write_error<W: Write + Seek>(mut rec: Recorder<W>) -> RecordingError {
+    let mut synth = Synth::new(1);
+    for _ in 0..3000 {
+        for item in synth.next_sample() {
+            if let Err(e) = write_item(&mut rec, &item) {
+                return e;
+            }
+        }
+    }
+    rec.finish().unwrap_err()
+}
+
 #[test]
 fn write_errors_are_reported_and_drop_does_not_panic() {
     // The disk fills in the second chunk: a write (which closes the first chunk) or finish()
     // must say so.
     let full = || FullDisk { inner: Cursor::new(Vec::new()), room: 400_000 };
-    let mut rec = Recorder::new(full(), &metadata(), RecorderOptions::default()).unwrap();
-    let mut synth = Synth::new(1);
-    let mut failure = None;
-    'outer: for _ in 0..3000 {
-        for item in synth.next_sample() {
-            if let Err(e) = write_item(&mut rec, &item) {
-                failure = Some(e);
-                break 'outer;
-            }
-        }
-    }
-    let failure = match failure {
-        Some(e) => e,
-        None => rec.finish().unwrap_err(),
-    };
+    let failure = first_write_error(Recorder::new(full(), &metadata(), RecorderOptions::default()).unwrap());
     assert!(failure.to_string().contains("no space left on device"), "{failure}");
 
     // A recorder into a writer of the caller's, dropped without finish(), neither panics nor
@@ -1038,23 +1038,7 @@ fn a_writer_thread_writes_the_same_bytes_and_reports_a_full_disk() {
     assert_eq!(cursor.into_inner(), direct);
 
     // A full disk: reported by a later write, flush or finish, never a panic.
-    let mut rec = Recorder::new(FullDisk { inner: Cursor::new(Vec::new()), room: 100_000 }, &metadata(), options)
-        .unwrap()
-        .in_background()
-        .unwrap();
-    let mut synth = Synth::new(1);
-    let mut failure = None;
-    'outer: for _ in 0..3000 {
-        for item in synth.next_sample() {
-            if let Err(e) = write_item(&mut rec, &item) {
-                failure = Some(e);
-                break 'outer;
-            }
-        }
-    }
-    let failure = match failure {
-        Some(e) => e,
-        None => rec.finish().unwrap_err(),
-    };
+    let rec = Recorder::new(FullDisk { inner: Cursor::new(Vec::new()), room: 100_000 }, &metadata(), options).unwrap();
+    let failure = first_write_error(rec.in_background().unwrap());
     assert!(failure.to_string().contains("no space left on device"), "{failure}");
 }

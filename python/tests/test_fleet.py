@@ -76,6 +76,9 @@ def test_replay_many_locally(fleet: Path, tmp_path: Path) -> None:
     assert sorted(Path(f).name for f in set(by_glob["file"])) == ["truck1.mcap", "truck2.mcap"]
     with pytest.raises(clutch.InputError, match="would both write"):
         clutch.replay_many([fleet / "truck1.mcap", out / "truck1.mcap"], OBSERVERS, out_dir=tmp_path / "x")
+    with pytest.raises(clutch.InputError, match="threads must be at least 1"):
+        clutch.replay_many([fleet], OBSERVERS, out_dir=tmp_path / "z", threads=0)
+    assert not (tmp_path / "z").exists()
     with pytest.raises(clutch.ConfigError):
         clutch.replay_many([fleet], [("a", clutch.Config()), ("a", clutch.Config())], out_dir=tmp_path / "y")
 

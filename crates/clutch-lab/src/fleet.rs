@@ -16,7 +16,6 @@ use serde::Serialize;
 
 use crate::observers::ObserverSpec;
 use crate::replay::{replay_file_with, ReplayError, ReplayOptions, ReplayReport};
-use crate::report::kpa;
 
 /// Errors that stop a fleet replay before it starts.
 #[derive(Debug, thiserror::Error)]
@@ -50,6 +49,17 @@ pub enum FleetError {
         second: PathBuf,
         /// The output both would write.
         output: PathBuf,
+    },
+    /// `threads` is 0.
+    #[error("threads must be at least 1")]
+    NoThreads,
+    /// The outputs are not one per input.
+    #[error("{inputs} inputs but {outputs} outputs: give one output per input")]
+    Outputs {
+        /// Inputs given.
+        inputs: usize,
+        /// Outputs given.
+        outputs: usize,
     },
     /// The observers are invalid.
     #[error(transparent)]
@@ -133,6 +143,19 @@ pub struct FleetOptions {
     pub replay: ReplayOptions,
 }
 
+impl FleetOptions {
+    /// Checks the options (done by [`replay_many`] too, before anything runs).
+    ///
+    /// # Errors
+    /// [`FleetError::NoThreads`] for `threads` 0.
+    pub fn validate(&self) -> Result<(), FleetError> {
+        if self.threads == Some(0) {
+            return Err(FleetError::NoThreads);
+        }
+        Ok(())
+    }
+}
+
 /// What became of one input.
 #[derive(Debug)]
 pub enum Outcome {
@@ -201,7 +224,7 @@ impl FileResult {
             .last
             .iter()
             .map(|(name, e)| {
-                let tv = report.scores.iter().find(|(n, _)| n == name).map(|(_, s)| s.table_v);
+                let tv = report.scores.iter().find(|(n, _)| n == name).map(|(_, t)| *t);
                 FleetRow {
                     samples: report.samples,
                     observer: Some(name.clone()),
@@ -311,10 +334,10 @@ impl FleetReport {
                 r.status,
                 r.samples,
                 r.observer.as_deref().unwrap_or("-"),
-                kpa(r.max_vs_true_kpa.map(|v| v * 1e3)),
-                kpa(r.mean_vs_true_kpa.map(|v| v * 1e3)),
-                kpa(r.max_vs_measured_kpa.map(|v| v * 1e3)),
-                kpa(r.mean_vs_measured_kpa.map(|v| v * 1e3)),
+                p(r.max_vs_true_kpa, 2),
+                p(r.mean_vs_true_kpa, 2),
+                p(r.max_vs_measured_kpa, 2),
+                p(r.mean_vs_measured_kpa, 2),
                 p(r.theta_hat_1, 3),
                 p(r.theta_hat_2, 3),
                 p(r.d_hat, 0),
@@ -363,12 +386,16 @@ pub fn replay_many(
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<FleetReport, FleetError> {
     crate::observers::validate(specs)?;
-    if inputs.is_empty() || inputs.len() != outputs.len() {
+    options.validate()?;
+    if inputs.is_empty() {
         return Err(FleetError::NoInputs);
+    }
+    if inputs.len() != outputs.len() {
+        return Err(FleetError::Outputs { inputs: inputs.len(), outputs: outputs.len() });
     }
     let start = Instant::now();
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let threads = options.threads.unwrap_or(cores).max(1).min(inputs.len());
+    let threads = options.threads.unwrap_or(cores).min(inputs.len());
     // Every core replays a file: a writer thread per file would only compete for them.
     let replay = ReplayOptions { writer_thread: threads < cores, ..options.replay };
     let next = AtomicUsize::new(0);

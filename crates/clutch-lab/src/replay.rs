@@ -80,14 +80,6 @@ impl Default for ReplayOptions {
     }
 }
 
-/// Table V of one observer over the last [`TABLE_V_SPAN`] seconds of a replay.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ReplayScore {
-    /// Against the recorded truth (if the input has `/truth`) and against the measured
-    /// pressure (if it has `p_a_meas`); a side without data has no samples (`max()` is `None`).
-    pub table_v: TableV,
-}
-
 /// The last [`TABLE_V_SPAN`] seconds of a replay: every observer's `p_hat_A` and the
 /// measured pressure per sample, the true pressure per truth record. Bounded memory: a
 /// little more than the window is kept.
@@ -126,10 +118,10 @@ impl Trailing {
 
     /// Table V of each observer over the last [`TABLE_V_SPAN`] s of the samples; truth
     /// records are matched to samples by time.
-    fn scores(&self) -> Vec<ReplayScore> {
+    fn scores(&self) -> Vec<TableV> {
         let Some(&(t_end, _)) = self.samples.back() else { return Vec::new() };
         let (t0, t1) = table_v_window(t_end);
-        let mut out = vec![ReplayScore { table_v: TableV::new(t0, t1) }; self.observers];
+        let mut out = vec![TableV::new(t0, t1); self.observers];
         let mut truth = self.truth.iter().peekable();
         for (k, &(t, p_meas)) in self.samples.iter().enumerate() {
             // The truth record of this sample time, if any (both streams are in time order).
@@ -137,12 +129,12 @@ impl Trailing {
                 truth.next();
             }
             let p_true = truth.peek().filter(|(tt, _)| (tt - t).abs() <= 0.5e-6).map(|(_, p)| *p);
-            for (i, score) in out.iter_mut().enumerate() {
+            for (i, table_v) in out.iter_mut().enumerate() {
                 let Some(&p_hat) = self.p_hat.get(k * self.observers + i) else { continue };
                 if let Some(p) = p_true {
-                    score.table_v.vs_true.add(t, p_hat, p);
+                    table_v.vs_true.add(t, p_hat, p);
                 }
-                score.table_v.vs_measured.add(t, p_hat, p_meas);
+                table_v.vs_measured.add(t, p_hat, p_meas);
             }
         }
         out
@@ -164,8 +156,10 @@ pub struct ReplayReport {
     /// What was known of the input's metadata: copied into the output only when
     /// [`Verified`](MetadataStatus::Verified).
     pub input_metadata: MetadataStatus,
-    /// Table V of each observer (in the order given) over the last 10 s of the samples.
-    pub scores: Vec<(String, ReplayScore)>,
+    /// Table V of each observer (in the order given) over the last 10 s of the samples:
+    /// against the recorded truth (if the input has `/truth`) and the measured pressure (if
+    /// it has `p_a_meas`); a side without data has no samples (`max()` is `None`).
+    pub scores: Vec<(String, TableV)>,
 }
 
 /// Replay `input` into `output` with the observers `specs`; `progress` sees the number of

@@ -336,9 +336,7 @@ pub fn replay_many(
         threads,
         replay: ReplayOptions { encoding: encoding_of(encoding)?, ..ReplayOptions::default() },
     };
-    if threads == Some(0) {
-        return Err(input_error("value", "threads", "threads must be at least 1".to_owned()));
-    }
+    options.validate().map_err(|e| input_error("value", "threads", e.to_string()))?;
     let specs: Vec<ObserverSpec> = observers.into_iter().map(|(name, c)| ObserverSpec::new(name, *c.rust())).collect();
     let report = py
         .detach(|| {
