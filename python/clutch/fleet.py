@@ -21,13 +21,13 @@ from __future__ import annotations
 import json
 import os
 from pathlib import Path
-from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple, Union
+from typing import Any, Dict, List, Optional, Sequence, Tuple, Union
 
 from . import _clutch
 from ._clutch import Config
+from .recording import Observers, observer_list
 
 PathLike = Union[str, "os.PathLike[str]"]
-Observers = Union[Mapping[str, Config], Sequence[Tuple[str, Config]]]
 
 #: The columns of the result, in order (Table V in kPa over each file's last 10 s).
 COLUMNS = (
@@ -35,14 +35,6 @@ COLUMNS = (
     "max_vs_true_kpa", "mean_vs_true_kpa", "max_vs_measured_kpa", "mean_vs_measured_kpa",
     "theta_hat_1", "theta_hat_2", "d_hat", "f_hat", "wall_s",
 )
-
-
-def _observer_list(observers: Optional[Observers]) -> List[Tuple[str, Config]]:
-    if observers is None:
-        return list(_clutch.comparison_observers())
-    if isinstance(observers, Mapping):
-        return list(observers.items())
-    return list(observers)
 
 
 def replay_file_rows(
@@ -86,7 +78,7 @@ def replay_many(
     inputs with the same file name, invalid observers) raise before anything runs.
     """
     args = [paths] if isinstance(paths, (str, os.PathLike)) else list(paths)
-    obs = _observer_list(observers)
+    obs = observer_list(observers)
     out = os.fspath(out_dir)
     if client is None:
         rows_text, _ = _clutch.replay_many([os.fspath(p) for p in args], out, obs, threads, encoding)

@@ -9,7 +9,7 @@ messages with JSON Schemas, metadata records) is described in the Rust crate's
 from __future__ import annotations
 
 import os
-from typing import TYPE_CHECKING, Any, ClassVar, Dict, Mapping, Optional, Sequence, Tuple, Union
+from typing import TYPE_CHECKING, Any, ClassVar, Dict, List, Mapping, Optional, Sequence, Tuple, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -170,6 +170,17 @@ def write_recording(
 Observers = Union[Mapping[str, Config], Sequence[Tuple[str, Config]]]
 
 
+def observer_list(observers: Optional[Observers]) -> List[Tuple[str, Config]]:
+    """``(name, Config)`` pairs of ``observers`` (a mapping or pairs); ``None`` gives the
+    paper's four and the project's default from both initial conditions
+    (:func:`clutch.comparison_observers`)."""
+    if observers is None:
+        return list(_clutch.comparison_observers())
+    if isinstance(observers, Mapping):
+        return list(observers.items())
+    return list(observers)
+
+
 def replay(
     input: PathLike, output: PathLike, observers: Optional[Observers] = None, encoding: str = "protobuf"
 ) -> Dict[str, Any]:
@@ -195,10 +206,4 @@ def replay(
     (see :func:`write_recording`); an empty ``observers`` copies the measurements (and the
     truth) only. :func:`clutch.replay_many` replays many files at once.
     """
-    if observers is None:
-        obs = _clutch.comparison_observers()
-    elif isinstance(observers, Mapping):
-        obs = list(observers.items())
-    else:
-        obs = list(observers)
-    return _clutch.replay(os.fspath(input), os.fspath(output), obs, encoding)
+    return _clutch.replay(os.fspath(input), os.fspath(output), observer_list(observers), encoding)

@@ -12,15 +12,15 @@ from __future__ import annotations
 
 import json
 import os
-from typing import Any, Dict, Iterable, List, Mapping, Optional, Sequence, Tuple, Union
+from typing import Any, Dict, Iterable, List, Optional, Tuple, Union
 
 from . import _clutch
-from ._clutch import Config, Scenario
+from ._clutch import Scenario
+from .recording import Observers, observer_list
 
 __all__ = ["StudyResult", "study"]
 
 ScenarioSpec = Union[str, Tuple[str, Scenario]]
-Observers = Union[Mapping[str, Config], Sequence[Tuple[str, Config]]]
 
 
 class StudyResult:
@@ -116,12 +116,7 @@ def study(
     Bad arguments raise :class:`~clutch.ParamError`, :class:`~clutch.ConfigError` or
     :class:`~clutch.InputError` before anything runs.
     """
-    if observers is None:
-        obs = _clutch.comparison_observers()
-    elif isinstance(observers, Mapping):
-        obs = list(observers.items())
-    else:
-        obs = list(observers)
+    obs = observer_list(observers)
     rec = None if record_dir is None else os.fspath(record_dir)
     if rec is not None:
         os.makedirs(rec, exist_ok=True)  # as `clutch study --record-dir` does
