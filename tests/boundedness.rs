@@ -1,6 +1,7 @@
 //! The observer's robust laws outside Proposition 1 (leakage toward the nominal model, the
-//! further adapted Coulomb level and conductance scales, the filtered friction speed, the
-//! bounded friction state): no Lyapunov decrease is claimed for them, so this checks what
+//! dead zone on the adaptation error, the further adapted Coulomb level and conductance
+//! scales, the filtered friction speed, the bounded friction state): no Lyapunov decrease
+//! is claimed for them, so this checks what
 //! is claimed instead, boundedness. Long runs (20 s, 20 000 samples) on random admissible
 //! inputs, a plant whose Coulomb level and valve conductances differ from the model, and
 //! random sensor noise: every estimate stays finite, every adapted parameter inside its
@@ -36,6 +37,7 @@ struct Case {
     speed: u8,
     drive: u8,
     leakage: f64,
+    dead_zone: f64,
     gain_scale: f64,
     theta0: [f64; 2],
     d0: f64,
@@ -47,22 +49,27 @@ struct Case {
 
 fn case() -> impl Strategy<Value = Case> {
     (
-        (0u8..3, 0u8..3, 0.0..0.2f64, 0.0..2.0f64),
+        (0u8..3, 0u8..3, (0.0..0.2f64, 0.0..0.05f64), 0.0..2.0f64),
         ((1.0..20.0f64, 1.0..20.0f64), 10.0..1e4f64),
         (0.8..1.2f64, (0.9..1.1f64, 0.9..1.1f64), 0.0..5e-5f64, any::<u64>()),
     )
-        .prop_map(|((speed, drive, leakage, gain_scale), ((t1, t2), d0), (f_ratio, (cs, ce), noise, seed))| Case {
-            speed,
-            drive,
-            leakage,
-            gain_scale,
-            theta0: [t1, t2],
-            d0,
-            f_ratio,
-            c_ratio: [cs, ce],
-            noise,
-            seed,
-        })
+        .prop_map(
+            |((speed, drive, (leakage, dead_zone), gain_scale), ((t1, t2), d0), (f_ratio, (cs, ce), noise, seed))| {
+                Case {
+                    speed,
+                    drive,
+                    leakage,
+                    dead_zone,
+                    gain_scale,
+                    theta0: [t1, t2],
+                    d0,
+                    f_ratio,
+                    c_ratio: [cs, ce],
+                    noise,
+                    seed,
+                }
+            },
+        )
 }
 
 /// The default observer with the options of `c`; with `free`, the friction state unbounded
@@ -84,6 +91,7 @@ fn config(c: &Case, free: bool) -> Config<f64> {
             ..Friction::robust()
         },
         leakage: Leakage { theta: c.leakage, d: c.leakage, extra: c.leakage },
+        dead_zone: c.dead_zone,
         extra_adaptation: ExtraAdaptation {
             coulomb: law(d.extra_adaptation.coulomb),
             conductances: law(d.extra_adaptation.conductances),

@@ -163,6 +163,7 @@ fn check(point: &Point, flip_adaptation: bool) -> Result<(), TestCaseError> {
             gamma: g.gamma,
             gamma_f: 0.0,
             gamma_c: 0.0,
+            dead_zone: 0.0,
         };
         let mut de = full_order_rhs(&m, &g, &e, &input);
         de.theta_hat = [-de.theta_hat[0], -de.theta_hat[1]];

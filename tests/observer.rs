@@ -136,6 +136,7 @@ fn rhs_matches_an_independent_evaluation_at_random_points() {
             gamma: g.gamma,
             gamma_f: extra.0,
             gamma_c: extra.1,
+            dead_zone: 0.0,
         };
         for reduced in [false, true] {
             let ours = if reduced {
@@ -353,6 +354,36 @@ fn the_default_observer_reaches_the_papers_table_v_row_on_the_realistic_scenario
             assert!(((last.d_hat - 2000.0) / 2000.0).abs() < 0.25, "{}", last.d_hat);
         }
     }
+}
+
+/// The two intermediate marks of the adaptation goal, and `clean`, from the paper's first
+/// initial condition (these scenarios have no random draw: one seed is all of them).
+/// - Perfect sensor, calibration mismatch (`clean+mismatch`): adapting at least as good as
+///   the true `theta` and `D` held fixed. Without the dead zone (0.05 1/s leakage, the
+///   default before it) the adaptation gave 10.63 kPa against 1.63.
+/// - Exact model, sensor on (`clean+sensor`): mean at most 3 kPa.
+/// - `clean`: no worse than the paper's observer (1.45 kPa).
+#[test]
+fn the_default_adapts_under_mismatch_at_least_as_well_as_the_truth_held_fixed() {
+    let mean_of = |spec: &str, cfg: Config<f64>| {
+        let samples: Vec<_> = Scenario::parse(spec).unwrap().simulate().unwrap().collect();
+        table_v(&run(&samples, cfg), &samples).1
+    };
+    let fixed = Config { theta0: [4.0, 5.0], d0: 2000.0, gating: Gating::Never, ..Config::default() };
+    let adapting = mean_of("clean+mismatch", Config::default());
+    let held = mean_of("clean+mismatch", fixed);
+    let sensor = mean_of("clean+sensor", Config::default());
+    let (clean_default, clean_paper) = (mean_of("clean", Config::default()), mean_of("clean", Config::paper()));
+    println!(
+        "mean kPa: clean+mismatch adapting {:.2}, true theta and D fixed {:.2}; clean+sensor {:.2}; clean default {:.2}, paper {:.2}",
+        adapting / 1e3, held / 1e3, sensor / 1e3, clean_default / 1e3, clean_paper / 1e3
+    );
+    assert!(adapting <= held, "{adapting} {held}");
+    assert!(sensor <= 3e3, "{sensor}");
+    assert!(clean_default <= clean_paper, "{clean_default} {clean_paper}");
+    // Without the dead zone the mark is missed by far: the test can fail.
+    let without = mean_of("clean+mismatch", Config { dead_zone: 0.0, ..Config::default() });
+    assert!(without > 2.0 * held, "{without} {held}");
 }
 
 // ------------------------------------------------------------ f32 against f64

@@ -328,6 +328,7 @@ class Config:
         friction: Friction = ...,
         extra_adaptation: ExtraAdaptation = ...,
         leakage: Leakage = ...,
+        dead_zone: float = ...,
         sample_period: float = ...,
         theta0: Tuple[float, float] = ...,
         d0: float = ...,
@@ -358,6 +359,8 @@ class Config:
     def extra_adaptation(self) -> ExtraAdaptation: ...
     @property
     def leakage(self) -> Leakage: ...
+    @property
+    def dead_zone(self) -> float: ...
     @property
     def sample_period(self) -> float: ...
     @property

@@ -179,6 +179,10 @@ pub struct Config<T> {
     pub extra_adaptation: ExtraAdaptation<T>,
     /// Leakage of the adapted parameters toward the nominal model (none in the paper).
     pub leakage: Leakage<T>,
+    /// Dead zone on the injection error in the adaptation laws, m/s: the laws see
+    /// `e - dz sign(e)` where `|e| > dz` and 0 inside (0: none, the paper). The injections
+    /// of (18a)-(18d) always use the whole error.
+    pub dead_zone: T,
     /// Sampling period `Ts`, s. Default 1 ms.
     pub sample_period: T,
     /// Initial load parameters `theta_hat(0)`. Default (10, 10), the paper's first case.
@@ -197,8 +201,9 @@ impl Default for Config<f64> {
     ///   bounded);
     /// - further adapted parameters: the Coulomb level (gain 3000 N/m, within 150-600 N) and
     ///   the conductance scales (gain 3 1/m, within 0.5-2);
-    /// - leakage toward the nominal model at 0.05 1/s for `theta`, `D` and the further
-    ///   parameters;
+    /// - leakage toward the nominal model at 0.08 1/s for `theta`, `D` and the further
+    ///   parameters, and a dead zone of 0.02 m/s (the noise level of the 1 ms `dy/dt`) on
+    ///   the error the adaptation laws see;
     /// - no Gamma schedule (constant Gamma = 0.1 I).
     ///
     /// The initial condition is the paper's first, `theta0 = (10, 10)`, `D0 = 50`.
@@ -211,7 +216,8 @@ impl Default for Config<f64> {
                 coulomb: Some(Law { gain: 3000.0, min: 0.5 * f, max: 2.0 * f }),
                 conductances: Some(Law { gain: 3.0, min: 0.5, max: 2.0 }),
             },
-            leakage: Leakage { theta: 0.05, d: 0.05, extra: 0.05 },
+            leakage: Leakage { theta: 0.08, d: 0.08, extra: 0.08 },
+            dead_zone: 0.02,
             schedule: None,
             ..paper
         }
@@ -232,6 +238,7 @@ fn paper_f64() -> Config<f64> {
         friction: Friction::paper(),
         extra_adaptation: ExtraAdaptation::default(),
         leakage: Leakage::default(),
+        dead_zone: 0.0,
         sample_period: 1e-3,
         theta0: [10.0, 10.0],
         d0: 50.0,
@@ -271,6 +278,7 @@ impl<T: Real> Config<T> {
             friction: self.friction.cast(),
             extra_adaptation: self.extra_adaptation.cast(),
             leakage: self.leakage.cast(),
+            dead_zone: c(self.dead_zone),
             sample_period: c(self.sample_period),
             theta0: [c(self.theta0[0]), c(self.theta0[1])],
             d0: c(self.d0),
@@ -294,6 +302,7 @@ impl<T: Real> Config<T> {
         self.friction.validate()?;
         self.extra_adaptation.validate(self.params.f)?;
         self.leakage.validate()?;
+        check_range("dead_zone", self.dead_zone, 0.0, 10.0)?;
         check_range("sample_period", self.sample_period, 1e-6, 1.0)?;
         for (field, value) in [("theta0[0]", self.theta0[0]), ("theta0[1]", self.theta0[1]), ("d0", self.d0)] {
             check_range(field, value, -1e12, 1e12)?;

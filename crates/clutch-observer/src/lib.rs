@@ -8,6 +8,7 @@
 
 pub mod compensated;
 pub mod config;
+pub mod dead_zone;
 pub mod error;
 pub mod estimate;
 pub mod extra;

@@ -261,6 +261,7 @@ pub fn lyapunov_rate<T: Real>(
         gamma: g.gamma,
         gamma_f: T::ZERO,
         gamma_c: T::ZERO,
+        dead_zone: T::ZERO,
     };
     let de = full_order_rhs(model, g, e, &input);
     lyapunov_rate_from(model, g, w, x, &dx, e, &de)

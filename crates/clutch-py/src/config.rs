@@ -260,6 +260,7 @@ impl Record for Config {
             friction: Friction(c.friction),
             extra_adaptation: ExtraAdaptation(c.extra_adaptation),
             leakage: Leakage(c.leakage),
+            dead_zone: c.dead_zone,
             sample_period: c.sample_period,
             theta0: (c.theta0[0], c.theta0[1]),
             d0: c.d0,
@@ -274,7 +275,7 @@ record_methods!(Config {
         gating = gating_py(base().gating), schedule = base().schedule.map(GammaSchedule),
         projection = ProjectionBox::from_rust(base().projection), input = InputPolicy(base().input),
         friction = Friction(base().friction), extra_adaptation = ExtraAdaptation(base().extra_adaptation),
-        leakage = Leakage(base().leakage),
+        leakage = Leakage(base().leakage), dead_zone = base().dead_zone,
         sample_period = base().sample_period, theta0 = (base().theta0[0], base().theta0[1]), d0 = base().d0))]
     #[allow(clippy::too_many_arguments)]
     fn new(
@@ -290,6 +291,7 @@ record_methods!(Config {
         friction: Friction,
         extra_adaptation: ExtraAdaptation,
         leakage: Leakage,
+        dead_zone: f64,
         sample_period: f64,
         theta0: (f64, f64),
         d0: f64,
@@ -308,6 +310,7 @@ record_methods!(Config {
             friction: friction.0,
             extra_adaptation: extra_adaptation.0,
             leakage: leakage.0,
+            dead_zone,
             sample_period,
             theta0: [theta0.0, theta0.1],
             d0,
@@ -345,6 +348,8 @@ record_methods!(Config {
     #[getter] fn extra_adaptation(&self) -> ExtraAdaptation { ExtraAdaptation(self.rust().extra_adaptation) }
     /// Leakage toward the nominal model.
     #[getter] fn leakage(&self) -> Leakage { Leakage(self.rust().leakage) }
+    /// Dead zone on the error the adaptation laws see, m/s (0: none).
+    #[getter] fn dead_zone(&self) -> f64 { self.rust().dead_zone }
     /// Sampling period `Ts`, s.
     #[getter] fn sample_period(&self) -> f64 { self.rust().sample_period }
     /// Initial `theta_hat`.

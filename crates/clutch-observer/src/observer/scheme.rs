@@ -87,7 +87,8 @@ impl<T: Real> Scheme<T> {
             None => gains.gamma,
         };
         let (gamma_f, gamma_c) = cfg.extra_adaptation.gains();
-        let input = RhsInput { y, dy_dt, friction_speed: speed, opening, gamma, gamma_f, gamma_c };
+        let input =
+            RhsInput { y, dy_dt, friction_speed: speed, opening, gamma, gamma_f, gamma_c, dead_zone: cfg.dead_zone };
         let d = observer_rhs(cfg.order, model, gains, &v, &input);
         if cfg.order == Order::Full {
             x.y_hat.add(h * d.y_hat);

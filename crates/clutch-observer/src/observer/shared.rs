@@ -28,6 +28,8 @@ pub struct RhsInput<T> {
     pub gamma_f: T,
     /// `gamma_C` in force, 1/m: 0 unless the conductance scales are adapted.
     pub gamma_c: T,
+    /// Dead zone on the error the adaptation laws see, m/s (0: none).
+    pub dead_zone: T,
 }
 
 /// Everything of (18b)-(20) that the two orders share; `y_phi` is where `phi` is evaluated
@@ -64,6 +66,9 @@ pub(crate) fn shared_rhs<T: Real>(
     let dm_a = (x.c_scale[0] * w_supp - x.c_scale[1] * w_ex) + g.l_m * inv_va * innov;
     // (18e): dm_hat_B/dt = w_r(p_hat_B)
     let dm_b = model.restriction_flow(p_b);
+    // The error the adaptation laws see: the injection error less the dead zone
+    // (ExtraAdaptation and Leakage are the other robust modifications; dead_zone.rs).
+    let innov = crate::dead_zone::apply(innov, inp.dead_zone);
     // (19): dtheta_hat/dt = -Gamma phi (dy/dt - v_hat)
     let [[g11, g12], [g21, g22]] = inp.gamma;
     let dtheta = [-(g11 * phi[0] + g12 * phi[1]) * innov, -(g21 * phi[0] + g22 * phi[1]) * innov];
