@@ -201,9 +201,9 @@ impl Default for Config<f64> {
     ///   bounded);
     /// - further adapted parameters: the Coulomb level (gain 3000 N/m, within 150-600 N) and
     ///   the conductance scales (gain 3 1/m, within 0.5-2);
-    /// - leakage toward the nominal model at 0.08 1/s for `theta`, `D` and the further
-    ///   parameters, and a dead zone of 0.02 m/s (the noise level of the 1 ms `dy/dt`) on
-    ///   the error the adaptation laws see;
+    /// - leakage toward the nominal model at 0.1 1/s for `theta`, `D` and the further
+    ///   parameters, and a dead zone of 0.04 m/s (about twice the noise of the 1 ms
+    ///   `dy/dt`) on the error the adaptation laws see;
     /// - no Gamma schedule (constant Gamma = 0.1 I).
     ///
     /// The initial condition is the paper's first, `theta0 = (10, 10)`, `D0 = 50`.
@@ -216,8 +216,8 @@ impl Default for Config<f64> {
                 coulomb: Some(Law { gain: 3000.0, min: 0.5 * f, max: 2.0 * f }),
                 conductances: Some(Law { gain: 3.0, min: 0.5, max: 2.0 }),
             },
-            leakage: Leakage { theta: 0.08, d: 0.08, extra: 0.08 },
-            dead_zone: 0.02,
+            leakage: Leakage { theta: 0.1, d: 0.1, extra: 0.1 },
+            dead_zone: 0.04,
             schedule: None,
             ..paper
         }
