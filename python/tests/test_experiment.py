@@ -89,3 +89,17 @@ def test_a_loop_closed_on_an_observer(realistic: clutch.Scenario) -> None:
     with pytest.raises(clutch.ParamError) as e:
         clutch.Scenario.parse("realistic+rain")
     assert e.value.kind == "unknown_scenario"
+
+
+def test_the_dead_zone_is_a_config_field(realistic: clutch.Scenario) -> None:
+    default = clutch.Config()
+    assert default.dead_zone == 0.04 and clutch.Config.paper().dead_zone == 0.0
+    assert default.replace(dead_zone=0.0).dead_zone == 0.0
+    with pytest.raises(clutch.ConfigError, match="dead_zone"):
+        clutch.Config(dead_zone=-1.0)
+    # The dead zone changes what the adaptation sees, so the estimates differ.
+    sc = realistic.replace(duration=5.0)
+    run = clutch.simulate(sc)
+    a = clutch.run_observer(default, run.y_meas, run.u_supp, run.u_ex)
+    b = clutch.run_observer(default.replace(dead_zone=0.0), run.y_meas, run.u_supp, run.u_ex)
+    assert not np.array_equal(a.theta_hat_1, b.theta_hat_1)
