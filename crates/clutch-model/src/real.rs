@@ -38,6 +38,10 @@ pub trait Real:
     const EPSILON: Self;
     /// Largest finite value.
     const MAX: Self;
+    /// Whether long sums of small increments need compensated (Kahan) summation to keep
+    /// their rounding error below what the observer's tests require: `f32` yes; `f64`
+    /// no (1.5 million rounded additions in a 150 s run drift by about 1e-10 relative).
+    const COMPENSATED_SUMS: bool;
 
     /// Nearest value of this type (rounds an `f64` to `f32`).
     fn from_f64(x: f64) -> Self;
@@ -76,7 +80,7 @@ pub trait Real:
 }
 
 macro_rules! impl_real {
-    ($t:ty, $sqrt:path, $exp:path, $fabs:path, $round:path) => {
+    ($t:ty, $compensated:expr, $sqrt:path, $exp:path, $fabs:path, $round:path) => {
         impl Real for $t {
             const ZERO: Self = 0.0;
             const ONE: Self = 1.0;
@@ -84,6 +88,7 @@ macro_rules! impl_real {
             const HALF: Self = 0.5;
             const EPSILON: Self = <$t>::EPSILON;
             const MAX: Self = <$t>::MAX;
+            const COMPENSATED_SUMS: bool = $compensated;
 
             #[inline]
             fn from_f64(x: f64) -> Self {
@@ -174,8 +179,8 @@ fn sqrt_f32(x: f32) -> f32 {
     }
 }
 
-impl_real!(f32, sqrt_f32, libm::expf, libm::fabsf, libm::roundf);
-impl_real!(f64, libm::sqrt, libm::exp, libm::fabs, libm::round);
+impl_real!(f32, true, sqrt_f32, libm::expf, libm::fabsf, libm::roundf);
+impl_real!(f64, false, libm::sqrt, libm::exp, libm::fabs, libm::round);
 
 #[cfg(test)]
 mod tests {

@@ -4,6 +4,10 @@
 //! every 0.1 ms; plain rounding of 1.5 million such additions in a 150 s run drifts by far
 //! more than the 1e-4 relative agreement with `f64` that the tests require. Each
 //! accumulator carries the rounding error of its last addition into the next one.
+//!
+//! In `f64` ([`Real::COMPENSATED_SUMS`] false) the sums are plain: the same run drifts by
+//! about 1e-10 relative at worst, and the compensation's two extra additions sit on the
+//! longest dependency chain of a sub-step (the chamber mass), about 8 % of the update.
 
 use clutch_model::Real;
 
@@ -29,9 +33,13 @@ impl<T: Real> Acc<T> {
         self.sum
     }
 
-    /// Add `x` (Kahan's compensated step).
+    /// Add `x` (Kahan's compensated step; a plain addition where the type needs none).
     #[inline]
     pub fn add(&mut self, x: T) {
+        if !T::COMPENSATED_SUMS {
+            self.sum += x;
+            return;
+        }
         let y = x - self.c;
         let t = self.sum + y;
         self.c = (t - self.sum) - y;
@@ -64,5 +72,20 @@ mod tests {
         let e_plain = (f64::from(plain) - exact).abs();
         let e_acc = (f64::from(acc.get()) - exact).abs();
         assert!(e_acc < 1e-6 && e_plain > 100.0 * e_acc, "{e_plain} {e_acc}");
+    }
+
+    #[test]
+    fn f64_sums_are_plain_and_close_enough() {
+        let (mut plain, mut acc) = (4.0f64, Acc::new(4.0f64));
+        let inc = 1.234_567e-4f64;
+        for _ in 0..1_500_000 {
+            plain += inc;
+            acc.add(inc);
+        }
+        // Plain in f64: the same bits as a plain sum, and within 1e-10 relative of exact
+        // (measured 1.6e-11: a constant increment rounds the same way every time).
+        assert_eq!(acc.get(), plain);
+        let exact = 4.0 + 1.5e6 * inc;
+        assert!(((plain - exact) / exact).abs() < 1e-10, "{plain} {exact}");
     }
 }
