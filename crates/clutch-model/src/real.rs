@@ -145,23 +145,37 @@ macro_rules! impl_real {
     };
 }
 
-/// `VSQRT.F32` of the FPU: the argument and the result in `s0` (the hard-float procedure
-/// call standard), one instruction of 14 cycles on a Cortex-M4F where `libm::sqrtf` is an
-/// integer routine of some 40 instructions, called up to four times per observer sub-step.
-/// A naked function, because an inline `asm!` cannot name a single-precision register on
-/// a target without double precision. The `.fpu` directive tells the assembler what every
-/// hard-float Cortex-M has (the naked body is assembled without the target's features).
-/// The `nop` after the return is never executed: it makes the body 8 bytes, so that the
-/// next 4-aligned function follows without the linker's fill between them, which a
-/// disassembler decodes as a stray branch (the firmware's call-graph check reads the
-/// disassembly).
+/// `VSQRT.F32` of the FPU, inline: one instruction of 14 cycles on a Cortex-M4F where
+/// `libm::sqrtf` is an integer routine of some 40 instructions, used up to three times per
+/// observer sub-step. An inline `asm!` cannot name a single-precision register on a target
+/// without double precision, so the value travels in an integer register and the
+/// instruction works in `s15`, which the block saves and restores itself: the compiler
+/// sees a block that changes one integer register and nothing else, and keeps its
+/// floating-point registers live across it (a call of a separate function would make it
+/// save the sixteen caller-saved ones). The `.fpu` directive tells the assembler what every
+/// hard-float Cortex-M has.
 #[cfg(all(target_arch = "arm", target_abi = "eabihf"))]
 #[allow(unsafe_code)]
-#[unsafe(naked)]
-extern "C" fn vsqrt_f32(x: f32) -> f32 {
-    // SAFETY (of the naked function): it reads s0, writes s0 and returns; it touches no
-    // memory, no stack and no other register, as the procedure call standard allows.
-    core::arch::naked_asm!(".fpu fpv4-sp-d16", "vsqrt.f32 s0, s0", "bx lr", "nop")
+#[inline(always)]
+fn vsqrt_f32(x: f32) -> f32 {
+    let mut bits = x.to_bits();
+    // SAFETY: the block pushes s15, computes the square root of `bits` in it, moves the
+    // result back into `bits` and pops s15: every register but `bits` (declared inout)
+    // and the stack pointer (restored; the stack is used, so no `nostack`) ends as it
+    // began, and the flags are untouched (`preserves_flags`).
+    unsafe {
+        core::arch::asm!(
+            ".fpu fpv4-sp-d16",
+            "vpush {{s15}}",
+            "vmov s15, {b}",
+            "vsqrt.f32 s15, s15",
+            "vmov {b}, s15",
+            "vpop {{s15}}",
+            b = inout(reg) bits,
+            options(preserves_flags),
+        );
+    }
+    f32::from_bits(bits)
 }
 
 /// Square root of an f32: `VSQRT.F32` on a hard-float Arm target, `libm::sqrtf`

@@ -39,8 +39,8 @@ fn main() -> ! {
     exit(ok)
 }
 
-/// What the two libm calls of the update cost here (software `sqrtf`: the M4F's
-/// `vsqrt.f32` is not used), for the record; `x` is a typical pressure ratio and exponent.
+/// What libm's software `sqrtf` (which the update no longer calls: it uses `vsqrt.f32`)
+/// and `expf` cost here, for the record; `x` is a typical pressure ratio and exponent.
 fn libm_costs(counter: &Counter) {
     let (_, sqrt) = counted_f32(counter, libm::sqrtf, 0.6);
     let (_, exp) = counted_f32(counter, libm::expf, -0.02);

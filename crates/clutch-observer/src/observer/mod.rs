@@ -155,9 +155,10 @@ impl<T: Real> Observer<T> {
     pub fn update(&mut self, sample: &Sample<T>) -> Estimate<T> {
         let policy = self.cfg.input;
         let last = self.state.last.status;
-        // Only the integrated quantities are copied: the rest is updated in place.
+        // The integrated quantities are updated in place; this copy is what a fault rolls
+        // back to (one copy per sample: on the Cortex-M4F each is a call of memcpy).
         let before = self.state.integrated;
-        let mut x = before;
+        let x = &mut self.state.integrated;
 
         // Classify.
         let (duties, duty_check) = check_duties(sample.duties);
@@ -178,7 +179,7 @@ impl<T: Real> Observer<T> {
                 self.state.history.push(y);
                 let adapt = self.cfg.gating.allows(&self.state.history) && self.state.settle_left == 0;
                 self.state.settle_left = self.state.settle_left.saturating_sub(1);
-                self.scheme.integrate(&self.cfg, &self.model, &mut x, (y0, delta), opening, adapt);
+                self.scheme.integrate(&self.cfg, &self.model, x, (y0, delta), opening, adapt);
                 x.delta_prev = delta;
                 x.y_prev = y;
                 (adapt, y)
@@ -186,7 +187,7 @@ impl<T: Real> Observer<T> {
             PositionCheck::Reanchored => {
                 // After a long dropout the displacement since the last good sample is
                 // unknown: predict this interval open-loop and restart from y.
-                self.scheme.integrate_open_loop(&self.cfg, &self.model, &mut x, y, opening, self.range);
+                self.scheme.integrate_open_loop(&self.cfg, &self.model, x, y, opening, self.range);
                 if self.cfg.order == Order::Full {
                     x.y_hat.set(y);
                 }
@@ -199,7 +200,7 @@ impl<T: Real> Observer<T> {
             }
             PositionCheck::NonFinite | PositionCheck::OutOfRange | PositionCheck::Jump => {
                 let y0 = x.y_prev;
-                self.scheme.integrate_open_loop(&self.cfg, &self.model, &mut x, y0, opening, self.range);
+                self.scheme.integrate_open_loop(&self.cfg, &self.model, x, y0, opening, self.range);
                 (false, x.y_prev)
             }
         };
@@ -215,13 +216,12 @@ impl<T: Real> Observer<T> {
         let y_report = if x.is_finite() {
             y_report
         } else {
-            x = before;
+            *x = before;
             status.fault = true;
             before.y_prev
         };
-        self.state.integrated = x;
         self.state.samples = self.state.samples.saturating_add(1);
-        let est = self.make_estimate(&x, y_report, adapting && !status.fault, status);
+        let est = self.make_estimate(&self.state.integrated, y_report, adapting && !status.fault, status);
         self.state.last = est;
         est
     }

@@ -155,7 +155,7 @@ impl<T: Real> Scheme<T> {
                 // the middle of each sub-step.
                 let dy_dt = delta * self.inv_ts;
                 let (speed, raw) = self.friction_speed(cfg, x, dy_dt);
-                let z_decay = (-(self.kz_over_f * speed * h)).exp();
+                let z_decay = self.z_decay(speed);
                 let z_drive = match cfg.friction.drive {
                     FrictionDrive::Estimate => None,
                     FrictionDrive::Filtered => Some(x.dy_dt_filtered),
@@ -184,6 +184,19 @@ impl<T: Real> Scheme<T> {
                     self.substep(cfg, model, &gains, x, step, adapt);
                 }
             }
+        }
+    }
+
+    /// The exact decay of `z_hat` over one sub-step at friction speed `speed`:
+    /// `exp(-(K_z/F) speed h)`; 1 at rest without calling `exp` (the same value: a
+    /// dead-banded speed is exactly 0 for much of a run, and `expf` is some 40 instructions
+    /// on a Cortex-M4F).
+    #[inline]
+    fn z_decay(&self, speed: T) -> T {
+        if speed == T::ZERO {
+            T::ONE
+        } else {
+            (-(self.kz_over_f * speed * self.h)).exp()
         }
     }
 
@@ -225,7 +238,7 @@ impl<T: Real> Scheme<T> {
         for _ in 0..self.substeps {
             let v = x.v_hat;
             let speed = v.abs();
-            let z_decay = (-(self.kz_over_f * speed * h)).exp();
+            let z_decay = self.z_decay(speed);
             // Without a measurement the prediction is the paper's: v_hat drives (18c).
             let step = Substep { y: y + T::HALF * h * v, dy_dt: v, speed, z_decay, z_drive: None, opening };
             self.substep(cfg, model, &gains, x, step, false);

@@ -72,9 +72,13 @@ impl<T: clutch_model::Real> Integrated<T> {
     }
 
     /// True if every number is finite.
+    ///
+    /// One product with zero per number: `x * 0` is a zero for every finite `x` and NaN for
+    /// an infinity or a NaN, and a NaN stays in the sum; the same decision as testing each
+    /// with `is_finite`, in a third of the instructions on a Cortex-M4F.
     pub(crate) fn is_finite(&self) -> bool {
         let v = self.vector();
-        [
+        let all = [
             v.y_hat,
             v.v_hat,
             v.z_hat,
@@ -90,9 +94,12 @@ impl<T: clutch_model::Real> Integrated<T> {
             self.delta_prev,
             self.dy_dt_filtered,
             self.speed_filtered,
-        ]
-        .iter()
-        .all(|x| x.is_finite())
+        ];
+        let mut zero = T::ZERO;
+        for x in all {
+            zero += x * T::ZERO;
+        }
+        zero == T::ZERO
     }
 }
 
