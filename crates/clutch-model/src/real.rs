@@ -80,7 +80,7 @@ pub trait Real:
 }
 
 macro_rules! impl_real {
-    ($t:ty, $compensated:expr, $sqrt:path, $exp:path, $fabs:path, $round:path) => {
+    ($t:ty, $compensated:expr, $exact:expr, $sqrt:path, $exp:path, $fabs:path, $round:path) => {
         impl Real for $t {
             const ZERO: Self = 0.0;
             const ONE: Self = 1.0;
@@ -138,8 +138,23 @@ macro_rules! impl_real {
             }
             #[inline]
             fn round_i32(self) -> i32 {
-                // `as` saturates and maps NaN to 0.
-                $round(self) as i32
+                // Below 2^23 (f32; 2^30 for f64, inside the i32 range) the truncation and
+                // the fraction left are exact, so rounding half away from zero is two
+                // comparisons: the same result as `round(self) as i32` without the call.
+                // Beyond, `round` does it (`as` saturates and maps NaN to 0).
+                if self.abs() < $exact {
+                    let t = self as i32;
+                    let frac = self - t as $t;
+                    if frac >= 0.5 {
+                        t + 1
+                    } else if frac <= -0.5 {
+                        t - 1
+                    } else {
+                        t
+                    }
+                } else {
+                    $round(self) as i32
+                }
             }
         }
     };
@@ -193,8 +208,8 @@ fn sqrt_f32(x: f32) -> f32 {
     }
 }
 
-impl_real!(f32, true, sqrt_f32, libm::expf, libm::fabsf, libm::roundf);
-impl_real!(f64, false, libm::sqrt, libm::exp, libm::fabs, libm::round);
+impl_real!(f32, true, 8_388_608.0, sqrt_f32, libm::expf, libm::fabsf, libm::roundf);
+impl_real!(f64, false, 1_073_741_824.0, libm::sqrt, libm::exp, libm::fabs, libm::round);
 
 #[cfg(test)]
 mod tests {
@@ -212,6 +227,37 @@ mod tests {
         for &x in &[0.0, 0.25, 1.0, 2.0, 1e5] {
             assert!((Real::sqrt(x) - f64::sqrt(x)).abs() <= 1e-15 * x.max(1.0));
             assert!((Real::exp(-x / 1e5) - f64::exp(-x / 1e5)).abs() <= 1e-15);
+        }
+    }
+
+    #[test]
+    fn round_i32_is_round_half_away_from_zero() {
+        let mut rng = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = || {
+            rng ^= rng << 13;
+            rng ^= rng >> 7;
+            rng ^= rng << 17;
+            rng
+        };
+        for _ in 0..200_000 {
+            let bits = next();
+            // Values of every magnitude, halves exactly, and positions in micrometres.
+            let h = (bits % 20_000) as f64 / 2.0 - 5_000.0;
+            for v in
+                [f64::from_bits(bits), h, -h, (bits % 1_000_000) as f64 * 1e-3, f64::from(f32::from_bits(bits as u32))]
+            {
+                assert_eq!(v.round_i32(), libm::round(v) as i32, "{v:e}");
+                let f = v as f32;
+                assert_eq!(f.round_i32(), libm::roundf(f) as i32, "{f:e}");
+            }
+        }
+        let edges = [0.5f32, -0.5, 1.5, 2.5, 0.499_999_97, -0.499_999_97, 8_388_607.5, 8_388_608.0, 3e9, -3e9];
+        for v in edges.into_iter().chain([f32::NAN, f32::INFINITY, f32::NEG_INFINITY]) {
+            assert_eq!(v.round_i32(), libm::roundf(v) as i32, "{v:e}");
+            assert_eq!(f64::from(v).round_i32(), libm::round(f64::from(v)) as i32, "{v:e}");
+        }
+        for v in [1_073_741_823.5f64, 1_073_741_824.5, 2_147_483_647.4, 2_147_483_647.6, -2_147_483_648.6] {
+            assert_eq!(v.round_i32(), libm::round(v) as i32, "{v:e}");
         }
     }
 }
