@@ -72,6 +72,9 @@ fn case() -> impl Strategy<Value = Case> {
         )
 }
 
+/// The conductance-scale law of the mechanisms study (`conductance_scales`).
+const CONDUCTANCE_LAW: Law<f64> = Law { gain: 3.0, min: 0.5, max: 2.0 };
+
 /// The default observer with the options of `c`; with `free`, the friction state unbounded
 /// (the paper's), the control that shows the property can fail.
 fn config(c: &Case, free: bool) -> Config<f64> {
@@ -92,9 +95,11 @@ fn config(c: &Case, free: bool) -> Config<f64> {
         },
         leakage: Leakage { theta: c.leakage, d: c.leakage, extra: c.leakage },
         dead_zone: c.dead_zone,
+        // Both further laws, the conductance scales too (an option the default leaves off),
+        // with the gains of the study scaled.
         extra_adaptation: ExtraAdaptation {
             coulomb: law(d.extra_adaptation.coulomb),
-            conductances: law(d.extra_adaptation.conductances),
+            conductances: law(Some(CONDUCTANCE_LAW)),
         },
         theta0: c.theta0,
         d0: c.d0,
@@ -166,7 +171,7 @@ fn run(c: &Case, free: bool) -> Result<f64, TestCaseError> {
     let (Projection::Box { theta_min, theta_max, d_min, d_max }, Some(coulomb), Some(scales)) =
         (cfg.projection, cfg.extra_adaptation.coulomb, cfg.extra_adaptation.conductances)
     else {
-        return Err(TestCaseError::fail("the default has a projection box and both further laws"));
+        return Err(TestCaseError::fail("the configuration has a projection box and both further laws"));
     };
     let h = 1e-4;
     let mut worst = 0.0f64;

@@ -199,8 +199,9 @@ impl Default for Config<f64> {
     /// - friction (18c): [`Friction::robust`] (speed `|dy/dt|` low-passed over 5 ms less
     ///   0.01 m/s, the deflection at rest driven by `dy/dt` low-passed over 0.3 s, `z_hat`
     ///   bounded);
-    /// - further adapted parameters: the Coulomb level (gain 3000 N/m, within 150-600 N) and
-    ///   the conductance scales (gain 3 1/m, within 0.5-2);
+    /// - a further adapted parameter: the Coulomb level (gain 3000 N/m, within 150-600 N);
+    ///   the conductance scales are an option (`ExtraAdaptation::conductances`) that the
+    ///   dead zone made redundant (the same Table V within 0.01 kPa, at 9 % of the update);
     /// - leakage toward the nominal model at 0.1 1/s for `theta`, `D` and the further
     ///   parameters, and a dead zone of 0.04 m/s (about twice the noise of the 1 ms
     ///   `dy/dt`) on the error the adaptation laws see;
@@ -214,7 +215,7 @@ impl Default for Config<f64> {
             friction: Friction::robust(),
             extra_adaptation: ExtraAdaptation {
                 coulomb: Some(Law { gain: 3000.0, min: 0.5 * f, max: 2.0 * f }),
-                conductances: Some(Law { gain: 3.0, min: 0.5, max: 2.0 }),
+                conductances: None,
             },
             leakage: Leakage { theta: 0.1, d: 0.1, extra: 0.1 },
             dead_zone: 0.04,
