@@ -1,9 +1,9 @@
 //! Observer update per 1 ms sample (10 sub-steps of 0.1 ms), f64 and f32, full and reduced
 //! order, for the paper's configuration (`Config::paper()`: travel gating, Gamma schedule,
 //! projection) and the project's default (`Config::default()`: robust friction, further
-//! adapted Coulomb level and conductance scales, leakage), on the samples of a simulated
-//! realistic run: the same run compares the cost of the two (the default must stay within
-//! 1.5x the paper's). The per-sub-step cost is the per-sample time over 10;
+//! adapted Coulomb level, leakage, a dead zone on the adaptation error), on the samples of
+//! a simulated realistic run: the same run compares the cost of the two (the default must
+//! stay within 1.5x the paper's). The per-sub-step cost is the per-sample time over 10;
 //! `substeps = 1` isolates one sub-step plus the per-sample work.
 
 use std::hint::black_box;

@@ -359,8 +359,9 @@ fn the_default_observer_reaches_the_papers_table_v_row_on_the_realistic_scenario
 /// The two intermediate marks of the adaptation goal, and `clean`, from the paper's first
 /// initial condition (these scenarios have no random draw: one seed is all of them).
 /// - Perfect sensor, calibration mismatch (`clean+mismatch`): adapting at least as good as
-///   the true `theta` and `D` held fixed. Without the dead zone (0.05 1/s leakage, the
-///   default before it) the adaptation gave 10.63 kPa against 1.63.
+///   the true `theta` and `D` held fixed. Without the dead zone (the default otherwise,
+///   `no_dead_zone` in the mechanisms study) the adaptation gives 9.37 kPa against 1.63;
+///   the default before the dead zone gave 10.63.
 /// - Exact model, sensor on (`clean+sensor`): mean at most 3 kPa.
 /// - `clean`: no worse than the paper's observer (1.45 kPa).
 #[test]

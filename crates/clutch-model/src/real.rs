@@ -165,10 +165,9 @@ macro_rules! impl_real {
 /// observer sub-step. An inline `asm!` cannot name a single-precision register on a target
 /// without double precision, so the value travels in an integer register and the
 /// instruction works in `s15`, which the block saves and restores itself: the compiler
-/// sees a block that changes one integer register and nothing else, and keeps its
-/// floating-point registers live across it (a call of a separate function would make it
-/// save the sixteen caller-saved ones). The `.fpu` directive tells the assembler what every
-/// hard-float Cortex-M has.
+/// sees a block that changes one integer register (and the flags) and nothing else, and
+/// keeps its floating-point registers live across it (a call of a separate function
+/// would make it save the sixteen caller-saved ones).
 #[cfg(all(target_arch = "arm", target_abi = "eabihf"))]
 #[allow(unsafe_code)]
 #[inline(always)]
@@ -176,18 +175,20 @@ fn vsqrt_f32(x: f32) -> f32 {
     let mut bits = x.to_bits();
     // SAFETY: the block pushes s15, computes the square root of `bits` in it, moves the
     // result back into `bits` and pops s15: every register but `bits` (declared inout)
-    // and the stack pointer (restored; the stack is used, so no `nostack`) ends as it
-    // began, and the flags are untouched (`preserves_flags`).
+    // and the stack pointer (restored; the stack below it is used, so no `nostack`) ends
+    // as it began, and it touches no memory the program can see (`nomem`). It sets the
+    // FPSCR's cumulative exception flags as any square root does, so no `preserves_flags`
+    // (saving and restoring the FPSCR instead measured more instructions); its result
+    // depends on its input only (`pure`).
     unsafe {
         core::arch::asm!(
-            ".fpu fpv4-sp-d16",
             "vpush {{s15}}",
             "vmov s15, {b}",
             "vsqrt.f32 s15, s15",
             "vmov {b}, s15",
             "vpop {{s15}}",
             b = inout(reg) bits,
-            options(preserves_flags),
+            options(pure, nomem),
         );
     }
     f32::from_bits(bits)

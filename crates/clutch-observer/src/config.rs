@@ -201,7 +201,8 @@ impl Default for Config<f64> {
     ///   bounded);
     /// - a further adapted parameter: the Coulomb level (gain 3000 N/m, within 150-600 N);
     ///   the conductance scales are an option (`ExtraAdaptation::conductances`) that the
-    ///   dead zone made redundant (the same Table V within 0.01 kPa, at 9 % of the update);
+    ///   dead zone made redundant (the same Table V means within 0.02 kPa, at 9 % of the
+    ///   update);
     /// - leakage toward the nominal model at 0.1 1/s for `theta`, `D` and the further
     ///   parameters, and a dead zone of 0.04 m/s (about twice the noise of the 1 ms
     ///   `dy/dt`) on the error the adaptation laws see;

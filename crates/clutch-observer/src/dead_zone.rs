@@ -20,16 +20,17 @@
 use clutch_model::Real;
 
 /// `e` less a dead zone of half-width `dz` (m/s): 0 inside `[-dz, dz]`, shifted toward 0
-/// by `dz` outside; `e` unchanged when `dz` is 0.
+/// by `dz` outside; `e` unchanged when `dz` is 0, and NaN for a NaN `e`.
 #[inline(always)]
 pub fn apply<T: Real>(e: T, dz: T) -> T {
     if dz > T::ZERO {
-        if e > dz {
-            e - dz
-        } else if e < -dz {
-            e + dz
-        } else {
+        // A NaN error stays NaN (the update's fault check then rolls the state back).
+        if e.abs() <= dz {
             T::ZERO
+        } else if e > T::ZERO {
+            e - dz
+        } else {
+            e + dz
         }
     } else {
         e
@@ -49,6 +50,7 @@ mod tests {
         assert!((apply(-0.05f64, 0.02) + 0.03).abs() < 1e-15);
         // Continuous at the edges of the zone.
         assert!(apply(0.020_000_1f64, 0.02).abs() < 1e-6);
-        assert!(apply(f64::NAN, 0.0).is_nan());
+        assert!(apply(f64::NAN, 0.0).is_nan() && apply(f64::NAN, 0.02).is_nan());
+        assert!(apply(f32::INFINITY, 0.02) == f32::INFINITY && apply(f32::NEG_INFINITY, 0.02) == f32::NEG_INFINITY);
     }
 }
