@@ -7,7 +7,8 @@
 //!
 //! In `f64` ([`Real::COMPENSATED_SUMS`] false) the sums are plain: the same run drifts by
 //! about 1e-10 relative at worst, and the compensation's two extra additions sit on the
-//! longest dependency chain of a sub-step (the chamber mass), about 8 % of the update.
+//! longest dependency chain of a sub-step (the chamber mass), about 8 % of the update;
+//! `tests/summation.rs` compares the two over 150 s (at most 3e-7 Pa apart).
 
 use clutch_model::Real;
 
