@@ -4,7 +4,7 @@
 
 mod common;
 
-use clutch_model::{Duties, Params, Rng, Scenario};
+use clutch_model::{Duties, Params, Rng, Scenario, SimSample};
 use clutch_observer::{
     full_order_rhs, reduced_order_rhs, Config, ConfigError, Discretisation, DutyCheck, Gains, Gating, Observer,
     ObserverVector, Order, PositionCheck, Projection, RhsInput, Sample,
@@ -366,15 +366,15 @@ fn the_default_observer_reaches_the_papers_table_v_row_on_the_realistic_scenario
 /// - `clean`: no worse than the paper's observer (1.45 kPa).
 #[test]
 fn the_default_adapts_under_mismatch_at_least_as_well_as_the_truth_held_fixed() {
-    let mean_of = |spec: &str, cfg: Config<f64>| {
-        let samples: Vec<_> = Scenario::parse(spec).unwrap().simulate().unwrap().collect();
-        table_v(&run(&samples, cfg), &samples).1
-    };
+    // Each scenario simulated once (`clean` is the shared run), each observer run on it.
+    let mean_of = |samples: &[SimSample], cfg: Config<f64>| table_v(&run(samples, cfg), samples).1;
+    let simulated = |spec: &str| -> Vec<SimSample> { Scenario::parse(spec).unwrap().simulate().unwrap().collect() };
+    let (mismatch, with_sensor) = (simulated("clean+mismatch"), simulated("clean+sensor"));
     let fixed = Config { theta0: [4.0, 5.0], d0: 2000.0, gating: Gating::Never, ..Config::default() };
-    let adapting = mean_of("clean+mismatch", Config::default());
-    let held = mean_of("clean+mismatch", fixed);
-    let sensor = mean_of("clean+sensor", Config::default());
-    let (clean_default, clean_paper) = (mean_of("clean", Config::default()), mean_of("clean", Config::paper()));
+    let adapting = mean_of(&mismatch, Config::default());
+    let held = mean_of(&mismatch, fixed);
+    let sensor = mean_of(&with_sensor, Config::default());
+    let (clean_default, clean_paper) = (mean_of(clean(), Config::default()), mean_of(clean(), Config::paper()));
     println!(
         "mean kPa: clean+mismatch adapting {:.2}, true theta and D fixed {:.2}; clean+sensor {:.2}; clean default {:.2}, paper {:.2}",
         adapting / 1e3, held / 1e3, sensor / 1e3, clean_default / 1e3, clean_paper / 1e3
@@ -383,7 +383,7 @@ fn the_default_adapts_under_mismatch_at_least_as_well_as_the_truth_held_fixed() 
     assert!(sensor <= 3e3, "{sensor}");
     assert!(clean_default <= clean_paper, "{clean_default} {clean_paper}");
     // Without the dead zone the mark is missed by far: the test can fail.
-    let without = mean_of("clean+mismatch", Config { dead_zone: 0.0, ..Config::default() });
+    let without = mean_of(&mismatch, Config { dead_zone: 0.0, ..Config::default() });
     assert!(without > 2.0 * held, "{without} {held}");
 }
 
