@@ -12,15 +12,27 @@
 #     update, and no panic path from the f64 one (call graph of the linked firmware).
 # Installs what it needs (Rust target, llvm-tools, qemu-system-arm from Debian if missing).
 # scripts/test.sh calls it; it can also run alone: `scripts/embedded.sh [--bless]`.
+# `scripts/embedded.sh --paper` runs the same checks for `Config::paper()` instead of the
+# default (the bit-exact check against the host included) and prints its counts; it
+# compares them with nothing, and leaves embedded/data as it found it.
 set -euo pipefail
 cd "$(dirname "$0")/../embedded"
 
 bless=0
+paper=0
 case "${1:-}" in
   "") ;;
   --bless) bless=1 ;;
-  *) echo "usage: $0 [--bless]" >&2; exit 2 ;;
+  --paper) paper=1 ;;
+  *) echo "usage: $0 [--bless | --paper]" >&2; exit 2 ;;
 esac
+# The configuration both the generator and the firmware run (clutch_embedded_record::config).
+features=()
+if [[ $paper -eq 1 ]]; then
+  features=(--features clutch-embedded-record/paper)
+  # The paper's data overwrite embedded/data for the run; put the default's back at exit.
+  trap 'cargo run --quiet --release -p clutch-embedded-gen --bin gen -- --out data >/dev/null' EXIT
+fi
 
 # Same as the runner in embedded/.cargo/config.toml. -icount shift=7: 128 ns of virtual
 # time per instruction, so SysTick (25 MHz) counts instructions exactly (counter.rs).
@@ -58,8 +70,10 @@ fi
 qemu-system-arm --version | head -1
 
 step "test data: Scenario::realistic() through the host f32 observer"
-cargo run --quiet --release -p clutch-embedded-gen --bin gen -- --out data
-if [[ $bless -eq 1 ]]; then
+cargo run --quiet --release -p clutch-embedded-gen --bin gen "${features[@]}" -- --out data
+if [[ $paper -eq 1 ]]; then
+  echo "Config::paper(): the data are the paper's, not compared with data/SHA256SUMS"
+elif [[ $bless -eq 1 ]]; then
   (cd data && sha256sum samples.bin expected-*.bin >SHA256SUMS)
   echo "recorded data/SHA256SUMS"
 elif ! (cd data && sha256sum --check --quiet SHA256SUMS); then
@@ -69,7 +83,7 @@ elif ! (cd data && sha256sum --check --quiet SHA256SUMS); then
 fi
 
 step "firmware: release build for $target"
-cargo build --quiet --release -p clutch-firmware --target "$target"
+cargo build --quiet --release -p clutch-firmware --target "$target" "${features[@]}"
 
 step "firmware under QEMU"
 out="$CARGO_TARGET_DIR/firmware.out"
@@ -101,7 +115,10 @@ for run in "${runs[@]}"; do
     [[ -n ${measured[$k]} ]] || fail "no instruction count ($key) for $run"
   done
 done
-if [[ $bless -eq 1 && ${#failures[@]} -eq 0 ]]; then
+if [[ $paper -eq 1 ]]; then
+  for k in "${keys[@]}"; do echo "Config::paper(): $k = ${measured[$k]:-?} instructions"; done
+  keys=()
+elif [[ $bless -eq 1 && ${#failures[@]} -eq 0 ]]; then
   {
     echo "# Instructions per Observer::update on a Cortex-M4F: QEMU 'mps2-an386' with -icount, counted"
     echo "# with SysTick (embedded/firmware/src/counter.rs), mean and max over the $(field full updates)"

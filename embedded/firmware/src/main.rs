@@ -6,7 +6,7 @@
 
 use clutch_firmware::counter::Counter;
 use clutch_firmware::{check_all, exit, start, Run};
-use clutch_observer::{Config, ConfigError, Estimate, Observer, Order, Sample};
+use clutch_observer::{ConfigError, Estimate, Observer, Order, Sample};
 use cortex_m_rt::entry;
 use cortex_m_semihosting::hprintln;
 
@@ -24,7 +24,7 @@ fn observer_update_f32(obs: &mut Observer<f32>, sample: &Sample<f32>) -> Estimat
 #[no_mangle]
 #[inline(never)]
 fn observer_new_f32(order: Order, first: Sample<f32>) -> Result<Observer<f32>, ConfigError> {
-    Observer::new(Config::<f32> { order, ..Config::default() }, first)
+    Observer::new(clutch_embedded_record::config(order), first)
 }
 
 #[entry]

@@ -111,7 +111,7 @@ where
     let (first, rest) = seq.split_first().ok_or("empty sample sequence")?;
     for (order, name) in [(Order::Full, "full"), (Order::Reduced, "reduced")] {
         let mut obs =
-            Observer::new(Config::<T> { order, ..Config::default() }, *first).map_err(|e| format!("observer: {e}"))?;
+            Observer::new(clutch_embedded_record::config::<T>(order), *first).map_err(|e| format!("observer: {e}"))?;
         let mut bytes = Vec::with_capacity(seq.len() * estimate_bytes::<T>());
         bytes.extend(encode_estimate(&obs.estimate()));
         let (mut adapting, mut flagged) = (0usize, 0usize);

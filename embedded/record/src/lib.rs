@@ -17,7 +17,20 @@
 #![deny(clippy::unwrap_used, clippy::expect_used, clippy::panic, clippy::indexing_slicing)]
 
 use clutch_model::{Duties, Real};
-use clutch_observer::{DutyCheck, Estimate, PositionCheck, Sample, ESTIMATE_FIELDS, ESTIMATE_FIELD_COUNT};
+use clutch_observer::{
+    Config, DutyCheck, Estimate, Order, PositionCheck, Sample, ESTIMATE_FIELDS, ESTIMATE_FIELD_COUNT,
+};
+
+/// The observer configuration both sides run, in `order`: `Config::default()`, or with the
+/// `paper` feature `Config::paper()` (one definition, so the host and the firmware cannot
+/// disagree on it).
+pub fn config<T: Real>(order: Order) -> Config<T>
+where
+    Config<T>: Default,
+{
+    let base = if cfg!(feature = "paper") { Config::paper() } else { Config::default() };
+    Config { order, ..base }
+}
 
 /// Bytes per sample in `samples.bin`.
 pub const SAMPLE_BYTES: usize = 12;

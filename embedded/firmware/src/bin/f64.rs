@@ -6,7 +6,7 @@
 #![no_main]
 
 use clutch_firmware::{check_all, exit, start, Run};
-use clutch_observer::{Config, ConfigError, Estimate, Observer, Order, Sample};
+use clutch_observer::{ConfigError, Estimate, Observer, Order, Sample};
 use cortex_m_rt::entry;
 
 /// One update (the call-graph root of this image).
@@ -19,7 +19,7 @@ fn observer_update_f64(obs: &mut Observer<f64>, sample: &Sample<f64>) -> Estimat
 #[no_mangle]
 #[inline(never)]
 fn observer_new_f64(order: Order, first: Sample<f64>) -> Result<Observer<f64>, ConfigError> {
-    Observer::new(Config::<f64> { order, ..Config::default() }, first)
+    Observer::new(clutch_embedded_record::config(order), first)
 }
 
 #[entry]
