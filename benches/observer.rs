@@ -5,24 +5,25 @@
 //! a simulated realistic run: the same run compares the cost of the two (the default must
 //! stay within 1.5x the paper's). The per-sub-step cost is the per-sample time over 10;
 //! `substeps = 1` isolates one sub-step plus the per-sample work.
+//! `observer_update_f64_compensated` is the same in `f64` with compensated (Kahan) sums, as
+//! `f64` had them before `Real::COMPENSATED_SUMS`: the ratio to `observer_update_f64` in one
+//! run is what dropping them saves.
 
 use std::hint::black_box;
 
-use clutch_model::{Duties, Real, Scenario};
+#[path = "../tests/common/kahan.rs"]
+mod kahan;
+
+use clutch_model::{Duties, Real, Scenario, SimSample};
 use clutch_observer::{Config, Discretisation, Observer, Order, Sample};
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 
-fn samples() -> (Vec<Sample<f64>>, Vec<Sample<f32>>) {
-    let run: Vec<_> = Scenario { duration: 10.0, ..Scenario::realistic() }.simulate().expect("scenario").collect();
-    let s64 = run.iter().map(|s| Sample { position: s.y_meas, duties: s.duties }).collect();
-    let s32 = run
-        .iter()
-        .map(|s| Sample {
-            position: s.y_meas as f32,
-            duties: Duties { supp: s.duties.supp as f32, ex: s.duties.ex as f32 },
-        })
-        .collect();
-    (s64, s32)
+/// The samples of a simulated 10 s realistic run in `T` (rounded to nearest for f32).
+fn samples<T: Real>(run: &[SimSample]) -> Vec<Sample<T>> {
+    let c = T::from_f64;
+    run.iter()
+        .map(|s| Sample { position: c(s.y_meas), duties: Duties { supp: c(s.duties.supp), ex: c(s.duties.ex) } })
+        .collect()
 }
 
 fn bench_update<T: Real>(c: &mut Criterion, name: &str, samples: &[Sample<T>]) {
@@ -59,9 +60,10 @@ fn bench_update<T: Real>(c: &mut Criterion, name: &str, samples: &[Sample<T>]) {
 }
 
 fn benches(c: &mut Criterion) {
-    let (s64, s32) = samples();
-    bench_update(c, "f64", &s64);
-    bench_update(c, "f32", &s32);
+    let run: Vec<_> = Scenario { duration: 10.0, ..Scenario::realistic() }.simulate().expect("scenario").collect();
+    bench_update::<f64>(c, "f64", &samples(&run));
+    bench_update::<kahan::Kahan>(c, "f64_compensated", &samples(&run));
+    bench_update::<f32>(c, "f32", &samples(&run));
 }
 
 criterion_group!(observer, benches);

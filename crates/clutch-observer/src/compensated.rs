@@ -7,8 +7,10 @@
 //!
 //! In `f64` ([`Real::COMPENSATED_SUMS`] false) the sums are plain: the same run drifts by
 //! about 1e-10 relative at worst, and the compensation's two extra additions sit on the
-//! longest dependency chain of a sub-step (the chamber mass), about 8 % of the update;
-//! `tests/summation.rs` compares the two over 150 s (at most 3e-7 Pa apart).
+//! longest dependency chain of a sub-step (the chamber mass). `tests/summation.rs`
+//! compares the two over 150 s (at most 3e-7 Pa apart); `cargo bench --bench observer`
+//! times both in one run (`observer_update_f64` against `observer_update_f64_compensated`:
+//! 0.89-0.95 in a quiet run, within the noise in others).
 
 use clutch_model::Real;
 
