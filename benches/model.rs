@@ -23,11 +23,11 @@ fn benches(c: &mut Criterion) {
             black_box(model.rhs(black_box(x), *u))
         })
     });
-    c.bench_function("plant_rk4_step_50us", |b| {
+    c.bench_function("plant_rk4_step_100us", |b| {
         b.iter(|| {
             i = (i + 1) % states.len();
             let (x, u) = states[i];
-            black_box(Integrator::Rk4.step(|_, x: &PlantState<f64>| model.rhs(x, u), 0.0, black_box(x), 5e-5))
+            black_box(Integrator::Rk4.step(|_, x: &PlantState<f64>| model.rhs(x, u), 0.0, black_box(x), 1e-4))
         })
     });
 }

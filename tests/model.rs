@@ -358,7 +358,8 @@ const STEP_HALVING_BOUND_PA: f64 = 100.0;
 /// In closed loop, the controller's dead band turns a difference of a fraction of a pascal
 /// into an exhaust pulse one PWM period earlier or later: a difference of about one dead
 /// band (500 Pa) for a period, after which the runs agree again. Measured on `realistic`:
-/// 0.40 % of the samples above 0.1 kPa, at most 508 Pa. Bounds: 1 % and three dead bands.
+/// 0.80 % of the samples above 0.1 kPa, at most 521 Pa (h = 100 us; 0.40 % and 508 Pa at
+/// 50 us). Bounds: 1 % and three dead bands.
 const CLOSED_LOOP_FLIP_FRACTION: f64 = 0.01;
 const CLOSED_LOOP_FLIP_BOUND_PA: f64 = 1500.0;
 
@@ -368,7 +369,7 @@ fn halving_the_truth_step_changes_p_a_by_less_than_0_1_kpa() {
         let fine = Scenario { truth_substeps: 2 * base.truth_substeps, ..base.clone() };
         let run: Vec<_> = base.simulate().unwrap().collect();
         // The integration: the same duty sequence (the base run's own) with h and h/2.
-        // Measured 0.013 Pa (MeanValue) and 0.044 Pa (Pwm).
+        // Measured 0.081 Pa (MeanValue) and 0.110 Pa (Pwm) at h = 100 us.
         let duties: Vec<_> = run.iter().map(|s| s.duties).collect();
         let coarse = replay_p_a(&base, &duties, base.truth_substeps);
         // The replay is the simulator's own computation, bit for bit.
@@ -389,7 +390,7 @@ fn halving_the_truth_step_changes_p_a_by_less_than_0_1_kpa() {
         );
         assert!(d < STEP_HALVING_BOUND_PA, "{d} Pa");
         assert!(flips <= CLOSED_LOOP_FLIP_FRACTION && worst < CLOSED_LOOP_FLIP_BOUND_PA, "{flips} {worst} Pa");
-        // In the mean-value loop no dead-band decision flips over the 150 s: measured 0.76 Pa.
+        // In the mean-value loop no dead-band decision flips over the 150 s: measured 1.5 Pa.
         if base.plant == PlantKind::MeanValue {
             assert!(worst < STEP_HALVING_BOUND_PA, "{worst} Pa");
         }

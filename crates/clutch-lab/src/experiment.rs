@@ -2,6 +2,9 @@
 //! observers, each sample with every observer's estimate; Table V and the parameter
 //! trajectories from [`Scores`].
 
+use std::sync::mpsc::{self, Receiver};
+use std::thread::JoinHandle;
+
 use clutch_model::{Feedback, FeedbackPosition, ParamError, PlantState, Scenario, SimSample, Simulator};
 use clutch_observer::{Estimate, Sample};
 
@@ -54,7 +57,9 @@ pub fn observer_sample(s: &SimSample) -> Sample<f64> {
 /// ```
 #[derive(Debug)]
 pub struct ObservedRun {
-    sim: Simulator,
+    sim: Source,
+    /// Samples the run yields in all, the first one included.
+    len_total: u64,
     observers: ObserverSet,
     /// The first sample, not yet handed out.
     first: Option<SimSample>,
@@ -73,7 +78,24 @@ impl ObservedRun {
     ///
     /// With [`Feedback::Observer`], the controller is fed that observer's estimates at every
     /// step (the observer must be one of `specs`).
+    ///
+    /// Without observer feedback the plant is simulated on a thread of its own, a batch of
+    /// samples ahead of the observers ([`Threading::Background`]); the samples and
+    /// estimates are the same as on one thread.
     pub fn start(scenario: &Scenario, specs: &[ObserverSpec]) -> Result<Self, ExperimentError> {
+        Self::start_with(scenario, specs, Threading::Background)
+    }
+
+    /// [`start`](Self::start) with the simulation on the caller's thread or, where the
+    /// scenario allows it, on a thread of its own.
+    ///
+    /// # Errors
+    /// As [`start`](Self::start).
+    pub fn start_with(
+        scenario: &Scenario,
+        specs: &[ObserverSpec],
+        threading: Threading,
+    ) -> Result<Self, ExperimentError> {
         let feedback = match &scenario.feedback {
             Feedback::Truth => None,
             Feedback::Observer { observer, position } => {
@@ -87,9 +109,15 @@ impl ObservedRun {
             }
         };
         let mut sim = scenario.simulate_fed_back()?;
+        let len_total = sim.len_total();
         let first = sim.next().ok_or(ExperimentError::Empty)?;
         let observers = ObserverSet::start(specs, &observer_sample(&first))?;
-        Ok(Self { sim, observers, first: Some(first), feedback, y_meas: first.y_meas })
+        // A loop closed on an observer needs its estimate before the next plant step.
+        let sim = match threading {
+            Threading::Background if feedback.is_none() => Source::background(sim),
+            _ => Source::Inline(Box::new(sim)),
+        };
+        Ok(Self { sim, len_total, observers, first: Some(first), feedback, y_meas: first.y_meas })
     }
 
     /// The state the controller is fed: the feedback observer's estimates, its pressures
@@ -108,7 +136,7 @@ impl ObservedRun {
 
     /// Samples the run yields in all, the first one included.
     pub fn len_total(&self) -> u64 {
-        self.sim.len_total()
+        self.len_total
     }
 
     /// The observers.
@@ -126,6 +154,81 @@ impl ObservedRun {
         let s = self.sim.next_with(fed.as_ref())?;
         self.y_meas = s.y_meas;
         Some((s, self.observers.update(&observer_sample(&s))))
+    }
+}
+
+/// Where an [`ObservedRun`] simulates the plant.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Threading {
+    /// On the thread that asks for the samples.
+    Inline,
+    /// On a thread of its own, a few batches of samples ahead of the observers, unless the
+    /// controller is fed an observer's estimates (then inline). On two or more cores the
+    /// plant and the observers run side by side; for many runs at once (a study) inline is
+    /// as fast and uses one thread per run.
+    #[default]
+    Background,
+}
+
+/// Samples per batch handed from the simulating thread to the observers (about 100 kB).
+const BATCH: usize = 1024;
+/// Batches the simulating thread may be ahead.
+const BATCHES_AHEAD: usize = 4;
+
+/// The simulation behind an [`ObservedRun`].
+#[derive(Debug)]
+enum Source {
+    Inline(Box<Simulator>),
+    Background {
+        batches: Receiver<Vec<SimSample>>,
+        batch: std::vec::IntoIter<SimSample>,
+        thread: Option<JoinHandle<()>>,
+    },
+}
+
+impl Source {
+    /// `sim` on a thread of its own, or inline if no thread can be started.
+    fn background(sim: Simulator) -> Self {
+        let (tx, batches) = mpsc::sync_channel::<Vec<SimSample>>(BATCHES_AHEAD);
+        // A copy stays here in case the thread cannot be started (it is small: the load
+        // curve is shared).
+        let mut theirs = sim.clone();
+        let spawned = std::thread::Builder::new().name("clutch-simulate".into()).spawn(move || loop {
+            let batch: Vec<SimSample> = theirs.by_ref().take(BATCH).collect();
+            // An empty batch ends the run; a dropped receiver (the run abandoned) stops the
+            // thread.
+            if batch.is_empty() || tx.send(batch).is_err() {
+                return;
+            }
+        });
+        match spawned {
+            Ok(thread) => Self::Background { batches, batch: Vec::new().into_iter(), thread: Some(thread) },
+            Err(_) => Self::Inline(Box::new(sim)),
+        }
+    }
+
+    /// The next sample; `fed` only reaches an inline simulator (a background one is never
+    /// fed back).
+    fn next_with(&mut self, fed: Option<&PlantState<f64>>) -> Option<SimSample> {
+        match self {
+            Self::Inline(sim) => sim.next_with(fed),
+            Self::Background { batches, batch, thread } => loop {
+                if let Some(s) = batch.next() {
+                    return Some(s);
+                }
+                match batches.recv() {
+                    Ok(next) => *batch = next.into_iter(),
+                    Err(_) => {
+                        // The sender is gone: the run ended, or the thread panicked, which
+                        // must not pass for the end of the run.
+                        if let Some(Err(panic)) = thread.take().map(JoinHandle::join) {
+                            std::panic::resume_unwind(panic);
+                        }
+                        return None;
+                    }
+                }
+            },
+        }
     }
 }
 
@@ -176,4 +279,52 @@ pub fn run(
         on_sample(&s, estimates);
     }
     Ok(specs.iter().cloned().zip(scores.finish()).map(|(spec, score)| ObserverResult { spec, score }).collect())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clutch_observer::Config;
+
+    fn collect(sc: &Scenario, threading: Threading) -> (Vec<SimSample>, Vec<Vec<Estimate<f64>>>) {
+        let specs = [ObserverSpec::new("full", Config::default()), ObserverSpec::new("paper", Config::paper())];
+        let mut run = ObservedRun::start_with(sc, &specs, threading).unwrap();
+        assert_eq!(run.len_total(), sc.sample_count() + 1);
+        let (mut samples, mut estimates) = (Vec::new(), Vec::new());
+        while let Some((s, e)) = run.next_sample() {
+            samples.push(s);
+            estimates.push(e.to_vec());
+        }
+        (samples, estimates)
+    }
+
+    #[test]
+    fn the_background_simulation_gives_the_inline_samples_and_estimates() {
+        // Several batches and a partial last one.
+        let sc = Scenario { duration: 3.5, ..Scenario::realistic() };
+        let inline = collect(&sc, Threading::Inline);
+        assert_eq!(inline.0.len() as u64, sc.sample_count() + 1);
+        assert!(inline.0.len() > 3 * BATCH);
+        assert_eq!(collect(&sc, Threading::Background), inline);
+        // With the loop closed on an observer the plant needs the estimates: inline either
+        // way, and the same.
+        let fed = Scenario { feedback: Feedback::observer("full"), ..sc };
+        let fed_inline = collect(&fed, Threading::Inline);
+        assert_eq!(collect(&fed, Threading::Background), fed_inline);
+        assert_ne!(fed_inline.0, inline.0);
+    }
+
+    #[test]
+    fn an_abandoned_background_run_stops_its_thread() {
+        let sc = Scenario { duration: 150.0, ..Scenario::realistic() };
+        let mut run = ObservedRun::start(&sc, &[ObserverSpec::new("full", Config::default())]).unwrap();
+        for _ in 0..10 {
+            assert!(run.next_sample().is_some());
+        }
+        let Source::Background { thread, .. } = &mut run.sim else { panic!("not in the background") };
+        let thread = thread.take().unwrap();
+        drop(run);
+        // The thread was at most a few batches ahead; with the receiver gone it ends.
+        thread.join().unwrap();
+    }
 }

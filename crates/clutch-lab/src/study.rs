@@ -15,7 +15,7 @@ use std::time::Instant;
 use clutch_model::{Feedback, Scenario, SegmentMetrics, Tracking, TrackingMetrics};
 use serde::Serialize;
 
-use crate::experiment::{ExperimentError, ObservedRun};
+use crate::experiment::{ExperimentError, ObservedRun, Threading};
 use crate::metadata;
 use crate::metrics::{table_v_window, Scores, PAPER_TABLE_V};
 use crate::observers::{ObserverError, ObserverSpec};
@@ -332,10 +332,10 @@ impl Study {
         self.validate()?;
         let start = Instant::now();
         let units = self.units();
-        let threads = options
-            .threads
-            .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
-            .clamp(1, units.len().max(1));
+        let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+        let threads = options.threads.unwrap_or(cores).clamp(1, units.len().max(1));
+        // Each run simulates on a second thread only where cores would otherwise idle.
+        let threading = if 2 * threads <= cores { Threading::Background } else { Threading::Inline };
         let next = AtomicUsize::new(0);
         let done = AtomicUsize::new(0);
         let results: Mutex<Vec<Option<Result<RunResult, StudyError>>>> =
@@ -345,7 +345,8 @@ impl Study {
                 scope.spawn(|| loop {
                     let i = next.fetch_add(1, Ordering::Relaxed);
                     let Some(&(scenario, seed)) = units.get(i) else { break };
-                    let result = self.run_one(scenario, seed, options.record_dir.as_deref(), options.encoding);
+                    let result =
+                        self.run_one(scenario, seed, options.record_dir.as_deref(), options.encoding, threading);
                     let failed = result.is_err();
                     if let Ok(mut r) = results.lock() {
                         if let Some(slot) = r.get_mut(i) {
@@ -385,12 +386,13 @@ impl Study {
         seed: u64,
         record_dir: Option<&Path>,
         encoding: Encoding,
+        threading: Threading,
     ) -> Result<RunResult, StudyError> {
         let start = Instant::now();
         let spec = self.scenarios.get(scenario).ok_or(StudyError::Empty("no scenario"))?;
         let sc = Scenario { seed, ..spec.scenario.clone() };
         let fail = |source: ExperimentError| StudyError::Run { scenario: spec.name.clone(), seed, source };
-        let mut run = ObservedRun::start(&sc, &self.observers).map_err(fail)?;
+        let mut run = ObservedRun::start_with(&sc, &self.observers, threading).map_err(fail)?;
         let window = table_v_window(sc.duration);
         let mut scores = Scores::new(run.observers().estimates(), window, &[]);
         let mut tracking = Tracking::for_scenario(&sc).map_err(|e| fail(e.into()))?;

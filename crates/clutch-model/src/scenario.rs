@@ -106,9 +106,12 @@ pub struct UnknownScenario {
     pub spec: String,
 }
 
-/// Truth integration steps per 1 ms sample by default: 20 (50 us). Halving the step
-/// changes p_A by far less than 0.1 kPa over the 150 s scenario (tests/model.rs).
-pub const DEFAULT_TRUTH_SUBSTEPS: u32 = 20;
+/// Truth integration steps per 1 ms sample by default: 10 (100 us; steps also end at
+/// every valve edge and ramp end). Halving the step changes p_A by 0.11 Pa at most for the
+/// same duties; in closed loop the controller's dead band then moves an exhaust pulse by a
+/// PWM period in 0.8 % of the samples (tests/model.rs). At 200 us that shift persists
+/// (21 % of the samples), which is why the step is not longer.
+pub const DEFAULT_TRUTH_SUBSTEPS: u32 = 10;
 
 impl Scenario {
     /// The `clean` scenario: mean-value plant, ideal sensor, nominal parameters are the
