@@ -3,7 +3,7 @@
 
 use std::hint::black_box;
 
-use clutch_lab::experiment::{self, ObservedRun, Scoring};
+use clutch_lab::experiment::{self, ObservedRun, Scoring, Threading};
 use clutch_lab::metadata;
 use clutch_lab::observers::ObserverSpec;
 use clutch_lab::recording::{Encoding, Recorder, RecorderOptions};
@@ -23,20 +23,34 @@ fn benches(c: &mut Criterion) {
     let specs = specs();
     let mut g = c.benchmark_group("scenario_150s");
     g.sample_size(10);
-    g.bench_function("simulate_and_observe", |b| {
-        b.iter(|| {
-            let r = experiment::run(&sc, &specs, &Scoring::paper(sc.duration), |_, _| {}).expect("run");
-            black_box(r)
-        })
-    });
-    // Recording as files are recorded (protobuf, chunks written by the recorder's own thread),
-    // in JSON (the encoding of earlier files), and all on the simulating thread (JSON on one
-    // thread is how recordings were written before).
-    for (name, encoding, background) in [
-        ("simulate_observe_record", Encoding::Protobuf, true),
-        ("simulate_observe_record_json", Encoding::Json, true),
-        ("simulate_observe_record_one_thread", Encoding::Protobuf, false),
-        ("simulate_observe_record_json_one_thread", Encoding::Json, false),
+    // The plant on a thread of its own (the default), on the observers' thread, and as it
+    // was before: on the observers' thread with the truth step of 50 us.
+    let before = Scenario { truth_substeps: 20, ..sc.clone() };
+    for (name, scenario, threading) in [
+        ("simulate_and_observe", &sc, Threading::Background),
+        ("simulate_and_observe_one_thread", &sc, Threading::Inline),
+        ("simulate_and_observe_one_thread_truth_50us", &before, Threading::Inline),
+    ] {
+        g.bench_function(name, |b| {
+            b.iter(|| {
+                let scoring = Scoring::paper(scenario.duration);
+                let r = experiment::run_with(scenario, &specs, &scoring, threading, |_, _| {}).expect("run");
+                black_box(r)
+            })
+        });
+    }
+    // Recording as `clutch simulate --record` and `reproduce` record (protobuf, chunks
+    // written by the recorder's own thread, the plant on a third thread only if a core is
+    // left for it), with the plant on a thread of its own whatever the cores, in JSON (the
+    // encoding of earlier files), and all on one thread (JSON on one thread is how
+    // recordings were written before).
+    let recording = Threading::beside(2);
+    for (name, encoding, background, threading) in [
+        ("simulate_observe_record", Encoding::Protobuf, true, recording),
+        ("simulate_observe_record_plant_thread", Encoding::Protobuf, true, Threading::Background),
+        ("simulate_observe_record_json", Encoding::Json, true, recording),
+        ("simulate_observe_record_one_thread", Encoding::Protobuf, false, Threading::Inline),
+        ("simulate_observe_record_json_one_thread", Encoding::Json, false, Threading::Inline),
     ] {
         g.bench_function(name, |b| {
             b.iter(|| {
@@ -45,7 +59,7 @@ fn benches(c: &mut Criterion) {
                 let rec =
                     Recorder::new(std::io::Cursor::new(Vec::with_capacity(64 << 20)), &md, options).expect("recorder");
                 let mut rec = if background { rec.in_background().expect("thread") } else { rec };
-                let mut run = ObservedRun::start(&sc, &specs).expect("run");
+                let mut run = ObservedRun::start_with(&sc, &specs, threading).expect("run");
                 while let Some((s, _)) = run.next_sample() {
                     rec.write_simulated(&s, run.observers().named()).expect("write");
                 }

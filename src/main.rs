@@ -7,7 +7,7 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
-use clutch_lab::experiment::ObservedRun;
+use clutch_lab::experiment::{ObservedRun, Threading};
 use clutch_lab::fleet::{self, FleetOptions};
 use clutch_lab::metadata;
 use clutch_lab::metrics::{at_time, REPORT_TIMES};
@@ -493,7 +493,9 @@ fn simulate(
             let md = metadata::simulation_metadata(&sa.scenario, &sc, &specs);
             let options = RecorderOptions { encoding, ..RecorderOptions::default() };
             let mut rec = Recorder::create_with(path, &md, options).map_err(|e| e.to_string())?;
-            let mut run = ObservedRun::start(&sc, &specs).map_err(|e| e.to_string())?;
+            // The recorder compresses on a thread of its own; the plant gets one if a core
+            // is left.
+            let mut run = ObservedRun::start_with(&sc, &specs, Threading::beside(2)).map_err(|e| e.to_string())?;
             let total = run.len_total() as f64;
             while let Some((s, est)) = run.next_sample() {
                 summary.add(&s);

@@ -79,11 +79,12 @@ impl ObservedRun {
     /// With [`Feedback::Observer`], the controller is fed that observer's estimates at every
     /// step (the observer must be one of `specs`).
     ///
-    /// Without observer feedback the plant is simulated on a thread of its own, a batch of
-    /// samples ahead of the observers ([`Threading::Background`]); the samples and
-    /// estimates are the same as on one thread.
+    /// Without observer feedback and on a machine with more than one core the plant is
+    /// simulated on a thread of its own, a few batches of samples ahead of the observers
+    /// ([`Threading::beside`]`(1)`); the samples and estimates are the same as on one
+    /// thread.
     pub fn start(scenario: &Scenario, specs: &[ObserverSpec]) -> Result<Self, ExperimentError> {
-        Self::start_with(scenario, specs, Threading::Background)
+        Self::start_with(scenario, specs, Threading::beside(1))
     }
 
     /// [`start`](Self::start) with the simulation on the caller's thread or, where the
@@ -168,6 +169,20 @@ pub enum Threading {
     /// as fast and uses one thread per run.
     #[default]
     Background,
+}
+
+impl Threading {
+    /// [`Background`](Self::Background) if the machine has a core beyond the `busy`
+    /// threads that already work (the caller's included: 2 for a run whose recorder
+    /// compresses on a thread of its own), else [`Inline`](Self::Inline).
+    pub fn beside(busy: usize) -> Self {
+        let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+        if cores > busy {
+            Self::Background
+        } else {
+            Self::Inline
+        }
+    }
 }
 
 /// Samples per batch handed from the simulating thread to the observers (about 100 kB).
@@ -259,7 +274,8 @@ impl Scoring {
 }
 
 /// Run `specs` over `scenario` in one streaming pass and score them; `on_sample` sees every
-/// sample with the estimates (for recording and progress).
+/// sample with the estimates (for recording and progress). The plant is simulated as
+/// [`ObservedRun::start`] does.
 ///
 /// # Errors
 /// An invalid scenario or observer configuration.
@@ -267,9 +283,23 @@ pub fn run(
     scenario: &Scenario,
     specs: &[ObserverSpec],
     scoring: &Scoring,
+    on_sample: impl FnMut(&SimSample, &[Estimate<f64>]),
+) -> Result<Vec<ObserverResult>, ExperimentError> {
+    run_with(scenario, specs, scoring, Threading::beside(1), on_sample)
+}
+
+/// [`run`] with the plant simulated where `threading` says (see [`ObservedRun::start_with`]).
+///
+/// # Errors
+/// As [`run`].
+pub fn run_with(
+    scenario: &Scenario,
+    specs: &[ObserverSpec],
+    scoring: &Scoring,
+    threading: Threading,
     mut on_sample: impl FnMut(&SimSample, &[Estimate<f64>]),
 ) -> Result<Vec<ObserverResult>, ExperimentError> {
-    let mut run = ObservedRun::start(scenario, specs)?;
+    let mut run = ObservedRun::start_with(scenario, specs, threading)?;
     let mut scores = Scores::new(run.observers().estimates(), scoring.window, &scoring.times);
     while let Some((s, estimates)) = run.next_sample() {
         // The initial estimates are not scored: they are the configuration's.

@@ -8,7 +8,7 @@ use std::time::Instant;
 
 use clutch_model::{Feedback, Scenario, Shortest, Tracking, TrackingMetrics};
 
-use crate::experiment::{self, ExperimentError, ObservedRun, ObserverResult, Scoring};
+use crate::experiment::{self, ExperimentError, ObservedRun, ObserverResult, Scoring, Threading};
 use crate::metadata;
 use crate::metrics::PAPER_TABLE_V;
 use crate::observers::{comparison_set, ObserverSpec};
@@ -156,7 +156,9 @@ pub fn reproduce(
     let mut last_print = 0.0;
     let total = (sc.sample_count() + 1) as f64;
     let mut tracking = Tracking::for_scenario(&sc).map_err(ExperimentError::from)?;
-    let results = experiment::run(&sc, &specs, &scoring, |s, est| {
+    // The recorder compresses on a thread of its own: the plant gets one only if a core is
+    // left for it.
+    let results = experiment::run_with(&sc, &specs, &scoring, Threading::beside(2), |s, est| {
         tracking.add_sample(s);
         if write_err.is_none() {
             let named = specs.iter().map(|o| o.name.as_str()).zip(est);
