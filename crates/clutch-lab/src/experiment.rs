@@ -347,7 +347,8 @@ mod tests {
     #[test]
     fn an_abandoned_background_run_stops_its_thread() {
         let sc = Scenario { duration: 150.0, ..Scenario::realistic() };
-        let mut run = ObservedRun::start(&sc, &[ObserverSpec::new("full", Config::default())]).unwrap();
+        let specs = [ObserverSpec::new("full", Config::default())];
+        let mut run = ObservedRun::start_with(&sc, &specs, Threading::Background).unwrap();
         for _ in 0..10 {
             assert!(run.next_sample().is_some());
         }
