@@ -9,20 +9,15 @@ mod common;
 #[path = "common/kahan.rs"]
 mod kahan;
 
-use clutch_model::Duties;
-use clutch_observer::{Config, Observer, Sample};
-use common::realistic;
+use clutch_observer::{Config, Observer};
+use common::{realistic, sample, sample_as};
 use kahan::Kahan;
 
 #[test]
 fn plain_f64_sums_agree_with_compensated_ones() {
     let samples = realistic();
     for (name, base) in [("paper", Config::<f64>::paper()), ("default", Config::default())] {
-        let sample = |s: &clutch_model::SimSample| Sample { position: s.y_meas, duties: s.duties };
-        let ksample = |s: &clutch_model::SimSample| Sample {
-            position: Kahan(s.y_meas),
-            duties: Duties { supp: Kahan(s.duties.supp), ex: Kahan(s.duties.ex) },
-        };
+        let ksample = sample_as::<Kahan>;
         let mut plain = Observer::new(base, sample(&samples[0])).unwrap();
         let mut kahan = Observer::new(base.cast::<Kahan>(), ksample(&samples[0])).unwrap();
         let (mut dp, mut dth) = (0.0f64, 0.0f64);

@@ -3,7 +3,7 @@
 
 use std::sync::OnceLock;
 
-use clutch_model::{Duties, Scenario, SimSample};
+use clutch_model::{Duties, Real, Scenario, SimSample};
 use clutch_observer::{Config, Estimate, Observer, Sample};
 
 /// The 150 s `clean` run, simulated once per test binary.
@@ -31,7 +31,13 @@ pub fn sample(s: &SimSample) -> Sample<f64> {
 }
 
 pub fn sample32(s: &SimSample) -> Sample<f32> {
-    Sample { position: s.y_meas as f32, duties: Duties { supp: s.duties.supp as f32, ex: s.duties.ex as f32 } }
+    sample_as(s)
+}
+
+/// The observer sample of `s` in any number type (rounded to nearest).
+pub fn sample_as<T: Real>(s: &SimSample) -> Sample<T> {
+    let c = T::from_f64;
+    Sample { position: c(s.y_meas), duties: Duties { supp: c(s.duties.supp), ex: c(s.duties.ex) } }
 }
 
 /// Run an f64 observer over a recording; one estimate per sample, the first included.

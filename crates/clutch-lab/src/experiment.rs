@@ -159,7 +159,7 @@ impl ObservedRun {
 }
 
 /// Where an [`ObservedRun`] simulates the plant.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Threading {
     /// On the thread that asks for the samples.
     Inline,
@@ -167,7 +167,6 @@ pub enum Threading {
     /// controller is fed an observer's estimates (then inline). On two or more cores the
     /// plant and the observers run side by side; for many runs at once (a study) inline is
     /// as fast and uses one thread per run.
-    #[default]
     Background,
 }
 

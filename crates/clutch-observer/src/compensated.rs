@@ -62,32 +62,35 @@ impl<T: Real> Acc<T> {
 #[cfg(test)]
 mod tests {
     use super::Acc;
+    use clutch_model::Real;
 
-    #[test]
-    fn compensated_sum_beats_plain_f32() {
-        let (mut plain, mut acc) = (4.0f32, Acc::new(4.0f32));
-        let inc = 1.234_567e-4f32;
-        for _ in 0..1_000_000 {
+    /// `n` additions of `inc` to 4, plainly and through an accumulator.
+    fn sums<T: Real>(inc: T, n: u32) -> (T, T) {
+        let (mut plain, mut acc) = (T::from_f64(4.0), Acc::new(T::from_f64(4.0)));
+        for _ in 0..n {
             plain += inc;
             acc.add(inc);
         }
+        (plain, acc.get())
+    }
+
+    #[test]
+    fn compensated_sum_beats_plain_f32() {
+        let inc = 1.234_567e-4f32;
+        let (plain, acc) = sums(inc, 1_000_000);
         let exact = 4.0 + 1e6 * f64::from(inc);
         let e_plain = (f64::from(plain) - exact).abs();
-        let e_acc = (f64::from(acc.get()) - exact).abs();
+        let e_acc = (f64::from(acc) - exact).abs();
         assert!(e_acc < 1e-6 && e_plain > 100.0 * e_acc, "{e_plain} {e_acc}");
     }
 
     #[test]
     fn f64_sums_are_plain_and_close_enough() {
-        let (mut plain, mut acc) = (4.0f64, Acc::new(4.0f64));
         let inc = 1.234_567e-4f64;
-        for _ in 0..1_500_000 {
-            plain += inc;
-            acc.add(inc);
-        }
+        let (plain, acc) = sums(inc, 1_500_000);
         // Plain in f64: the same bits as a plain sum, and within 1e-10 relative of exact
         // (measured 1.6e-11: a constant increment rounds the same way every time).
-        assert_eq!(acc.get(), plain);
+        assert_eq!(acc, plain);
         let exact = 4.0 + 1.5e6 * inc;
         assert!(((plain - exact) / exact).abs() < 1e-10, "{plain} {exact}");
     }
