@@ -40,14 +40,13 @@ fn benches(c: &mut Criterion) {
         });
     }
     // Recording as `clutch simulate --record` and `reproduce` record (protobuf, chunks
-    // written by the recorder's own thread, the plant on a third thread only if a core is
-    // left for it), with the plant on a thread of its own whatever the cores, in JSON (the
-    // encoding of earlier files), and all on one thread (JSON on one thread is how
-    // recordings were written before).
-    let recording = Threading::beside(2);
+    // compressed and written by the recorder's own thread, the plant on a third thread where
+    // there are two cores), with the plant inline, in JSON (the encoding of earlier files),
+    // and all on one thread (JSON on one thread is how recordings were written before).
+    let recording = Threading::beside(1);
     for (name, encoding, background, threading) in [
         ("simulate_observe_record", Encoding::Protobuf, true, recording),
-        ("simulate_observe_record_plant_thread", Encoding::Protobuf, true, Threading::Background),
+        ("simulate_observe_record_plant_inline", Encoding::Protobuf, true, Threading::Inline),
         ("simulate_observe_record_json", Encoding::Json, true, recording),
         ("simulate_observe_record_one_thread", Encoding::Protobuf, false, Threading::Inline),
         ("simulate_observe_record_json_one_thread", Encoding::Json, false, Threading::Inline),

@@ -493,9 +493,10 @@ fn simulate(
             let md = metadata::simulation_metadata(&sa.scenario, &sc, &specs);
             let options = RecorderOptions { encoding, ..RecorderOptions::default() };
             let mut rec = Recorder::create_with(path, &md, options).map_err(|e| e.to_string())?;
-            // The recorder compresses on a thread of its own; the plant gets one if a core
-            // is left.
-            let mut run = ObservedRun::start_with(&sc, &specs, Threading::beside(2)).map_err(|e| e.to_string())?;
+            // The recorder compresses on a thread of its own and the plant gets one too where
+            // there are two cores: on two cores these three threads measured faster than the
+            // plant inline (benches/scenario.rs).
+            let mut run = ObservedRun::start_with(&sc, &specs, Threading::beside(1)).map_err(|e| e.to_string())?;
             let total = run.len_total() as f64;
             while let Some((s, est)) = run.next_sample() {
                 summary.add(&s);

@@ -172,8 +172,7 @@ pub enum Threading {
 
 impl Threading {
     /// [`Background`](Self::Background) if the machine has a core beyond the `busy`
-    /// threads that already work (the caller's included: 2 for a run whose recorder
-    /// compresses on a thread of its own), else [`Inline`](Self::Inline).
+    /// threads that already work (the caller's included), else [`Inline`](Self::Inline).
     pub fn beside(busy: usize) -> Self {
         let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
         if cores > busy {

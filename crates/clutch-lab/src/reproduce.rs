@@ -156,9 +156,10 @@ pub fn reproduce(
     let mut last_print = 0.0;
     let total = (sc.sample_count() + 1) as f64;
     let mut tracking = Tracking::for_scenario(&sc).map_err(ExperimentError::from)?;
-    // The recorder compresses on a thread of its own: the plant gets one only if a core is
-    // left for it.
-    let results = experiment::run_with(&sc, &specs, &scoring, Threading::beside(2), |s, est| {
+    // The recorder compresses on a thread of its own and the plant gets one too where
+    // there are two cores: on two cores these three threads measured faster than the
+    // plant inline (benches/scenario.rs).
+    let results = experiment::run_with(&sc, &specs, &scoring, Threading::beside(1), |s, est| {
         tracking.add_sample(s);
         if write_err.is_none() {
             let named = specs.iter().map(|o| o.name.as_str()).zip(est);

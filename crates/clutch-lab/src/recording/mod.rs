@@ -46,8 +46,9 @@
 //! over the target at [`finish`](Recorder::finish) (see [`OutputFile`](crate::output::OutputFile)):
 //! a failed run leaves an existing file as it was.
 //!
-//! **Chunks.** zstd-compressed chunks with CRCs, message indexes, and a summary section with
-//! statistics, chunk and metadata indexes, and the data and summary section CRCs. A chunk is
+//! **Chunks.** zstd-compressed chunks (level 1, minimum match 4 bytes; each chunk gathered
+//! in memory and compressed in one call by the recorder's own MCAP writer) with CRCs,
+//! message indexes, and a summary section with statistics, chunk and metadata indexes, and the data and summary section CRCs. A chunk is
 //! closed when it would span more than one second of sample time (or 4 MiB of messages) and
 //! is then flushed to the operating system, so a recorder that is killed loses at most the
 //! last second. Chunks are cut by sample time, not wall time, so a run always gives the same
@@ -76,6 +77,7 @@
 
 mod doctor;
 mod error;
+mod file_writer;
 mod integrity;
 mod proto;
 mod reader;
@@ -105,5 +107,5 @@ pub use schema::{
 pub use walk::{MAX_CHUNK_BYTES, MAX_RECORD_BYTES};
 pub use writer::{
     Recorder, RecorderOptions, RecordingSummary, CLUTCH_METADATA, DEFAULT_CHUNK_BYTES, DEFAULT_CHUNK_DURATION_NS,
-    LIBRARY_PREFIX,
+    DEFAULT_COMPRESSION_LEVEL, LIBRARY_PREFIX,
 };

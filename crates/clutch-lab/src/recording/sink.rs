@@ -1,5 +1,5 @@
 //! The MCAP side of a [`Recorder`](super::Recorder): batches of encoded messages, one per
-//! chunk, applied to the mcap crate's writer either at once (on the recording thread) or by
+//! chunk, applied to the file's [`McapWriter`] either at once (on the recording thread) or by
 //! a writer thread of their own, which then frames and compresses each chunk on another core
 //! while the recording thread simulates and encodes the next.
 //!
@@ -12,8 +12,10 @@ use std::sync::mpsc::{sync_channel, Receiver, SyncSender};
 use std::sync::Arc;
 use std::thread::JoinHandle;
 
-use mcap::records::{MessageHeader, Metadata};
-use mcap::{McapError, Writer};
+use mcap::records::Metadata;
+use mcap::McapError;
+
+use super::file_writer::McapWriter;
 
 /// Batches queued for the writer thread at most (each at most one chunk of messages).
 const QUEUE: usize = 2;
@@ -51,9 +53,9 @@ impl Batch {
     }
 }
 
-/// The mcap writer with the ids it gave our schemas and channels.
+/// The file's writer with the ids it gave our schemas and channels.
 pub(crate) struct Target<W: Write + Seek> {
-    pub(crate) writer: Writer<W>,
+    pub(crate) writer: McapWriter<W>,
     schemas: Vec<u16>,
     channels: Vec<u16>,
     /// Messages known to have reached the operating system.
@@ -61,7 +63,7 @@ pub(crate) struct Target<W: Write + Seek> {
 }
 
 impl<W: Write + Seek> Target<W> {
-    pub(crate) fn new(writer: Writer<W>) -> Self {
+    pub(crate) fn new(writer: McapWriter<W>) -> Self {
         Self { writer, schemas: Vec::new(), channels: Vec::new(), flushed: Arc::new(AtomicU64::new(0)) }
     }
 
@@ -72,6 +74,10 @@ impl<W: Write + Seek> Target<W> {
 
     /// Applies `batch` in order; the first error stops it.
     pub(crate) fn apply(&mut self, batch: &Batch) -> Result<(), McapError> {
+        self.apply_ops(batch).map_err(McapError::Io)
+    }
+
+    fn apply_ops(&mut self, batch: &Batch) -> std::io::Result<()> {
         let mut at = 0;
         for op in &batch.ops {
             match op {
@@ -81,18 +87,17 @@ impl<W: Write + Seek> Target<W> {
                 }
                 Op::Channel { schema, topic, encoding } => {
                     let schema_id = self.schemas.get(*schema).copied().unwrap_or(0);
-                    let id = self.writer.add_channel(schema_id, topic, encoding, &Default::default())?;
+                    let id = self.writer.add_channel(schema_id, topic, encoding)?;
                     self.channels.push(id);
                 }
                 Op::Message { channel, sequence, log_time, len } => {
                     let channel_id = self.channels.get(*channel).copied().unwrap_or(0);
-                    let header =
-                        MessageHeader { channel_id, sequence: *sequence, log_time: *log_time, publish_time: *log_time };
                     let end = (at + len).min(batch.data.len());
-                    self.writer.write_to_known_channel(&header, batch.data.get(at..end).unwrap_or_default())?;
+                    let data = batch.data.get(at..end).unwrap_or_default();
+                    self.writer.write_message(channel_id, *sequence, *log_time, data)?;
                     at = end;
                 }
-                Op::Metadata(m) => self.writer.write_metadata(m)?,
+                Op::Metadata(m) => self.writer.write_metadata(&m.name, &m.metadata)?,
             }
         }
         if batch.flush {

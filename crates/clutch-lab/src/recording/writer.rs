@@ -10,9 +10,9 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
 
 use mcap::records::Metadata;
-use mcap::{Compression, WriteOptions};
 
 use super::error::{DecodeError, RecordingError};
+use super::file_writer::{ChunkCompression, McapWriter};
 use super::integrity::{metadata_crc, METADATA_CRC_KEY};
 use super::proto::{descriptor_set, ProtoRecord};
 use super::schema::{
@@ -40,6 +40,14 @@ pub const DEFAULT_CHUNK_DURATION_NS: u64 = 1_000_000_000;
 /// Default upper bound on the uncompressed message bytes of one chunk: 4 MiB.
 pub const DEFAULT_CHUNK_BYTES: u64 = 4 << 20;
 
+/// The zstd level of [`RecorderOptions::default`]: 1. Measured on the chunks of a
+/// `clutch reproduce` recording (121.7 MB of records; best of five, one core), with the
+/// recorder's 4-byte minimum match: level 1 34.56 MB in 0.21 s, level 2 34.46 MB in 0.28 s,
+/// level 3 33.95 MB in 0.30 s; zstd's own level 3 (minimum match 5) 35.26 MB in 0.28 s.
+/// Level 1 is the fast end, under 2 % above level 3; the 16-byte message index of every
+/// message, which is not compressed, makes the difference in the file smaller still.
+pub const DEFAULT_COMPRESSION_LEVEL: u32 = 1;
+
 /// Message record overhead inside a chunk: opcode, length, channel, sequence, two times.
 const MESSAGE_RECORD_OVERHEAD: u64 = 1 + 8 + 2 + 4 + 8 + 8;
 
@@ -56,7 +64,8 @@ pub struct RecorderOptions {
     /// A chunk is also closed once its uncompressed messages exceed this many bytes, which
     /// bounds the memory of the writer and of readers for high-rate data. Default 4 MiB.
     pub chunk_bytes: u64,
-    /// zstd level (1 to 19); 0 is zstd's default (3).
+    /// zstd level (1 to 19); 0 is [`DEFAULT_COMPRESSION_LEVEL`]. The recorder sets zstd's
+    /// minimum match length to 4 bytes at every level (smaller files for these records).
     pub compression_level: u32,
     /// Message encoding. Default [`Encoding::Protobuf`].
     pub encoding: Encoding,
@@ -85,7 +94,7 @@ pub struct RecordingSummary {
     pub topic_messages: BTreeMap<String, u64>,
 }
 
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Default)]
 struct ChannelState {
     /// Channel index, in registration order.
     id: usize,
@@ -178,20 +187,14 @@ impl<W: Write + Seek> Recorder<W> {
         file: String,
         commit: fn(&mut W) -> std::io::Result<()>,
     ) -> Result<Self, RecordingError> {
-        let err = |source| RecordingError::Write { file: file.clone(), source };
-        let write_options = WriteOptions::new()
-            .compression(Some(Compression::Zstd))
-            .compression_level(options.compression_level)
-            // Single-threaded zstd: the same input gives the same bytes on every machine.
-            .compression_threads(0)
-            // Chunks are cut here, by sample time and size, so that the recorder knows when
-            // a chunk has reached the operating system.
-            .chunk_size(None)
-            // Compress each chunk in memory and write it whole: the file then only ever holds
-            // complete chunks (plus, at worst, a chunk cut by a kill during its write).
-            .disable_seeking(true)
-            .library(format!("{LIBRARY_PREFIX}{} ({})", env!("CARGO_PKG_VERSION"), mcap::LIBRARY_IDENTIFIER));
-        let mut writer = write_options.create(writer).map_err(err)?;
+        let err = |source| RecordingError::Write { file: file.clone(), source: mcap::McapError::Io(source) };
+        let library = format!("{LIBRARY_PREFIX}{}", env!("CARGO_PKG_VERSION"));
+        let level = match options.compression_level {
+            0 => DEFAULT_COMPRESSION_LEVEL,
+            n => n,
+        };
+        let level = i32::try_from(level).unwrap_or(i32::MAX);
+        let mut writer = McapWriter::new(writer, &library, ChunkCompression::Zstd(level)).map_err(err)?;
         let mut all = metadata.clone();
         let ours = all.entry(CLUTCH_METADATA.to_owned()).or_default();
         // The project that wrote the file (every crate of the workspace shares its version).
@@ -203,7 +206,7 @@ impl<W: Write + Seek> Recorder<W> {
         let crc = metadata_crc(&all);
         all.entry(CLUTCH_METADATA.to_owned()).or_default().insert(METADATA_CRC_KEY.to_owned(), format!("{crc:08x}"));
         for (name, map) in all {
-            writer.write_metadata(&Metadata { name, metadata: map }).map_err(err)?;
+            writer.write_metadata(&name, &map).map_err(err)?;
         }
         // The header and metadata reach the file now, so that even a run killed before its
         // first chunk leaves a file that says what it is.
@@ -233,7 +236,13 @@ impl<W: Write + Seek> Recorder<W> {
     /// Hands the open chunk's operations to the backend (`flush`: close the chunk and flush
     /// it to the operating system; `wait`: return once done).
     fn submit(&mut self, flush: bool, wait: bool) -> Result<(), RecordingError> {
-        let mut batch = std::mem::take(&mut self.batch);
+        // The next chunk's buffers start at this one's size, so they do not regrow.
+        let next = Batch {
+            ops: Vec::with_capacity(self.batch.ops.len()),
+            data: Vec::with_capacity(self.batch.data.len()),
+            ..Batch::default()
+        };
+        let mut batch = std::mem::replace(&mut self.batch, next);
         batch.flush = flush;
         batch.messages = self.written;
         let Some(backend) = self.backend.as_mut() else {
@@ -286,16 +295,21 @@ impl<W: Write + Seek> Recorder<W> {
     /// Writes one estimate of observer `name` on `/estimate/<name>`; the channel is registered
     /// the first time a name is used. A name is 1 to 64 ASCII letters, digits, `_`, `-`, `.`.
     pub fn write_estimate(&mut self, name: &str, estimate: &EstimateRecord) -> Result<(), RecordingError> {
-        let mut ch = match self.estimates.remove(name) {
-            Some(ch) => ch,
+        // Borrowed out of the map and put back (no allocation per message).
+        let mut ch = match self.estimates.get_mut(name) {
+            Some(slot) => std::mem::take(slot),
             None => {
                 check_estimate_name(name)?;
                 let topic = format!("{ESTIMATE_TOPIC_PREFIX}{name}");
-                self.add_channel::<EstimateRecord>(2, ESTIMATE_SCHEMA_NAME, ESTIMATE_SCHEMA, &topic)?
+                let ch = self.add_channel::<EstimateRecord>(2, ESTIMATE_SCHEMA_NAME, ESTIMATE_SCHEMA, &topic)?;
+                self.estimates.insert(name.to_owned(), ChannelState::default());
+                ch
             }
         };
         let r = self.write_record(&mut ch, estimate.t, estimate);
-        self.estimates.insert(name.to_owned(), ch);
+        if let Some(slot) = self.estimates.get_mut(name) {
+            *slot = ch;
+        }
         r
     }
 
@@ -374,7 +388,7 @@ impl<W: Write + Seek> Recorder<W> {
                 // The new message starts the next batch.
                 let message = self.batch.data.split_off(at);
                 self.close_chunk(false)?;
-                self.batch.data = message;
+                self.batch.data.extend_from_slice(&message);
             }
         }
         self.batch.ops.push(Op::Message { channel: ch.id, sequence: ch.next_sequence, log_time, len });
@@ -444,16 +458,14 @@ impl<W: Write + Seek> Recorder<W> {
             ))));
         };
         let mut writer = target.writer;
-        let summary = writer.finish().map_err(|e| self.mcap_err(e))?;
+        let summary = writer.finish().map_err(|e| self.mcap_err(mcap::McapError::Io(e)))?;
         let mut topic_messages = BTreeMap::new();
-        let stats = summary.stats.unwrap_or_default();
-        for (id, count) in &stats.channel_message_counts {
-            if let Some(ch) = summary.channels.get(id) {
-                *topic_messages.entry(ch.topic.clone()).or_insert(0) += count;
+        for (id, count) in &summary.channel_messages {
+            if let Some(topic) = summary.topics.get(id) {
+                *topic_messages.entry(topic.clone()).or_insert(0) += count;
             }
         }
-        let out =
-            RecordingSummary { messages: stats.message_count, chunks: u64::from(stats.chunk_count), topic_messages };
+        let out = RecordingSummary { messages: summary.messages, chunks: summary.chunks, topic_messages };
         let file = std::mem::take(&mut self.file);
         let mut inner = writer.into_inner();
         inner.flush().map_err(|e| RecordingError::Write { file: file.clone(), source: e.into() })?;
@@ -486,7 +498,11 @@ impl<W: Write + Seek> Drop for Recorder<W> {
             if !batch.is_empty() {
                 let _ = backend.submit(batch, false);
             }
-            let _ = backend.close();
+            // Complete the file if the writer is still sound (the mcap crate's writer did
+            // this on drop too); an `OutputFile` then still removes its temporary file.
+            if let (Some(mut target), _) = backend.close() {
+                let _ = target.writer.finish();
+            }
         }
     }
 }
