@@ -5,7 +5,7 @@ use crate::friction::{friction_force, z_rate};
 use crate::load::LoadBasis;
 use crate::params::Params;
 use crate::real::Real;
-use crate::valve::{mean_opening, orifice_flow, Duties, Opening};
+use crate::valve::{mean_opening, orifice_flow, orifice_root, Duties, Opening};
 
 /// Plant state `x = (y, v, z, m_A, m_B)` of (17).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -174,6 +174,26 @@ impl<T: Real> Model<T> {
     #[inline]
     pub fn exhaust_flow(&self, p_a: T) -> T {
         orifice_flow(self.p.rho_0, self.p.c_ex, self.p.p_0, p_a)
+    }
+
+    /// The pressure factor of the supply flow, `sqrt((P_S - p_A)(P_S + p_A))`, Pa:
+    /// `w_c,supp(p_A) = rho_0 C_supp` times it (see [`orifice_root`]).
+    #[inline]
+    pub fn supply_root(&self, p_a: T) -> T {
+        orifice_root(p_a, self.p.p_s)
+    }
+
+    /// The pressure factor of the exhaust flow, `sqrt((p_A - P_0)(p_A + P_0))`, Pa.
+    #[inline]
+    pub fn exhaust_root(&self, p_a: T) -> T {
+        orifice_root(self.p.p_0, p_a)
+    }
+
+    /// The conductances `rho_0 C_supp` and `rho_0 C_ex` of the two valves, kg/(s Pa): a
+    /// fully open valve's flow is its conductance times its pressure factor.
+    #[inline]
+    pub fn valve_conductances(&self) -> [T; 2] {
+        [self.p.rho_0 * self.p.c_supp, self.p.rho_0 * self.p.c_ex]
     }
 
     /// Mean valve openings (12)-(13) for the duties `u`.

@@ -23,9 +23,17 @@ pub fn omega<T: Real>(r: T) -> T {
 /// near `r = 1`. Zero whenever `p_l >= p_h` (10) or `p_h <= 0`.
 #[inline]
 pub fn orifice_flow<T: Real>(rho_0: T, c: T, p_l: T, p_h: T) -> T {
+    rho_0 * c * orifice_root(p_l, p_h)
+}
+
+/// The pressure factor of the orifice flow (9), Pa: `sqrt((p_h - p_l)(p_h + p_l))`, so that
+/// `w = rho_0 C orifice_root(p_l, p_h)` ([`orifice_flow`], the same bits). Zero whenever
+/// `p_l >= p_h` or `p_h <= 0`; a negative `p_l` counts as 0.
+#[inline]
+pub fn orifice_root<T: Real>(p_l: T, p_h: T) -> T {
     let p_l = p_l.max(T::ZERO);
     if p_h > p_l {
-        rho_0 * c * ((p_h - p_l) * (p_h + p_l)).sqrt()
+        ((p_h - p_l) * (p_h + p_l)).sqrt()
     } else {
         T::ZERO
     }

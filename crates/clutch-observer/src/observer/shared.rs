@@ -46,10 +46,12 @@ pub(crate) fn shared_rhs<T: Real>(
     // The injection factor (dy/dt - v_hat) of every correction term.
     let innov = inp.dy_dt - x.v_hat;
     let phi = model.basis().phi(y_phi);
-    // Pressures from the estimated masses at the measured volumes, (2)-(3).
+    // Pressures from the estimated masses at the measured volumes, (2)-(3), evaluated as
+    // (R T_0 / V) m: the volume factors do not wait for the masses, which keeps them off
+    // the dependency chain from one sub-step's masses to the next.
     let inv_va = T::ONE / model.volume_a(inp.y);
-    let p_a = model.rt() * x.m_hat_a * inv_va;
-    let p_b = model.pressure_b(x.m_hat_b, inp.y);
+    let p_a = (model.rt() * inv_va) * x.m_hat_a;
+    let p_b = (model.rt() / model.volume_b(inp.y)) * x.m_hat_b;
     // (18b): M dv_hat/dt = -phi^T theta_hat - (D_hat v_hat + F z_hat) + pressure force + l_v (dy/dt - v_hat)
     let load = phi[0] * x.theta_hat[0] + phi[1] * x.theta_hat[1];
     let friction = clutch_model::friction::friction_force(x.d_hat, x.f_hat, x.v_hat, x.z_hat);
@@ -58,12 +60,15 @@ pub(crate) fn shared_rhs<T: Real>(
     // unless the configuration chooses another speed
     let dz = model.kz_over_f() * (x.v_hat - inp.friction_speed * x.z_hat);
     // (18d): dm_hat_A/dt = w_v(p_hat_A, u) + (l_m / V_A(y)) (dy/dt - v_hat), each valve's
-    // flow times its conductance scale (1 unless adapted); a closed valve's flow (and its
-    // square root) is skipped
+    // flow rho_0 C sqrt((p_h - p_l)(p_h + p_l)) times its opening and its conductance scale
+    // (1 unless adapted), the factors that do not wait for the mass multiplied first; a
+    // closed valve's flow (and its square root) is skipped
     let o = inp.opening;
-    let w_supp = if o.supp > T::ZERO { model.supply_flow(p_a) * o.supp } else { T::ZERO };
-    let w_ex = if o.ex > T::ZERO { model.exhaust_flow(p_a) * o.ex } else { T::ZERO };
-    let dm_a = (x.c_scale[0] * w_supp - x.c_scale[1] * w_ex) + g.l_m * inv_va * innov;
+    let [c_supp, c_ex] = model.valve_conductances();
+    let (g_supp, g_ex) = (c_supp * o.supp, c_ex * o.ex);
+    let r_supp = if o.supp > T::ZERO { model.supply_root(p_a) } else { T::ZERO };
+    let r_ex = if o.ex > T::ZERO { model.exhaust_root(p_a) } else { T::ZERO };
+    let dm_a = ((x.c_scale[0] * g_supp) * r_supp - (x.c_scale[1] * g_ex) * r_ex) + g.l_m * inv_va * innov;
     // (18e): dm_hat_B/dt = w_r(p_hat_B)
     let dm_b = model.restriction_flow(p_b);
     // The error the adaptation laws see: the injection error less the dead zone
@@ -79,7 +84,7 @@ pub(crate) fn shared_rhs<T: Real>(
     let df = -inp.gamma_f * x.z_hat * innov;
     let dc = if inp.gamma_c > T::ZERO {
         let k = inp.gamma_c * innov;
-        [k * (w_supp * model.inv_supply_ref()), -k * (w_ex * model.inv_exhaust_ref())]
+        [k * (g_supp * r_supp * model.inv_supply_ref()), -k * (g_ex * r_ex * model.inv_exhaust_ref())]
     } else {
         [T::ZERO; 2]
     };
