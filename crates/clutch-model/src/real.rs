@@ -72,10 +72,35 @@ pub trait Real:
         self * self
     }
 
-    /// `self` limited to `[lo, hi]` without the assertion of `clamp`; NaN maps to `lo`.
+    /// `self`, or `bound` if `self` is below it or NaN, for a `bound` that is never NaN.
+    /// Equal values give `bound` (so only the sign of a zero can differ from
+    /// [`max`](Self::max)). Written so that it compiles to one max instruction where there is
+    /// one (`maxsd`/`maxss` on x86-64); `max` also handles a NaN `other`, at two comparisons.
+    #[inline]
+    fn at_least(self, bound: Self) -> Self {
+        if self > bound {
+            self
+        } else {
+            bound
+        }
+    }
+
+    /// `self`, or `bound` if `self` is above it or NaN, for a `bound` that is never NaN (see
+    /// [`at_least`](Self::at_least)).
+    #[inline]
+    fn at_most(self, bound: Self) -> Self {
+        if self < bound {
+            self
+        } else {
+            bound
+        }
+    }
+
+    /// `self` limited to `[lo, hi]` (finite bounds) without the assertion of `clamp`; NaN
+    /// maps to `lo`.
     #[inline]
     fn limit(self, lo: Self, hi: Self) -> Self {
-        self.max(lo).min(hi)
+        self.at_least(lo).at_most(hi)
     }
 }
 
@@ -221,6 +246,32 @@ mod tests {
         assert_eq!(f64::NAN.limit(0.0, 1.0), 0.0);
         assert_eq!(2.0f32.limit(0.0, 1.0), 1.0);
         assert_eq!((-2.0f64).limit(0.0, 1.0), 0.0);
+    }
+
+    /// `at_least` / `at_most` against `max` / `min` for bounds that are not NaN: the same
+    /// value everywhere (the same bits except for the sign of an equal zero), the bound for a
+    /// NaN.
+    fn bounds_agree_with_max_and_min<T: Real + core::fmt::Debug>() {
+        let c = T::from_f64;
+        let values = [-2.0, -1.0, -0.5, -0.0, 0.0, 1e-30, 0.5, 1.0, 3.0, f64::INFINITY, f64::NEG_INFINITY];
+        for &b in &[-1.0, 0.0, 0.5, 1.0] {
+            for &v in &values {
+                let (v, b) = (c(v), c(b));
+                assert_eq!(v.at_least(b), Real::max(v, b), "{v:?} {b:?}");
+                assert_eq!(v.at_most(b), Real::min(v, b), "{v:?} {b:?}");
+            }
+            assert_eq!(T::from_f64(f64::NAN).at_least(c(b)), c(b));
+            assert_eq!(T::from_f64(f64::NAN).at_most(c(b)), c(b));
+        }
+        // Equal values give the bound: only a zero's sign can tell.
+        assert!(c(-0.0).at_least(c(0.0)).to_f64().is_sign_positive());
+        assert!(Real::max(c(-0.0), c(0.0)).to_f64().is_sign_negative());
+    }
+
+    #[test]
+    fn at_least_and_at_most_are_max_and_min_for_bounds() {
+        bounds_agree_with_max_and_min::<f64>();
+        bounds_agree_with_max_and_min::<f32>();
     }
 
     #[test]

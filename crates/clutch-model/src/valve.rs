@@ -8,7 +8,7 @@ use crate::real::Real;
 /// Negative ratios (a negative low pressure, which only an estimate can have) count as 0.
 #[inline]
 pub fn omega<T: Real>(r: T) -> T {
-    let r = r.max(T::ZERO);
+    let r = r.at_least(T::ZERO);
     if r >= T::ONE {
         T::ZERO
     } else {
@@ -31,7 +31,7 @@ pub fn orifice_flow<T: Real>(rho_0: T, c: T, p_l: T, p_h: T) -> T {
 /// `p_l >= p_h` or `p_h <= 0`; a negative `p_l` counts as 0.
 #[inline]
 pub fn orifice_root<T: Real>(p_l: T, p_h: T) -> T {
-    let p_l = p_l.max(T::ZERO);
+    let p_l = p_l.at_least(T::ZERO);
     if p_h > p_l {
         ((p_h - p_l) * (p_h + p_l)).sqrt()
     } else {

@@ -52,6 +52,11 @@ impl<T: Real> Acc<T> {
     /// Replace the value (projection, re-anchoring); the compensation restarts.
     #[inline]
     pub fn set(&mut self, v: T) {
+        if !T::COMPENSATED_SUMS {
+            // No compensation to keep or restart (it stays 0).
+            self.sum = v;
+            return;
+        }
         if v != self.sum {
             self.sum = v;
             self.c = T::ZERO;
@@ -93,5 +98,11 @@ mod tests {
         assert_eq!(acc, plain);
         let exact = 4.0 + 1.5e6 * inc;
         assert!(((plain - exact) / exact).abs() < 1e-10, "{plain} {exact}");
+        // A projection's set is a plain assignment too.
+        let mut a = Acc::new(4.0f64);
+        a.add(inc);
+        a.set(5.0);
+        a.add(inc);
+        assert_eq!(a.get(), 5.0 + inc);
     }
 }

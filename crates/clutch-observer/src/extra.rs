@@ -70,7 +70,7 @@ impl<T: Real> Law<T> {
     /// `x` projected onto `[min, max]`.
     #[inline]
     pub(crate) fn project(&self, x: T) -> T {
-        x.max(self.min).min(self.max)
+        x.limit(self.min, self.max)
     }
 }
 

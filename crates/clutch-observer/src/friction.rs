@@ -282,7 +282,7 @@ impl<T: Real> Friction<T> {
     /// `max(|s| - dead_band, 0)`.
     #[inline]
     pub(crate) fn beyond(s: T, dead_band: T) -> T {
-        (s.abs() - dead_band).max(T::ZERO)
+        (s.abs() - dead_band).at_least(T::ZERO)
     }
 
     /// Keep `z` in `[-1, 1]` if the state is bounded.
@@ -290,7 +290,7 @@ impl<T: Real> Friction<T> {
     pub(crate) fn bound(&self, z: T) -> T {
         match self.state {
             FrictionState::Free => z,
-            FrictionState::Bounded => z.max(-T::ONE).min(T::ONE),
+            FrictionState::Bounded => z.limit(-T::ONE, T::ONE),
         }
     }
 }

@@ -68,7 +68,7 @@ impl<T: Real> Projection<T> {
         match *self {
             Self::None => theta,
             Self::Box { theta_min, theta_max, .. } => {
-                [theta[0].max(theta_min[0]).min(theta_max[0]), theta[1].max(theta_min[1]).min(theta_max[1])]
+                [theta[0].limit(theta_min[0], theta_max[0]), theta[1].limit(theta_min[1], theta_max[1])]
             }
         }
     }
@@ -78,7 +78,7 @@ impl<T: Real> Projection<T> {
     pub fn d(&self, d: T) -> T {
         match *self {
             Self::None => d,
-            Self::Box { d_min, d_max, .. } => d.max(d_min).min(d_max),
+            Self::Box { d_min, d_max, .. } => d.limit(d_min, d_max),
         }
     }
 

@@ -147,7 +147,7 @@ impl<T: Real> Scheme<T> {
         opening: Opening<T>,
         adapt: bool,
     ) {
-        let gains = cfg.gains;
+        let gains = &cfg.gains;
         let h = self.h;
         match cfg.discretisation {
             Discretisation::Interval { .. } => {
@@ -161,14 +161,14 @@ impl<T: Real> Scheme<T> {
                     FrictionDrive::Filtered => Some(x.dy_dt_filtered),
                     FrictionDrive::FilteredAtRest => cfg.friction.speed.dead_band().map(|&db| {
                         // v_f + min(1, s_raw / dead_band) (v_hat - v_f), see FrictionDrive.
-                        let w = if db > T::ZERO { (raw / db).min(T::ONE) } else { T::ONE };
+                        let w = if db > T::ZERO { (raw / db).at_most(T::ONE) } else { T::ONE };
                         x.dy_dt_filtered + w * (x.v_hat - x.dy_dt_filtered)
                     }),
                 };
                 for i in 0..self.substeps {
                     let frac = (T::from_u32(u32::from(i)) + T::HALF) * self.inv_n;
                     let step = Substep { y: y0 + frac * delta, dy_dt, speed, z_decay, z_drive, opening };
-                    self.substep(cfg, model, &gains, x, step, adapt);
+                    self.substep(cfg, model, gains, x, step, adapt);
                 }
             }
             Discretisation::PaperImpulse { .. } => {
@@ -181,7 +181,7 @@ impl<T: Real> Scheme<T> {
                 for i in 0..self.substeps {
                     let (dy_dt, z_decay) = if i == 0 { (impulse, z_first) } else { (T::ZERO, T::ONE) };
                     let step = Substep { y: y0, dy_dt, speed: dy_dt.abs(), z_decay, z_drive: None, opening };
-                    self.substep(cfg, model, &gains, x, step, adapt);
+                    self.substep(cfg, model, gains, x, step, adapt);
                 }
             }
         }
@@ -245,7 +245,7 @@ impl<T: Real> Scheme<T> {
             y += h * v;
         }
         // Keep the extrapolated position inside the accepted range.
-        x.y_prev = y.max(range.0).min(range.1);
+        x.y_prev = y.limit(range.0, range.1);
         x.delta_prev = T::ZERO;
     }
 }
