@@ -23,20 +23,15 @@ use std::io::{self, Write};
 
 use mcap::records::op;
 
-/// zstd's minimum match length, in bytes: the width of a `float` field. zstd's own choice for
-/// these levels (5 or 6 bytes) misses the four-byte repeats of slowly moving estimates.
-/// Measured on the chunks of a `clutch reproduce` recording: 3.5 to 4.3 % smaller at levels
-/// 1, 3, 5 and 9 (at level 1 in 1.2 times the time).
-const MIN_MATCH: u32 = 4;
-
 /// The MCAP magic, at both ends of a file.
 const MAGIC: &[u8; 8] = b"\x89MCAP0\r\n";
 
 /// How chunks are stored.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(crate) enum ChunkCompression {
-    /// zstd at this level (1 to 19; 0 is zstd's default, 3).
-    Zstd(i32),
+    /// zstd at `level` (1 to 19; 0 is zstd's default, 3), with zstd's minimum match length
+    /// for that level or the one given.
+    Zstd { level: i32, min_match: Option<u32> },
     /// Uncompressed (the empty compression name): what the layout test compares.
     #[cfg_attr(not(test), allow(dead_code))]
     None,
@@ -124,12 +119,14 @@ impl<W: Write> McapWriter<W> {
     /// Starts the file: magic and header (profile empty, `library` as given).
     pub(crate) fn new(out: W, library: &str, compression: ChunkCompression) -> io::Result<Self> {
         let compressor = match compression {
-            ChunkCompression::Zstd(level) => {
+            ChunkCompression::Zstd { level, min_match } => {
                 let mut c = zstd::bulk::Compressor::new(level)?;
                 // Single-threaded, no checksum of its own (the chunk has a CRC): the same input
                 // gives the same bytes on every machine.
                 c.set_parameter(zstd::zstd_safe::CParameter::ChecksumFlag(false))?;
-                c.set_parameter(zstd::zstd_safe::CParameter::MinMatch(MIN_MATCH))?;
+                if let Some(m) = min_match {
+                    c.set_parameter(zstd::zstd_safe::CParameter::MinMatch(m))?;
+                }
                 Some(c)
             }
             ChunkCompression::None => None,
@@ -346,7 +343,7 @@ impl<W: Write> McapWriter<W> {
 
     fn compression_name(&self) -> &'static str {
         match self.compression {
-            ChunkCompression::Zstd(_) => "zstd",
+            ChunkCompression::Zstd { .. } => "zstd",
             ChunkCompression::None => "",
         }
     }
@@ -632,7 +629,7 @@ mod tests {
     /// the metadata.
     #[test]
     fn compressed_files_read_back_as_the_mcap_crate_s() {
-        let (a, _) = ours(ChunkCompression::Zstd(0));
+        let (a, _) = ours(ChunkCompression::Zstd { level: 0, min_match: Some(4) });
         let b = theirs(Some(mcap::Compression::Zstd));
         let messages = |f: &[u8]| {
             mcap::MessageStream::new(f)
@@ -684,7 +681,7 @@ mod tests {
                 Ok(())
             }
         }
-        let mut w = McapWriter::new(Full(200), LIBRARY, ChunkCompression::Zstd(1)).unwrap();
+        let mut w = McapWriter::new(Full(200), LIBRARY, ChunkCompression::Zstd { level: 1, min_match: None }).unwrap();
         let s = w.add_schema("s", "protobuf", &[0; 300]).unwrap();
         let c = w.add_channel(s, "/t", "protobuf").unwrap();
         w.write_message(c, 0, 1, b"x").unwrap();

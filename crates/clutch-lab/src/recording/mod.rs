@@ -46,8 +46,9 @@
 //! over the target at [`finish`](Recorder::finish) (see [`OutputFile`](crate::output::OutputFile)):
 //! a failed run leaves an existing file as it was.
 //!
-//! **Chunks.** zstd-compressed chunks (level 1, minimum match 4 bytes; each chunk gathered
-//! in memory and compressed in one call by the recorder's own MCAP writer) with CRCs,
+//! **Chunks.** zstd-compressed chunks (level 1, for protobuf with a minimum match of 4
+//! bytes; each chunk gathered in memory and compressed in one call by the recorder's own
+//! MCAP writer) with CRCs,
 //! message indexes, and a summary section with statistics, chunk and metadata indexes, and the data and summary section CRCs. A chunk is
 //! closed when it would span more than one second of sample time (or 4 MiB of messages) and
 //! is then flushed to the operating system, so a recorder that is killed loses at most the
@@ -107,5 +108,5 @@ pub use schema::{
 pub use walk::{MAX_CHUNK_BYTES, MAX_RECORD_BYTES};
 pub use writer::{
     Recorder, RecorderOptions, RecordingSummary, CLUTCH_METADATA, DEFAULT_CHUNK_BYTES, DEFAULT_CHUNK_DURATION_NS,
-    DEFAULT_COMPRESSION_LEVEL, LIBRARY_PREFIX,
+    DEFAULT_COMPRESSION_LEVEL, LIBRARY_PREFIX, PROTOBUF_MIN_MATCH,
 };
