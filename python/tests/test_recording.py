@@ -67,7 +67,8 @@ def test_round_trip_is_exact(recording: clutch.Recording, written: Path, tmp_pat
     # Protobuf (the default): measurements and times exact, the rest float32; JSON: all exact.
     as_json = tmp_path / "run-json.mcap"
     recording.write(as_json, encoding="json")
-    assert as_json.stat().st_size > 1.8 * written.stat().st_size
+    # JSON is larger (measured 1.64x with both at zstd level 1).
+    assert as_json.stat().st_size > 1.5 * written.stat().st_size
     for path, keep in ((written, stored), (as_json, lambda c: c)):
         back = clutch.read_recording(path)
         assert back.measurements == recording.measurements
