@@ -96,8 +96,8 @@ pub trait Real:
         }
     }
 
-    /// `self` limited to `[lo, hi]` (finite bounds) without the assertion of `clamp`; NaN
-    /// maps to `lo`.
+    /// `self` limited to `[lo, hi]` (bounds that are not NaN) without the assertion of
+    /// `clamp`; NaN maps to `lo`.
     #[inline]
     fn limit(self, lo: Self, hi: Self) -> Self {
         self.at_least(lo).at_most(hi)

@@ -62,7 +62,8 @@ impl<T: Real> Projection<T> {
         }
     }
 
-    /// Project `theta` onto the box.
+    /// Project `theta` onto the box (whose bounds must not be NaN: [`validate`](Self::validate)
+    /// checks them).
     #[inline]
     pub fn theta(&self, theta: [T; 2]) -> [T; 2] {
         match *self {
@@ -73,7 +74,7 @@ impl<T: Real> Projection<T> {
         }
     }
 
-    /// Project `d` onto the box.
+    /// Project `d` onto the box (bounds as for [`theta`](Self::theta)).
     #[inline]
     pub fn d(&self, d: T) -> T {
         match *self {

@@ -13,7 +13,7 @@
 //! Layout (`cargo test -p clutch-lab file_writer` checks it against the mcap crate's writer
 //! byte for byte, uncompressed): magic; header; then, in the order written, metadata records
 //! outside chunks and chunks holding the schemas, channels and messages, each chunk followed
-//! by one message index per channel it holds (in channel order); data end with the data
+//! by one message index per channel with messages in it (in channel order); data end with the data
 //! section CRC; the summary section (schemas, channels, statistics, chunk indexes, metadata
 //! indexes, then the summary offsets of those groups); the footer with the summary CRC;
 //! magic.
@@ -91,8 +91,15 @@ struct OpenChunk {
     index: Vec<Vec<(u64, u64)>>,
 }
 
-/// Writes one MCAP file into `W` (see the module documentation for the layout). Any
-/// `io::Error` leaves the writer failed: later calls return an error too.
+/// Writes one MCAP file into `W` (see the module documentation for the layout). An error
+/// writing to `W` or compressing leaves the writer failed, and so does any call after
+/// [`finish`](Self::finish): later calls return an error. A refused call (a message on an
+/// unknown channel, too many schemas or channels, a string or schema over 4 GiB) returns an
+/// error and changes nothing.
+///
+/// It registers what it is given: unlike the mcap crate's writer it neither merges identical
+/// schemas or channels nor checks that a channel's schema exists (the recorder registers
+/// each once).
 pub(crate) struct McapWriter<W: Write> {
     out: W,
     /// Bytes written to `out` so far (the offset of the next record).
@@ -113,6 +120,7 @@ pub(crate) struct McapWriter<W: Write> {
     message_bounds: Option<(u64, u64)>,
     channel_messages: BTreeMap<u16, u64>,
     failed: bool,
+    finished: bool,
 }
 
 impl<W: Write> McapWriter<W> {
@@ -147,7 +155,9 @@ impl<W: Write> McapWriter<W> {
             message_bounds: None,
             channel_messages: BTreeMap::new(),
             failed: false,
+            finished: false,
         };
+        len32(library.len(), "the library name")?;
         let mut head = MAGIC.to_vec();
         let mut body = Vec::new();
         put_str(&mut body, "");
@@ -161,6 +171,11 @@ impl<W: Write> McapWriter<W> {
     pub(crate) fn add_schema(&mut self, name: &str, encoding: &str, data: &[u8]) -> io::Result<u16> {
         self.check()?;
         let id = next_id(self.schemas.len(), "schemas")?;
+        for (n, what) in
+            [(name.len(), "a schema name"), (encoding.len(), "a schema encoding"), (data.len(), "a schema")]
+        {
+            len32(n, what)?;
+        }
         let r = &mut self.chunk.records;
         let len = 2 + str_len(name) + str_len(encoding) + 4 + data.len() as u64;
         put_prefix(r, op::SCHEMA, len);
@@ -177,6 +192,8 @@ impl<W: Write> McapWriter<W> {
     pub(crate) fn add_channel(&mut self, schema_id: u16, topic: &str, encoding: &str) -> io::Result<u16> {
         self.check()?;
         let id = next_id(self.channels.len(), "channels")?;
+        len32(topic.len(), "a topic")?;
+        len32(encoding.len(), "a message encoding")?;
         let ch = ChannelRecord { id, schema_id, topic: topic.into(), encoding: encoding.into() };
         put_channel(&mut self.chunk.records, &ch);
         self.channels.push(ch);
@@ -212,6 +229,9 @@ impl<W: Write> McapWriter<W> {
 
     /// Closes the open chunk, then writes a metadata record outside chunks.
     pub(crate) fn write_metadata(&mut self, name: &str, map: &BTreeMap<String, String>) -> io::Result<()> {
+        self.check()?;
+        len32(name.len(), "a metadata name")?;
+        len32(map.iter().map(|(k, v)| 8 + k.len() + v.len()).sum(), "a metadata record")?;
         self.close_chunk()?;
         let mut body = Vec::new();
         put_str(&mut body, name);
@@ -234,9 +254,11 @@ impl<W: Write> McapWriter<W> {
     /// flushes, and returns what the file holds.
     pub(crate) fn finish(&mut self) -> io::Result<FileSummary> {
         self.close_chunk()?;
+        // Nothing may follow the closing magic, failed or not.
+        self.finished = true;
         let mut data_end = Vec::new();
         put_record(&mut data_end, op::DATA_END, &self.data_crc.clone().finalize().to_le_bytes());
-        self.write_data(&data_end)?;
+        self.write_all_raw(&data_end)?;
         let summary_start = self.position;
         let mut s = Vec::new();
         let mut groups: Vec<(u8, u64, u64)> = Vec::new();
@@ -304,7 +326,7 @@ impl<W: Write> McapWriter<W> {
         let crc = crc32fast::hash(&s);
         s.extend_from_slice(&crc.to_le_bytes());
         s.extend_from_slice(MAGIC);
-        self.write_raw(&s)?;
+        self.write_all_raw(&s)?;
         self.out.flush().inspect_err(|_| self.failed = true)?;
         let topics = self.channels.iter().map(|c| (c.id, c.topic.clone())).collect();
         Ok(FileSummary {
@@ -355,6 +377,11 @@ impl<W: Write> McapWriter<W> {
             return Ok(());
         }
         let name = self.compression_name();
+        if let Some(n) = self.chunk.index.iter().map(Vec::len).max() {
+            // A message index holds at most u32::MAX bytes of entries: without it the chunk
+            // cannot be written, and its messages are lost.
+            len32(16 * n, "a chunk's message index").inspect_err(|_| self.failed = true)?;
+        }
         let chunk = std::mem::take(&mut self.chunk);
         let records = &chunk.records;
         let uncompressed_crc = crc32fast::hash(records);
@@ -441,6 +468,14 @@ impl<W: Write> McapWriter<W> {
 
     fn write_raw(&mut self, bytes: &[u8]) -> io::Result<()> {
         self.check()?;
+        self.write_all_raw(bytes)
+    }
+
+    /// Writes without the state check (the end of [`finish`](Self::finish)).
+    fn write_all_raw(&mut self, bytes: &[u8]) -> io::Result<()> {
+        if self.failed {
+            return Err(failed_earlier());
+        }
         self.out.write_all(bytes).inspect_err(|_| self.failed = true)?;
         self.position += bytes.len() as u64;
         Ok(())
@@ -448,10 +483,22 @@ impl<W: Write> McapWriter<W> {
 
     fn check(&self) -> io::Result<()> {
         if self.failed {
-            return Err(io::Error::other("an earlier write to this recording failed"));
+            return Err(failed_earlier());
+        }
+        if self.finished {
+            return Err(io::Error::other("the recording is already finished"));
         }
         Ok(())
     }
+}
+
+fn failed_earlier() -> io::Error {
+    io::Error::other("an earlier write to this recording failed")
+}
+
+/// `n` as the u32 length prefix of a string, byte array or map, or an error naming `what`.
+fn len32(n: usize, what: &str) -> io::Result<u32> {
+    u32::try_from(n).map_err(|_| io::Error::other(format!("{what} of {n} bytes is over the 4 GiB an MCAP field holds")))
 }
 
 fn next_id(count: usize, what: &str) -> io::Result<u16> {
@@ -483,6 +530,7 @@ fn put_str(out: &mut Vec<u8>, s: &str) {
     put_bytes(out, s.as_bytes());
 }
 
+/// Lengths are checked by the callers ([`len32`]).
 fn put_bytes(out: &mut Vec<u8>, b: &[u8]) {
     out.extend_from_slice(&(b.len() as u32).to_le_bytes());
     out.extend_from_slice(b);
@@ -689,6 +737,24 @@ mod tests {
         assert!(w.write_message(c, 1, 2, b"y").is_err());
         assert!(w.finish().is_err());
         assert!(w.write_message(9, 0, 0, b"").is_err());
+    }
+
+    #[test]
+    fn nothing_follows_a_finished_file() {
+        let mut w = McapWriter::new(Vec::new(), LIBRARY, ChunkCompression::None).unwrap();
+        let s = w.add_schema("s", "protobuf", b"").unwrap();
+        let c = w.add_channel(s, "/t", "protobuf").unwrap();
+        w.write_message(c, 0, 1, b"x").unwrap();
+        w.finish().unwrap();
+        let len = w.out.len();
+        assert!(w.finish().is_err());
+        assert!(w.write_message(c, 1, 2, b"y").is_err());
+        assert!(w.write_metadata("m", &BTreeMap::new()).is_err());
+        assert!(w.add_channel(s, "/u", "protobuf").is_err());
+        assert!(w.flush().is_err());
+        let file = w.into_inner();
+        assert_eq!(file.len(), len);
+        assert_eq!(mcap::MessageStream::new(&file).unwrap().count(), 1);
     }
 
     #[test]

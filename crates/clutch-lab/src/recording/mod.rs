@@ -48,9 +48,9 @@
 //!
 //! **Chunks.** zstd-compressed chunks (level 1, for protobuf with a minimum match of 4
 //! bytes; each chunk gathered in memory and compressed in one call by the recorder's own
-//! MCAP writer) with CRCs,
-//! message indexes, and a summary section with statistics, chunk and metadata indexes, and the data and summary section CRCs. A chunk is
-//! closed when it would span more than one second of sample time (or 4 MiB of messages) and
+//! MCAP writer) with CRCs, message indexes, and a summary section with statistics, chunk
+//! and metadata indexes, and the data and summary section CRCs. A chunk is closed when it
+//! would span more than one second of sample time (or 4 MiB of messages) and
 //! is then flushed to the operating system, so a recorder that is killed loses at most the
 //! last second. Chunks are cut by sample time, not wall time, so a run always gives the same
 //! bytes.

@@ -130,6 +130,8 @@ pub struct Recorder<W: Write + Seek = OutputFile> {
     backend: Option<Backend<W>>,
     /// The operations of the open chunk, not yet handed to the backend.
     batch: Batch,
+    /// The most operations and message bytes of a batch so far.
+    batch_capacity: (usize, usize),
     /// What `finish` does to the writer last: rename an [`OutputFile`] over its target.
     commit: fn(&mut W) -> std::io::Result<()>,
     file: String,
@@ -229,6 +231,7 @@ impl<W: Write + Seek> Recorder<W> {
         Ok(Self {
             backend: Some(Backend::Direct(Box::new(target))),
             batch: Batch::default(),
+            batch_capacity: (0, 0),
             commit,
             file,
             options,
@@ -249,10 +252,13 @@ impl<W: Write + Seek> Recorder<W> {
     /// Hands the open chunk's operations to the backend (`flush`: close the chunk and flush
     /// it to the operating system; `wait`: return once done).
     fn submit(&mut self, flush: bool, wait: bool) -> Result<(), RecordingError> {
-        // The next chunk's buffers start at this one's size, so they do not regrow.
+        // The next chunk's buffers start at the largest chunk's size so far, so they do not
+        // regrow (a batch of metadata only does not shrink them).
+        self.batch_capacity.0 = self.batch_capacity.0.max(self.batch.ops.len());
+        self.batch_capacity.1 = self.batch_capacity.1.max(self.batch.data.len());
         let next = Batch {
-            ops: Vec::with_capacity(self.batch.ops.len()),
-            data: Vec::with_capacity(self.batch.data.len()),
+            ops: Vec::with_capacity(self.batch_capacity.0),
+            data: Vec::with_capacity(self.batch_capacity.1),
             ..Batch::default()
         };
         let mut batch = std::mem::replace(&mut self.batch, next);
@@ -503,17 +509,18 @@ impl<W: Write + Seek + Send + 'static> Recorder<W> {
 
 impl<W: Write + Seek> Drop for Recorder<W> {
     /// Dropped without [`finish`](Self::finish): the open chunk's messages are still handed
-    /// on and the writer is dropped (the mcap writer then completes the file if it can; an
-    /// [`OutputFile`] removes its temporary file). Errors cannot be reported here.
+    /// on and, if every write so far succeeded, the file is completed (summary and footer);
+    /// an [`OutputFile`] then still removes its temporary file. Errors cannot be reported
+    /// here.
     fn drop(&mut self) {
         if let Some(mut backend) = self.backend.take() {
             let batch = std::mem::take(&mut self.batch);
             if !batch.is_empty() {
                 let _ = backend.submit(batch, false);
             }
-            // Complete the file if the writer is still sound (the mcap crate's writer did
-            // this on drop too); an `OutputFile` then still removes its temporary file.
-            if let (Some(mut target), _) = backend.close() {
+            // Complete the file only if no batch failed (a failed batch made the writer thread
+            // drop the later ones: a summary would then describe a file with a gap).
+            if let (Some(mut target), Ok(())) = backend.close() {
                 let _ = target.writer.finish();
             }
         }

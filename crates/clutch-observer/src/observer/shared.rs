@@ -62,13 +62,24 @@ pub(crate) fn shared_rhs<T: Real>(
     // (18d): dm_hat_A/dt = w_v(p_hat_A, u) + (l_m / V_A(y)) (dy/dt - v_hat), each valve's
     // flow rho_0 C sqrt((p_h - p_l)(p_h + p_l)) times its opening and its conductance scale
     // (1 unless adapted), the factors that do not wait for the mass multiplied first; a
-    // closed valve's flow (and its square root) is skipped
+    // closed valve contributes nothing (no square root, and no product with its opening)
     let o = inp.opening;
     let [c_supp, c_ex] = model.valve_conductances();
-    let (g_supp, g_ex) = (c_supp * o.supp, c_ex * o.ex);
-    let r_supp = if o.supp > T::ZERO { model.supply_root(p_a) } else { T::ZERO };
-    let r_ex = if o.ex > T::ZERO { model.exhaust_root(p_a) } else { T::ZERO };
-    let dm_a = ((x.c_scale[0] * g_supp) * r_supp - (x.c_scale[1] * g_ex) * r_ex) + g.l_m * inv_va * innov;
+    // (w_c y, s w_c y) of each valve: the flow at scale 1 (for the scales' adaptation) and
+    // the scaled flow (for the mass)
+    let (w_supp, s_supp) = if o.supp > T::ZERO {
+        let (g, r) = (c_supp * o.supp, model.supply_root(p_a));
+        (g * r, (x.c_scale[0] * g) * r)
+    } else {
+        (T::ZERO, T::ZERO)
+    };
+    let (w_ex, s_ex) = if o.ex > T::ZERO {
+        let (g, r) = (c_ex * o.ex, model.exhaust_root(p_a));
+        (g * r, (x.c_scale[1] * g) * r)
+    } else {
+        (T::ZERO, T::ZERO)
+    };
+    let dm_a = (s_supp - s_ex) + g.l_m * inv_va * innov;
     // (18e): dm_hat_B/dt = w_r(p_hat_B)
     let dm_b = model.restriction_flow(p_b);
     // The error the adaptation laws see: the injection error less the dead zone
@@ -84,7 +95,7 @@ pub(crate) fn shared_rhs<T: Real>(
     let df = -inp.gamma_f * x.z_hat * innov;
     let dc = if inp.gamma_c > T::ZERO {
         let k = inp.gamma_c * innov;
-        [k * (g_supp * r_supp * model.inv_supply_ref()), -k * (g_ex * r_ex * model.inv_exhaust_ref())]
+        [k * (w_supp * model.inv_supply_ref()), -k * (w_ex * model.inv_exhaust_ref())]
     } else {
         [T::ZERO; 2]
     };
