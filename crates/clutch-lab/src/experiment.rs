@@ -174,13 +174,17 @@ impl Threading {
     /// [`Background`](Self::Background) if the machine has a core beyond the `busy`
     /// threads that already work (the caller's included), else [`Inline`](Self::Inline).
     pub fn beside(busy: usize) -> Self {
-        let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-        if cores > busy {
+        if cores() > busy {
             Self::Background
         } else {
             Self::Inline
         }
     }
+}
+
+/// Cores this process may use (1 if unknown).
+pub(crate) fn cores() -> usize {
+    std::thread::available_parallelism().map_or(1, |n| n.get())
 }
 
 /// Samples per batch handed from the simulating thread to the observers (about 100 kB).

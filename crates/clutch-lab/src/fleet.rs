@@ -394,7 +394,7 @@ pub fn replay_many(
         return Err(FleetError::Outputs { inputs: inputs.len(), outputs: outputs.len() });
     }
     let start = Instant::now();
-    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let cores = crate::experiment::cores();
     let threads = options.threads.unwrap_or(cores).min(inputs.len());
     // Every core replays a file: a writer thread per file would only compete for them.
     let replay = ReplayOptions { writer_thread: threads < cores, ..options.replay };

@@ -332,7 +332,7 @@ impl Study {
         self.validate()?;
         let start = Instant::now();
         let units = self.units();
-        let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+        let cores = crate::experiment::cores();
         let threads = options.threads.unwrap_or(cores).clamp(1, units.len().max(1));
         // Each run simulates on a second thread only where cores would otherwise idle.
         let threading = if 2 * threads <= cores { Threading::Background } else { Threading::Inline };

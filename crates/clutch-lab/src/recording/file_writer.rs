@@ -42,10 +42,8 @@ pub(crate) enum ChunkCompression {
 pub(crate) struct FileSummary {
     pub(crate) messages: u64,
     pub(crate) chunks: u64,
-    /// Messages per channel id.
-    pub(crate) channel_messages: BTreeMap<u16, u64>,
-    /// Topic per channel id.
-    pub(crate) topics: BTreeMap<u16, String>,
+    /// Messages per topic.
+    pub(crate) topic_messages: BTreeMap<String, u64>,
 }
 
 struct SchemaRecord {
@@ -176,14 +174,9 @@ impl<W: Write> McapWriter<W> {
         {
             len32(n, what)?;
         }
-        let r = &mut self.chunk.records;
-        let len = 2 + str_len(name) + str_len(encoding) + 4 + data.len() as u64;
-        put_prefix(r, op::SCHEMA, len);
-        r.extend_from_slice(&id.to_le_bytes());
-        put_str(r, name);
-        put_str(r, encoding);
-        put_bytes(r, data);
-        self.schemas.push(SchemaRecord { id, name: name.into(), encoding: encoding.into(), data: data.into() });
+        let sc = SchemaRecord { id, name: name.into(), encoding: encoding.into(), data: data.into() };
+        put_schema(&mut self.chunk.records, &sc);
+        self.schemas.push(sc);
         Ok(id)
     }
 
@@ -269,11 +262,7 @@ impl<W: Write> McapWriter<W> {
         };
         let from = s.len();
         for sc in &self.schemas {
-            put_prefix(&mut s, op::SCHEMA, 2 + str_len(&sc.name) + str_len(&sc.encoding) + 4 + sc.data.len() as u64);
-            s.extend_from_slice(&sc.id.to_le_bytes());
-            put_str(&mut s, &sc.name);
-            put_str(&mut s, &sc.encoding);
-            put_bytes(&mut s, &sc.data);
+            put_schema(&mut s, sc);
         }
         group(&s, op::SCHEMA, from);
         let from = s.len();
@@ -328,12 +317,17 @@ impl<W: Write> McapWriter<W> {
         s.extend_from_slice(MAGIC);
         self.write_all_raw(&s)?;
         self.out.flush().inspect_err(|_| self.failed = true)?;
-        let topics = self.channels.iter().map(|c| (c.id, c.topic.clone())).collect();
+        let mut topic_messages = BTreeMap::new();
+        for ch in &self.channels {
+            let n = self.channel_messages.get(&ch.id).copied().unwrap_or(0);
+            if n > 0 {
+                *topic_messages.entry(ch.topic.clone()).or_insert(0) += n;
+            }
+        }
         Ok(FileSummary {
             messages: self.channel_messages.values().sum(),
             chunks: self.chunk_indexes.len() as u64,
-            channel_messages: self.channel_messages.clone(),
-            topics,
+            topic_messages,
         })
     }
 
@@ -545,6 +539,14 @@ fn put_map(out: &mut Vec<u8>, map: &BTreeMap<String, String>) {
     put_bytes(out, &b);
 }
 
+fn put_schema(out: &mut Vec<u8>, sc: &SchemaRecord) {
+    put_prefix(out, op::SCHEMA, 2 + str_len(&sc.name) + str_len(&sc.encoding) + 4 + sc.data.len() as u64);
+    out.extend_from_slice(&sc.id.to_le_bytes());
+    put_str(out, &sc.name);
+    put_str(out, &sc.encoding);
+    put_bytes(out, &sc.data);
+}
+
 fn put_channel(out: &mut Vec<u8>, ch: &ChannelRecord) {
     let len = 2 + 2 + str_len(&ch.topic) + str_len(&ch.encoding) + 4;
     put_prefix(out, op::CHANNEL, len);
@@ -668,8 +670,8 @@ mod tests {
         assert!(a == b, "first difference at byte {:?}", a.iter().zip(&b).position(|(x, y)| x != y));
         assert_eq!(summary.messages, 50 + 33 + 30 + 2);
         assert_eq!(summary.chunks, 3);
-        assert_eq!(summary.topics.get(&3).map(String::as_str), Some("/truth"));
-        assert_eq!(summary.channel_messages.get(&2), Some(&34));
+        assert_eq!(summary.topic_messages.get("/truth"), Some(&30));
+        assert_eq!(summary.topic_messages.get("/estimate/full"), Some(&34));
     }
 
     /// Compressed, the bytes differ (one-shot compression against the mcap crate's stream),

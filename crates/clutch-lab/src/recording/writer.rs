@@ -314,17 +314,14 @@ impl<W: Write + Seek> Recorder<W> {
     /// Writes one estimate of observer `name` on `/estimate/<name>`; the channel is registered
     /// the first time a name is used. A name is 1 to 64 ASCII letters, digits, `_`, `-`, `.`.
     pub fn write_estimate(&mut self, name: &str, estimate: &EstimateRecord) -> Result<(), RecordingError> {
+        if !self.estimates.contains_key(name) {
+            check_estimate_name(name)?;
+            let topic = format!("{ESTIMATE_TOPIC_PREFIX}{name}");
+            let ch = self.add_channel::<EstimateRecord>(2, ESTIMATE_SCHEMA_NAME, ESTIMATE_SCHEMA, &topic)?;
+            self.estimates.insert(name.to_owned(), ch);
+        }
         // Borrowed out of the map and put back (no allocation per message).
-        let mut ch = match self.estimates.get_mut(name) {
-            Some(slot) => std::mem::take(slot),
-            None => {
-                check_estimate_name(name)?;
-                let topic = format!("{ESTIMATE_TOPIC_PREFIX}{name}");
-                let ch = self.add_channel::<EstimateRecord>(2, ESTIMATE_SCHEMA_NAME, ESTIMATE_SCHEMA, &topic)?;
-                self.estimates.insert(name.to_owned(), ChannelState::default());
-                ch
-            }
-        };
+        let mut ch = self.estimates.get_mut(name).map(std::mem::take).unwrap_or_default();
         let r = self.write_record(&mut ch, estimate.t, estimate);
         if let Some(slot) = self.estimates.get_mut(name) {
             *slot = ch;
@@ -478,13 +475,11 @@ impl<W: Write + Seek> Recorder<W> {
         };
         let mut writer = target.writer;
         let summary = writer.finish().map_err(|e| self.mcap_err(mcap::McapError::Io(e)))?;
-        let mut topic_messages = BTreeMap::new();
-        for (id, count) in &summary.channel_messages {
-            if let Some(topic) = summary.topics.get(id) {
-                *topic_messages.entry(topic.clone()).or_insert(0) += count;
-            }
-        }
-        let out = RecordingSummary { messages: summary.messages, chunks: summary.chunks, topic_messages };
+        let out = RecordingSummary {
+            messages: summary.messages,
+            chunks: summary.chunks,
+            topic_messages: summary.topic_messages,
+        };
         let file = std::mem::take(&mut self.file);
         let mut inner = writer.into_inner();
         inner.flush().map_err(|e| RecordingError::Write { file: file.clone(), source: e.into() })?;
