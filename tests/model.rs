@@ -355,13 +355,14 @@ fn replay_p_a(sc: &Scenario, duties: &[Duties<f64>], substeps: u32) -> Vec<f64> 
 
 /// Halving the truth step changes p_A by less than 0.1 kPa (design reference section 2).
 const STEP_HALVING_BOUND_PA: f64 = 100.0;
-/// In closed loop, the controller's dead band turns a difference of a fraction of a pascal
-/// into an exhaust pulse one PWM period earlier or later: a difference of about one dead
-/// band (500 Pa) for a period, after which the runs agree again. Measured on `realistic`:
-/// 0.80 % of the samples above 0.1 kPa, at most 521 Pa (h = 100 us; 0.40 % and 508 Pa at
-/// 50 us). Bounds: 1 % and three dead bands.
-const CLOSED_LOOP_FLIP_FRACTION: f64 = 0.01;
-const CLOSED_LOOP_FLIP_BOUND_PA: f64 = 1500.0;
+/// In closed loop the controller's dead band turns a difference of a fraction of a pascal
+/// into an exhaust pulse one PWM period earlier or later, and its adaptive feedforward
+/// remembers the difference: the two runs part sample by sample (measured on `realistic`:
+/// 6.8 % of the samples more than 0.1 kPa apart, at most 10 kPa for a period) while their
+/// statistics agree. Bounds on those: the run's mean true p_A within 0.1 kPa (the
+/// integration bound itself) and the tracking RMS within 2 %.
+const CLOSED_LOOP_MEAN_BOUND_PA: f64 = 100.0;
+const CLOSED_LOOP_RMS_REL: f64 = 0.02;
 
 #[test]
 fn halving_the_truth_step_changes_p_a_by_less_than_0_1_kpa() {
@@ -376,24 +377,27 @@ fn halving_the_truth_step_changes_p_a_by_less_than_0_1_kpa() {
         assert!(coarse.iter().zip(&run).all(|(a, s)| *a == s.truth.p_a));
         let halved = replay_p_a(&base, &duties, fine.truth_substeps);
         let d = coarse.iter().zip(&halved).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
-        // The closed loop: each run with its own controller decisions.
-        let diffs: Vec<f64> =
-            run.iter().zip(fine.simulate().unwrap()).map(|(a, b)| (a.truth.p_a - b.truth.p_a).abs()).collect();
-        let worst = diffs.iter().copied().fold(0.0, f64::max);
-        let flips = diffs.iter().filter(|&&x| x > STEP_HALVING_BOUND_PA).count() as f64 / diffs.len() as f64;
+        // The closed loop: each run with its own controller decisions, compared by statistics.
+        let stats = |run: &[clutch_model::SimSample]| {
+            let n = run.len() as f64;
+            let mean_p = run.iter().map(|s| s.truth.p_a).sum::<f64>() / n;
+            let rms = (run.iter().map(|s| (s.reference - s.truth.y).powi(2)).sum::<f64>() / n).sqrt();
+            (mean_p, rms)
+        };
+        let fine_run: Vec<_> = fine.simulate().unwrap().collect();
+        let ((p_h, rms_h), (p_h2, rms_h2)) = (stats(&run), stats(&fine_run));
         println!(
-            "{:?}: max |p_A(h) - p_A(h/2)| = {d:.3} Pa open loop, {worst:.1} Pa closed loop ({:.2} % of samples \
-             above 0.1 kPa) at h = {} us",
+            "{:?}: max |p_A(h) - p_A(h/2)| = {d:.3} Pa open loop; closed loop: mean p_A {:.1} Pa apart, tracking RMS \
+             {:.4} / {:.4} mm at h = {} us",
             base.plant,
-            flips * 100.0,
+            (p_h - p_h2).abs(),
+            rms_h * 1e3,
+            rms_h2 * 1e3,
             1e3 / f64::from(base.truth_substeps)
         );
         assert!(d < STEP_HALVING_BOUND_PA, "{d} Pa");
-        assert!(flips <= CLOSED_LOOP_FLIP_FRACTION && worst < CLOSED_LOOP_FLIP_BOUND_PA, "{flips} {worst} Pa");
-        // In the mean-value loop no dead-band decision flips over the 150 s: measured 1.5 Pa.
-        if base.plant == PlantKind::MeanValue {
-            assert!(worst < STEP_HALVING_BOUND_PA, "{worst} Pa");
-        }
+        assert!((p_h - p_h2).abs() < CLOSED_LOOP_MEAN_BOUND_PA, "{p_h} {p_h2}");
+        assert!((rms_h / rms_h2 - 1.0).abs() < CLOSED_LOOP_RMS_REL, "{rms_h} {rms_h2}");
     }
 }
 
@@ -523,16 +527,15 @@ fn scenario_errors_are_reported() {
 #[test]
 fn a_true_load_other_than_the_basis_changes_the_plant() {
     // Mismatch study: the truth's clutch spring 20 % stiffer than the basis says, as a
-    // closure and as a table. The controller knows only the nominal load: without integral
-    // action it settles where kp e carries the 745 N load error, at 6.06 mm (and so did the
-    // earlier controller; this test then compared two pressures in different places). With
-    // integral action (ki = 2e6, see ControllerGains::ki) the piston holds 9 mm and the
-    // pressure carries the load: 0.2 * 3725 N / A_A = 60.6 kPa more.
+    // closure and as a table. The controller knows only the nominal load: without its
+    // adaptive feedforward it settles where kp e carries the 745 N load error, at 6.06 mm.
+    // With it (the default) the piston holds 9 mm once the corrections have been learnt, and
+    // the pressure carries the load: 0.2 * 3725 N / A_A = 60.6 kPa more. Compared at 1.2 s
+    // into the 21st period (51.2 s).
     use std::sync::Arc;
     let basis = model();
     let hold = |load: TrueLoad| {
-        let mut sc = Scenario { duration: 1.2, load, ..Scenario::clean() };
-        sc.controller.ki = 2e6;
+        let sc = Scenario { duration: 51.2, load, ..Scenario::clean() };
         sc.simulate().unwrap().last().unwrap().truth
     };
     let nominal = hold(TrueLoad::Basis);
@@ -540,23 +543,42 @@ fn a_true_load_other_than_the_basis_changes_the_plant() {
     let ys: Vec<f64> = (0..=160).map(|i| f64::from(i) * 1e-4).collect();
     let table = clutch_model::LoadTable::new(ys.clone(), ys.iter().map(|&y| 1.2 * basis.load(y)).collect()).unwrap();
     let tabulated = hold(TrueLoad::Table(table));
-    let expect = 0.2 * basis.load(9e-3) / basis.params().a_a;
+    // At rest the pressure force carries the load and the friction the state z holds:
+    // A_A p_A - A_B p_B - A_0 P_0 - F z = f_l(y).
+    let p = *basis.params();
+    let carried = |s: &clutch_model::TruthSample| p.a_a * s.p_a - p.a_b * s.p_b - p.a_0 * p.p_0 - p.f * s.z;
+    let expect = 0.2 * basis.load(9e-3);
     println!(
-        "hold at 1.2 s: nominal {:.3} mm {:.1} kPa, +20 % load {:.3} mm {:.1} kPa (closure), {:.3} mm {:.1} kPa (table)",
+        "hold at 51.2 s: nominal {:.3} mm {:.1} kPa z {:.2}, +20 % load {:.3} mm {:.1} kPa z {:.2} (closure), \
+         {:.3} mm {:.1} kPa (table); load carried {:.0} / {:.0} / {:.0} N",
         nominal.y * 1e3,
         nominal.p_a / 1e3,
+        nominal.z,
         stiffer.y * 1e3,
         stiffer.p_a / 1e3,
+        stiffer.z,
         tabulated.y * 1e3,
-        tabulated.p_a / 1e3
+        tabulated.p_a / 1e3,
+        carried(&nominal),
+        carried(&stiffer),
+        carried(&tabulated)
     );
-    // Measured: all three within 0.006 mm of 9 mm; the pressure 61.1 kPa higher (the rest
-    // is the friction state, z = 0.99 against 0.97: 0.5 kPa); table and closure agree to
-    // 0.1 kPa. Bounds: 0.05 mm, 5 kPa (a fifth of the +-24 kPa friction band, so the
-    // test fails if the pressure does not carry the load), 1 kPa.
+    // Measured: all three within 0.03 mm of 9 mm; the load carried 3725 N against 4470 N
+    // (745 N more, as expected), table and closure the same to 1 N. Bounds:
+    // 0.05 mm; 60 N (a fifth of the Coulomb level, so the test fails if the pressure does
+    // not carry the load); 20 N.
     for s in [nominal, stiffer, tabulated] {
         assert!((s.y - 9e-3).abs() < 0.05e-3, "{}", s.y);
     }
-    assert!((stiffer.p_a - nominal.p_a - expect).abs() < 5e3, "{}", stiffer.p_a - nominal.p_a);
-    assert!((tabulated.p_a - stiffer.p_a).abs() < 1e3, "{}", tabulated.p_a - stiffer.p_a);
+    // Without the adaptive feedforward the PD settles short of the hold (measured 6.06 mm).
+    let mut pd = Scenario {
+        duration: 51.2,
+        load: TrueLoad::Custom(Arc::new(move |y| 1.2 * basis.load(y))),
+        ..Scenario::clean()
+    };
+    pd.controller.adapt = 0.0;
+    let short = pd.simulate().unwrap().last().unwrap().truth;
+    assert!(short.y < 7e-3, "{}", short.y);
+    assert!((carried(&stiffer) - carried(&nominal) - expect).abs() < 60.0, "{}", carried(&stiffer) - carried(&nominal));
+    assert!((carried(&tabulated) - carried(&stiffer)).abs() < 20.0);
 }

@@ -76,13 +76,16 @@ fn the_overshoot_metric_sees_an_overshooting_controller() {
 }
 
 /// Bounds on `realistic` (PWM truth, conductance and friction mismatch), m, from
-/// measurement over 150 s, seeds 1-8 with 5 % jitter (mean +- sd): overshoot 0, slip RMS
-/// 0.0396 +- 0.0001 mm, ramp-up RMS 0.167 +- 0.001 mm (the friction mismatch: 30 N / kp),
-/// run RMS 0.070 +- 0.001 mm. Margins of about 1.5 to 3.
-const REALISTIC_OVERSHOOT_BOUND: f64 = 0.05e-3;
-const REALISTIC_SLIP_RMS_BOUND: f64 = 0.06e-3;
-const REALISTIC_RAMP_UP_RMS_BOUND: f64 = 0.25e-3;
-const REALISTIC_RUN_RMS_BOUND: f64 = 0.12e-3;
+/// measurement over 150 s, seeds 1-8 with 5 % jitter, with the controller's adaptive
+/// feedforward (mean +- sd): overshoot 0.087 +- 0.001 mm (the corrections learnt while the
+/// 9 mm step arrives; 0 without the feedforward), slip RMS 0.0203 +- 0.0005 mm (0.0396
+/// without), ramp-up RMS 0.123 +- 0.001 mm (0.167 without: the friction mismatch of
+/// 30 N / kp, now learnt), run RMS 0.065 +- 0.001 mm (0.070 without). Margins of about 1.5
+/// to 3; the overshoot bound stays inside issue 11's 0.3 mm.
+const REALISTIC_OVERSHOOT_BOUND: f64 = 0.15e-3;
+const REALISTIC_SLIP_RMS_BOUND: f64 = 0.04e-3;
+const REALISTIC_RAMP_UP_RMS_BOUND: f64 = 0.2e-3;
+const REALISTIC_RUN_RMS_BOUND: f64 = 0.1e-3;
 
 #[test]
 fn realistic_tracking_stays_within_its_measured_bounds() {
@@ -99,6 +102,11 @@ fn realistic_tracking_stays_within_its_measured_bounds() {
                 s.max_abs * 1e3
             );
         }
+        println!(
+            "realistic seed {seed}: overshoot {:.4} mm, run RMS {:.4} mm",
+            m.step.max_overshoot * 1e3,
+            m.all.rms * 1e3
+        );
         assert!(m.step.max_overshoot <= REALISTIC_OVERSHOOT_BOUND, "{}", m.step.max_overshoot);
         assert!(m.slip.rms <= REALISTIC_SLIP_RMS_BOUND, "{}", m.slip.rms);
         assert!(m.ramp_up.rms <= REALISTIC_RAMP_UP_RMS_BOUND, "{}", m.ramp_up.rms);

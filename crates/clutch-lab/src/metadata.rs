@@ -59,8 +59,20 @@ pub fn simulation_metadata(name: &str, sc: &Scenario, observers: &[ObserverSpec]
     for (k, v) in flatten(&sc.controller) {
         scenario.insert(format!("controller.{k}"), v);
     }
+    if let Some(spread) = &sc.spread {
+        for (k, v) in flatten(spread) {
+            scenario.insert(format!("spread.{k}"), v);
+        }
+    }
+    if let Some(drift) = &sc.drift {
+        for (k, v) in flatten(drift) {
+            scenario.insert(format!("drift.{k}"), v);
+        }
+    }
     md.insert("scenario".into(), scenario);
-    md.insert("truth_params".into(), params_metadata(&sc.truth));
+    // The truth of this run (drawn for its seed in a family of trucks; at the start of a
+    // wearing run).
+    md.insert("truth_params".into(), params_metadata(&sc.true_params()));
     md.insert("params".into(), params_metadata(&sc.nominal));
     add_observers(&mut md, observers);
     md

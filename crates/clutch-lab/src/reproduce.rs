@@ -241,9 +241,9 @@ pub fn reproduce(
             e.f_hat,
             e.c_scale[0],
             e.c_scale[1],
-            sc.truth.f,
-            sc.truth.c_supp / sc.nominal.c_supp,
-            sc.truth.c_ex / sc.nominal.c_ex
+            sc.true_params().f,
+            sc.true_params().c_supp / sc.nominal.c_supp,
+            sc.true_params().c_ex / sc.nominal.c_ex
         );
     }
     let _ = writeln!(out);

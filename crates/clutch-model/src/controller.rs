@@ -19,16 +19,31 @@
 //!    (the average of a monotone piece is monotone) and cuts each corner by at most
 //!    `|slope step| w / 4` (0.22 mm at the 60 mm/s corners with `w` = 15 ms).
 //! 2. **Force demand** for the end of the period: (1) inverted on the target (feedforward of
-//!    the reference's slope and curvature through the nominal model) plus PID on the error
-//!    `e = r_s(t) - y` (the integral is off by default, see [`ControllerGains::ki`]):
+//!    the reference's slope and curvature through the nominal model, corrected by the
+//!    adaptive feedforward below) plus PID on the error `e = r_s(t) - y` (the integral is off
+//!    by default, see [`ControllerGains::ki`]):
 //!    ```text
-//!    f_dem = M r_s''(t+h) + D r_s'(t+h) + f_l(r_s(t+h)) + F z_ff + kp e + kd (r_s'(t) - v) + ki sum(e h)
+//!    f_dem = M r_s''(t+h) + (D + c_D) r_s'(t+h) + f_l(r_s(t+h)) + c_1 phi_1(r_s(t+h)) + c_2 phi_2(r_s(t+h))
+//!            + (F + c_F) z_ff + kp e + kd (r_s'(t) - v) + ki sum(e h)
 //!    ```
 //!    The pressure ramps over the period from its value at `t` to its demand at `t + h`, so
 //!    a demand equal to the feedforward at `t + h` follows the feedforward's own linear
 //!    interpolation through the period. `z_ff = sign(r_s'(t + h))` while the target moves
 //!    (sliding friction, (6) at steady velocity), otherwise the current `z` (friction at
 //!    rest holds whatever it holds; the compensation leaves it alone).
+//!
+//!    **Adaptive feedforward.** A truck's clutch is not the datasheet's: its load weights,
+//!    Coulomb level and damping differ, and a PD then settles where `kp e` carries the
+//!    difference (3 mm short of the hold against a 30 % stiffer clutch). Integral action
+//!    along the model's own regressors learns the difference: every period
+//!    ```text
+//!    c_i += adapt w_i (psi_i / s_i^2) e h,    psi = (phi_1(y), phi_2(y), z, v)
+//!    ```
+//!    with the typical magnitudes `s` of the regressors and the relative rates `w` (module
+//!    constants), each `c_i` bounded to `[-1, 2]` times its nominal value, and held, like
+//!    the integral, while the pressure demand is saturated. A plain integral cannot do it:
+//!    the load error at the 9 mm hold and on the 0.5-3 mm slip differ, and the friction
+//!    error changes sign with the motion.
 //! 3. **Pressure demand** from the force balance of (1), with `p_B` one Euler step of
 //!    (3), (14) ahead: `p_A,dem = (f_dem + A_B p_B(t+h) + A_0 P_0) / A_A` in `[P_0, P_S]`.
 //! 4. **Mass-flow demand**, dead-beat: the chamber-A mass that has the demanded pressure at
@@ -50,9 +65,10 @@
 //!   reversal of Coulomb friction at the start of the 9 mm -> 3 mm ramp (2 F / A_A = 49 kPa)
 //!   takes some 20 ms: the piston starts that ramp late.
 //! - Against a truth whose friction differs from the nominal one, the ramps lag by about
-//!   `Delta F / kp` (30 N / 2e5 N/m = 0.15 mm in `realistic`); against a truth load other
-//!   than the nominal one, without integral action, the piston settles where `kp e` carries
-//!   the load error.
+//!   `Delta F / kp` (30 N / 2e5 N/m = 0.15 mm in `realistic`) until the adaptive
+//!   feedforward has learnt the difference (some tens of seconds); without it, against a
+//!   truth load other than the nominal one, the piston settles where `kp e` carries the
+//!   load error.
 
 use crate::error::{in_range, positive, ParamError};
 use crate::plant::{Model, PlantState};
@@ -81,6 +97,11 @@ pub struct ControllerGains {
     /// Largest magnitude of the integral force `ki * integral of e dt`, N. 1000 N: more than
     /// a 20 % load error on the 3725 N plateau.
     pub integral_limit: f64,
+    /// Rate of the adaptive feedforward, N/(m s): how fast the corrections of the nominal
+    /// load weights, Coulomb level and damping grow per metre of tracking error (module
+    /// docs, step 2; 0 switches it off). The default is chosen on the `truck` family with
+    /// the true state fed back.
+    pub adapt: f64,
     /// Pressure dead band, Pa: both valves stay closed while the pressure demand is this
     /// close to the pressure the chamber would have with closed valves. 500 Pa (6 N, 2 % of
     /// the Coulomb friction) keeps the valves from chattering at rest.
@@ -94,7 +115,15 @@ pub struct ControllerGains {
 
 impl Default for ControllerGains {
     fn default() -> Self {
-        Self { kp: 2e5, kd: 2e3, ki: 0.0, integral_limit: 1000.0, deadband: 500.0, smoothing: 0.015 }
+        Self {
+            kp: 2e5,
+            kd: 2e3,
+            ki: 0.0,
+            integral_limit: 1000.0,
+            adapt: ADAPT_DEFAULT,
+            deadband: 500.0,
+            smoothing: 0.015,
+        }
     }
 }
 
@@ -103,14 +132,36 @@ impl Default for ControllerGains {
 /// far above rounding of the window differences.
 const MOVING: f64 = 1e-4;
 
+/// Default [`ControllerGains::adapt`], N/(m s). Chosen on `truck` seeds 1-16 with the true
+/// state fed back (RMS of the whole run, mm, worst seed / mean): 2.5e5 gives 0.152 / 0.101,
+/// 5e5 0.110 / 0.084, 1e6 0.097 / 0.077, 2e6 0.102 / 0.078 (and `realistic` 0.062 at 1e6,
+/// 0.067 without the feedforward); at 8e6 every loop goes unstable. Faster is better only
+/// until the corrections ripple within a cycle.
+const ADAPT_DEFAULT: f64 = 1e6;
+
+/// Typical magnitudes of the adaptive feedforward's regressors `(phi_1, phi_2, z, v)`
+/// (N per unit weight, N per unit weight, 1, m/s): the plateau values of the basis, the
+/// sliding friction state and the speed of the opening ramp. Each correction's rate is
+/// divided by its square, so that [`ControllerGains::adapt`] is the rate of the force each
+/// correction adds at its typical regressor.
+const ADAPT_SCALE: [f64; 4] = [400.0, 425.0, 1.0, 0.06];
+
+/// Relative rates of the four corrections. The friction and damping corrections run at 0.3:
+/// their regressors change sign with the motion, and at the load weights' rate they ripple
+/// within a cycle (`truck` seeds 1-16, worst seed's RMS: 0.110 mm at 1, 0.097 at 0.3).
+const ADAPT_WEIGHT: [f64; 4] = [1.0, 1.0, 0.3, 0.3];
+
 /// The cascade tracking controller, built on the nominal model.
 #[derive(Debug, Clone, Copy)]
 pub struct TrackingController {
     model: Model<f64>,
     gains: ControllerGains,
     period: f64,
-    /// Integral force `ki * integral of e dt`, N (the controller's only state).
+    /// Integral force `ki * integral of e dt`, N.
     integral: f64,
+    /// The adaptive feedforward's corrections of the nominal model: `(theta_1, theta_2, F
+    /// (N), D (N s/m))`, added to the nominal values in the force demand.
+    correction: [f64; 4],
 }
 
 impl TrackingController {
@@ -125,15 +176,43 @@ impl TrackingController {
         positive("controller.kd", gains.kd)?;
         in_range("controller.ki", gains.ki, 0.0, 1e12)?;
         in_range("controller.integral_limit", gains.integral_limit, 0.0, 1e6)?;
+        in_range("controller.adapt", gains.adapt, 0.0, 1e12)?;
         positive("controller.deadband", gains.deadband)?;
         in_range("controller.smoothing", gains.smoothing, 0.0, 1.0)?;
         positive("controller.period", period)?;
-        Ok(Self { model, gains, period, integral: 0.0 })
+        Ok(Self { model, gains, period, integral: 0.0, correction: [0.0; 4] })
     }
 
     /// The gains.
     pub fn gains(&self) -> &ControllerGains {
         &self.gains
+    }
+
+    /// The adaptive feedforward's corrections of the nominal model so far: `theta_1`,
+    /// `theta_2`, `F` (N), `D` (N s/m).
+    pub fn correction(&self) -> [f64; 4] {
+        self.correction
+    }
+
+    /// One period of the adaptive feedforward (module docs, step 2): each correction moves
+    /// along its regressor at the state, `(phi_1(y), phi_2(y), z, v)`, times the tracking
+    /// error `e` (m), scaled by [`ADAPT_SCALE`]; then bounded to `[-1, 2]` times its
+    /// nominal value (a clutch with no load left or three times the datasheet's).
+    fn adapt(&mut self, x: &PlantState<f64>, e: f64) {
+        let k = self.gains.adapt * self.period * e;
+        if k == 0.0 {
+            return;
+        }
+        let p = self.model.params();
+        let phi = self.model.basis().phi(x.y);
+        let regressor = [phi[0], phi[1], x.z, x.v];
+        let nominal = [p.theta[0], p.theta[1], p.f, p.d];
+        for ((((c, r), s), w), n) in
+            self.correction.iter_mut().zip(regressor).zip(ADAPT_SCALE).zip(ADAPT_WEIGHT).zip(nominal)
+        {
+            let bound = n.abs();
+            *c = (*c + w * k * r / (s * s)).max(-bound).min(2.0 * bound);
+        }
     }
 
     /// The target at time `t` (s): the averaged reference `r_s` (m), its slope (m/s) and
@@ -154,9 +233,11 @@ impl TrackingController {
     /// The duties for the PWM period that starts at `t` (s), from the state `x` (the true
     /// one in simulation) and the reference the loop tracks.
     pub fn duties(&mut self, x: &PlantState<f64>, reference: &Reference, t: f64) -> Duties<f64> {
-        let m = &self.model;
+        let model = self.model;
+        let m = &model;
         let p = m.params();
-        let g = &self.gains;
+        let gains = self.gains;
+        let g = &gains;
         let h = self.period;
         let p_a = m.pressure_a(x.m_a, x.y);
         let p_b = m.pressure_b(x.m_b, x.y);
@@ -170,10 +251,20 @@ impl TrackingController {
         } else {
             x.z
         };
-        // (1) inverted on the target at t + h, plus PD on the error at t.
+        // (1) inverted on the target at t + h with the corrected load, friction and damping,
+        // plus PD on the error at t.
         let e = r_0 - x.y;
-        let f_dem =
-            p.m * rdd_1 + p.d * rd_1 + m.load(r_1) + p.f * z_ff + g.kp * e + g.kd * (rd_0 - x.v) + self.integral;
+        let [c1, c2, c_f, c_d] = self.correction;
+        let phi_1 = m.basis().phi(r_1);
+        let f_dem = p.m * rdd_1
+            + (p.d + c_d) * rd_1
+            + m.load(r_1)
+            + c1 * phi_1[0]
+            + c2 * phi_1[1]
+            + (p.f + c_f) * z_ff
+            + g.kp * e
+            + g.kd * (rd_0 - x.v)
+            + self.integral;
         // Mean velocity over the period, and the position and chamber-B pressure at its end:
         // (3) with (14), dp_B/dt = (R T_0 w_r(p_B) + p_B A_B v) / V_B(y).
         let v_bar = 0.5 * (x.v + rd_1);
@@ -188,6 +279,7 @@ impl TrackingController {
         let saturated = (p_raw < p.p_0 && e < 0.0) || (p_raw > p.p_s && e > 0.0);
         if !saturated {
             self.integral = (self.integral + g.ki * e * h).max(-g.integral_limit).min(g.integral_limit);
+            self.adapt(x, e);
         }
         let v_a_1 = m.volume_a(y_1);
         // Pressure at the end of the period with both valves closed (isothermal (2)).

@@ -4,6 +4,8 @@
 #![cfg_attr(not(test), deny(clippy::unwrap_used, clippy::expect_used, clippy::panic))]
 
 pub mod error;
+#[cfg(feature = "std")]
+pub mod family;
 pub mod friction;
 pub mod integrator;
 pub mod load;
@@ -42,7 +44,11 @@ pub use tracking::{SegmentMetrics, StepMetrics, Tracking, TrackingMetrics, SETTL
 pub use valve::{Duties, Opening};
 
 #[cfg(feature = "std")]
-pub use scenario::{Feedback, FeedbackPosition, Scenario, UnknownScenario, DEFAULT_TRUTH_SUBSTEPS, SCENARIO_MODIFIERS};
+pub use family::{Drift, TruthFactors, TruthSpread};
+#[cfg(feature = "std")]
+pub use scenario::{
+    Feedback, FeedbackPosition, Scenario, UnknownScenario, DEFAULT_TRUTH_SUBSTEPS, SCENARIO_BASES, SCENARIO_MODIFIERS,
+};
 #[cfg(feature = "std")]
 pub use simulator::{Run, RunSummary, SimSample, Simulator, TruthSample};
 #[cfg(feature = "std")]

@@ -77,6 +77,13 @@ impl<T: Real> Model<T> {
         Self { p, basis, rt: p.r * p.t_0, inv_m: T::ONE / p.m, kz_over_f: p.k_z / p.f, inv_flow_ref }
     }
 
+    /// The same model with load weights `theta` and damping `d` (N s/m) instead of its own
+    /// (the basis and every derived constant do not depend on them). For a truth that
+    /// changes during a run; the caller keeps `d` positive and both finite.
+    pub fn with_load_and_damping(&self, theta: [T; 2], d: T) -> Self {
+        Self { p: Params { theta, d, ..self.p }, ..*self }
+    }
+
     /// The parameters this model was built from.
     #[inline]
     pub fn params(&self) -> &Params<T> {

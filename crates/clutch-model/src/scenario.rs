@@ -2,6 +2,7 @@
 
 use crate::controller::ControllerGains;
 use crate::error::{in_range, positive, ParamError};
+use crate::family::{Drift, TruthSpread};
 use crate::integrator::Integrator;
 use crate::params::Params;
 use crate::reference::ReferenceConfig;
@@ -16,8 +17,16 @@ use std::string::String;
 pub struct Scenario {
     /// What the controller (and an observer) believes: the nominal parameters.
     pub nominal: Params<f64>,
-    /// The truth's parameters; they may differ from `nominal` (model mismatch).
+    /// The truth's parameters; they may differ from `nominal` (model mismatch). With a
+    /// [`spread`](Self::spread) each seed's truth is drawn around them: use
+    /// [`true_params`](Self::true_params) for the truth of a run.
     pub truth: Params<f64>,
+    /// A family of trucks: each seed draws its own truth around `truth` (`None`: the truth
+    /// is `truth` for every seed).
+    pub spread: Option<TruthSpread>,
+    /// A clutch that wears over the run: `theta` and `D` move linearly from the seed's
+    /// truth (`None`: constant).
+    pub drift: Option<Drift>,
     /// Valve behaviour of the truth.
     pub plant: PlantKind,
     /// True load curve.
@@ -90,14 +99,17 @@ impl Feedback {
     }
 }
 
+/// The bases of [`Scenario::parse`].
+pub const SCENARIO_BASES: [&str; 4] = ["clean", "realistic", "truck", "wear"];
+
 /// The modifiers of [`Scenario::parse`].
-pub const SCENARIO_MODIFIERS: [&str; 9] =
-    ["pwm", "noise", "quantisation", "vibration", "sensor", "conductances", "friction", "mismatch", "load"];
+pub const SCENARIO_MODIFIERS: [&str; 10] =
+    ["pwm", "noise", "quantisation", "vibration", "sensor", "conductances", "friction", "mismatch", "load", "wear"];
 
 /// A scenario name that [`Scenario::parse`] does not know.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 #[error(
-    "unknown scenario part {part:?} in {spec:?}: expected clean or realistic, then +/- any of pwm, noise, quantisation, vibration, sensor, conductances, friction, mismatch, load, then optionally @observer or @observer:y_hat"
+    "unknown scenario part {part:?} in {spec:?}: expected clean, realistic, truck or wear, then +/- any of pwm, noise, quantisation, vibration, sensor, conductances, friction, mismatch, load, wear, then optionally @observer or @observer:y_hat"
 )]
 pub struct UnknownScenario {
     /// The part that is not known.
@@ -107,10 +119,13 @@ pub struct UnknownScenario {
 }
 
 /// Truth integration steps per 1 ms sample by default: 10 (100 us; steps also end at
-/// every valve edge and ramp end). Halving the step changes p_A by 0.11 Pa at most for the
-/// same duties; in closed loop the controller's dead band then moves an exhaust pulse by a
-/// PWM period in 0.8 % of the samples (tests/model.rs). At 200 us that shift persists
-/// (21 % of the samples), which is why the step is not longer.
+/// every valve edge and ramp end). Halving the step changes p_A by 0.23 Pa at most for the
+/// same duties (tests/model.rs). In closed loop such a difference moves an exhaust pulse of
+/// the controller's dead band by a PWM period, and its adaptive feedforward remembers it:
+/// the runs part sample by sample while their statistics agree (mean p_A within 3 Pa,
+/// tracking RMS to 0.2 %). At 200 us the open-loop difference was 0.4 Pa and the
+/// dead-band shifts persisted without the feedforward (21 % of the samples), which is why
+/// the step is not longer.
 pub const DEFAULT_TRUTH_SUBSTEPS: u32 = 10;
 
 impl Scenario {
@@ -121,6 +136,8 @@ impl Scenario {
         Self {
             nominal: p,
             truth: p,
+            spread: None,
+            drift: None,
             plant: PlantKind::MeanValue,
             load: TrueLoad::Basis,
             timing: ValveTiming::default(),
@@ -152,19 +169,56 @@ impl Scenario {
         Self { truth, plant: PlantKind::Pwm, sensor: SensorConfig::realistic(), ..Self::clean() }
     }
 
-    /// Scenario by name: `clean` or `realistic`.
+    /// The `truck` scenario, a family of trucks: the `realistic` plant and sensor, and each
+    /// seed its own truth drawn around the nominal model ([`TruthSpread::trucks`]: `theta`,
+    /// `D`, the Coulomb level, `K_z` and both valve conductances). The observer and the
+    /// controller keep the nominal model.
+    pub fn truck() -> Self {
+        let realistic = Self::realistic();
+        Self { truth: realistic.nominal, spread: Some(TruthSpread::trucks()), ..realistic }
+    }
+
+    /// The `wear` scenario: `realistic` with a clutch that wears over the run ([`Drift::wear`]:
+    /// `theta` 20 % up and `D` 30 % down, linearly), meant for runs of an hour.
+    pub fn wear() -> Self {
+        Self { drift: Some(Drift::wear()), ..Self::realistic() }
+    }
+
+    /// Scenario by name: one of [`SCENARIO_BASES`].
     pub fn by_name(name: &str) -> Option<Self> {
         match name {
             "clean" => Some(Self::clean()),
             "realistic" => Some(Self::realistic()),
+            "truck" => Some(Self::truck()),
+            "wear" => Some(Self::wear()),
             _ => None,
+        }
+    }
+
+    /// The true parameters of this scenario's run with its seed: `truth`, or, with a
+    /// [`spread`](Self::spread), the seed's draw around it; at the start of the run where
+    /// it [`drift`](Self::drift)s.
+    pub fn true_params(&self) -> Params<f64> {
+        match &self.spread {
+            Some(s) => s.apply(&self.truth, self.seed),
+            None => self.truth,
+        }
+    }
+
+    /// The true parameters at time `t` (s) of the run: [`true_params`](Self::true_params)
+    /// with the drift's share of `t / duration` applied.
+    pub fn true_params_at(&self, t: f64) -> Params<f64> {
+        let p = self.true_params();
+        match &self.drift {
+            Some(d) => d.at(&p, t, self.duration),
+            None => p,
         }
     }
 
     /// A named scenario with imperfections switched on (`+`) or off (`-`), for error
     /// budgets: `clean+pwm`, `clean+noise+quantisation`, `realistic-sensor`,
-    /// `realistic-pwm-mismatch`, ... The base is `clean` or `realistic`; each modifier is
-    /// one of [`SCENARIO_MODIFIERS`]:
+    /// `realistic-pwm-mismatch`, `truck-mismatch`, `truck+wear`, ... The base is one of
+    /// [`SCENARIO_BASES`]; each modifier is one of [`SCENARIO_MODIFIERS`]:
     ///
     /// | modifier | on | off |
     /// |---|---|---|
@@ -174,7 +228,13 @@ impl Scenario {
     /// | `conductances` | true valve conductances +5 % (supply) and -5 % (exhaust) of nominal | the nominal ones |
     /// | `friction` | true Coulomb friction +10 % and `K_z` -10 % of nominal | the nominal ones |
     /// | `mismatch` | both of the above | neither |
-    /// | `load` | the true load parameters `theta` 10 % above nominal (the adaptation must find them: no prior) | the nominal ones |
+    /// | `load` | the true load parameters `theta` 10 % above nominal (the adaptation must find them: no prior); for a family (`truck`), drawn | the nominal ones |
+    /// | `wear` | `theta` 20 % up and `D` 30 % down over the run ([`Drift::wear`]) | constant |
+    ///
+    /// On a family of trucks (`truck`), `conductances`, `friction`, `mismatch` and `load`
+    /// switch the draws of those parameters on (their family ranges) or off (the nominal
+    /// values), leaving the other draws of each seed as they were: `truck-mismatch` draws
+    /// `theta` and `D` only.
     ///
     /// A suffix `@name` feeds the controller the estimates of the observer `name` with the
     /// measured position ([`Feedback::Observer`]), `@name:y_hat` with its position estimate:
@@ -209,6 +269,7 @@ impl Scenario {
         let (base, mut rest) = spec.split_at(split);
         let mut sc = Self::by_name(base).ok_or_else(|| unknown(base))?;
         let realistic = Self::realistic();
+        let trucks = TruthSpread::trucks();
         while let Some(sign) = rest.chars().next() {
             let tail = &rest[1..];
             let end = tail.find(['+', '-']).unwrap_or(tail.len());
@@ -221,19 +282,38 @@ impl Scenario {
                 "quantisation" => sc.sensor.quantum = sensor(realistic.sensor).quantum,
                 "vibration" => sc.sensor.vibration = sensor(realistic.sensor).vibration,
                 "sensor" => sc.sensor = sensor(realistic.sensor),
-                "load" => {
-                    let k = if on { 1.1 } else { 1.0 };
-                    sc.truth.theta = [sc.nominal.theta[0] * k, sc.nominal.theta[1] * k];
-                }
-                "conductances" | "friction" | "mismatch" => {
-                    let from = if on { realistic.truth } else { sc.nominal };
-                    if modifier != "friction" {
-                        sc.truth.c_supp = from.c_supp;
-                        sc.truth.c_ex = from.c_ex;
+                "load" => match sc.spread.as_mut() {
+                    Some(spread) => spread.theta = if on { trucks.theta } else { (1.0, 1.0) },
+                    None => {
+                        let k = if on { 1.1 } else { 1.0 };
+                        sc.truth.theta = [sc.nominal.theta[0] * k, sc.nominal.theta[1] * k];
                     }
-                    if modifier != "conductances" {
-                        sc.truth.f = from.f;
-                        sc.truth.k_z = from.k_z;
+                },
+                "wear" => sc.drift = on.then(Drift::wear),
+                "conductances" | "friction" | "mismatch" => {
+                    let (conductances, friction) = (modifier != "friction", modifier != "conductances");
+                    match sc.spread.as_mut() {
+                        Some(spread) => {
+                            let range = |r: (f64, f64)| if on { r } else { (1.0, 1.0) };
+                            if conductances {
+                                spread.conductances = range(trucks.conductances);
+                            }
+                            if friction {
+                                spread.f = range(trucks.f);
+                                spread.k_z = range(trucks.k_z);
+                            }
+                        }
+                        None => {
+                            let from = if on { realistic.truth } else { sc.nominal };
+                            if conductances {
+                                sc.truth.c_supp = from.c_supp;
+                                sc.truth.c_ex = from.c_ex;
+                            }
+                            if friction {
+                                sc.truth.f = from.f;
+                                sc.truth.k_z = from.k_z;
+                            }
+                        }
                     }
                 }
                 _ => return Err(unknown(&rest[..=end])),
@@ -251,6 +331,12 @@ impl Scenario {
 
     pub(crate) fn check(&self) -> Result<(), ParamError> {
         in_range("duration", self.duration, 0.0, 1e7)?;
+        if let Some(s) = &self.spread {
+            s.check()?;
+        }
+        if let Some(d) = &self.drift {
+            d.check()?;
+        }
         in_range("sample_period", self.sample_period, 1e-5, 0.1)?;
         positive("truth_substeps", f64::from(self.truth_substeps))?;
         let per = self.timing.pwm_period / self.sample_period;
@@ -269,6 +355,7 @@ impl Scenario {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::params::Params;
     use crate::sensor::SensorConfig;
 
     #[test]
@@ -296,6 +383,48 @@ mod tests {
             (load.truth.theta, load.nominal.theta, load.truth.c_supp),
             ([4.4, 5.5], [4.0, 5.0], realistic.truth.c_supp)
         );
+    }
+
+    #[test]
+    fn a_family_draws_its_truth_per_seed() {
+        let truck = Scenario::parse("truck").unwrap();
+        let (a, b) = (Scenario { seed: 1, ..truck.clone() }, Scenario { seed: 2, ..truck.clone() });
+        assert_ne!(a.true_params(), b.true_params());
+        assert_eq!(
+            (truck.plant, truck.sensor, truck.nominal),
+            (PlantKind::Pwm, SensorConfig::realistic(), Params::default())
+        );
+        // The observer's and the controller's model stays the datasheet's.
+        assert_eq!(truck.nominal, Scenario::clean().nominal);
+        // `-mismatch` keeps the seed's theta and D and makes the calibration exact.
+        let exact = Scenario { seed: 1, ..Scenario::parse("truck-mismatch").unwrap() };
+        let (t, e, n) = (a.true_params(), exact.true_params(), exact.nominal);
+        assert_eq!((e.theta, e.d), (t.theta, t.d));
+        assert_eq!((e.f, e.k_z, e.c_supp, e.c_ex), (n.f, n.k_z, n.c_supp, n.c_ex));
+        assert_ne!((t.f, t.c_supp), (n.f, n.c_supp));
+        // `-load` keeps the nominal load on a family; `+conductances` restores that draw only.
+        let no_load = Scenario { seed: 1, ..Scenario::parse("truck-load").unwrap() };
+        assert_eq!((no_load.true_params().theta, no_load.true_params().d), (n.theta, t.d));
+        let c = Scenario { seed: 1, ..Scenario::parse("truck-mismatch+conductances").unwrap() }.true_params();
+        assert_eq!((c.c_supp, c.c_ex, c.f), (t.c_supp, t.c_ex, n.f));
+    }
+
+    #[test]
+    fn wear_drifts_the_truth_over_the_run() {
+        let wear = Scenario { duration: 100.0, ..Scenario::parse("wear").unwrap() };
+        assert_eq!((wear.truth, wear.plant), (Scenario::realistic().truth, PlantKind::Pwm));
+        let end = wear.true_params_at(100.0);
+        assert!((end.theta[0] - 1.2 * wear.truth.theta[0]).abs() < 1e-12 && (end.d - 0.7 * wear.truth.d).abs() < 1e-9);
+        assert_eq!(wear.true_params_at(0.0), wear.true_params());
+        assert!(Scenario::parse("truck+wear").unwrap().drift.is_some());
+        assert!(Scenario::parse("wear-wear").unwrap().drift.is_none());
+        // The simulated truth follows it: its damping half-way through is the drift's.
+        let mut sim = Scenario { duration: 2.0, ..wear }.simulate().unwrap();
+        for _ in 0..=1000 {
+            sim.next();
+        }
+        let d = sim.truth().model().params().d;
+        assert!((d - wear.truth.d * (1.0 - 0.3 * 0.9995 / 2.0)).abs() < 1e-6, "{d}");
     }
 
     #[test]

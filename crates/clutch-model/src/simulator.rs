@@ -5,6 +5,8 @@ use std::vec::Vec;
 
 use crate::controller::TrackingController;
 use crate::error::ParamError;
+use crate::family::Drift;
+use crate::params::Params;
 use crate::plant::{Model, PlantState};
 use crate::reference::Reference;
 use crate::scenario::{Feedback, Scenario};
@@ -59,6 +61,9 @@ pub struct Simulator {
     sensor: Sensor,
     state: TruthState,
     duties: Duties<f64>,
+    /// The wear of the truth over the run, with the seed's truth at its start and the
+    /// run's duration.
+    drift: Option<(Drift, Params<f64>, f64)>,
     ts: f64,
     per_period: u64,
     k: u64,
@@ -102,7 +107,7 @@ impl Scenario {
 impl Simulator {
     pub(crate) fn new(sc: &Scenario) -> Result<Self, ParamError> {
         sc.check()?;
-        let truth_model = sc.truth.validate()?;
+        let truth_model = sc.true_params().validate()?;
         let nominal: Model<f64> = sc.nominal.validate()?;
         let h_max = sc.sample_period / f64::from(sc.truth_substeps);
         let truth = TruthPlant::new(truth_model, sc.plant, sc.load.clone(), sc.timing, sc.integrator, h_max)?;
@@ -114,6 +119,7 @@ impl Simulator {
             sensor: Sensor::new(sc.sensor, sc.seed)?,
             state,
             duties: Duties::CLOSED,
+            drift: sc.drift.map(|d| (d, sc.true_params(), sc.duration)),
             ts: sc.sample_period,
             per_period: libm::round(sc.timing.pwm_period / sc.sample_period) as u64,
             k: 0,
@@ -185,6 +191,11 @@ impl Simulator {
             self.duties = self.controller.duties(fed, &self.reference, t_a);
         }
         let duties = self.duties;
+        if let Some((drift, start, duration)) = &self.drift {
+            // A wearing clutch: the load and damping of the middle of this sample interval.
+            let p = drift.at(start, 0.5 * (t_a + t_b), *duration);
+            self.truth.retune(p.theta, p.d);
+        }
         self.truth.advance(&mut self.state, t_a, t_b, duties, period_start);
         let s = self.sample(t_b, duties);
         self.k += 1;

@@ -147,6 +147,15 @@ impl TruthPlant {
         &self.model
     }
 
+    /// Change the truth's load weights `theta` and damping `D` (N s/m) for what follows:
+    /// a clutch that wears while it runs. The weights must be finite and the damping
+    /// positive (the simulator's drift keeps them so); a value that is not is ignored.
+    pub fn retune(&mut self, theta: [f64; 2], d: f64) {
+        if theta.iter().all(|t| t.is_finite()) && d.is_finite() && d > 0.0 {
+            self.model = self.model.with_load_and_damping(theta, d);
+        }
+    }
+
     /// The valve behaviour.
     pub fn kind(&self) -> PlantKind {
         self.kind
