@@ -402,7 +402,7 @@ fn observer_specs(a: &ObserverArgs) -> Result<Vec<ObserverSpec>> {
                 let order: Order = name
                     .parse()
                     .map_err(|_| format!("unknown observer {name:?} (expected one of: {})", Order::NAMES.join(", ")))?;
-                specs.push(ObserverSpec { name, config: Config { order, ..base } });
+                specs.push(ObserverSpec::new(name, Config { order, ..base }));
             }
             specs
         }

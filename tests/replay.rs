@@ -75,10 +75,7 @@ fn replay_with_another_configuration_changes_the_estimates() {
     let live = d.join("live.mcap");
     simulate_to(&live, 3.0);
     let out = d.join("out.mcap");
-    let other = vec![ObserverSpec {
-        name: "fast".into(),
-        config: Config { theta0: [4.0, 5.0], d0: 2000.0, ..Config::default() },
-    }];
+    let other = vec![ObserverSpec::new("fast", Config { theta0: [4.0, 5.0], d0: 2000.0, ..Config::default() })];
     replay_file(&live, &out, &other, |_| {}).unwrap();
     let (cl, co) = (read_columns(&live).unwrap(), read_columns(&out).unwrap());
     assert_eq!(co.estimates.keys().collect::<Vec<_>>(), vec!["fast"]);

@@ -112,7 +112,10 @@ impl ObservedRun {
         let mut sim = scenario.simulate_fed_back()?;
         let len_total = sim.len_total();
         let first = sim.next().ok_or(ExperimentError::Empty)?;
-        let observers = ObserverSet::start(specs, &observer_sample(&first))?;
+        // An oracle is given this run's truth (error budgets); the others run as specified.
+        let truth = scenario.true_params();
+        let specs: Vec<ObserverSpec> = specs.iter().map(|s| s.for_truth(&truth)).collect();
+        let observers = ObserverSet::start(&specs, &observer_sample(&first))?;
         // A loop closed on an observer needs its estimate before the next plant step.
         let sim = match threading {
             Threading::Background if feedback.is_none() => Source::background(sim),
@@ -127,7 +130,7 @@ impl ObservedRun {
     fn fed_state(&self) -> Option<PlantState<f64>> {
         let (i, position) = self.feedback?;
         let e = self.observers.estimates().get(i)?;
-        let model = self.observers.observer(i)?.model();
+        let model = self.observers.model(i)?;
         let y = match position {
             FeedbackPosition::Measured => self.y_meas,
             FeedbackPosition::Estimated => e.y_hat,

@@ -386,6 +386,7 @@ pub fn replay_many(
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<FleetReport, FleetError> {
     crate::observers::validate(specs)?;
+    crate::observers::refuse_oracles(specs)?;
     options.validate()?;
     if inputs.is_empty() {
         return Err(FleetError::NoInputs);

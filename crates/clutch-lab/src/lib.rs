@@ -16,3 +16,4 @@ pub mod replay;
 pub mod report;
 pub mod reproduce;
 pub mod study;
+pub mod ukf;

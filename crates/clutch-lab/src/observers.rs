@@ -1,7 +1,10 @@
 //! A plain set of named observers fed one stream of samples: what replay, the experiment
 //! and the studies share.
 
+use clutch_model::{Model, Params};
 use clutch_observer::{Config, ConfigError, Estimate, Observer, Order, Sample};
+
+use crate::ukf::{Ukf, UkfConfig};
 
 use crate::recording::is_estimate_name;
 
@@ -12,12 +15,83 @@ pub struct ObserverSpec {
     pub name: String,
     /// Configuration (order, gains, initial estimates, ...).
     pub config: Config<f64>,
+    /// What of a simulated run's truth the observer is given: nothing for an estimator. An
+    /// oracle exists for error budgets only (what the structure achieves when it knows a
+    /// parameter), and its results say so.
+    pub oracle: Oracle,
+    /// `Some` for the unscented Kalman filter peer ([`Ukf`]) with this noise model instead
+    /// of the adaptive observer; it takes its nominal model, sample period, sub-steps, input
+    /// policy and initial `theta0`, `D0` from `config`.
+    pub ukf: Option<UkfConfig>,
+}
+
+/// What of a simulated run's own truth an oracle observer is given, per run: in a family
+/// of trucks each seed's drawn truth.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Oracle {
+    /// The load weights and damping: `params.theta`, `params.d`, `theta0`, `d0` set to the
+    /// truth's (at the start of a wearing run).
+    pub load: bool,
+    /// The calibration: `params.c_supp`, `params.c_ex`, `params.f` and `params.k_z` set to
+    /// the truth's.
+    pub calibration: bool,
+}
+
+impl Oracle {
+    /// True if the observer is given anything of the truth.
+    pub fn any(&self) -> bool {
+        self.load || self.calibration
+    }
+
+    /// `config` given the parts of the truth `truth` this oracle names.
+    pub fn apply(&self, config: &Config<f64>, truth: &Params<f64>) -> Config<f64> {
+        let mut c = *config;
+        if self.load {
+            c.params.theta = truth.theta;
+            c.params.d = truth.d;
+            c.theta0 = truth.theta;
+            c.d0 = truth.d;
+        }
+        if self.calibration {
+            c.params.c_supp = truth.c_supp;
+            c.params.c_ex = truth.c_ex;
+            c.params.f = truth.f;
+            c.params.k_z = truth.k_z;
+        }
+        c
+    }
+
+    /// The parts named as the `truth` list of an observers file spells them.
+    fn from_names(names: &[String]) -> Result<Self, String> {
+        let mut o = Self::default();
+        for n in names {
+            match n.as_str() {
+                "load" => o.load = true,
+                "calibration" => o.calibration = true,
+                other => return Err(format!("unknown part of the truth {other:?}: expected load, calibration")),
+            }
+        }
+        Ok(o)
+    }
 }
 
 impl ObserverSpec {
     /// An observer called `name` with `config`.
     pub fn new(name: impl Into<String>, config: Config<f64>) -> Self {
-        Self { name: name.into(), config }
+        Self { name: name.into(), config, oracle: Oracle::default(), ukf: None }
+    }
+
+    /// The unscented Kalman filter peer called `name` with the noise model `noise`, on the
+    /// nominal model and initial values of `config`.
+    pub fn ukf(name: impl Into<String>, config: Config<f64>, noise: UkfConfig) -> Self {
+        Self { ukf: Some(noise), ..Self::new(name, config) }
+    }
+
+    /// This observer as it runs on a simulation whose truth is `truth`: its configuration
+    /// with what its [`Oracle`] names of the truth, itself otherwise.
+    pub fn for_truth(&self, truth: &Params<f64>) -> Self {
+        Self { config: self.oracle.apply(&self.config, truth), ..self.clone() }
     }
 
     /// The four observers of the paper's comparison: full and reduced order, each from the
@@ -64,6 +138,12 @@ pub enum ObserverError {
         /// The name.
         name: String,
     },
+    /// An oracle (given the run's truth) where there is no simulated truth to give it.
+    #[error("observer {name:?} is given the truth of a simulated run (\"truth\" in its entry): a replay has no simulated truth to give it")]
+    Oracle {
+        /// The name.
+        name: String,
+    },
     /// A name that cannot form the topic `/estimate/<name>`.
     #[error("observer name {name:?} is not 1 to 64 ASCII letters, digits, '_', '-' or '.'")]
     InvalidName {
@@ -81,9 +161,25 @@ pub enum ObserverError {
 pub fn validate(specs: &[ObserverSpec]) -> Result<(), ObserverError> {
     check_names(specs)?;
     for s in specs {
-        s.config.validate().map_err(|source| ObserverError::Config { name: s.name.clone(), source })?;
+        let named = |source| ObserverError::Config { name: s.name.clone(), source };
+        s.config.validate().map_err(named)?;
+        if let Some(u) = &s.ukf {
+            u.validate().map_err(named)?;
+        }
     }
     Ok(())
+}
+
+/// Refuse oracles (observers given a simulated run's truth) where the samples are not
+/// simulated: replays of recordings.
+///
+/// # Errors
+/// The first oracle of `specs`.
+pub fn refuse_oracles(specs: &[ObserverSpec]) -> Result<(), ObserverError> {
+    match specs.iter().find(|s| s.oracle.any()) {
+        Some(s) => Err(ObserverError::Oracle { name: s.name.clone() }),
+        None => Ok(()),
+    }
 }
 
 /// Every name forms a topic and none is given twice.
@@ -127,6 +223,9 @@ enum Base {
     Default,
     /// [`Config::paper`].
     Paper,
+    /// The unscented Kalman filter peer ([`Ukf`]) with [`UkfConfig::default`] noise, on the
+    /// model and initial values of [`Config::default`].
+    Ukf,
 }
 
 /// One entry of the `observers` list of a [`ConfigFile`].
@@ -138,6 +237,13 @@ struct NamedEntry {
     base: Option<Base>,
     #[serde(default)]
     config: Option<serde_json::Value>,
+    /// An oracle for error budgets: the parts of each simulated run's truth it is given
+    /// (`"load"`, `"calibration"`).
+    #[serde(default)]
+    truth: Vec<String>,
+    /// The noise model of a `"ukf"` entry, its fields over [`UkfConfig::default`].
+    #[serde(default)]
+    ukf: Option<serde_json::Value>,
 }
 
 /// True for the JSON of an enum variant with data, `{"Travel": {..}}`: one key, capitalised.
@@ -172,16 +278,25 @@ impl NamedEntry {
         let name = self.name;
         let context = |e: serde_json::Error| format!("observer {name:?}: {e}");
         let config = match (self.base, self.config) {
-            (None | Some(Base::Default), None) => Config::default(),
+            (None | Some(Base::Default | Base::Ukf), None) => Config::default(),
             (Some(Base::Paper), None) => Config::paper(),
-            (None | Some(Base::Default), Some(v)) => serde_json::from_value(v).map_err(context)?,
+            (None | Some(Base::Default | Base::Ukf), Some(v)) => serde_json::from_value(v).map_err(context)?,
             (Some(Base::Paper), Some(v)) => {
                 let mut merged = serde_json::to_value(Config::<f64>::paper()).map_err(context)?;
                 merge(&mut merged, v);
                 serde_json::from_value(merged).map_err(context)?
             }
         };
-        Ok(ObserverSpec { name, config })
+        let ukf = match (self.base, self.ukf) {
+            (Some(Base::Ukf), None) => Some(UkfConfig::default()),
+            (Some(Base::Ukf), Some(v)) => Some(serde_json::from_value(v).map_err(context)?),
+            (_, None) => None,
+            (_, Some(_)) => {
+                return Err(format!("observer {name:?}: \"ukf\" noise settings need \"base\": \"ukf\""));
+            }
+        };
+        let oracle = Oracle::from_names(&self.truth).map_err(|e| format!("observer {name:?}: {e}"))?;
+        Ok(ObserverSpec { name, config, oracle, ukf })
     }
 }
 
@@ -214,11 +329,42 @@ impl ConfigFile {
     }
 }
 
+/// One running estimator of a set: the adaptive observer or the UKF peer.
+#[derive(Debug, Clone)]
+enum Estimator {
+    Observer(Observer<f64>),
+    Ukf(Box<Ukf>),
+}
+
+impl Estimator {
+    fn start(spec: &ObserverSpec, first: &Sample<f64>) -> Result<Self, ConfigError> {
+        match &spec.ukf {
+            None => Observer::new(spec.config, *first).map(Self::Observer),
+            Some(noise) => Ukf::new(&spec.config, *noise, *first).map(|u| Self::Ukf(Box::new(u))),
+        }
+    }
+
+    fn update(&mut self, sample: &Sample<f64>) -> Estimate<f64> {
+        match self {
+            Self::Observer(o) => o.update(sample),
+            Self::Ukf(u) => u.update(sample),
+        }
+    }
+
+    fn estimate(&self) -> Estimate<f64> {
+        match self {
+            Self::Observer(o) => o.estimate(),
+            Self::Ukf(u) => u.estimate(),
+        }
+    }
+}
+
 /// Named observers over one stream of samples, each started from the same first sample.
 #[derive(Debug, Clone)]
 pub struct ObserverSet {
     specs: Vec<ObserverSpec>,
-    observers: Vec<Observer<f64>>,
+    observers: Vec<Estimator>,
+    models: Vec<Model<f64>>,
     estimates: Vec<Estimate<f64>>,
 }
 
@@ -233,11 +379,16 @@ impl ObserverSet {
         let observers = specs
             .iter()
             .map(|s| {
-                Observer::new(s.config, *first).map_err(|source| ObserverError::Config { name: s.name.clone(), source })
+                Estimator::start(s, first).map_err(|source| ObserverError::Config { name: s.name.clone(), source })
             })
             .collect::<Result<Vec<_>, _>>()?;
-        let estimates = observers.iter().map(Observer::estimate).collect();
-        Ok(Self { specs: specs.to_vec(), observers, estimates })
+        let models = specs
+            .iter()
+            .map(|s| s.config.params.validate())
+            .collect::<Result<Vec<_>, _>>()
+            .map_err(|e| ObserverError::Config { name: String::new(), source: e.into() })?;
+        let estimates = observers.iter().map(Estimator::estimate).collect();
+        Ok(Self { specs: specs.to_vec(), observers, models, estimates })
     }
 
     /// Feed the next sample to every observer; their estimates, in the order of the specs.
@@ -253,9 +404,9 @@ impl ObserverSet {
         &self.estimates
     }
 
-    /// Observer `i`, in spec order.
-    pub fn observer(&self, i: usize) -> Option<&Observer<f64>> {
-        self.observers.get(i)
+    /// The nominal model of observer `i`, in spec order.
+    pub fn model(&self, i: usize) -> Option<&Model<f64>> {
+        self.models.get(i)
     }
 
     /// The observers' specs.

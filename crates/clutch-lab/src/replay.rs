@@ -197,6 +197,7 @@ pub fn replay_file_with(
 ) -> Result<ReplayReport, ReplayError> {
     // Everything that can be checked is checked before a file is opened.
     observers::validate(specs)?;
+    observers::refuse_oracles(specs)?;
     if same_file(input, output) {
         let e = RecordingError::SameFile { input: input.to_owned(), output: output.to_owned() };
         return Err(ReplayError::Output(e));
@@ -281,6 +282,7 @@ pub fn replay<R: Read, W: Write + Seek>(
     progress: impl FnMut(u64),
 ) -> Result<ReplayReport, ReplayError> {
     observers::validate(specs)?;
+    observers::refuse_oracles(specs)?;
     let metadata = reader.metadata_status().clone();
     let sink = Sink { writer, label: "<memory>", start: Ok };
     replay_into(reader, &metadata, sink, file, specs, ReplayOptions::default(), progress).map(|(_, report)| report)

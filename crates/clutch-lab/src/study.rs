@@ -134,6 +134,59 @@ pub struct ObserverOutcome {
     pub adapting: f64,
     /// Samples whose status was not `ok`.
     pub flagged: u64,
+    /// Relative errors of the final `theta_hat` against the truth at the end of the run
+    /// (`theta_hat_i / theta_i - 1`).
+    pub theta_error: [f64; 2],
+    /// Relative error of the final `D_hat`.
+    pub d_error: f64,
+    /// Relative error of the final `F_hat`.
+    pub f_error: f64,
+    /// Largest relative error of either `theta_hat_i` against the truth of the moment over
+    /// the second half of the run (a wearing clutch moves it).
+    pub theta_error_late: f64,
+    /// The parts of the run's truth the observer was given (an oracle), empty for an
+    /// estimator.
+    pub oracle: String,
+}
+
+/// The truth of a run at its end: the parameters the observers adapt, and the conductance
+/// scales (the truth's conductance over the nominal one, comparable to the adapted scales).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct RunTruth {
+    /// `theta`.
+    pub theta: [f64; 2],
+    /// `D`, N s/m.
+    pub d: f64,
+    /// `F`, N.
+    pub f: f64,
+    /// `K_z`, N/m.
+    pub k_z: f64,
+    /// `C_supp / C_supp,nominal`, `C_ex / C_ex,nominal`.
+    pub c_scale: [f64; 2],
+}
+
+impl RunTruth {
+    fn of(truth: &clutch_model::Params<f64>, nominal: &clutch_model::Params<f64>) -> Self {
+        Self {
+            theta: truth.theta,
+            d: truth.d,
+            f: truth.f,
+            k_z: truth.k_z,
+            c_scale: [truth.c_supp / nominal.c_supp, truth.c_ex / nominal.c_ex],
+        }
+    }
+}
+
+/// The label of an oracle: the parts of the truth it is given, comma separated.
+fn oracle_label(o: &crate::observers::Oracle) -> String {
+    let mut parts = Vec::new();
+    if o.load {
+        parts.push("load");
+    }
+    if o.calibration {
+        parts.push("calibration");
+    }
+    parts.join(", ")
 }
 
 /// One run: one scenario with one seed.
@@ -147,6 +200,8 @@ pub struct RunResult {
     pub window: (f64, f64),
     /// Each observer, in the order of the study's observers.
     pub observers: Vec<ObserverOutcome>,
+    /// The run's truth at its end (drawn for its seed in a family of trucks).
+    pub truth: RunTruth,
     /// What the controller was fed: `truth` or `observer <name>`.
     pub feedback: String,
     /// Tracking of the reference by the true position, per segment.
@@ -219,6 +274,18 @@ pub struct SummaryRow {
     pub c_supp_scale: Option<Stat>,
     /// Final exhaust conductance scale.
     pub c_ex_scale: Option<Stat>,
+    /// `|theta_hat_1 / theta_1 - 1|` at the end of each run.
+    pub theta_1_error: Option<Stat>,
+    /// `|theta_hat_2 / theta_2 - 1|`.
+    pub theta_2_error: Option<Stat>,
+    /// `|D_hat / D - 1|`.
+    pub d_error: Option<Stat>,
+    /// `|F_hat / F - 1|`.
+    pub f_error: Option<Stat>,
+    /// The largest relative error of `theta_hat` over the second half of each run.
+    pub theta_error_late: Option<Stat>,
+    /// The parts of the truth the observer was given (an oracle), empty for an estimator.
+    pub oracle: String,
 }
 
 /// The tracking of one scenario over all seeds, positions in metres.
@@ -392,14 +459,20 @@ impl Study {
         let spec = self.scenarios.get(scenario).ok_or(StudyError::Empty("no scenario"))?;
         let sc = Scenario { seed, ..spec.scenario.clone() };
         let fail = |source: ExperimentError| StudyError::Run { scenario: spec.name.clone(), seed, source };
-        let mut run = ObservedRun::start_with(&sc, &self.observers, threading).map_err(fail)?;
+        // This run's truth (its seed's draw in a family of trucks) and the observers as they
+        // run on it (an oracle is given part of it).
+        let truth = sc.true_params();
+        let observers: Vec<ObserverSpec> = self.observers.iter().map(|o| o.for_truth(&truth)).collect();
+        let mut run = ObservedRun::start_with(&sc, &observers, threading).map_err(fail)?;
         let window = table_v_window(sc.duration);
         let mut scores = Scores::new(run.observers().estimates(), window, &[]);
         let mut tracking = Tracking::for_scenario(&sc).map_err(|e| fail(e.into()))?;
+        let mut late = vec![0.0_f64; observers.len()];
+        let late_start = 0.5 * sc.duration;
         let mut recorder = match record_dir {
             Some(dir) => {
                 let path = dir.join(format!("{}-seed{seed}.mcap", file_stem(&spec.name)));
-                let md = metadata::simulation_metadata(&spec.name, &sc, &self.observers);
+                let md = metadata::simulation_metadata(&spec.name, &sc, &observers);
                 let recorder = RecorderOptions { encoding, ..RecorderOptions::default() };
                 Some(Recorder::create_with(path, &md, recorder)?)
             }
@@ -408,6 +481,17 @@ impl Study {
         while let Some((s, estimates)) = run.next_sample() {
             if s.k > 0 {
                 scores.add(s.t, estimates, Some(s.truth.p_a), Some(s.p_a_meas));
+            }
+            if s.t >= late_start {
+                let theta = match &sc.drift {
+                    Some(d) => d.at(&truth, s.t, sc.duration).theta,
+                    None => truth.theta,
+                };
+                for (worst, e) in late.iter_mut().zip(estimates) {
+                    for (hat, th) in e.theta_hat.iter().zip(theta) {
+                        *worst = worst.max((hat / th - 1.0).abs());
+                    }
+                }
             }
             tracking.add_sample(&s);
             if let Some(rec) = recorder.as_mut() {
@@ -418,12 +502,14 @@ impl Study {
             rec.finish()?;
         }
         let samples = run.len_total().max(1) as f64;
-        let observers = self
-            .observers
+        let end = sc.true_params_at(sc.duration);
+        let outcomes = observers
             .iter()
             .zip(scores.finish())
-            .map(|(o, score)| {
+            .zip(late)
+            .map(|((o, score), theta_error_late)| {
                 let t = &score.table_v;
+                let rel = |hat: f64, truth: f64| hat / truth - 1.0;
                 ObserverOutcome {
                     observer: o.name.clone(),
                     max_true: t.vs_true.max(),
@@ -436,6 +522,14 @@ impl Study {
                     c_scale: score.last.c_scale,
                     adapting: score.adapting as f64 / samples,
                     flagged: score.flagged,
+                    theta_error: [
+                        rel(score.last.theta_hat[0], end.theta[0]),
+                        rel(score.last.theta_hat[1], end.theta[1]),
+                    ],
+                    d_error: rel(score.last.d_hat, end.d),
+                    f_error: rel(score.last.f_hat, end.f),
+                    theta_error_late,
+                    oracle: oracle_label(&o.oracle),
                 }
             })
             .collect();
@@ -444,7 +538,8 @@ impl Study {
             scenario: spec.name.clone(),
             seed,
             window,
-            observers,
+            observers: outcomes,
+            truth: RunTruth::of(&end, &sc.nominal),
             feedback: sc.feedback.label(),
             stable: tracking.stable(),
             tracking,
@@ -513,6 +608,12 @@ impl Study {
                     f_hat: stat(&|x| Some(x.f_hat)),
                     c_supp_scale: stat(&|x| Some(x.c_scale[0])),
                     c_ex_scale: stat(&|x| Some(x.c_scale[1])),
+                    theta_1_error: stat(&|x| Some(x.theta_error[0].abs())),
+                    theta_2_error: stat(&|x| Some(x.theta_error[1].abs())),
+                    d_error: stat(&|x| Some(x.d_error.abs())),
+                    f_error: stat(&|x| Some(x.f_error.abs())),
+                    theta_error_late: stat(&|x| Some(x.theta_error_late)),
+                    oracle: oracle_label(&o.oracle),
                 });
             }
         }
@@ -526,6 +627,15 @@ fn file_stem(name: &str) -> String {
     name.chars()
         .map(|c| if c.is_ascii_alphanumeric() || matches!(c, '+' | '-' | '_' | '.' | '@') { c } else { '_' })
         .collect()
+}
+
+/// An observer's name in the tables, with the parts of the truth an oracle is given.
+fn observer_label(name: &str, oracle: &str) -> String {
+    if oracle.is_empty() {
+        name.to_owned()
+    } else {
+        format!("{name} (oracle: {oracle})")
+    }
 }
 
 fn kpa(s: &Option<Stat>) -> String {
@@ -568,7 +678,7 @@ impl StudyResult {
                 s,
                 "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {}, {} |",
                 r.scenario,
-                r.observer,
+                observer_label(&r.observer, &r.oracle),
                 kpa(&r.max_true),
                 kpa(&r.mean_true),
                 kpa(&r.max_measured),
@@ -583,6 +693,28 @@ impl StudyResult {
         }
         for (name, max, mean) in PAPER_TABLE_V {
             let _ = writeln!(s, "| paper (test truck) | {name} order | | | {max:.2} | {mean:.2} | | | | | |");
+        }
+        let _ = writeln!(
+            s,
+            "\n### Parameters against each run's own truth: |relative error| at the end, %, mean ± sd (worst seed)\n"
+        );
+        let _ = writeln!(s, "| scenario | observer | θ̂_1 | θ̂_2 | D̂ | F̂ | θ̂ over the second half, largest |");
+        let _ = writeln!(s, "|---|---|---:|---:|---:|---:|---:|");
+        let pct = |x: &Option<Stat>| {
+            x.map_or_else(|| "-".to_owned(), |s| format!("{} ({:.1})", s.text(100.0, 1), 100.0 * s.max))
+        };
+        for r in &self.summary {
+            let _ = writeln!(
+                s,
+                "| {} | {} | {} | {} | {} | {} | {} |",
+                r.scenario,
+                observer_label(&r.observer, &r.oracle),
+                pct(&r.theta_1_error),
+                pct(&r.theta_2_error),
+                pct(&r.d_error),
+                pct(&r.f_error),
+                pct(&r.theta_error_late)
+            );
         }
         let _ = writeln!(s, "\n### Tracking of the reference, mm (mean ± sd over the seeds)\n");
         let _ = write!(s, "| scenario | controller fed | RMS | max | max, last 10 s | overshoot |");
@@ -627,23 +759,29 @@ impl StudyResult {
         let _ = writeln!(s, "\n### Runs\n");
         let _ = writeln!(
             s,
-            "| scenario | seed | observer | max vs true | mean vs true | θ̂_1 | θ̂_2 | D̂ | adapting | wall (s) |"
+            "| scenario | seed | observer | max vs true | mean vs true | θ̂_1 (θ_1) | θ̂_2 (θ_2) | D̂ (D) | F̂ (F) | adapting | wall (s) |"
         );
-        let _ = writeln!(s, "|---|---:|---|---:|---:|---:|---:|---:|---:|---:|");
+        let _ = writeln!(s, "|---|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|");
         for run in &self.runs {
+            let t = &run.truth;
             for o in &run.observers {
                 let k = |x: Option<f64>| x.map_or_else(|| "-".to_owned(), |v| format!("{:.2}", v / 1e3));
                 let _ = writeln!(
                     s,
-                    "| {} | {} | {} | {} | {} | {:.3} | {:.3} | {:.0} | {:.0} % | {:.2} |",
+                    "| {} | {} | {} | {} | {} | {:.3} ({:.3}) | {:.3} ({:.3}) | {:.0} ({:.0}) | {:.0} ({:.0}) | {:.0} % | {:.2} |",
                     run.scenario,
                     run.seed,
-                    o.observer,
+                    observer_label(&o.observer, &o.oracle),
                     k(o.max_true),
                     k(o.mean_true),
                     o.theta_hat[0],
+                    t.theta[0],
                     o.theta_hat[1],
+                    t.theta[1],
                     o.d_hat,
+                    t.d,
+                    o.f_hat,
+                    t.f,
                     100.0 * o.adapting,
                     run.wall_s
                 );

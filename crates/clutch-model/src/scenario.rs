@@ -178,10 +178,14 @@ impl Scenario {
         Self { truth: realistic.nominal, spread: Some(TruthSpread::trucks()), ..realistic }
     }
 
-    /// The `wear` scenario: `realistic` with a clutch that wears over the run ([`Drift::wear`]:
-    /// `theta` 20 % up and `D` 30 % down, linearly), meant for runs of an hour.
+    /// The `wear` scenario: the `realistic` plant and sensor with a calibrated actuator (the
+    /// valves and the friction as the nominal model has them) whose clutch wears over the
+    /// run ([`Drift::wear`]: `theta` 20 % up and `D` 30 % down, linearly), meant for runs of
+    /// an hour. It asks one question, whether the adaptation follows a moving clutch; the
+    /// calibration mismatch of `realistic` on top is `realistic+wear`.
     pub fn wear() -> Self {
-        Self { drift: Some(Drift::wear()), ..Self::realistic() }
+        let realistic = Self::realistic();
+        Self { truth: realistic.nominal, drift: Some(Drift::wear()), ..realistic }
     }
 
     /// Scenario by name: one of [`SCENARIO_BASES`].
@@ -412,7 +416,11 @@ mod tests {
     #[test]
     fn wear_drifts_the_truth_over_the_run() {
         let wear = Scenario { duration: 100.0, ..Scenario::parse("wear").unwrap() };
-        assert_eq!((wear.truth, wear.plant), (Scenario::realistic().truth, PlantKind::Pwm));
+        assert_eq!(
+            (wear.truth, wear.plant, wear.sensor),
+            (Params::default(), PlantKind::Pwm, SensorConfig::realistic())
+        );
+        assert_eq!(Scenario::parse("realistic+wear").unwrap().truth, Scenario::realistic().truth);
         let end = wear.true_params_at(100.0);
         assert!((end.theta[0] - 1.2 * wear.truth.theta[0]).abs() < 1e-12 && (end.d - 0.7 * wear.truth.d).abs() < 1e-9);
         assert_eq!(wear.true_params_at(0.0), wear.true_params());

@@ -13,6 +13,7 @@ use crate::gating::Gating;
 use crate::input::InputPolicy;
 use crate::leakage::Leakage;
 use crate::projection::Projection;
+use crate::regression::LeastSquares;
 use crate::schedule::GammaSchedule;
 
 /// Which observer.
@@ -132,6 +133,63 @@ impl Default for Discretisation {
     }
 }
 
+/// How the load weights, the damping and the Coulomb level adapt.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(
+    feature = "serde",
+    serde(deny_unknown_fields, bound(deserialize = "T: serde::Deserialize<'de>, LeastSquares<T>: Default"))
+)]
+pub enum Adaptation<T> {
+    /// The paper's gradient laws (19)-(20) on the injection error, with this configuration's
+    /// gating, Gamma schedule, projection, further laws (`extra_adaptation`), leakage and
+    /// dead zone.
+    Gradient,
+    /// Filtered-regressor least squares on the force balance (1) with an open-loop pressure
+    /// prediction ([`regression`](crate::regression)); gated by `gating`, projected onto the
+    /// `projection` box. `extra_adaptation`, `leakage`, `dead_zone` and the Gamma schedule do
+    /// not apply to the parameters it estimates.
+    LeastSquares(LeastSquares<T>),
+}
+
+impl<T> Adaptation<T> {
+    /// The names of the choices, as the Python binding spells them.
+    pub const NAMES: [&'static str; 2] = ["gradient", "least_squares"];
+
+    /// This choice's name (one of [`NAMES`](Self::NAMES)).
+    pub fn name(&self) -> &'static str {
+        match self {
+            Self::Gradient => "gradient",
+            Self::LeastSquares(_) => "least_squares",
+        }
+    }
+
+    /// The least-squares settings, if that is the choice.
+    pub fn least_squares(&self) -> Option<&LeastSquares<T>> {
+        match self {
+            Self::Gradient => None,
+            Self::LeastSquares(ls) => Some(ls),
+        }
+    }
+}
+
+impl<T: Real> Adaptation<T> {
+    /// The same choice in another float type.
+    pub fn cast<U: Real>(&self) -> Adaptation<U> {
+        match self {
+            Self::Gradient => Adaptation::Gradient,
+            Self::LeastSquares(ls) => Adaptation::LeastSquares(ls.cast()),
+        }
+    }
+}
+
+impl<T> Default for Adaptation<T> {
+    /// The paper's gradient laws.
+    fn default() -> Self {
+        Self::Gradient
+    }
+}
+
 /// Default Euler sub-steps per sample: ten sub-steps of 0.1 ms, as on the paper's target.
 ///
 /// The choice is deliberate. On the clean 150 s recording with the observer started at the
@@ -151,7 +209,7 @@ pub const DEFAULT_SUBSTEPS: u16 = 10;
         default,
         deny_unknown_fields,
         bound(
-            deserialize = "T: serde::Deserialize<'de>, Config<T>: Default, clutch_model::Params<T>: Default, Gains<T>: Default, InputPolicy<T>: Default, Friction<T>: Default, Leakage<T>: Default"
+            deserialize = "T: serde::Deserialize<'de>, Config<T>: Default, clutch_model::Params<T>: Default, Gains<T>: Default, InputPolicy<T>: Default, Friction<T>: Default, Leakage<T>: Default, LeastSquares<T>: Default"
         )
     )
 )]
@@ -175,6 +233,9 @@ pub struct Config<T> {
     pub input: InputPolicy<T>,
     /// How the LuGre state estimate (18c) is driven.
     pub friction: Friction<T>,
+    /// How `theta_hat`, `D_hat` (and `F_hat`) adapt: the paper's gradient laws or least
+    /// squares on the force balance.
+    pub adaptation: Adaptation<T>,
     /// Further adapted parameters (none in the paper).
     pub extra_adaptation: ExtraAdaptation<T>,
     /// Leakage of the adapted parameters toward the nominal model (none in the paper).
@@ -238,6 +299,7 @@ fn paper_f64() -> Config<f64> {
         projection: Projection::default(),
         input: InputPolicy::default(),
         friction: Friction::paper(),
+        adaptation: Adaptation::Gradient,
         extra_adaptation: ExtraAdaptation::default(),
         leakage: Leakage::default(),
         dead_zone: 0.0,
@@ -278,6 +340,7 @@ impl<T: Real> Config<T> {
             projection: self.projection.cast(),
             input: self.input.cast(),
             friction: self.friction.cast(),
+            adaptation: self.adaptation.cast(),
             extra_adaptation: self.extra_adaptation.cast(),
             leakage: self.leakage.cast(),
             dead_zone: c(self.dead_zone),
@@ -302,6 +365,9 @@ impl<T: Real> Config<T> {
         self.projection.validate()?;
         self.input.validate()?;
         self.friction.validate()?;
+        if let Some(ls) = self.adaptation.least_squares() {
+            ls.validate()?;
+        }
         self.extra_adaptation.validate(self.params.f)?;
         self.leakage.validate()?;
         check_range("dead_zone", self.dead_zone, 0.0, 10.0)?;

@@ -20,9 +20,11 @@ pub mod leakage;
 pub mod lyapunov;
 pub mod observer;
 pub mod projection;
+pub mod regression;
+mod ring;
 pub mod schedule;
 
-pub use config::{Config, Discretisation, Order, ValidConfig, DEFAULT_SUBSTEPS};
+pub use config::{Adaptation, Config, Discretisation, Order, ValidConfig, DEFAULT_SUBSTEPS};
 pub use error::ConfigError;
 pub use estimate::{Estimate, EstimateField, Sample, Status, ESTIMATE_FIELDS, ESTIMATE_FIELD_COUNT};
 pub use extra::{ExtraAdaptation, Law};
@@ -36,4 +38,5 @@ pub use observer::{
     full_order_rhs, observer_rhs, reduced_order_rhs, Observer, ObserverState, ObserverVector, RhsInput,
 };
 pub use projection::Projection;
+pub use regression::LeastSquares;
 pub use schedule::GammaSchedule;

@@ -27,6 +27,7 @@ use crate::error::ConfigError;
 use crate::estimate::{Estimate, Sample, Status};
 use crate::gating::History;
 use crate::input::{check_duties, Expectation, PositionCheck};
+use crate::regression::{LeastSquares, Regression, RegressionConstants, RegressionInput};
 use scheme::Scheme;
 use state::Integrated;
 
@@ -91,8 +92,25 @@ impl<T: Real> Observer<T> {
             dy_dt_filtered: T::ZERO,
             speed_filtered: T::ZERO,
         };
-        let mut state = ObserverState { integrated, history, settle_left: 0, last: Estimate::default(), samples: 1 };
         let scheme = Scheme::new(&cfg, &model);
+        let regression = match &scheme.regression {
+            Some(c) => Regression::new(c, [cfg.theta0[0], cfg.theta0[1], cfg.d0, p.f], integrated.m_hat_a.get(), y0),
+            // Unused: any constants do.
+            None => Regression::new(
+                &RegressionConstants::new(
+                    &LeastSquares::<f64>::default().cast(),
+                    T::ONE,
+                    cfg.sample_period,
+                    1,
+                    ([T::ZERO; 2], [T::ONE; 2], [T::ZERO, T::ONE]),
+                ),
+                [T::ZERO; 4],
+                T::ZERO,
+                y0,
+            ),
+        };
+        let mut state =
+            ObserverState { integrated, history, regression, settle_left: 0, last: Estimate::default(), samples: 1 };
         let mut obs = Self { cfg, model, scheme, range, state };
         state.last = obs.make_estimate(&state.integrated, y0, false, Status::default());
         obs.state = state;
@@ -158,7 +176,9 @@ impl<T: Real> Observer<T> {
         // The integrated quantities are updated in place; this copy is what a fault rolls
         // back to (one copy per sample: on the Cortex-M4F each is a call of memcpy).
         let before = self.state.integrated;
+        let regression_before = self.state.regression;
         let x = &mut self.state.integrated;
+        let reg = self.scheme.regression.is_some().then_some(&mut self.state.regression);
 
         // Classify.
         let (duties, duty_check) = check_duties(sample.duties);
@@ -179,15 +199,25 @@ impl<T: Real> Observer<T> {
                 self.state.history.push(y);
                 let adapt = self.cfg.gating.allows(&self.state.history) && self.state.settle_left == 0;
                 self.state.settle_left = self.state.settle_left.saturating_sub(1);
-                self.scheme.integrate(&self.cfg, &self.model, x, (y0, delta), opening, adapt);
+                self.scheme.integrate(&self.cfg, &self.model, x, reg, (y0, delta), opening, adapt);
                 x.delta_prev = delta;
                 x.y_prev = y;
+                if let Some(c) = &self.scheme.regression {
+                    // Least squares: the force balance of this sample, then the estimates.
+                    let input = RegressionInput { y, p_b: self.model.pressure_b(x.m_hat_b.get(), y) };
+                    let [t1, t2, d, f] = self.state.regression.update(c, &self.model, input, adapt);
+                    x.theta_hat[0].set(t1);
+                    x.theta_hat[1].set(t2);
+                    x.d_hat.set(d);
+                    x.f_hat.set(f);
+                }
                 (adapt, y)
             }
             PositionCheck::Reanchored => {
                 // After a long dropout the displacement since the last good sample is
                 // unknown: predict this interval open-loop and restart from y.
-                self.scheme.integrate_open_loop(&self.cfg, &self.model, x, y, opening, self.range);
+                self.scheme.integrate_open_loop(&self.cfg, &self.model, x, reg, y, opening, self.range);
+                self.state.regression.restart(y);
                 if self.cfg.order == Order::Full {
                     x.y_hat.set(y);
                 }
@@ -200,7 +230,20 @@ impl<T: Real> Observer<T> {
             }
             PositionCheck::NonFinite | PositionCheck::OutOfRange | PositionCheck::Jump => {
                 let y0 = x.y_prev;
-                self.scheme.integrate_open_loop(&self.cfg, &self.model, x, y0, opening, self.range);
+                self.scheme.integrate_open_loop(&self.cfg, &self.model, x, reg, y0, opening, self.range);
+                if let Some(c) = &self.scheme.regression {
+                    if check == PositionCheck::Jump {
+                        // A plausible position far from the observer's prediction: the
+                        // regression, which does not depend on that prediction, filters it
+                        // in (a glitch is one sample of a 5 Hz filter) without adapting.
+                        let input = RegressionInput { y, p_b: self.model.pressure_b(x.m_hat_b.get(), y) };
+                        self.state.regression.update(c, &self.model, input, false);
+                    } else {
+                        // No position: the filters start again at the next one.
+                        let y_next = x.y_prev;
+                        self.state.regression.restart(y_next);
+                    }
+                }
                 (false, x.y_prev)
             }
         };
@@ -213,10 +256,11 @@ impl<T: Real> Observer<T> {
         };
         let mut status =
             Status { position: check, duties: duty_check, misses, stale: misses >= policy.stale_after, fault: false };
-        let y_report = if x.is_finite() {
+        let y_report = if x.is_finite() && self.state.regression.is_finite() {
             y_report
         } else {
             *x = before;
+            self.state.regression = regression_before;
             status.fault = true;
             before.y_prev
         };

@@ -9,6 +9,8 @@ use super::state::Integrated;
 use crate::config::{Config, Discretisation, Order};
 use crate::friction::{Friction, FrictionDrive, FrictionSpeed};
 use crate::gains::Gains;
+use crate::projection::Projection;
+use crate::regression::{Regression, RegressionConstants};
 
 /// Constants of the discrete scheme, computed once at construction.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -27,6 +29,8 @@ pub(crate) struct Scheme<T> {
     drive_filter: T,
     /// The same for the `Filtered` speed's low-pass.
     speed_filter: T,
+    /// Constants of the least-squares adaptation, if configured.
+    pub(crate) regression: Option<RegressionConstants<T>>,
 }
 
 /// The signals of one sub-step: measured position, `dy/dt`, the speed of (18c) and the
@@ -59,6 +63,14 @@ impl<T: Real> Scheme<T> {
                 T::ZERO
             },
             speed_filter: cfg.friction.speed.tau().map_or(T::ZERO, |&tau| T::ONE - (-(cfg.sample_period / tau)).exp()),
+            regression: cfg.adaptation.least_squares().map(|ls| {
+                let wide = (T::from_f64(1e-12), T::from_f64(1e12));
+                let bounds = match cfg.projection {
+                    Projection::Box { theta_min, theta_max, d_min, d_max } => (theta_min, theta_max, [d_min, d_max]),
+                    Projection::None => ([wide.0; 2], [wide.1; 2], [wide.0, wide.1]),
+                };
+                RegressionConstants::new(ls, p.k_z / p.f, cfg.sample_period, n, bounds)
+            }),
         }
     }
 
@@ -143,12 +155,16 @@ impl<T: Real> Scheme<T> {
         cfg: &Config<T>,
         model: &Model<T>,
         x: &mut Integrated<T>,
+        mut reg: Option<&mut Regression<T>>,
         (y0, delta): (T, T),
         opening: Opening<T>,
         adapt: bool,
     ) {
         let gains = &cfg.gains;
         let h = self.h;
+        // The gradient laws adapt only where the least squares do not.
+        let adapt = adapt && reg.is_none();
+        let rc = self.begin_regression(reg.as_deref_mut(), opening);
         match cfg.discretisation {
             Discretisation::Interval { .. } => {
                 // dy/dt = (y_k - y_(k-1)) / Ts, constant on the interval; y interpolated at
@@ -168,6 +184,9 @@ impl<T: Real> Scheme<T> {
                 for i in 0..self.substeps {
                     let frac = (T::from_u32(u32::from(i)) + T::HALF) * self.inv_n;
                     let step = Substep { y: y0 + frac * delta, dy_dt, speed, z_decay, z_drive, opening };
+                    if let (Some(r), Some(rc)) = (reg.as_deref_mut(), rc) {
+                        r.substep(rc, model, step.y, opening, [x.c_scale[0].get(), x.c_scale[1].get()], h);
+                    }
                     self.substep(cfg, model, gains, x, step, adapt);
                 }
             }
@@ -181,10 +200,27 @@ impl<T: Real> Scheme<T> {
                 for i in 0..self.substeps {
                     let (dy_dt, z_decay) = if i == 0 { (impulse, z_first) } else { (T::ZERO, T::ONE) };
                     let step = Substep { y: y0, dy_dt, speed: dy_dt.abs(), z_decay, z_drive: None, opening };
+                    if let (Some(r), Some(rc)) = (reg.as_deref_mut(), rc) {
+                        r.substep(rc, model, y0, opening, [x.c_scale[0].get(), x.c_scale[1].get()], h);
+                    }
                     self.substep(cfg, model, gains, x, step, adapt);
                 }
             }
         }
+    }
+
+    /// The least-squares constants, after telling the regression a sample begins.
+    #[inline]
+    fn begin_regression(
+        &self,
+        reg: Option<&mut Regression<T>>,
+        opening: Opening<T>,
+    ) -> Option<&RegressionConstants<T>> {
+        let rc = self.regression.as_ref()?;
+        if let Some(r) = reg {
+            r.begin_sample(rc, opening);
+        }
+        Some(rc)
     }
 
     /// The exact decay of `z_hat` over one sub-step at friction speed `speed`:
@@ -228,6 +264,7 @@ impl<T: Real> Scheme<T> {
         cfg: &Config<T>,
         model: &Model<T>,
         x: &mut Integrated<T>,
+        mut reg: Option<&mut Regression<T>>,
         y0: T,
         opening: Opening<T>,
         range: (T, T),
@@ -235,12 +272,17 @@ impl<T: Real> Scheme<T> {
         let gains = Gains { l_y: T::ZERO, ..cfg.gains };
         let h = self.h;
         let mut y = y0;
+        let rc = self.begin_regression(reg.as_deref_mut(), opening);
         for _ in 0..self.substeps {
             let v = x.v_hat;
             let speed = v.abs();
             let z_decay = self.z_decay(speed);
             // Without a measurement the prediction is the paper's: v_hat drives (18c).
             let step = Substep { y: y + T::HALF * h * v, dy_dt: v, speed, z_decay, z_drive: None, opening };
+            // The open-loop mass of the least squares follows the valves whatever the position.
+            if let (Some(r), Some(rc)) = (reg.as_deref_mut(), rc) {
+                r.substep(rc, model, step.y, opening, [x.c_scale[0].get(), x.c_scale[1].get()], h);
+            }
             self.substep(cfg, model, &gains, x, step, false);
             y += h * v;
         }

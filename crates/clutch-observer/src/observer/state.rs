@@ -4,6 +4,7 @@
 use crate::compensated::Acc;
 use crate::estimate::Estimate;
 use crate::gating::History;
+use crate::regression::Regression;
 
 /// The continuous observer state `(y_hat, v_hat, z_hat, m_hat_A, m_hat_B, theta_hat,
 /// D_hat)`, and the type of its time derivative.
@@ -108,11 +109,20 @@ impl<T: clutch_model::Real> Integrated<T> {
 /// [`Observer::restore`](super::Observer::restore).
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(
+    feature = "serde",
+    serde(bound(
+        serialize = "T: clutch_model::Real + serde::Serialize",
+        deserialize = "T: clutch_model::Real + serde::Deserialize<'de>"
+    ))
+)]
 pub struct ObserverState<T> {
     // The field names are part of the serialised form: keep them.
     #[cfg_attr(feature = "serde", serde(rename = "core"))]
     pub(crate) integrated: Integrated<T>,
     pub(crate) history: History,
+    /// The least-squares adaptation's filters and estimates (unused by the gradient laws).
+    pub(crate) regression: Regression<T>,
     /// Samples left during which adaptation stays held after a re-anchoring.
     pub(crate) settle_left: u32,
     pub(crate) last: Estimate<T>,

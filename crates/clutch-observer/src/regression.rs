@@ -1,0 +1,691 @@
+//! Adaptation by filtered-regressor least squares: the load weights, the damping and the
+//! Coulomb level estimated from the force balance (1) itself, not from the injection error.
+//!
+//! # Why not the injection error
+//!
+//! The paper's laws (19)-(20) integrate the injection error `e = dy/dt - v_hat` times a
+//! regressor. Three things keep them from finding a truck's parameters:
+//!
+//! - The chamber-mass injection (18d) answers a force error within tens of milliseconds (at
+//!   the 9 mm hold its rate is some 80 1/s against the load law's 8 1/s), so the error the
+//!   laws see is mostly gone before they can use it, and at rest the pressure estimate simply
+//!   follows whatever `theta_hat` says.
+//! - `v_hat` carries the noise of the 1 ms position differences, correlated with the noise
+//!   of `e` (the observer filters the one into the other): `v_hat e` has a mean that drives
+//!   `D_hat` with the sensor noise alone.
+//! - Their gains are fixed: `D_hat` moves only during the ramps, so slowly at the paper's
+//!   `gamma_D` that it keeps its initial value for minutes.
+//!
+//! # The regression
+//!
+//! Every sample, the force balance of the actuator,
+//!
+//! ```text
+//! M d2y/dt2 + D dy/dt + phi(y)^T theta + F z = A_A p_A - A_B p_B - A_0 P_0        (1), (4), (5)
+//! ```
+//!
+//! is passed, every term of it, through the same second-order low-pass
+//! `L(s) = omega^2 / (s + omega)^2` (two first-order stages, exact for a signal held over
+//! the sample). Filtering commutes with differencing, so the filtered acceleration and
+//! velocity are the second and first centred differences of the filtered position: nothing
+//! differentiates the sensor noise beyond the filter's bandwidth, and at 5 Hz the filtered
+//! terms carry hundredths of a newton of it. The velocity and the acceleration, being a
+//! stationary signal's first and second centred differences, are uncorrelated at the same
+//! instant, so the noise does not bias the damping either. All terms are aligned at the
+//! middle of the two differences, the sample before the last.
+//!
+//! The pressure in it is not the observer's estimate (which the mass injection makes agree
+//! with `theta_hat`, whatever it is) but an **open-loop prediction**: the chamber-A mass
+//! integrated from the valve flows (11) alone, at the measured volumes, in the observer's
+//! own sub-steps; chamber B as the observer integrates it (it has no injection). The
+//! prediction does not drift: every exhaust to ambient pins its pressure to `P_0`, as it
+//! does the truth's, whatever the conductances.
+//!
+//! The friction state in it is the regression's own: (6) driven by the measured velocity
+//! (low-passed over 5 ms), so that nothing in the regression depends on the observer's
+//! estimates, which depend on the parameters it estimates. The regression `Y = psi^T x`
+//! with `x = (theta_1, theta_2, D, F)`, `psi = (L phi_1(y), L phi_2(y), L dy/dt, L z)` and
+//! `Y = L(A_A p_A,open - A_B p_hat_B - A_0 P_0) - M L d2y/dt2` is solved by recursive
+//! least squares with forgetting (each variance grows at `1 / memory` between the data,
+//! up to its initial value: a direction the data do not excite regains at most its prior
+//! uncertainty, so the gain cannot wind up during a long standstill), each estimate
+//! projected onto its interval. The estimates replace (19)-(20) and the Coulomb law; the observer's
+//! injections and everything else stay as configured.
+//!
+//! # What it converges to
+//!
+//! On an exact model the truth. Where the valve conductances differ from the nominal ones,
+//! the parameters that make the nominal flow model agree with the motion: from position and
+//! duties alone, the scale of the pressure above ambient and the scale of the load curve
+//! cannot be told apart (docs/accuracy.md), and the nominal conductances are the only anchor
+//! of that scale. Outside Proposition 1: the boundedness property test covers it.
+
+use clutch_model::{Model, Opening, Real};
+
+use crate::error::{check_range, ConfigError};
+use crate::ring::Ring;
+
+/// Number of parameters the regression estimates: `theta_1`, `theta_2`, `D`, `F`.
+pub const REGRESSION_PARAMS: usize = 4;
+
+/// Scale of each parameter inside the regression (so that the covariance is of order 1 in
+/// every direction): `theta_i` as they are (a unit is 400 N on the plateau), `D` in
+/// 1000 N s/m, `F` in 100 N.
+const PARAM_SCALE: [f64; REGRESSION_PARAMS] = [1.0, 1.0, 1000.0, 100.0];
+
+/// Half-width of the centred difference that moves the regression's LuGre state, samples:
+/// its displacement per sample at `t_(k-N)` is `(y_k - y_(k-2N-1)) / (2N + 1)`, the step of a
+/// moving average of `2N + 1` samples centred there. With N = 33 (67 ms) the 0.028 m/s noise
+/// of a 1 ms difference falls to 0.4 mm/s and vibration above 15 Hz to a sixth or less,
+/// well below the slowest ramp (the slip, 3.1 mm/s). The regression works N samples in the
+/// past, every term delayed alike, so nothing is out of step.
+const DELAY: usize = 33;
+
+/// Positions kept: the centred difference spans `2 N + 2` of them.
+const SPAN: usize = 2 * DELAY + 2;
+
+/// Time constant of the running estimate of the position noise, s.
+const NOISE_TIME: f64 = 5.0;
+
+/// Largest half-width the delay lines hold, samples.
+pub const MAX_SMOOTHING: u16 = DELAY as u16;
+
+/// Settings of the filtered-regressor least squares (module docs).
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(
+    feature = "serde",
+    serde(default, deny_unknown_fields, bound(deserialize = "T: serde::Deserialize<'de>, LeastSquares<T>: Default"))
+)]
+pub struct LeastSquares<T> {
+    /// Corner of the regression filter `omega / (2 pi)`, Hz. Default 5 Hz: below the PWM
+    /// frequency and the sensor's noise and vibration, above the reference's ramps.
+    pub bandwidth: T,
+    /// Memory of the exponential forgetting, s (the forgetting factor per sample is
+    /// `1 - Ts / memory`). Default 30 s: a dozen cycles of the reference, short against
+    /// wear.
+    pub memory: T,
+    /// Standard deviation of the regression's residual, N: what the model does not explain
+    /// (the PWM ripple and timing the mean-value valves miss). Sets the weight of the data
+    /// against the initial uncertainty. Default 20 N.
+    pub residual: T,
+    /// Initial standard deviations of `theta_1`, `theta_2`, `D` (N s/m) and `F` (N): how far
+    /// from `theta0`, `D0` and the nominal `F` the truth may be. Default 10, 10, 5000, 300.
+    pub prior: [T; REGRESSION_PARAMS],
+    /// Also estimate the Coulomb level `F` (the nominal `F` otherwise). Default on.
+    pub coulomb: bool,
+    /// Largest half-width `N` of the centred difference that drives the regression's
+    /// friction state, samples (at most [`MAX_SMOOTHING`]); the regression lags the samples
+    /// by as many. Default 33 (67 ms).
+    pub smoothing: u16,
+    /// The noise the smoothed velocity may keep, m/s: the half-width actually used is the
+    /// smallest (of at least one sample) that brings the measured position noise down to
+    /// it, so that an exact sensor keeps the friction state exact and a noisy one averages
+    /// over up to `smoothing` samples. Default 0.5 mm/s, a sixth of the slowest ramp.
+    pub speed_noise: T,
+    /// The friction state holds while the smoothed speed is below this many standard
+    /// deviations of its noise (a dead band of 0 on an exact sensor). Default 3.
+    pub rest_sigmas: T,
+    /// Update the estimates only while the piston slides (the smoothed speed beyond the
+    /// dead band), where the friction state is known; at rest it is whatever presliding
+    /// left. Default on.
+    pub sliding_only: bool,
+    /// With `sliding_only`: how long the piston must have slid before a sample counts, in
+    /// time constants of one filter stage (`1 / omega`), so that nothing the filters still
+    /// remember was a friction transition. Default 3.
+    pub settle: T,
+    /// The PWM period of the valves in samples, for the open-loop prediction's valve timing
+    /// (0: the mean-value valves of (12)-(13), the flow spread evenly over the period). A
+    /// driver that switches a valve on at the start of each period for as long as its duty
+    /// asks delivers the period's flow early in it; spread evenly, the prediction lags the
+    /// truth by up to half a period, which the regression reads as damping. With the period
+    /// given, each period's flow is delivered from its start, for the fraction of the
+    /// period the mean opening (12)-(13) gives; a period starts where the duties change (the
+    /// ECU latches them per period) and every `pwm_period` samples after. Default 10.
+    pub pwm_period: u16,
+    /// Interval of `F_hat`, N. Default 0.5 to 2 times the nominal level... set by
+    /// [`Config::default`](crate::Config): here 150 to 600 N.
+    pub f_range: [T; 2],
+}
+
+impl Default for LeastSquares<f32> {
+    fn default() -> Self {
+        LeastSquares::<f64>::default().cast()
+    }
+}
+
+impl Default for LeastSquares<f64> {
+    fn default() -> Self {
+        Self {
+            bandwidth: 5.0,
+            memory: 30.0,
+            residual: 20.0,
+            prior: [10.0, 10.0, 5000.0, 300.0],
+            coulomb: true,
+            smoothing: 33,
+            speed_noise: 5e-4,
+            rest_sigmas: 3.0,
+            sliding_only: true,
+            settle: 3.0,
+            pwm_period: 10,
+            f_range: [150.0, 600.0],
+        }
+    }
+}
+
+impl<T: Real> LeastSquares<T> {
+    /// The same settings in another float type.
+    pub fn cast<U: Real>(&self) -> LeastSquares<U> {
+        let c = |x: T| U::from_f64(x.to_f64());
+        LeastSquares {
+            bandwidth: c(self.bandwidth),
+            memory: c(self.memory),
+            residual: c(self.residual),
+            prior: self.prior.map(c),
+            coulomb: self.coulomb,
+            smoothing: self.smoothing,
+            speed_noise: c(self.speed_noise),
+            rest_sigmas: c(self.rest_sigmas),
+            sliding_only: self.sliding_only,
+            settle: c(self.settle),
+            pwm_period: self.pwm_period,
+            f_range: [c(self.f_range[0]), c(self.f_range[1])],
+        }
+    }
+
+    /// Check the settings: bandwidth 0.01 to 100 Hz, memory 0.1 s to a day, residual and
+    /// prior positive, the `F` interval increasing within 1e5 N.
+    ///
+    /// # Errors
+    /// The first setting outside its range, named.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        check_range("adaptation.bandwidth", self.bandwidth, 0.01, 100.0)?;
+        check_range("adaptation.memory", self.memory, 0.1, 86_400.0)?;
+        check_range("adaptation.residual", self.residual, 1e-6, 1e6)?;
+        check_range("adaptation.speed_noise", self.speed_noise, 1e-6, 1.0)?;
+        check_range("adaptation.rest_sigmas", self.rest_sigmas, 0.0, 100.0)?;
+        check_range("adaptation.settle", self.settle, 0.0, 100.0)?;
+        check_range("adaptation.pwm_period", T::from_u32(u32::from(self.pwm_period)), 0.0, 1000.0)?;
+        check_range("adaptation.smoothing", T::from_u32(u32::from(self.smoothing)), 1.0, f64::from(MAX_SMOOTHING))?;
+        const FIELDS: [&str; REGRESSION_PARAMS] =
+            ["adaptation.prior[0]", "adaptation.prior[1]", "adaptation.prior[2]", "adaptation.prior[3]"];
+        for (field, p) in FIELDS.into_iter().zip(self.prior) {
+            check_range(field, p, 1e-9, 1e9)?;
+        }
+        check_range("adaptation.f_range[0]", self.f_range[0], 0.0, 1e5)?;
+        check_range("adaptation.f_range[1]", self.f_range[1], self.f_range[0].to_f64(), 1e5)?;
+        Ok(())
+    }
+}
+
+/// Signals the regression filters besides the position.
+const SIGNALS: usize = 4;
+
+/// A second-order low-pass of two identical first-order stages, per sample.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+struct LowPass<T> {
+    a: T,
+    b: T,
+}
+
+impl<T: Real> LowPass<T> {
+    fn at(x: T) -> Self {
+        Self { a: x, b: x }
+    }
+
+    /// One sample with input `u` held, stage gain `g = 1 - exp(-omega Ts)`; the output.
+    #[inline]
+    fn step(&mut self, u: T, g: T) -> T {
+        self.a += g * (u - self.a);
+        self.b += g * (self.a - self.b);
+        self.b
+    }
+}
+
+/// The running state of the regression (in the observer's `Copy` state).
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(
+    feature = "serde",
+    serde(bound(serialize = "T: Real + serde::Serialize", deserialize = "T: Real + serde::Deserialize<'de>"))
+)]
+pub(crate) struct Regression<T> {
+    /// The open-loop chamber-A mass, kg.
+    pub(crate) m_open: T,
+    /// The regression's own LuGre state (6), at the regression's instant `N` samples back,
+    /// driven by the centred difference of the measured position.
+    z: T,
+    /// Samples since the present PWM period started, and sub-steps since the sample did.
+    phase: u16,
+    substep: u16,
+    /// The mean openings (supply, exhaust) of the last sample (a change starts a PWM period).
+    last_opening: [T; 2],
+    /// Samples seen in all (the noise estimate's count; never restarted).
+    observed: u32,
+    /// Samples since the friction state last was in transition (`|z| < 0.99`).
+    sliding_for: u32,
+    /// Running estimate of the position noise's variance, m^2: the mean square of the
+    /// second difference over 6 (the signal's own second difference is some 1 um at most,
+    /// against 50 um of a 0.02 mm noise).
+    noise: T,
+    /// The last `2 N + 2` measured positions, m.
+    positions: Ring<T, SPAN>,
+    /// The last `N + 1` open-loop pressure forces, N.
+    forces: Ring<T, { DELAY + 1 }>,
+    /// Filtered position at this sample and the two before, m.
+    y: [T; 3],
+    y_filter: LowPass<T>,
+    /// Filters of `phi_1`, `phi_2`, `z` and the pressure force.
+    filters: [LowPass<T>; SIGNALS],
+    /// Their outputs at the previous sample (the regression's instant).
+    previous: [T; SIGNALS],
+    /// Samples filtered since the last (re)start: the regression waits until the filters
+    /// have forgotten their start.
+    warm: u32,
+    /// Estimates in regression units (`PARAM_SCALE`).
+    x: [T; REGRESSION_PARAMS],
+    /// Their information matrix (the inverse of the covariance), in the same units.
+    p: [[T; REGRESSION_PARAMS]; REGRESSION_PARAMS],
+}
+
+/// Constants of the regression, computed once.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct RegressionConstants<T> {
+    /// Stage gain of the filters.
+    g: T,
+    /// Forgetting factor per sample.
+    lambda: T,
+    /// Residual variance, N^2.
+    r: T,
+    /// Prior information of each parameter (the inverse of its initial variance),
+    /// regression units: the floor of the information matrix.
+    p0: [T; REGRESSION_PARAMS],
+    /// Whether each parameter is estimated.
+    active: [bool; REGRESSION_PARAMS],
+    scale: [T; REGRESSION_PARAMS],
+    /// `1 / Ts`, `1 / Ts^2`.
+    inv_ts: T,
+    inv_ts2: T,
+    /// Samples before the regression starts: five time constants of the filter.
+    warm_up: u32,
+    /// `K_z / F` of the nominal model, 1/m.
+    kz_over_f: T,
+    /// Whether the estimates move only while the piston slides.
+    sliding_only: bool,
+    /// The regression's delay and the largest half-width, samples.
+    half: usize,
+    /// `sqrt(2) / (Ts speed_noise)`: the smoothed span (in samples) that brings a position
+    /// noise `sigma` down to `speed_noise` is `sigma` times this.
+    span_per_noise: T,
+    /// `rest_sigmas sqrt(2)`: the dead band, as a displacement per sample, is this times
+    /// the position noise over the span.
+    rest_factor: T,
+    /// Gain per sample of the running noise estimate.
+    noise_gain: T,
+    /// Samples the filters remember (three time constants of one stage).
+    memory_samples: u32,
+    /// The PWM period in samples (0: mean-value valves) and in sub-steps.
+    pwm_period: u16,
+    pwm_substeps: T,
+    /// Sub-steps per sample.
+    substeps: u16,
+    /// Projection interval of each parameter, SI.
+    lo: [T; REGRESSION_PARAMS],
+    hi: [T; REGRESSION_PARAMS],
+}
+
+impl<T: Real> RegressionConstants<T> {
+    pub(crate) fn new(
+        ls: &LeastSquares<T>,
+        kz_over_f: T,
+        ts: T,
+        substeps: u16,
+        bounds: ([T; 2], [T; 2], [T; 2]),
+    ) -> Self {
+        let omega = T::from_f64(core::f64::consts::TAU) * ls.bandwidth;
+        let g = T::ONE - (-(omega * ts)).exp();
+        let lambda = T::ONE - ts / ls.memory;
+        let scale = PARAM_SCALE.map(T::from_f64);
+        // The prior information 1 / prior^2 of each parameter (regression units); a parameter
+        // that is not estimated keeps a unit information and a zero regressor (rls).
+        let active = [true, true, true, ls.coulomb];
+        let p0 = core::array::from_fn(|i| {
+            let s = ls.prior.get(i).copied().unwrap_or(T::ONE) / scale.get(i).copied().unwrap_or(T::ONE);
+            if active.get(i).copied().unwrap_or(false) {
+                T::ONE / (s * s)
+            } else {
+                T::ONE
+            }
+        });
+        // The delay line filled and five time constants of one stage, or the noise estimate's
+        // first second, whichever is longer, in samples.
+        let filters = (T::from_f64(5.0) / (omega * ts)).round_i32().max(2) as u32 + 2 * u32::from(ls.smoothing) + 2;
+        let warm_up = filters.max((T::ONE / ts).round_i32().max(1) as u32);
+        let (th_lo, th_hi) = (bounds.0, bounds.1);
+        let (d_lo, d_hi) = (bounds.2[0], bounds.2[1]);
+        Self {
+            g,
+            lambda,
+            r: ls.residual * ls.residual,
+            p0,
+            active,
+            scale,
+            inv_ts: T::ONE / ts,
+            inv_ts2: T::ONE / (ts * ts),
+            warm_up,
+            kz_over_f,
+            sliding_only: ls.sliding_only,
+            half: usize::from(ls.smoothing).min(DELAY),
+            span_per_noise: T::from_f64(core::f64::consts::SQRT_2) / (ts * ls.speed_noise),
+            rest_factor: ls.rest_sigmas * T::from_f64(core::f64::consts::SQRT_2),
+            noise_gain: T::ONE - (-(ts / T::from_f64(NOISE_TIME))).exp(),
+            memory_samples: (ls.settle / (omega * ts)).round_i32().max(0) as u32,
+            pwm_period: ls.pwm_period,
+            pwm_substeps: T::from_u32(u32::from(ls.pwm_period) * u32::from(substeps)),
+            substeps,
+            lo: [th_lo[0], th_lo[1], d_lo, ls.f_range[0]],
+            hi: [th_hi[0], th_hi[1], d_hi, ls.f_range[1]],
+        }
+    }
+}
+
+/// What the regression is fed at the end of each accepted sample.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct RegressionInput<T> {
+    /// Measured position, m.
+    pub(crate) y: T,
+    /// The chamber-B pressure estimate, Pa (chamber B has no injection: an open-loop
+    /// prediction from the measured positions).
+    pub(crate) p_b: T,
+}
+
+impl<T: Real> Regression<T> {
+    /// Start with the estimates `x0 = (theta_1, theta_2, D, F)` and the mass of chamber A
+    /// `m_a` (kg) at position `y` (m).
+    pub(crate) fn new(c: &RegressionConstants<T>, x0: [T; REGRESSION_PARAMS], m_a: T, y: T) -> Self {
+        let mut p = [[T::ZERO; REGRESSION_PARAMS]; REGRESSION_PARAMS];
+        for (i, (row, p0)) in p.iter_mut().zip(c.p0).enumerate() {
+            if let Some(d) = row.get_mut(i) {
+                *d = p0;
+            }
+        }
+        Self {
+            m_open: m_a,
+            z: T::ZERO,
+            noise: T::ZERO,
+            sliding_for: 0,
+            observed: 0,
+            phase: 0,
+            substep: 0,
+            last_opening: [T::ZERO; 2],
+            positions: Ring::filled(y),
+            forces: Ring::filled(T::ZERO),
+            y: [y; 3],
+            y_filter: LowPass::at(y),
+            filters: [LowPass::at(T::ZERO); SIGNALS],
+            previous: [T::ZERO; SIGNALS],
+            warm: 0,
+            x: core::array::from_fn(|i| {
+                x0.get(i).copied().unwrap_or(T::ZERO) / c.scale.get(i).copied().unwrap_or(T::ONE)
+            }),
+            p,
+        }
+    }
+
+    /// True if every number of the state is finite (a product with zero per number, as
+    /// `Integrated::is_finite`).
+    pub(crate) fn is_finite(&self) -> bool {
+        let mut zero = self.m_open * T::ZERO;
+        for v in self
+            .x
+            .iter()
+            .chain(self.y.iter())
+            .chain(self.previous.iter())
+            .copied()
+            .chain(self.positions.iter())
+            .chain(self.forces.iter())
+        {
+            zero += v * T::ZERO;
+        }
+        zero += self.z * T::ZERO;
+        for row in &self.p {
+            for v in row {
+                zero += *v * T::ZERO;
+            }
+        }
+        zero == T::ZERO
+    }
+
+    /// The estimates `(theta_1, theta_2, D, F)`, SI.
+    pub(crate) fn estimates(&self, c: &RegressionConstants<T>) -> [T; REGRESSION_PARAMS] {
+        core::array::from_fn(|i| self.x.get(i).copied().unwrap_or(T::ZERO) * c.scale.get(i).copied().unwrap_or(T::ONE))
+    }
+
+    /// One sub-step of the open-loop chamber-A mass: `dm/dt = w_v(p, u)` (11) at the
+    /// measured volume of position `y`, without injection; the valve scales of the observer
+    /// (`c_scale`, 1 unless adapted) are applied as in (18d).
+    #[inline(always)]
+    pub(crate) fn substep(
+        &mut self,
+        c: &RegressionConstants<T>,
+        model: &Model<T>,
+        y: T,
+        opening: Opening<T>,
+        c_scale: [T; 2],
+        h: T,
+    ) {
+        let opening = if c.pwm_period > 0 {
+            // The period's flow from its start: the overlap of this sub-step with the first
+            // `mean opening x period` of the period.
+            let at = T::from_u32(u32::from(self.phase) * u32::from(c.substeps) + u32::from(self.substep));
+            let pulse = |o: T| (o * c.pwm_substeps - at).limit(T::ZERO, T::ONE);
+            self.substep = self.substep.saturating_add(1);
+            Opening { supp: pulse(opening.supp), ex: pulse(opening.ex) }
+        } else {
+            opening
+        };
+        let p_a = (model.rt() / model.volume_a(y)) * self.m_open;
+        let [c_supp, c_ex] = model.valve_conductances();
+        let mut w = T::ZERO;
+        if opening.supp > T::ZERO {
+            w += (c_scale[0] * c_supp * opening.supp) * model.supply_root(p_a);
+        }
+        if opening.ex > T::ZERO {
+            w -= (c_scale[1] * c_ex * opening.ex) * model.exhaust_root(p_a);
+        }
+        self.m_open = (self.m_open + h * w).at_least(T::ZERO);
+    }
+
+    /// Before the sub-steps of a sample with mean valve openings `opening`: where the PWM
+    /// period is given, a change of the openings starts a period, and otherwise the phase
+    /// advances by a sample.
+    pub(crate) fn begin_sample(&mut self, c: &RegressionConstants<T>, opening: Opening<T>) {
+        if c.pwm_period > 0 {
+            let now = [opening.supp, opening.ex];
+            self.phase = if now != self.last_opening || self.phase + 1 >= c.pwm_period { 0 } else { self.phase + 1 };
+            self.last_opening = now;
+            self.substep = 0;
+        }
+    }
+
+    /// Restart the filters at the present signals (after a dropout: the samples missed
+    /// leave them meaningless); the estimates and their covariance are kept.
+    pub(crate) fn restart(&mut self, y: T) {
+        self.y = [y; 3];
+        self.y_filter = LowPass::at(y);
+        self.positions = Ring::filled(y);
+        self.warm = 0;
+    }
+
+    /// One accepted sample: filter the terms of (1) and, once warm and if `adapt`, update the
+    /// estimates. Returns the estimates `(theta_1, theta_2, D, F)`, SI.
+    pub(crate) fn update(
+        &mut self,
+        c: &RegressionConstants<T>,
+        model: &Model<T>,
+        input: RegressionInput<T>,
+        adapt: bool,
+    ) -> [T; REGRESSION_PARAMS] {
+        let p = model.params();
+        let p_a = model.pressure_a(self.m_open, input.y);
+        self.forces.push(model.pressure_force(p_a, input.p_b));
+        self.positions.push(input.y);
+        // The regression's instant is N samples back: its position and force, and the
+        // friction state (6) there, driven by the centred difference around it (the |dy| z
+        // part integrated exactly over the displacement of one sample).
+        let (y, force) = (self.positions.get(c.half), self.forces.get(c.half));
+        // The position noise, and the narrowest span around the regression's instant that
+        // brings it down to `speed_noise` (odd, at most the delay line's).
+        let d2 = self.positions.get(0) - T::TWO * self.positions.get(1) + self.positions.get(2);
+        // A running mean over the first samples, then an exponential one.
+        self.observed = self.observed.saturating_add(1);
+        let gain = (T::ONE / T::from_u32(self.observed)).at_least(c.noise_gain);
+        self.noise += gain * (d2 * d2 * T::from_f64(1.0 / 6.0) - self.noise);
+        let sigma = self.noise.sqrt();
+        let n = ((sigma * c.span_per_noise - T::ONE) * T::HALF).round_i32().max(1).min(c.half as i32) as usize;
+        let span = T::from_u32(2 * n as u32 + 1);
+        let step = (self.positions.get(c.half - n) - self.positions.get(c.half + n + 1)) / span;
+        // At rest (below the dead band) the state holds, as the truth's presliding state does
+        // while the noise moves the measurement.
+        let sliding = step.abs() > c.rest_factor * sigma / span;
+        if sliding {
+            let k = c.kz_over_f * step;
+            self.z = (self.z * (-(k.abs())).exp() + k).limit(-T::ONE, T::ONE);
+        }
+        // Sliding for as long as the filters remember: every term in their memory has the
+        // friction at its Coulomb level, where the friction state is known exactly.
+        self.sliding_for =
+            if sliding && self.z.abs() > T::from_f64(0.99) { self.sliding_for.saturating_add(1) } else { 0 };
+        let settled = self.sliding_for > c.memory_samples;
+        let adapt = adapt && (settled || !c.sliding_only);
+        let phi = model.basis().phi(y);
+        let signals = [phi[0], phi[1], self.z, force];
+        let mut now = [T::ZERO; SIGNALS];
+        for ((f, s), o) in self.filters.iter_mut().zip(signals).zip(now.iter_mut()) {
+            *o = f.step(s, c.g);
+        }
+        let [y0, y1, _] = self.y;
+        self.y = [self.y_filter.step(y, c.g), y0, y1];
+        let previous = core::mem::replace(&mut self.previous, now);
+        self.warm = self.warm.saturating_add(1);
+        if adapt && self.warm > c.warm_up {
+            // Centred at the sample before the last: filtered velocity and acceleration.
+            let [ya, yb, yc] = self.y;
+            let velocity = (ya - yc) * (T::HALF * c.inv_ts);
+            let acceleration = ((ya - yb) - (yb - yc)) * c.inv_ts2;
+            let [l1, l2, lz, lf] = previous;
+            // Regressors in the scaled units: psi_i * scale_i.
+            let [k0, k1, k2, k3] = c.scale;
+            let psi = [l1 * k0, l2 * k1, velocity * k2, lz * k3];
+            let mut target = lf - p.m * acceleration;
+            // A parameter that is not estimated: its term moves to the target, its regressor
+            // is zero.
+            let mut used = [T::ZERO; REGRESSION_PARAMS];
+            for (((u, psi_i), x_i), on) in used.iter_mut().zip(psi).zip(self.x).zip(c.active) {
+                if on {
+                    *u = psi_i;
+                } else {
+                    target -= psi_i * x_i;
+                }
+            }
+            self.rls(c, used, target);
+        }
+        self.estimates(c)
+    }
+
+    /// Recursive least squares in information form on `target = psi^T x` (module docs):
+    ///
+    /// ```text
+    /// R <- lambda R + (1 - lambda) R_0 + psi psi^T / r,    x <- x + R^-1 psi (target - psi^T x) / r
+    /// ```
+    ///
+    /// the exact least-squares update of a cost that forgets old data at `1 / memory` and
+    /// keeps the prior information `R_0 = diag(1 / prior^2)` anchored at the present
+    /// estimate: in a direction the data stop exciting the information falls back to `R_0`
+    /// (the gain never exceeds the initial one) and the estimate stays where it is. A
+    /// parameter that is not estimated has a zero regressor: its estimate never moves.
+    fn rls(&mut self, c: &RegressionConstants<T>, psi: [T; REGRESSION_PARAMS], target: T) {
+        let inv_r = T::ONE / c.r;
+        let keep = T::ONE - c.lambda;
+        for (i, (row, psi_i)) in self.p.iter_mut().zip(psi).enumerate() {
+            for (j, (rij, psi_j)) in row.iter_mut().zip(psi).enumerate() {
+                let floor = if i == j { c.p0.get(i).copied().unwrap_or(T::ZERO) } else { T::ZERO };
+                *rij = c.lambda * *rij + keep * floor + psi_i * psi_j * inv_r;
+            }
+        }
+        let Some(u) = solve_spd(&self.p, psi) else { return };
+        let error = (target - dot(&psi, &self.x)) * inv_r;
+        for ((((x, ui), lo), hi), s) in self.x.iter_mut().zip(u).zip(c.lo).zip(c.hi).zip(c.scale) {
+            *x = (*x + ui * error).limit(lo / s, hi / s);
+        }
+    }
+}
+
+/// The solution `u` of `R u = v` for a symmetric positive definite `R` (Cholesky,
+/// `R = L L^T`, then the two triangular solves); `None` if `R` is not positive definite.
+fn solve_spd<T: Real>(
+    r: &[[T; REGRESSION_PARAMS]; REGRESSION_PARAMS],
+    v: [T; REGRESSION_PARAMS],
+) -> Option<[T; REGRESSION_PARAMS]> {
+    let at = |m: &[[T; REGRESSION_PARAMS]; REGRESSION_PARAMS], i: usize, j: usize| {
+        m.get(i).and_then(|row| row.get(j)).copied().unwrap_or(T::ZERO)
+    };
+    let mut l = [[T::ZERO; REGRESSION_PARAMS]; REGRESSION_PARAMS];
+    for j in 0..REGRESSION_PARAMS {
+        let mut d = at(r, j, j);
+        for k in 0..j {
+            let x = at(&l, j, k);
+            d -= x * x;
+        }
+        if !(d > T::ZERO) {
+            return None;
+        }
+        let ljj = d.sqrt();
+        if let Some(x) = l.get_mut(j).and_then(|row| row.get_mut(j)) {
+            *x = ljj;
+        }
+        for i in (j + 1)..REGRESSION_PARAMS {
+            let mut s = at(r, i, j);
+            for k in 0..j {
+                s -= at(&l, i, k) * at(&l, j, k);
+            }
+            if let Some(x) = l.get_mut(i).and_then(|row| row.get_mut(j)) {
+                *x = s / ljj;
+            }
+        }
+    }
+    // L w = v
+    let mut w = v;
+    for i in 0..REGRESSION_PARAMS {
+        let mut s = w.get(i).copied().unwrap_or(T::ZERO);
+        for k in 0..i {
+            s -= at(&l, i, k) * w.get(k).copied().unwrap_or(T::ZERO);
+        }
+        if let Some(x) = w.get_mut(i) {
+            *x = s / at(&l, i, i);
+        }
+    }
+    // L^T u = w
+    let mut u = w;
+    for i in (0..REGRESSION_PARAMS).rev() {
+        let mut s = u.get(i).copied().unwrap_or(T::ZERO);
+        for k in (i + 1)..REGRESSION_PARAMS {
+            s -= at(&l, k, i) * u.get(k).copied().unwrap_or(T::ZERO);
+        }
+        if let Some(x) = u.get_mut(i) {
+            *x = s / at(&l, i, i);
+        }
+    }
+    Some(u)
+}
+
+/// `a . b`.
+#[inline]
+fn dot<T: Real>(a: &[T; REGRESSION_PARAMS], b: &[T; REGRESSION_PARAMS]) -> T {
+    let mut s = T::ZERO;
+    for (x, y) in a.iter().zip(b) {
+        s += *x * *y;
+    }
+    s
+}

@@ -1,0 +1,103 @@
+//! A fixed-size ring of the last `N` values (no allocation), for the delay lines of the
+//! least-squares adaptation; serialised as a sequence, newest first.
+
+use clutch_model::Real;
+
+/// The last `N` values pushed, newest first.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Ring<T, const N: usize> {
+    values: [T; N],
+    /// Index of the newest value.
+    head: usize,
+}
+
+impl<T: Real, const N: usize> Ring<T, N> {
+    /// A ring holding `x` `N` times.
+    pub(crate) fn filled(x: T) -> Self {
+        Self { values: [x; N], head: 0 }
+    }
+
+    /// Push `x`, dropping the oldest value.
+    #[inline]
+    pub(crate) fn push(&mut self, x: T) {
+        self.head = if self.head == 0 { N.saturating_sub(1) } else { self.head - 1 };
+        if let Some(slot) = self.values.get_mut(self.head) {
+            *slot = x;
+        }
+    }
+
+    /// The value pushed `age` pushes ago (0: the newest); the oldest for an age beyond it.
+    #[inline]
+    pub(crate) fn get(&self, age: usize) -> T {
+        let age = age.min(N.saturating_sub(1));
+        let i = (self.head + age) % N.max(1);
+        self.values.get(i).copied().unwrap_or(T::ZERO)
+    }
+
+    /// The values newest first.
+    pub(crate) fn iter(&self) -> impl Iterator<Item = T> + '_ {
+        (0..N).map(move |age| self.get(age))
+    }
+}
+
+#[cfg(feature = "serde")]
+impl<T: Real + serde::Serialize, const N: usize> serde::Serialize for Ring<T, N> {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeTuple;
+        let mut t = s.serialize_tuple(N)?;
+        for v in self.iter() {
+            t.serialize_element(&v)?;
+        }
+        t.end()
+    }
+}
+
+#[cfg(feature = "serde")]
+impl<'de, T: Real + serde::Deserialize<'de>, const N: usize> serde::Deserialize<'de> for Ring<T, N> {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct Visit<T, const N: usize>(core::marker::PhantomData<T>);
+        impl<'de, T: Real + serde::Deserialize<'de>, const N: usize> serde::de::Visitor<'de> for Visit<T, N> {
+            type Value = Ring<T, N>;
+            fn expecting(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+                write!(f, "a sequence of {N} numbers")
+            }
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(self, mut seq: A) -> Result<Self::Value, A::Error> {
+                let mut values = [T::ZERO; N];
+                for (i, slot) in values.iter_mut().enumerate() {
+                    *slot = seq.next_element()?.ok_or_else(|| serde::de::Error::invalid_length(i, &self))?;
+                }
+                Ok(Ring { values, head: 0 })
+            }
+        }
+        d.deserialize_tuple(N, Visit::<T, N>(core::marker::PhantomData))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Ring;
+
+    #[test]
+    fn the_newest_comes_first_and_the_oldest_drops_out() {
+        let mut r = Ring::<f64, 3>::filled(0.0);
+        for x in [1.0, 2.0, 3.0, 4.0] {
+            r.push(x);
+        }
+        assert_eq!((r.get(0), r.get(1), r.get(2), r.get(9)), (4.0, 3.0, 2.0, 2.0));
+        assert_eq!(r.iter().collect::<heapless_vec::Vec3>(), heapless_vec::Vec3([4.0, 3.0, 2.0]));
+    }
+
+    mod heapless_vec {
+        #[derive(Debug, PartialEq)]
+        pub struct Vec3(pub [f64; 3]);
+        impl FromIterator<f64> for Vec3 {
+            fn from_iter<I: IntoIterator<Item = f64>>(it: I) -> Self {
+                let mut v = [0.0; 3];
+                for (s, x) in v.iter_mut().zip(it) {
+                    *s = x;
+                }
+                Vec3(v)
+            }
+        }
+    }
+}
