@@ -6,7 +6,7 @@ use clutch_model::{Model, Params, Real};
 use core::str::FromStr;
 
 use crate::error::{check_range, ConfigError};
-use crate::extra::{ExtraAdaptation, Law};
+use crate::extra::ExtraAdaptation;
 use crate::friction::Friction;
 use crate::gains::Gains;
 use crate::gating::Gating;
@@ -15,6 +15,7 @@ use crate::leakage::Leakage;
 use crate::projection::Projection;
 use crate::regression::LeastSquares;
 use crate::schedule::GammaSchedule;
+use crate::valve_timing::ValveTiming;
 
 /// Which observer.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -214,13 +215,16 @@ pub const DEFAULT_SUBSTEPS: u16 = 10;
     )
 )]
 pub struct Config<T> {
-    /// Nominal physical parameters (the observer's model). Their `theta` and `d` are not
-    /// used: the estimates start from `theta0` and `d0`.
+    /// Nominal physical parameters (the observer's model). Their `theta` and `d` are used
+    /// only by [`Leakage`] toward them (off by default and in the paper's observer); the
+    /// estimates start from `theta0` and `d0`.
     pub params: Params<T>,
     /// Gains (Table IV by default).
     pub gains: Gains<T>,
     /// Full or reduced order.
     pub order: Order,
+    /// How the valve flows (18d) are spread over a PWM period (the paper: evenly).
+    pub valve_timing: ValveTiming,
     /// Discretisation.
     pub discretisation: Discretisation,
     /// Adaptation gating.
@@ -254,38 +258,49 @@ pub struct Config<T> {
 
 impl Default for Config<f64> {
     /// The project's default observer: the paper's full-order observer with Table IV gains,
-    /// made robust to a noisy position sensor and to the calibration mismatch of a
-    /// production actuator (each choice measured with the study runner, docs/accuracy.md):
+    /// its parameters found by least squares instead of (19)-(20), made robust to a noisy
+    /// position sensor (each choice measured with the study runner, docs/accuracy.md):
     ///
+    /// - adaptation: [`Adaptation::LeastSquares`] with [`LeastSquares::default`]: `theta`,
+    ///   `D` and the Coulomb level `F` from the filtered force balance with an open-loop
+    ///   pressure prediction, unbiased by the sensor noise and independent of any nominal
+    ///   `theta` or `D` (the model's `params.theta` and `params.d` are not used);
+    /// - gating `Always` (the regression updates only while the piston slides, by itself),
+    ///   no Gamma schedule, no leakage, no dead zone, no further gradient laws (they are
+    ///   options of the gradient adaptation only);
+    /// - valve flows (18d) delivered from the start of each 10 ms PWM period
+    ///   ([`ValveTiming::Pulsed`]), as the valve drivers of the truck deliver them;
+    /// - a mass injection `l_m` of 1e-6, a tenth of Table IV's: with the valve timing and
+    ///   the found parameters the flow model is good, and the injection mostly carries the
+    ///   sensor's noise into the pressure;
     /// - friction (18c): [`Friction::robust`] (speed `|dy/dt|` low-passed over 5 ms less
     ///   0.01 m/s, the deflection at rest driven by `dy/dt` low-passed over 0.3 s, `z_hat`
-    ///   bounded);
-    /// - a further adapted parameter: the Coulomb level (gain 3000 N/m, within 150-600 N);
-    ///   the conductance scales are an option (`ExtraAdaptation::conductances`) that the
-    ///   dead zone made redundant (the same Table V means within 0.02 kPa, at 9 % of the
-    ///   update);
-    /// - leakage toward the nominal model at 0.1 1/s for `theta`, `D` and the further
-    ///   parameters, and a dead zone of 0.04 m/s (about twice the noise of the 1 ms
-    ///   `dy/dt`) on the error the adaptation laws see;
-    /// - no Gamma schedule (constant Gamma = 0.1 I).
+    ///   bounded).
     ///
-    /// The initial condition is the paper's first, `theta0 = (10, 10)`, `D0 = 50`.
+    /// The initial condition is the paper's first, `theta0 = (10, 10)`, `D0 = 50`; from any
+    /// other the estimates converge to the same values within the first tens of seconds.
     fn default() -> Self {
         let paper = Self::paper();
-        let f = paper.params.f;
         Self {
+            gains: Gains { l_m: DEFAULT_L_M, ..paper.gains },
+            valve_timing: ValveTiming::Pulsed { period: DEFAULT_PWM_PERIOD },
             friction: Friction::robust(),
-            extra_adaptation: ExtraAdaptation {
-                coulomb: Some(Law { gain: 3000.0, min: 0.5 * f, max: 2.0 * f }),
-                conductances: None,
-            },
-            leakage: Leakage { theta: 0.1, d: 0.1, extra: 0.1 },
-            dead_zone: 0.04,
+            adaptation: Adaptation::LeastSquares(LeastSquares::default()),
+            gating: Gating::Always,
             schedule: None,
             ..paper
         }
     }
 }
+
+/// The default's mass injection `l_m`, kg m^2 (Table IV: 1e-5). Chosen on seeds 101-108 of
+/// `truck-mismatch`, `truck`, `realistic` and `clean+pwm` among 0 to 1e-5 (docs/accuracy.md):
+/// 0 trusts the flow model entirely and loses `realistic` (13.95 kPa against 12.82 at 1e-6).
+pub const DEFAULT_L_M: f64 = 1e-6;
+
+/// The PWM period of the default's valve timing, samples: 10 ms at 1 ms sampling (100 Hz,
+/// Table III).
+pub const DEFAULT_PWM_PERIOD: u16 = 10;
 
 /// The paper's observer in `f64`: see [`Config::paper`].
 fn paper_f64() -> Config<f64> {
@@ -293,6 +308,7 @@ fn paper_f64() -> Config<f64> {
         params: Params::default(),
         gains: Gains::default(),
         order: Order::Full,
+        valve_timing: ValveTiming::MeanValue,
         discretisation: Discretisation::default(),
         gating: Gating::default(),
         schedule: Some(GammaSchedule::default()),
@@ -334,6 +350,7 @@ impl<T: Real> Config<T> {
             params: self.params.cast(),
             gains: self.gains.cast(),
             order: self.order,
+            valve_timing: self.valve_timing,
             discretisation: self.discretisation,
             gating: self.gating.cast(),
             schedule: self.schedule.map(|s| s.cast()),
@@ -358,6 +375,7 @@ impl<T: Real> Config<T> {
         let model = self.params.validate()?;
         self.gains.validate()?;
         self.discretisation.validate()?;
+        self.valve_timing.validate()?;
         self.gating.validate()?;
         if let Some(s) = &self.schedule {
             s.validate()?;

@@ -23,6 +23,7 @@ pub mod projection;
 pub mod regression;
 mod ring;
 pub mod schedule;
+pub mod valve_timing;
 
 pub use config::{Adaptation, Config, Discretisation, Order, ValidConfig, DEFAULT_SUBSTEPS};
 pub use error::ConfigError;
@@ -40,3 +41,4 @@ pub use observer::{
 pub use projection::Projection;
 pub use regression::LeastSquares;
 pub use schedule::GammaSchedule;
+pub use valve_timing::ValveTiming;

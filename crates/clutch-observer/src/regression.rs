@@ -37,7 +37,9 @@
 //! The pressure in it is not the observer's estimate (which the mass injection makes agree
 //! with `theta_hat`, whatever it is) but an **open-loop prediction**: the chamber-A mass
 //! integrated from the valve flows (11) alone, at the measured volumes, in the observer's
-//! own sub-steps; chamber B as the observer integrates it (it has no injection). The
+//! own sub-steps and with its valve timing ([`ValveTiming`](crate::ValveTiming): spread
+//! evenly, the flow of a pulsed valve lags by up to half a PWM period, which the regression
+//! reads as damping); chamber B as the observer integrates it (it has no injection). The
 //! prediction does not drift: every exhaust to ambient pins its pressure to `P_0`, as it
 //! does the truth's, whatever the conductances.
 //!
@@ -98,8 +100,10 @@ pub const MAX_SMOOTHING: u16 = DELAY as u16;
     serde(default, deny_unknown_fields, bound(deserialize = "T: serde::Deserialize<'de>, LeastSquares<T>: Default"))
 )]
 pub struct LeastSquares<T> {
-    /// Corner of the regression filter `omega / (2 pi)`, Hz. Default 5 Hz: below the PWM
-    /// frequency and the sensor's noise and vibration, above the reference's ramps.
+    /// Corner of the regression filter `omega / (2 pi)`, Hz. Default 7 Hz: below the PWM
+    /// frequency and the sensor's noise and vibration, above the reference's ramps (chosen
+    /// on seeds 101-108 of `truck-mismatch`, `truck` and `realistic` among 3, 5 and 7 Hz:
+    /// docs/accuracy.md).
     pub bandwidth: T,
     /// Memory of the exponential forgetting, s (the forgetting factor per sample is
     /// `1 - Ts / memory`). Default 30 s: a dozen cycles of the reference, short against
@@ -134,15 +138,6 @@ pub struct LeastSquares<T> {
     /// time constants of one filter stage (`1 / omega`), so that nothing the filters still
     /// remember was a friction transition. Default 3.
     pub settle: T,
-    /// The PWM period of the valves in samples, for the open-loop prediction's valve timing
-    /// (0: the mean-value valves of (12)-(13), the flow spread evenly over the period). A
-    /// driver that switches a valve on at the start of each period for as long as its duty
-    /// asks delivers the period's flow early in it; spread evenly, the prediction lags the
-    /// truth by up to half a period, which the regression reads as damping. With the period
-    /// given, each period's flow is delivered from its start, for the fraction of the
-    /// period the mean opening (12)-(13) gives; a period starts where the duties change (the
-    /// ECU latches them per period) and every `pwm_period` samples after. Default 10.
-    pub pwm_period: u16,
     /// Interval of `F_hat`, N. Default 0.5 to 2 times the nominal level... set by
     /// [`Config::default`](crate::Config): here 150 to 600 N.
     pub f_range: [T; 2],
@@ -157,7 +152,7 @@ impl Default for LeastSquares<f32> {
 impl Default for LeastSquares<f64> {
     fn default() -> Self {
         Self {
-            bandwidth: 5.0,
+            bandwidth: 7.0,
             memory: 30.0,
             residual: 20.0,
             prior: [10.0, 10.0, 5000.0, 300.0],
@@ -167,7 +162,6 @@ impl Default for LeastSquares<f64> {
             rest_sigmas: 3.0,
             sliding_only: true,
             settle: 3.0,
-            pwm_period: 10,
             f_range: [150.0, 600.0],
         }
     }
@@ -188,7 +182,6 @@ impl<T: Real> LeastSquares<T> {
             rest_sigmas: c(self.rest_sigmas),
             sliding_only: self.sliding_only,
             settle: c(self.settle),
-            pwm_period: self.pwm_period,
             f_range: [c(self.f_range[0]), c(self.f_range[1])],
         }
     }
@@ -205,7 +198,6 @@ impl<T: Real> LeastSquares<T> {
         check_range("adaptation.speed_noise", self.speed_noise, 1e-6, 1.0)?;
         check_range("adaptation.rest_sigmas", self.rest_sigmas, 0.0, 100.0)?;
         check_range("adaptation.settle", self.settle, 0.0, 100.0)?;
-        check_range("adaptation.pwm_period", T::from_u32(u32::from(self.pwm_period)), 0.0, 1000.0)?;
         check_range("adaptation.smoothing", T::from_u32(u32::from(self.smoothing)), 1.0, f64::from(MAX_SMOOTHING))?;
         const FIELDS: [&str; REGRESSION_PARAMS] =
             ["adaptation.prior[0]", "adaptation.prior[1]", "adaptation.prior[2]", "adaptation.prior[3]"];
@@ -256,11 +248,6 @@ pub(crate) struct Regression<T> {
     /// The regression's own LuGre state (6), at the regression's instant `N` samples back,
     /// driven by the centred difference of the measured position.
     z: T,
-    /// Samples since the present PWM period started, and sub-steps since the sample did.
-    phase: u16,
-    substep: u16,
-    /// The mean openings (supply, exhaust) of the last sample (a change starts a PWM period).
-    last_opening: [T; 2],
     /// Samples seen in all (the noise estimate's count; never restarted).
     observed: u32,
     /// Samples since the friction state last was in transition (`|z| < 0.99`).
@@ -325,24 +312,13 @@ pub(crate) struct RegressionConstants<T> {
     noise_gain: T,
     /// Samples the filters remember (three time constants of one stage).
     memory_samples: u32,
-    /// The PWM period in samples (0: mean-value valves) and in sub-steps.
-    pwm_period: u16,
-    pwm_substeps: T,
-    /// Sub-steps per sample.
-    substeps: u16,
     /// Projection interval of each parameter, SI.
     lo: [T; REGRESSION_PARAMS],
     hi: [T; REGRESSION_PARAMS],
 }
 
 impl<T: Real> RegressionConstants<T> {
-    pub(crate) fn new(
-        ls: &LeastSquares<T>,
-        kz_over_f: T,
-        ts: T,
-        substeps: u16,
-        bounds: ([T; 2], [T; 2], [T; 2]),
-    ) -> Self {
+    pub(crate) fn new(ls: &LeastSquares<T>, kz_over_f: T, ts: T, bounds: ([T; 2], [T; 2], [T; 2])) -> Self {
         let omega = T::from_f64(core::f64::consts::TAU) * ls.bandwidth;
         let g = T::ONE - (-(omega * ts)).exp();
         let lambda = T::ONE - ts / ls.memory;
@@ -381,9 +357,6 @@ impl<T: Real> RegressionConstants<T> {
             rest_factor: ls.rest_sigmas * T::from_f64(core::f64::consts::SQRT_2),
             noise_gain: T::ONE - (-(ts / T::from_f64(NOISE_TIME))).exp(),
             memory_samples: (ls.settle / (omega * ts)).round_i32().max(0) as u32,
-            pwm_period: ls.pwm_period,
-            pwm_substeps: T::from_u32(u32::from(ls.pwm_period) * u32::from(substeps)),
-            substeps,
             lo: [th_lo[0], th_lo[1], d_lo, ls.f_range[0]],
             hi: [th_hi[0], th_hi[1], d_hi, ls.f_range[1]],
         }
@@ -416,9 +389,6 @@ impl<T: Real> Regression<T> {
             noise: T::ZERO,
             sliding_for: 0,
             observed: 0,
-            phase: 0,
-            substep: 0,
-            last_opening: [T::ZERO; 2],
             positions: Ring::filled(y),
             forces: Ring::filled(T::ZERO),
             y: [y; 3],
@@ -463,28 +433,11 @@ impl<T: Real> Regression<T> {
     }
 
     /// One sub-step of the open-loop chamber-A mass: `dm/dt = w_v(p, u)` (11) at the
-    /// measured volume of position `y`, without injection; the valve scales of the observer
-    /// (`c_scale`, 1 unless adapted) are applied as in (18d).
+    /// measured volume of position `y`, with the sub-step's valve openings (those the
+    /// observer's flows use, [`ValveTiming`](crate::ValveTiming)), without injection; the
+    /// valve scales of the observer (`c_scale`, 1 unless adapted) are applied as in (18d).
     #[inline(always)]
-    pub(crate) fn substep(
-        &mut self,
-        c: &RegressionConstants<T>,
-        model: &Model<T>,
-        y: T,
-        opening: Opening<T>,
-        c_scale: [T; 2],
-        h: T,
-    ) {
-        let opening = if c.pwm_period > 0 {
-            // The period's flow from its start: the overlap of this sub-step with the first
-            // `mean opening x period` of the period.
-            let at = T::from_u32(u32::from(self.phase) * u32::from(c.substeps) + u32::from(self.substep));
-            let pulse = |o: T| (o * c.pwm_substeps - at).limit(T::ZERO, T::ONE);
-            self.substep = self.substep.saturating_add(1);
-            Opening { supp: pulse(opening.supp), ex: pulse(opening.ex) }
-        } else {
-            opening
-        };
+    pub(crate) fn substep(&mut self, model: &Model<T>, y: T, opening: Opening<T>, c_scale: [T; 2], h: T) {
         let p_a = (model.rt() / model.volume_a(y)) * self.m_open;
         let [c_supp, c_ex] = model.valve_conductances();
         let mut w = T::ZERO;
@@ -495,18 +448,6 @@ impl<T: Real> Regression<T> {
             w -= (c_scale[1] * c_ex * opening.ex) * model.exhaust_root(p_a);
         }
         self.m_open = (self.m_open + h * w).at_least(T::ZERO);
-    }
-
-    /// Before the sub-steps of a sample with mean valve openings `opening`: where the PWM
-    /// period is given, a change of the openings starts a period, and otherwise the phase
-    /// advances by a sample.
-    pub(crate) fn begin_sample(&mut self, c: &RegressionConstants<T>, opening: Opening<T>) {
-        if c.pwm_period > 0 {
-            let now = [opening.supp, opening.ex];
-            self.phase = if now != self.last_opening || self.phase + 1 >= c.pwm_period { 0 } else { self.phase + 1 };
-            self.last_opening = now;
-            self.substep = 0;
-        }
     }
 
     /// Restart the filters at the present signals (after a dropout: the samples missed
@@ -614,10 +555,59 @@ impl<T: Real> Regression<T> {
                 *rij = c.lambda * *rij + keep * floor + psi_i * psi_j * inv_r;
             }
         }
-        let Some(u) = solve_spd(&self.p, psi) else { return };
+        // The step x + R^-1 psi e / r within the intervals: a parameter the step would carry
+        // past its bound stops there and the others take the step of the least-squares
+        // problem with it held (the step restricted to the free parameters, at most one
+        // parameter freed per pass), so that a bound never passes the correction on through
+        // the couplings of R.
         let error = (target - dot(&psi, &self.x)) * inv_r;
-        for ((((x, ui), lo), hi), s) in self.x.iter_mut().zip(u).zip(c.lo).zip(c.hi).zip(c.scale) {
-            *x = (*x + ui * error).limit(lo / s, hi / s);
+        let mut free = [true; REGRESSION_PARAMS];
+        for _ in 0..REGRESSION_PARAMS {
+            let mut r = self.p;
+            let mut v = psi;
+            for (i, on) in free.iter().enumerate() {
+                if !on {
+                    // Held: its row and column of R become the identity's, its regressor 0.
+                    for (j, row) in r.iter_mut().enumerate() {
+                        if let Some(x) = row.get_mut(i) {
+                            *x = if i == j { T::ONE } else { T::ZERO };
+                        }
+                    }
+                    if let Some(row) = r.get_mut(i) {
+                        *row = core::array::from_fn(|j| if i == j { T::ONE } else { T::ZERO });
+                    }
+                    if let Some(x) = v.get_mut(i) {
+                        *x = T::ZERO;
+                    }
+                }
+            }
+            let Some(u) = solve_spd(&r, v) else { return };
+            let mut bound_hit = None;
+            for (i, (((x, ui), (lo, hi)), s)) in
+                self.x.iter().zip(u).zip(c.lo.iter().zip(c.hi)).zip(c.scale).enumerate()
+            {
+                let next = *x + ui * error;
+                if free.get(i).copied().unwrap_or(false) && (next < *lo / s || next > hi / s) {
+                    bound_hit = Some(i);
+                    break;
+                }
+            }
+            match bound_hit {
+                None => {
+                    for (x, ui) in self.x.iter_mut().zip(u) {
+                        *x += ui * error;
+                    }
+                    return;
+                }
+                Some(i) => {
+                    if let (Some(x), Some(lo), Some(hi), Some(s), Some(f)) =
+                        (self.x.get_mut(i), c.lo.get(i), c.hi.get(i), c.scale.get(i), free.get_mut(i))
+                    {
+                        *x = x.limit(*lo / *s, *hi / *s);
+                        *f = false;
+                    }
+                }
+            }
         }
     }
 }

@@ -28,6 +28,7 @@ use crate::estimate::{Estimate, Sample, Status};
 use crate::gating::History;
 use crate::input::{check_duties, Expectation, PositionCheck};
 use crate::regression::{LeastSquares, Regression, RegressionConstants, RegressionInput};
+use crate::valve_timing::PwmPhase;
 use scheme::Scheme;
 use state::Integrated;
 
@@ -91,6 +92,7 @@ impl<T: Real> Observer<T> {
             delta_prev: T::ZERO,
             dy_dt_filtered: T::ZERO,
             speed_filtered: T::ZERO,
+            pwm: PwmPhase::default(),
         };
         let scheme = Scheme::new(&cfg, &model);
         let regression = match &scheme.regression {
@@ -101,7 +103,6 @@ impl<T: Real> Observer<T> {
                     &LeastSquares::<f64>::default().cast(),
                     T::ONE,
                     cfg.sample_period,
-                    1,
                     ([T::ZERO; 2], [T::ONE; 2], [T::ZERO, T::ONE]),
                 ),
                 [T::ZERO; 4],

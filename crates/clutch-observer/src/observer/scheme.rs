@@ -69,7 +69,7 @@ impl<T: Real> Scheme<T> {
                     Projection::Box { theta_min, theta_max, d_min, d_max } => (theta_min, theta_max, [d_min, d_max]),
                     Projection::None => ([wide.0; 2], [wide.1; 2], [wide.0, wide.1]),
                 };
-                RegressionConstants::new(ls, p.k_z / p.f, cfg.sample_period, n, bounds)
+                RegressionConstants::new(ls, p.k_z / p.f, cfg.sample_period, bounds)
             }),
         }
     }
@@ -164,7 +164,7 @@ impl<T: Real> Scheme<T> {
         let h = self.h;
         // The gradient laws adapt only where the least squares do not.
         let adapt = adapt && reg.is_none();
-        let rc = self.begin_regression(reg.as_deref_mut(), opening);
+        x.pwm.begin_sample(cfg.valve_timing, opening);
         match cfg.discretisation {
             Discretisation::Interval { .. } => {
                 // dy/dt = (y_k - y_(k-1)) / Ts, constant on the interval; y interpolated at
@@ -183,9 +183,10 @@ impl<T: Real> Scheme<T> {
                 };
                 for i in 0..self.substeps {
                     let frac = (T::from_u32(u32::from(i)) + T::HALF) * self.inv_n;
-                    let step = Substep { y: y0 + frac * delta, dy_dt, speed, z_decay, z_drive, opening };
-                    if let (Some(r), Some(rc)) = (reg.as_deref_mut(), rc) {
-                        r.substep(rc, model, step.y, opening, [x.c_scale[0].get(), x.c_scale[1].get()], h);
+                    let o = x.pwm.next(cfg.valve_timing, opening, self.substeps);
+                    let step = Substep { y: y0 + frac * delta, dy_dt, speed, z_decay, z_drive, opening: o };
+                    if let Some(r) = reg.as_deref_mut() {
+                        r.substep(model, step.y, o, [x.c_scale[0].get(), x.c_scale[1].get()], h);
                     }
                     self.substep(cfg, model, gains, x, step, adapt);
                 }
@@ -199,28 +200,15 @@ impl<T: Real> Scheme<T> {
                 let z_first = (-(self.kz_over_f * x.delta_prev.abs())).exp();
                 for i in 0..self.substeps {
                     let (dy_dt, z_decay) = if i == 0 { (impulse, z_first) } else { (T::ZERO, T::ONE) };
-                    let step = Substep { y: y0, dy_dt, speed: dy_dt.abs(), z_decay, z_drive: None, opening };
-                    if let (Some(r), Some(rc)) = (reg.as_deref_mut(), rc) {
-                        r.substep(rc, model, y0, opening, [x.c_scale[0].get(), x.c_scale[1].get()], h);
+                    let o = x.pwm.next(cfg.valve_timing, opening, self.substeps);
+                    let step = Substep { y: y0, dy_dt, speed: dy_dt.abs(), z_decay, z_drive: None, opening: o };
+                    if let Some(r) = reg.as_deref_mut() {
+                        r.substep(model, y0, o, [x.c_scale[0].get(), x.c_scale[1].get()], h);
                     }
                     self.substep(cfg, model, gains, x, step, adapt);
                 }
             }
         }
-    }
-
-    /// The least-squares constants, after telling the regression a sample begins.
-    #[inline]
-    fn begin_regression(
-        &self,
-        reg: Option<&mut Regression<T>>,
-        opening: Opening<T>,
-    ) -> Option<&RegressionConstants<T>> {
-        let rc = self.regression.as_ref()?;
-        if let Some(r) = reg {
-            r.begin_sample(rc, opening);
-        }
-        Some(rc)
     }
 
     /// The exact decay of `z_hat` over one sub-step at friction speed `speed`:
@@ -272,16 +260,17 @@ impl<T: Real> Scheme<T> {
         let gains = Gains { l_y: T::ZERO, ..cfg.gains };
         let h = self.h;
         let mut y = y0;
-        let rc = self.begin_regression(reg.as_deref_mut(), opening);
+        x.pwm.begin_sample(cfg.valve_timing, opening);
         for _ in 0..self.substeps {
             let v = x.v_hat;
             let speed = v.abs();
             let z_decay = self.z_decay(speed);
             // Without a measurement the prediction is the paper's: v_hat drives (18c).
-            let step = Substep { y: y + T::HALF * h * v, dy_dt: v, speed, z_decay, z_drive: None, opening };
+            let o = x.pwm.next(cfg.valve_timing, opening, self.substeps);
+            let step = Substep { y: y + T::HALF * h * v, dy_dt: v, speed, z_decay, z_drive: None, opening: o };
             // The open-loop mass of the least squares follows the valves whatever the position.
-            if let (Some(r), Some(rc)) = (reg.as_deref_mut(), rc) {
-                r.substep(rc, model, step.y, opening, [x.c_scale[0].get(), x.c_scale[1].get()], h);
+            if let Some(r) = reg.as_deref_mut() {
+                r.substep(model, step.y, o, [x.c_scale[0].get(), x.c_scale[1].get()], h);
             }
             self.substep(cfg, model, &gains, x, step, false);
             y += h * v;

@@ -5,6 +5,7 @@ use crate::compensated::Acc;
 use crate::estimate::Estimate;
 use crate::gating::History;
 use crate::regression::Regression;
+use crate::valve_timing::PwmPhase;
 
 /// The continuous observer state `(y_hat, v_hat, z_hat, m_hat_A, m_hat_B, theta_hat,
 /// D_hat)`, and the type of its time derivative.
@@ -54,6 +55,8 @@ pub(crate) struct Integrated<T> {
     pub(crate) dy_dt_filtered: T,
     /// `dy/dt` low-passed for [`FrictionSpeed::Filtered`](crate::FrictionSpeed), m/s.
     pub(crate) speed_filtered: T,
+    /// Where the observer stands in the PWM period ([`ValveTiming`](crate::ValveTiming)).
+    pub(crate) pwm: PwmPhase<T>,
 }
 
 impl<T: clutch_model::Real> Integrated<T> {
