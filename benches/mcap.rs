@@ -6,9 +6,9 @@ use std::io::Cursor;
 
 use clutch_lab::experiment::ObservedRun;
 use clutch_lab::observers::ObserverSpec;
-use clutch_lab::recording::{Encoding, MetadataMap, Reader, Recorder, RecorderOptions};
 use clutch_model::{Scenario, SimSample};
 use clutch_observer::{Config, Estimate, Order};
+use clutch_recording::{Encoding, MetadataMap, Reader, Recorder, RecorderOptions};
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 
 fn benches(c: &mut Criterion) {

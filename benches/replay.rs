@@ -8,10 +8,10 @@ use std::path::Path;
 
 use clutch_lab::metadata;
 use clutch_lab::observers::ObserverSpec;
-use clutch_lab::recording::{Encoding, Measurement, Recorder, RecorderOptions};
 use clutch_lab::replay::{replay_file_with, ReplayOptions};
 use clutch_model::Scenario;
 use clutch_observer::Config;
+use clutch_recording::{Encoding, Measurement, Recorder, RecorderOptions};
 use criterion::{criterion_group, criterion_main, Criterion};
 
 fn write_hour(path: &Path, encoding: Encoding) {

@@ -6,9 +6,9 @@ use std::hint::black_box;
 use clutch_lab::experiment::{self, ObservedRun, Scoring, Threading};
 use clutch_lab::metadata;
 use clutch_lab::observers::ObserverSpec;
-use clutch_lab::recording::{Encoding, Recorder, RecorderOptions};
 use clutch_model::Scenario;
 use clutch_observer::{Config, Order};
+use clutch_recording::{Encoding, Recorder, RecorderOptions};
 use criterion::{criterion_group, criterion_main, Criterion};
 
 fn specs() -> Vec<ObserverSpec> {

@@ -12,7 +12,6 @@ use clutch_lab::fleet::{self, FleetOptions};
 use clutch_lab::metadata;
 use clutch_lab::metrics::{at_time, REPORT_TIMES};
 use clutch_lab::observers::{self, ConfigFile, ObserverSpec};
-use clutch_lab::recording::{self, Encoding, Recorder, RecorderOptions};
 use clutch_lab::replay::{replay_file_with, ReplayOptions};
 use clutch_lab::report::{report_file, FileReport, ReportOptions};
 use clutch_lab::reproduce;
@@ -22,6 +21,7 @@ use clutch_model::{
     UNSTABLE_ERROR,
 };
 use clutch_observer::{Config, Order};
+use clutch_recording::{self as recording, Encoding, Recorder, RecorderOptions};
 
 /// Adaptive nonlinear observer for an electropneumatic clutch actuator: simulate the
 /// paper's experiment, run the observers, record, replay, report.
@@ -583,7 +583,7 @@ fn study(quiet: bool, a: &StudyArgs<'_>) -> Result<()> {
     }
     let (out, json) = (a.out.map(Path::to_path_buf), a.json.map(Path::to_path_buf));
     if let (Some(o), Some(j)) = (&out, &json) {
-        if o == j || clutch_lab::output::same_file(o, j) {
+        if o == j || clutch_recording::output::same_file(o, j) {
             return Err(format!("--out and --json name the same file {}", o.display()).into());
         }
     }
@@ -611,10 +611,10 @@ fn study(quiet: bool, a: &StudyArgs<'_>) -> Result<()> {
     done(quiet, "study", start);
     let markdown = result.to_markdown();
     if let Some(path) = &out {
-        clutch_lab::output::write(path, &markdown).map_err(|e| format!("{}: {e}", path.display()))?;
+        clutch_recording::output::write(path, &markdown).map_err(|e| format!("{}: {e}", path.display()))?;
     }
     if let Some(path) = &json {
-        clutch_lab::output::write(path, format!("{}\n", result.to_json()))
+        clutch_recording::output::write(path, format!("{}\n", result.to_json()))
             .map_err(|e| format!("{}: {e}", path.display()))?;
     }
     emit(&markdown)
@@ -655,10 +655,10 @@ fn replay_fleet(
     bar.finish_and_clear();
     let markdown = report.to_markdown();
     if let Some(path) = summary {
-        clutch_lab::output::write(path, &markdown).map_err(|e| format!("{}: {e}", path.display()))?;
+        clutch_recording::output::write(path, &markdown).map_err(|e| format!("{}: {e}", path.display()))?;
     }
     if let Some(path) = json {
-        clutch_lab::output::write(path, format!("{}\n", report.to_json()))
+        clutch_recording::output::write(path, format!("{}\n", report.to_json()))
             .map_err(|e| format!("{}: {e}", path.display()))?;
     }
     emit(&markdown)?;

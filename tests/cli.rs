@@ -147,7 +147,7 @@ fn error_paths_exit_non_zero_with_a_clear_message() {
     }
     // MCAP without our channels.
     let empty = d.join("empty.mcap");
-    clutch_lab::recording::Recorder::create(&empty, &Default::default()).unwrap().finish().unwrap();
+    clutch_recording::Recorder::create(&empty, &Default::default()).unwrap().finish().unwrap();
     assert_clean_failure(
         &clutch(&["replay", empty.to_str().unwrap(), "--out", d.join("o2.mcap").to_str().unwrap()]),
         1,
@@ -237,7 +237,7 @@ fn failed_runs_leave_an_existing_output_byte_identical() {
     simulated(&precious);
     let original = std::fs::read(&precious).unwrap();
     let empty = d.join("empty.mcap");
-    clutch_lab::recording::Recorder::create(&empty, &Default::default()).unwrap().finish().unwrap();
+    clutch_recording::Recorder::create(&empty, &Default::default()).unwrap().finish().unwrap();
     let cbor = d.join("cbor.mcap");
     cbor_measurements(&cbor);
     let cut = d.join("cut.mcap");
@@ -304,7 +304,7 @@ fn a_killed_run_leaves_the_old_output_and_a_readable_temporary_file() {
     assert_eq!(std::fs::read(&precious).unwrap(), original, "the killed run changed the old output");
     assert_eq!(names(&d).len(), 2, "{:?}", names(&d));
     // The temporary file reads up to its last complete chunk, then says where it stops.
-    let mut reader = clutch_lab::recording::Reader::open(&temp).unwrap();
+    let mut reader = clutch_recording::Reader::open(&temp).unwrap();
     let items = reader.by_ref().take_while(Result::is_ok).count();
     assert!(items > 10_000, "{items} messages recovered");
     assert!(reader.metadata_status().is_verified());
@@ -471,7 +471,7 @@ fn a_replay_of_damaged_metadata_carries_none_of_it_and_says_so() {
         let doc = clutch(&["doctor", o.to_str().unwrap()]);
         assert_clean_failure(&doc, 1, "is not healthy");
         assert!(stdout(&doc).contains("made by replaying a damaged input"), "{what}: {}", stdout(&doc));
-        let cols = clutch_lab::recording::read_columns(&o).unwrap();
+        let cols = clutch_recording::read_columns(&o).unwrap();
         assert!(!cols.metadata.contains_key("truth_params") && !cols.metadata.contains_key("scenario"), "{what}");
         assert_eq!(cols.metadata["clutch"]["epoch_ns"], "1767225600000000000", "{what}");
         assert_eq!(cols.measurements.t.len(), 1001, "{what}");
@@ -676,14 +676,12 @@ fn measurements_only_recordings_and_both_encodings() {
         let o = clutch(&["replay", &p(input), "--out", &p(out), "--observers", "full", "-q"]);
         assert!(o.status.success(), "{}", stderr(&o));
     }
-    let (a, b) = (
-        clutch_lab::recording::read_columns(p("a.mcap")).unwrap(),
-        clutch_lab::recording::read_columns(p("b.mcap")).unwrap(),
-    );
+    let (a, b) =
+        (clutch_recording::read_columns(p("a.mcap")).unwrap(), clutch_recording::read_columns(p("b.mcap")).unwrap());
     assert_eq!(a.measurements, b.measurements);
     assert_eq!(a.estimates, b.estimates);
     assert_eq!(a.estimates["full"].t.len(), 3001);
-    let measurements = |path: String| clutch_lab::recording::read_columns(path).unwrap().measurements;
+    let measurements = |path: String| clutch_recording::read_columns(path).unwrap().measurements;
     // A replay without observers re-encodes: JSON in, protobuf out, the same measurements.
     let o = clutch(&["replay", &p("log.json.mcap"), "--out", &p("c.mcap"), "--observers", "none", "-q"]);
     assert!(o.status.success(), "{}", stderr(&o));

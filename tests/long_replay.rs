@@ -6,10 +6,10 @@ use std::time::Instant;
 
 use clutch_lab::metadata;
 use clutch_lab::observers::ObserverSpec;
-use clutch_lab::recording::{Measurement, Reader, Recorder};
 use clutch_lab::replay::replay_file;
 use clutch_model::Scenario;
 use clutch_observer::Config;
+use clutch_recording::{Measurement, Reader, Recorder};
 
 /// Peak resident set of this process, bytes (Linux).
 fn peak_rss() -> Option<u64> {
@@ -51,10 +51,7 @@ fn one_hour_recording_is_written_and_replayed_streaming() {
     assert!(last.is_finite() && last.theta_hat[0] > 0.4 && last.theta_hat[0] < 40.0);
 
     // The replay's output streams back: count its estimates without holding them.
-    let n = Reader::open(&output)
-        .unwrap()
-        .filter(|i| matches!(i, Ok(clutch_lab::recording::Item::Estimate { .. })))
-        .count();
+    let n = Reader::open(&output).unwrap().filter(|i| matches!(i, Ok(clutch_recording::Item::Estimate { .. }))).count();
     assert_eq!(n, 3_600_001);
 
     let peak = peak_rss().unwrap_or(0);

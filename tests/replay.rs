@@ -5,13 +5,13 @@ use std::path::PathBuf;
 use clutch_lab::experiment::ObservedRun;
 use clutch_lab::metadata;
 use clutch_lab::observers::ObserverSpec;
-use clutch_lab::recording::{
-    doctor, read_columns, Columns, MetadataStatus, Recorder, RecorderOptions, INPUT_DAMAGE_KEY, REPLAY_METADATA,
-    SIMULATION_EPOCH_NS,
-};
 use clutch_lab::replay::{replay_file, ReplayError};
 use clutch_model::Scenario;
 use clutch_observer::{Config, Order};
+use clutch_recording::{
+    doctor, read_columns, Columns, MetadataStatus, Recorder, RecorderOptions, INPUT_DAMAGE_KEY, REPLAY_METADATA,
+    SIMULATION_EPOCH_NS,
+};
 use proptest::prelude::*;
 use proptest::test_runner::{Config as PtConfig, TestRunner};
 
@@ -230,7 +230,7 @@ fn foreign_recording(path: &std::path::Path, samples: usize) {
     let mut w = mcap::Writer::new(std::io::BufWriter::new(std::fs::File::create(path).unwrap())).unwrap();
     let site = std::collections::BTreeMap::from([("name".to_string(), "test stand 3".to_string())]);
     w.write_metadata(&mcap::records::Metadata { name: "site".into(), metadata: site }).unwrap();
-    let schema = clutch_lab::recording::MEASUREMENT_SCHEMA.as_bytes();
+    let schema = clutch_recording::MEASUREMENT_SCHEMA.as_bytes();
     let schema = w.add_schema("acme.Sample", "jsonschema", schema).unwrap();
     let channel = w.add_channel(schema, "/measurements", "json", &Default::default()).unwrap();
     let sc = Scenario { duration: 3.0, ..Scenario::clean() };
@@ -238,7 +238,7 @@ fn foreign_recording(path: &std::path::Path, samples: usize) {
         let log_time = 1_000 + i as u64 * 1_000_000;
         let header =
             mcap::records::MessageHeader { channel_id: channel, sequence: 0, log_time, publish_time: log_time };
-        let m = clutch_lab::recording::Measurement::of(&s);
+        let m = clutch_recording::Measurement::of(&s);
         w.write_to_known_channel(&header, &serde_json::to_vec(&m).unwrap()).unwrap();
     }
     w.finish().unwrap();

@@ -4,14 +4,14 @@
 pub use clutch_model as model;
 /// The observer crate.
 pub use clutch_observer as observer;
+/// The recording crate.
+pub use clutch_recording as recording;
 
 pub mod experiment;
 pub mod fleet;
 pub mod metadata;
 pub mod metrics;
 pub mod observers;
-pub mod output;
-pub mod recording;
 pub mod replay;
 pub mod report;
 pub mod reproduce;

@@ -8,7 +8,7 @@ use clutch_observer::Config;
 use serde::Serialize;
 
 use crate::observers::ObserverSpec;
-use crate::recording::MetadataMap;
+use clutch_recording::MetadataMap;
 
 /// A serialisable value as a flat string map: each top-level field becomes a key, nested
 /// values are JSON text.

@@ -3,7 +3,7 @@
 
 use clutch_observer::{Config, ConfigError, Estimate, Observer, Order, Sample};
 
-use crate::recording::is_estimate_name;
+use clutch_recording::is_estimate_name;
 
 /// One named observer: its name is the channel of its estimates (`/estimate/<name>`).
 #[derive(Debug, Clone, PartialEq)]

@@ -8,7 +8,7 @@
 //! The input's metadata records are copied only when they are verified (their CRC, or the
 //! data section CRC in a pass over the file first); the output never carries a record that
 //! differs from what was written. An output made from a damaged input says so: its `replay`
-//! record has [`INPUT_DAMAGE_KEY`], which [`doctor`](crate::recording::doctor) reports.
+//! record has [`INPUT_DAMAGE_KEY`], which [`doctor`](clutch_recording::doctor) reports.
 
 use std::collections::{BTreeMap, VecDeque};
 use std::fs::File;
@@ -21,8 +21,8 @@ use clutch_observer::Estimate;
 use crate::metadata;
 use crate::metrics::{table_v_window, TableV, TABLE_V_SPAN};
 use crate::observers::{self, ObserverError, ObserverSet, ObserverSpec};
-use crate::output::{same_file, OutputFile};
-use crate::recording::{
+use clutch_recording::output::{same_file, OutputFile};
+use clutch_recording::{
     check_data_section, Encoding, EstimateRecord, Item, MetadataMap, MetadataStatus, Reader, Recorder, RecorderOptions,
     RecordingError, RecordingSummary, CLUTCH_METADATA, INPUT_DAMAGE_KEY, INPUT_METADATA_KEY, REPLAY_METADATA,
     SIMULATION_EPOCH_NS,
@@ -315,8 +315,7 @@ fn replay_into<R: Read, W: Write + Seek>(
     }
     .unwrap_or(SIMULATION_EPOCH_NS);
     let recorder = RecorderOptions { epoch_ns, encoding: options.encoding, ..RecorderOptions::default() };
-    let rec = Recorder::with_label(sink.writer, &md, recorder, sink.label.to_owned(), |_| Ok(()))
-        .map_err(ReplayError::Output)?;
+    let rec = Recorder::with_name(sink.writer, &md, recorder, sink.label.to_owned()).map_err(ReplayError::Output)?;
     let mut rec = (sink.start)(rec).map_err(ReplayError::Output)?;
     let mut observers: Option<ObserverSet> = None;
     let mut samples = 0u64;

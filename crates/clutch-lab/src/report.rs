@@ -11,7 +11,7 @@ use serde::Serialize;
 
 use crate::metadata;
 use crate::metrics::{at_time, table_v_window, ErrorWindow, PAPER_TABLE_V};
-use crate::recording::{EstimateRecord, Item, Reader, RecordingError};
+use clutch_recording::{EstimateRecord, Item, Reader, RecordingError};
 
 /// What to report.
 #[derive(Debug, Clone, PartialEq, Default)]
@@ -72,7 +72,7 @@ pub struct FileReport {
     /// The Table V window, s.
     pub window: (f64, f64),
     /// Whether the metadata was verified (see
-    /// [`Reader::metadata_status`](crate::recording::Reader::metadata_status)); unverified
+    /// [`Reader::metadata_status`](clutch_recording::Reader::metadata_status)); unverified
     /// metadata is not used: no true parameters, the default knots.
     pub metadata_verified: bool,
     /// True load parameters, if recorded (and verified).

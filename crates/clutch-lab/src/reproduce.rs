@@ -12,8 +12,8 @@ use crate::experiment::{self, ExperimentError, ObservedRun, ObserverResult, Scor
 use crate::metadata;
 use crate::metrics::PAPER_TABLE_V;
 use crate::observers::{comparison_set, ObserverSpec};
-use crate::recording::{Encoding, Recorder, RecorderOptions, RecordingError};
 use crate::report::{kpa, report_file, ReportOptions};
+use clutch_recording::{Encoding, Recorder, RecorderOptions, RecordingError};
 
 /// Errors of `reproduce`.
 #[derive(Debug, thiserror::Error)]
@@ -221,10 +221,10 @@ pub fn reproduce(
         size as f64 / 1e6
     );
     let report_md = out_dir.join("report.md");
-    crate::output::write(&report_md, &md_text)
+    clutch_recording::output::write(&report_md, &md_text)
         .map_err(|source| ReproduceError::Io { path: report_md.display().to_string(), source })?;
     let report_json = out_dir.join("report.json");
-    crate::output::write(&report_json, file_report.to_json())
+    clutch_recording::output::write(&report_json, file_report.to_json())
         .map_err(|source| ReproduceError::Io { path: report_json.display().to_string(), source })?;
 
     let mut out = table_v(&results, window);

@@ -19,7 +19,7 @@ use crate::experiment::{ExperimentError, ObservedRun, Threading};
 use crate::metadata;
 use crate::metrics::{table_v_window, Scores, PAPER_TABLE_V};
 use crate::observers::{ObserverError, ObserverSpec};
-use crate::recording::{Encoding, Recorder, RecorderOptions, RecordingError};
+use clutch_recording::{Encoding, Recorder, RecorderOptions, RecordingError};
 
 /// A named scenario of a study (the name is how tables and files refer to it).
 #[derive(Debug, Clone)]

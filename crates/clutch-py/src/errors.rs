@@ -4,9 +4,9 @@
 
 use clutch_lab::experiment::ExperimentError;
 use clutch_lab::observers::ObserverError;
-use clutch_lab::recording::RecordingError;
 use clutch_model::ParamError;
 use clutch_observer::ConfigError;
+use clutch_recording::RecordingError;
 use pyo3::exceptions::PyOSError;
 use pyo3::prelude::*;
 

@@ -57,8 +57,8 @@ fn _clutch(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(study::study, m)?)?;
     m.add("STATUS_LABELS", observer::STATUS_LABELS)?;
     m.add("ESTIMATE_FIELDS", clutch_observer::ESTIMATE_FIELDS.map(|f| f.name))?;
-    m.add("MEASUREMENT_FIELDS", clutch_lab::recording::Measurement::FIELDS)?;
-    m.add("TRUTH_FIELDS", clutch_lab::recording::TruthRecord::FIELDS)?;
+    m.add("MEASUREMENT_FIELDS", clutch_recording::Measurement::FIELDS)?;
+    m.add("TRUTH_FIELDS", clutch_recording::TruthRecord::FIELDS)?;
     m.add("RUN_FIELDS", clutch_model::Run::FIELDS)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())

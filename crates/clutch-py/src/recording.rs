@@ -1,4 +1,4 @@
-//! MCAP recordings through `clutch_lab::recording` and `clutch_lab::replay`: read a file into
+//! MCAP recordings through `clutch_recording` and `clutch_lab::replay`: read a file into
 //! arrays, write arrays into a file, replay a file with observers.
 
 use std::collections::BTreeMap;
@@ -7,12 +7,12 @@ use std::path::PathBuf;
 use clutch_lab::fleet::{self, FileResult, FleetOptions};
 use clutch_lab::metadata;
 use clutch_lab::observers::ObserverSpec;
-use clutch_lab::recording::{
+use clutch_lab::replay::ReplayOptions;
+use clutch_observer::ESTIMATE_FIELDS;
+use clutch_recording::{
     is_estimate_name, read_columns, Encoding, EstimateRecord, MeasurementColumns, MetadataMap, MetadataStatus,
     Recorder, RecorderOptions, RecordingError, RecordingSummary, TruthColumns,
 };
-use clutch_lab::replay::ReplayOptions;
-use clutch_observer::ESTIMATE_FIELDS;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 

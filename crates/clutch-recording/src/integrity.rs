@@ -3,7 +3,7 @@
 //!
 //! Metadata records sit outside chunks, so no chunk CRC covers them, and the data section
 //! CRC that does is only reached at the end of the data. The recorder therefore stores a
-//! CRC of its metadata records in the `clutch` record ([`METADATA_CRC_KEY`]), which the
+//! CRC of its metadata records in the `clutch` record ([`METADATA_CRC_KEY`](crate::METADATA_CRC_KEY)), which the
 //! reader checks as soon as it has passed them: before the first chunk, and in a file cut
 //! short too.
 
@@ -12,28 +12,8 @@ use std::io::Read;
 use mcap::records::op;
 use mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};
 
-use super::walk::MAX_RECORD_BYTES;
-use super::writer::CLUTCH_METADATA;
-use super::MetadataMap;
-
-/// Key of the `clutch` metadata record that holds the CRC-32 (8 hex digits) of the metadata
-/// records the recorder wrote before the data: every record's name and entries, in name and
-/// key order, each string with its `u32` little-endian length, each record with its entry
-/// count, this key itself left out.
-pub const METADATA_CRC_KEY: &str = "metadata_crc32";
-
-/// Name of the metadata record a replay writes into its output (`source`, `observers`,
-/// [`INPUT_METADATA_KEY`] and, for a damaged input, [`INPUT_DAMAGE_KEY`]).
-pub const REPLAY_METADATA: &str = "replay";
-
-/// Key of the [`REPLAY_METADATA`] record that marks an output made from a damaged input: the
-/// damage, as text. [`doctor`](super::doctor) reports it as a problem. When the damage is
-/// found after the data started, a second `replay` record with this key follows the data.
-pub const INPUT_DAMAGE_KEY: &str = "input_damage";
-
-/// Key of the [`REPLAY_METADATA`] record that says whether the input's metadata records were
-/// copied: `copied` when they were verified, `not copied: <why>` otherwise.
-pub const INPUT_METADATA_KEY: &str = "input_metadata";
+use crate::format::{metadata_crc, MetadataMap, CLUTCH_METADATA, METADATA_CRC_KEY, VERSION_WITHOUT_CRC};
+use crate::mcap::MAX_RECORD_BYTES;
 
 /// Whether the metadata records read are known to be the ones written.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -55,30 +35,6 @@ impl MetadataStatus {
         *self == Self::Verified
     }
 }
-
-/// The CRC of `records` as [`METADATA_CRC_KEY`] describes it.
-pub(crate) fn metadata_crc(records: &MetadataMap) -> u32 {
-    let mut h = crc32fast::Hasher::new();
-    let mut put = |s: &str| {
-        // Metadata strings are far below 4 GiB (the reader limits records to 256 MiB).
-        h.update(&(s.len() as u32).to_le_bytes());
-        h.update(s.as_bytes());
-    };
-    for (name, map) in records {
-        let entries: Vec<(&String, &String)> =
-            map.iter().filter(|(k, _)| !(name == CLUTCH_METADATA && k.as_str() == METADATA_CRC_KEY)).collect();
-        put(name);
-        put(&entries.len().to_string());
-        for (k, v) in entries {
-            put(k);
-            put(v);
-        }
-    }
-    h.finalize()
-}
-
-/// Layout version of files whose `clutch` record has no [`METADATA_CRC_KEY`].
-const VERSION_WITHOUT_CRC: &str = "1";
 
 /// The status of the metadata records read before the data, `records`, from the CRC the
 /// recorder stored among them. In a file of this crate (`ours`) a missing `clutch` record, or
@@ -114,7 +70,7 @@ pub(crate) fn check_leading(records: &MetadataMap, ours: bool) -> MetadataStatus
 /// decompressing anything, and says whether the data section CRC matched: `Verified` if it
 /// did, `Damaged` if it did not or the records before it are malformed, `Unverified` if the
 /// file ends first or stores no CRC.
-pub(crate) fn check_data_section(mut source: impl Read) -> MetadataStatus {
+pub fn check_data_section(mut source: impl Read) -> MetadataStatus {
     let options = LinearReaderOptions::default()
         .with_emit_chunks(true)
         .with_validate_data_section_crc(true)

@@ -8,12 +8,13 @@ use std::path::{Path, PathBuf};
 
 use mcap::records::op;
 
-use super::integrity::{MetadataStatus, INPUT_DAMAGE_KEY, INPUT_METADATA_KEY, REPLAY_METADATA};
-use super::proto::{Layout, PROTOBUF_ENCODING};
-use super::reader::Reader;
-use super::schema::{Encoding, Topic, MEASUREMENT_TOPIC, SCHEMA_ENCODING};
-use super::walk::{verify_chunk, ChunkError, MAGIC_LEN, MAX_CHUNK_BYTES, MAX_RECORD_BYTES};
-use super::wire;
+use crate::encoding::Encoding;
+use crate::format::{INPUT_DAMAGE_KEY, INPUT_METADATA_KEY, JSON_SCHEMA_ENCODING, PROTOBUF_ENCODING, REPLAY_METADATA};
+use crate::integrity::MetadataStatus;
+use crate::mcap::{parse, verify_chunk, ChunkError, MAGIC_LEN, MAX_CHUNK_BYTES, MAX_RECORD_BYTES};
+use crate::proto::Layout;
+use crate::reader::Reader;
+use crate::schema::{Topic, MEASUREMENT_TOPIC};
 
 /// One channel as found by [`doctor`].
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -53,7 +54,7 @@ pub struct Report {
     /// Names of the metadata records.
     pub metadata: Vec<String>,
     /// Whether the metadata records are known to be as written (see
-    /// [`Reader::metadata_status`](super::Reader::metadata_status)).
+    /// [`Reader::metadata_status`](crate::Reader::metadata_status)).
     pub metadata_status: MetadataStatus,
     /// For the output of a replay whose input was damaged: the damage, as the replay
     /// recorded it (a problem: the file holds only what could be read before it).
@@ -170,7 +171,7 @@ pub fn doctor(path: impl AsRef<Path>) -> Report {
                 }
             }
             Some(Encoding::Json) => {
-                if ch.schema_encoding != SCHEMA_ENCODING {
+                if ch.schema_encoding != JSON_SCHEMA_ENCODING {
                     report.notes.push(format!(
                         "{} has no JSON Schema (schema encoding {:?}): its fields were checked message by message only",
                         ch.topic, ch.schema_encoding
@@ -311,7 +312,7 @@ fn scan_chunks_after(path: &Path, damage: u64, report: &mut Report) {
 
 fn check_chunk_at(
     file: &mut File,
-    ci: &wire::ChunkIndex,
+    ci: &parse::ChunkIndex,
     zstd: &mut zstd::bulk::Decompressor<'static>,
     out: &mut Vec<u8>,
 ) -> Result<(), String> {
@@ -331,7 +332,7 @@ fn check_chunk_at(
 }
 
 /// The chunk indexes of the summary section, if the footer and summary are intact.
-fn chunk_index(path: &Path) -> Result<Vec<wire::ChunkIndex>, String> {
+fn chunk_index(path: &Path) -> Result<Vec<parse::ChunkIndex>, String> {
     let mut file = File::open(path).map_err(|e| e.to_string())?;
     let len = file.metadata().map_err(|e| e.to_string())?.len();
     if len < 2 * MAGIC_LEN + FOOTER_RECORD_LEN {
@@ -344,7 +345,7 @@ fn chunk_index(path: &Path) -> Result<Vec<wire::ChunkIndex>, String> {
     if tail[..9] != [op::FOOTER, 20, 0, 0, 0, 0, 0, 0, 0] || &tail[29..] != mcap::MAGIC {
         return Err("the file does not end with a footer (it was not finished)".to_owned());
     }
-    let mut c = wire::Cursor::new(&tail[9..29]);
+    let mut c = parse::Cursor::new(&tail[9..29]);
     let summary_start = c.u64("summary start").map_err(|m| m.0)?;
     let _offsets = c.u64("summary offset start").map_err(|m| m.0)?;
     let summary_crc = c.u32("summary crc").map_err(|m| m.0)?;
@@ -361,13 +362,13 @@ fn chunk_index(path: &Path) -> Result<Vec<wire::ChunkIndex>, String> {
         return Err("the summary section is damaged too".to_owned());
     }
     let mut out = Vec::new();
-    let mut c = wire::Cursor::new(&summary);
+    let mut c = parse::Cursor::new(&summary);
     while c.remaining() > 0 {
         let opcode = c.bytes(1, "opcode").map_err(|m| m.0)?[0];
         let n = c.u64("record length").map_err(|m| m.0)?;
         let body = c.bytes(usize::try_from(n).unwrap_or(usize::MAX), "record").map_err(|m| m.0)?;
         if opcode == op::CHUNK_INDEX {
-            out.push(wire::chunk_index(body).map_err(|m| m.0)?);
+            out.push(parse::chunk_index(body).map_err(|m| m.0)?);
         }
     }
     Ok(out)

@@ -5,17 +5,16 @@ use std::fs::File;
 use std::io::{BufReader, Read};
 use std::path::Path;
 
-use super::error::{DecodeError, RecordingError};
-use super::integrity::{check_leading, MetadataStatus};
-use super::proto::{Layout, ProtoRecord};
-use super::schema::{
-    Encoding, EstimateColumns, EstimateRecord, Measurement, MeasurementColumns, Topic, TruthColumns, TruthRecord,
+use crate::encoding::Encoding;
+use crate::error::{DecodeError, RecordingError};
+use crate::format::{MetadataMap, LIBRARY_PREFIX};
+use crate::integrity::{check_leading, MetadataStatus};
+use crate::mcap::{parse, Event, Walker};
+use crate::proto::{Layout, ProtoRecord};
+use crate::schema::{
+    EstimateColumns, EstimateRecord, Measurement, MeasurementColumns, Topic, TruthColumns, TruthRecord,
     ESTIMATE_SCHEMA_NAME, MEASUREMENT_SCHEMA_NAME, TRUTH_SCHEMA_NAME,
 };
-use super::walk::{Event, Walker};
-use super::wire;
-use super::writer::LIBRARY_PREFIX;
-use super::MetadataMap;
 
 /// One record of a recording, in file order.
 #[derive(Debug, Clone, PartialEq)]
@@ -112,8 +111,8 @@ pub(crate) struct Seen {
     pub(crate) library: Option<String>,
     pub(crate) chunks: u64,
     pub(crate) unverified_chunks: u64,
-    pub(crate) statistics: Option<wire::Statistics>,
-    pub(crate) chunk_indexes: Vec<wire::ChunkIndex>,
+    pub(crate) statistics: Option<parse::Statistics>,
+    pub(crate) chunk_indexes: Vec<parse::ChunkIndex>,
     pub(crate) data_end: bool,
     pub(crate) complete: bool,
     pub(crate) foreign_messages: u64,
@@ -138,7 +137,7 @@ pub(crate) struct Seen {
 /// Metadata records are in [`metadata`](Self::metadata) as soon as the reader has passed them;
 /// this crate writes them before the first chunk, and opening the file reads that far.
 /// Metadata lives outside chunks. The recorder stores a CRC of its records in the `clutch`
-/// record ([`METADATA_CRC_KEY`](super::METADATA_CRC_KEY)), which the reader checks once it
+/// record ([`METADATA_CRC_KEY`](crate::METADATA_CRC_KEY)), which the reader checks once it
 /// has passed them, before the first chunk; the data section CRC at the end of the data
 /// covers every record. [`metadata_status`](Self::metadata_status) says what is known: use
 /// or copy the metadata only when it is [`Verified`](MetadataStatus::Verified). A damaged
@@ -148,7 +147,7 @@ pub(crate) struct Seen {
 pub struct Reader<R: Read = BufReader<File>> {
     walker: Walker<R>,
     strict: bool,
-    schemas: HashMap<u16, wire::Schema>,
+    schemas: HashMap<u16, parse::Schema>,
     channels: HashMap<u16, ChannelEntry>,
     metadata: MetadataMap,
     pending: Option<Result<Item, RecordingError>>,
@@ -224,12 +223,12 @@ impl<R: Read> Reader<R> {
 
     /// The epoch the first message's log time implies, `log_time - round(t * 1e9)` ns: the
     /// recorder's `epoch_ns` in a file of this crate, read from a CRC-checked chunk.
-    pub(crate) fn implied_epoch_ns(&self) -> Option<u64> {
+    pub fn implied_epoch_ns(&self) -> Option<u64> {
         self.implied_epoch_ns
     }
 
     /// Whether the file was written by this crate (and is read strictly).
-    pub(crate) fn is_ours(&self) -> bool {
+    pub fn is_ours(&self) -> bool {
         self.strict
     }
 
@@ -440,7 +439,7 @@ impl<R: Read> Reader<R> {
         }
     }
 
-    fn add_channel(&mut self, c: wire::Channel) -> Result<(), String> {
+    fn add_channel(&mut self, c: parse::Channel) -> Result<(), String> {
         if let Some(prev) = self.channels.get(&c.id) {
             let same = prev.info.topic == c.topic && prev.info.message_encoding == c.message_encoding;
             return if same || !self.strict {

@@ -11,8 +11,8 @@ use clutch_model::{Duties, SimSample, TruthSample};
 use clutch_observer::{Estimate, Sample, ESTIMATE_FIELD_COUNT};
 use serde::{Deserialize, Serialize};
 
-use super::error::RecordingError;
-use super::proto::{self, Kind, ProtoField, ProtoRecord, Slots, PROTOBUF_ENCODING};
+use crate::error::RecordingError;
+use crate::proto::{self, Kind, ProtoField, ProtoRecord, Slots};
 
 /// Topic of the measurement channel.
 pub const MEASUREMENT_TOPIC: &str = "/measurements";
@@ -27,93 +27,6 @@ pub const MEASUREMENT_SCHEMA_NAME: &str = "clutch.Measurement";
 pub const TRUTH_SCHEMA_NAME: &str = "clutch.Truth";
 /// Schema name of [`EstimateRecord`].
 pub const ESTIMATE_SCHEMA_NAME: &str = "clutch.Estimate";
-
-/// MCAP message encoding of JSON channels.
-pub const MESSAGE_ENCODING: &str = "json";
-/// MCAP schema encoding of the schemas of JSON channels.
-pub const SCHEMA_ENCODING: &str = "jsonschema";
-
-/// How the messages of a new recording are encoded. Readers take both.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum Encoding {
-    /// Protobuf (proto2) messages described by a `FileDescriptorSet`: about half the bytes
-    /// of JSON in the file and several times faster to write and read; the measurements and
-    /// every `t` are `double`, the truth and the estimates `float` (see `docs/recording.md`).
-    #[default]
-    Protobuf,
-    /// JSON objects described by JSON Schemas: every number as an `f64`, readable as text.
-    Json,
-}
-
-impl Encoding {
-    /// The names [`parse`](Self::parse) takes, in declaration order.
-    pub const NAMES: [&'static str; 2] = ["protobuf", "json"];
-
-    /// The name of the encoding ("protobuf" or "json").
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Protobuf => "protobuf",
-            Self::Json => "json",
-        }
-    }
-
-    /// The encoding of a name in [`NAMES`](Self::NAMES).
-    pub fn parse(name: &str) -> Option<Self> {
-        match name {
-            "protobuf" => Some(Self::Protobuf),
-            "json" => Some(Self::Json),
-            _ => None,
-        }
-    }
-
-    /// The MCAP message encoding of its channels.
-    pub fn message_encoding(self) -> &'static str {
-        match self {
-            Self::Protobuf => PROTOBUF_ENCODING,
-            Self::Json => MESSAGE_ENCODING,
-        }
-    }
-
-    /// The MCAP schema encoding of its schemas.
-    pub fn schema_encoding(self) -> &'static str {
-        match self {
-            Self::Protobuf => PROTOBUF_ENCODING,
-            Self::Json => SCHEMA_ENCODING,
-        }
-    }
-
-    /// The encoding whose MCAP message encoding is `message_encoding`.
-    pub fn of_message_encoding(message_encoding: &str) -> Option<Self> {
-        [Self::Protobuf, Self::Json].into_iter().find(|e| e.message_encoding() == message_encoding)
-    }
-}
-
-impl std::fmt::Display for Encoding {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(self.name())
-    }
-}
-
-impl std::str::FromStr for Encoding {
-    type Err = String;
-
-    fn from_str(s: &str) -> Result<Self, String> {
-        Self::parse(s).ok_or_else(|| format!("unknown encoding {s:?} (expected one of {})", Self::NAMES.join(", ")))
-    }
-}
-
-/// Version of this layout, written into the `clutch` metadata record as `schema_version`.
-///
-/// - `1`: the first layout.
-/// - `2`: the `clutch` record carries `metadata_crc32`, and estimates carry the further
-///   adapted parameters `f_hat`, `c_supp_scale` and `c_ex_scale`. Files of version 1 read as
-///   before, those fields NaN.
-pub const SCHEMA_VERSION: &str = "2";
-
-/// Start of simulated time on the Unix epoch: 2026-01-01T00:00:00Z = 1 767 225 600 s,
-/// in nanoseconds. A sample at simulation time `t` is logged at
-/// `SIMULATION_EPOCH_NS + round(t * 1e9)`.
-pub const SIMULATION_EPOCH_NS: u64 = 1_767_225_600_000_000_000;
 
 // Each record is generated from one field table: the struct (with serde), its columns, its
 // JSON Schema and the conversions from the simulator and observer types. Adding a field is
@@ -643,6 +556,7 @@ pub(crate) fn log_time_ns(epoch_ns: u64, t: f64, topic: &str) -> Result<u64, Rec
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::format::SIMULATION_EPOCH_NS;
 
     /// The properties of `schema` with their types, and its required names.
     fn schema_fields(schema: &str) -> (Vec<(String, String)>, Vec<String>) {
@@ -728,7 +642,7 @@ mod tests {
             assert!(Layout::new(name, &set, fields).is_ok(), "{name}");
         }
         // docs/recording.md shows the schemas as they are.
-        let docs = include_str!("../../../../docs/recording.md");
+        let docs = include_str!("../../../docs/recording.md");
         let want = format!(
             "<!-- proto:begin -->\n```proto\n{}\n{}\n{}```\n<!-- proto:end -->",
             proto_source::<Measurement>(),

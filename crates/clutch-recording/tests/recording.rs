@@ -7,11 +7,11 @@ use std::path::PathBuf;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-use clutch_lab::recording::{
+use clutch_model::Rng;
+use clutch_recording::{
     doctor, read_columns, Encoding, EstimateRecord, Item, Measurement, MetadataMap, MetadataStatus, Reader, Recorder,
     RecorderOptions, RecordingError, TruthRecord, SIMULATION_EPOCH_NS,
 };
-use clutch_model::Rng;
 
 /// Sample period of the synthetic runs: 1 ms, the rate of the paper's experiment.
 const DT: f64 = 1e-3;

@@ -11,28 +11,20 @@ use std::sync::Arc;
 
 use mcap::records::Metadata;
 
-use super::error::{DecodeError, RecordingError};
-use super::file_writer::{ChunkCompression, McapWriter};
-use super::integrity::{metadata_crc, METADATA_CRC_KEY};
-use super::proto::{descriptor_set, ProtoRecord};
-use super::schema::{
-    check_estimate_name, log_time_ns, Encoding, EstimateRecord, Measurement, TruthRecord, ESTIMATE_SCHEMA,
-    ESTIMATE_SCHEMA_NAME, ESTIMATE_TOPIC_PREFIX, MEASUREMENT_SCHEMA, MEASUREMENT_SCHEMA_NAME, MEASUREMENT_TOPIC,
-    SCHEMA_VERSION, SIMULATION_EPOCH_NS, TRUTH_SCHEMA, TRUTH_SCHEMA_NAME, TRUTH_TOPIC,
+use crate::encoding::Encoding;
+use crate::error::{DecodeError, RecordingError};
+use crate::format::{
+    metadata_crc, MetadataMap, CLUTCH_METADATA, LIBRARY_PREFIX, METADATA_CRC_KEY, PROJECT, SCHEMA_VERSION,
+    SIMULATION_EPOCH_NS,
 };
-use super::sink::{Backend, Batch, Op, Target};
-use super::MetadataMap;
+use crate::mcap::{Backend, Batch, ChunkCompression, McapWriter, Op, Target};
 use crate::output::OutputFile;
-
-/// Name of the metadata record the recorder writes itself.
-pub const CLUTCH_METADATA: &str = "clutch";
-
-/// The `crate` value of the `clutch` metadata record: the project whose recorder wrote the file.
-const PROJECT: &str = "clutch";
-
-/// Prefix of the MCAP header's `library` field in files this crate writes. The reader is
-/// stricter with such files (see [`Reader`](super::Reader)).
-pub const LIBRARY_PREFIX: &str = "clutch/";
+use crate::proto::{descriptor_set, ProtoRecord};
+use crate::schema::{
+    check_estimate_name, log_time_ns, EstimateRecord, Measurement, TruthRecord, ESTIMATE_SCHEMA, ESTIMATE_SCHEMA_NAME,
+    ESTIMATE_TOPIC_PREFIX, MEASUREMENT_SCHEMA, MEASUREMENT_SCHEMA_NAME, MEASUREMENT_TOPIC, TRUTH_SCHEMA,
+    TRUTH_SCHEMA_NAME, TRUTH_TOPIC,
+};
 
 /// Default chunk span in sample time: 1 s.
 pub const DEFAULT_CHUNK_DURATION_NS: u64 = 1_000_000_000;
@@ -190,8 +182,19 @@ impl<W: Write + Seek> Recorder<W> {
         Self::with_label(writer, metadata, options, "<memory>".to_owned(), |_| Ok(()))
     }
 
-    /// Like [`new`](Self::new); errors name the output `label`.
-    pub(crate) fn with_label(
+    /// Like [`new`](Self::new); errors name the output `name` (a caller that commits the
+    /// writer itself, such as a replay into an [`OutputFile`], names its target).
+    pub fn with_name(
+        writer: W,
+        metadata: &MetadataMap,
+        options: RecorderOptions,
+        name: String,
+    ) -> Result<Self, RecordingError> {
+        Self::with_label(writer, metadata, options, name, |_| Ok(()))
+    }
+
+    /// Like [`with_name`](Self::with_name); `commit` is what `finish` does to the writer last.
+    fn with_label(
         writer: W,
         metadata: &MetadataMap,
         options: RecorderOptions,
@@ -418,7 +421,7 @@ impl<W: Write + Seek> Recorder<W> {
     /// Writes a metadata record now, after the chunks written so far (the open chunk is
     /// closed first). Unlike the records given at construction, it is covered only by the
     /// data section CRC. A reader's later record of a name replaces an earlier one.
-    pub(crate) fn write_metadata(&mut self, name: &str, map: BTreeMap<String, String>) -> Result<(), RecordingError> {
+    pub fn write_metadata(&mut self, name: &str, map: BTreeMap<String, String>) -> Result<(), RecordingError> {
         self.close_chunk(false)?;
         self.batch.ops.push(Op::Metadata(Metadata { name: name.to_owned(), metadata: map }));
         self.submit(true, true)

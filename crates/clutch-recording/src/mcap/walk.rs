@@ -14,8 +14,8 @@ use mcap::records::op;
 use mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};
 use mcap::McapError;
 
-use super::error::RecordingError;
-use super::wire::{self, MessageHeader};
+use super::parse::{self, MessageHeader};
+use crate::error::RecordingError;
 
 /// Largest record (including a whole compressed chunk) the reader accepts: 256 MiB.
 pub const MAX_RECORD_BYTES: usize = 256 << 20;
@@ -39,9 +39,9 @@ pub(crate) enum Data {
 /// One record, parsed.
 #[derive(Debug, Clone)]
 pub(crate) enum Event {
-    Header(wire::Header),
-    Schema(wire::Schema),
-    Channel(wire::Channel),
+    Header(parse::Header),
+    Schema(parse::Schema),
+    Channel(parse::Channel),
     /// `offset` is the start of the chunk holding the message, or of the message record.
     Message {
         offset: u64,
@@ -57,13 +57,13 @@ pub(crate) enum Event {
     ChunkStart {
         verified: bool,
     },
-    Statistics(wire::Statistics),
+    Statistics(parse::Statistics),
     /// The end of the data section; `crc_checked` when it stored a data section CRC, which
     /// then matched (the linear reader fails otherwise).
     DataEnd {
         crc_checked: bool,
     },
-    ChunkIndex(wire::ChunkIndex),
+    ChunkIndex(parse::ChunkIndex),
     /// A record with a known opcode the reader does not need (message index, attachment...).
     Other,
     /// A record with an opcode the MCAP spec does not define (`in_chunk`: inside a chunk).
@@ -256,24 +256,24 @@ impl<R: Read> Walker<R> {
 
     fn top_level(&mut self, opcode: u8, start: u64) -> Result<Event, RecordingError> {
         let malformed =
-            |w: &Self, m: wire::Malformed| w.damaged(start, format!("malformed record {opcode:#04x}: {}", m.0));
+            |w: &Self, m: parse::Malformed| w.damaged(start, format!("malformed record {opcode:#04x}: {}", m.0));
         let body = &self.scratch;
         Ok(match opcode {
-            op::HEADER => Event::Header(wire::header(body).map_err(|m| malformed(self, m))?),
-            op::SCHEMA => Event::Schema(wire::schema(body).map_err(|m| malformed(self, m))?),
-            op::CHANNEL => Event::Channel(wire::channel(body).map_err(|m| malformed(self, m))?),
+            op::HEADER => Event::Header(parse::header(body).map_err(|m| malformed(self, m))?),
+            op::SCHEMA => Event::Schema(parse::schema(body).map_err(|m| malformed(self, m))?),
+            op::CHANNEL => Event::Channel(parse::channel(body).map_err(|m| malformed(self, m))?),
             op::MESSAGE => {
-                let (header, data) = wire::message(body).map_err(|m| malformed(self, m))?;
+                let (header, data) = parse::message(body).map_err(|m| malformed(self, m))?;
                 let range = body.len() - data.len()..body.len();
                 Event::Message { offset: start, header, data: Data::TopLevel(range) }
             }
             op::CHUNK => self.load_chunk(start)?,
             op::METADATA => {
-                let (name, map) = wire::metadata(body).map_err(|m| malformed(self, m))?;
+                let (name, map) = parse::metadata(body).map_err(|m| malformed(self, m))?;
                 Event::Metadata { name, map }
             }
-            op::STATISTICS => Event::Statistics(wire::statistics(body).map_err(|m| malformed(self, m))?),
-            op::CHUNK_INDEX => Event::ChunkIndex(wire::chunk_index(body).map_err(|m| malformed(self, m))?),
+            op::STATISTICS => Event::Statistics(parse::statistics(body).map_err(|m| malformed(self, m))?),
+            op::CHUNK_INDEX => Event::ChunkIndex(parse::chunk_index(body).map_err(|m| malformed(self, m))?),
             op::DATA_END => {
                 self.in_summary = true;
                 self.summary_start = Some(self.offset);
@@ -281,7 +281,7 @@ impl<R: Read> Walker<R> {
                 Event::DataEnd { crc_checked: crc != 0 }
             }
             op::FOOTER => {
-                wire::footer(body).map_err(|m| malformed(self, m))?;
+                parse::footer(body).map_err(|m| malformed(self, m))?;
                 Event::Other
             }
             op::MESSAGE_INDEX | op::ATTACHMENT | op::ATTACHMENT_INDEX | op::METADATA_INDEX | op::SUMMARY_OFFSET => {
@@ -329,10 +329,10 @@ impl<R: Read> Walker<R> {
         self.chunk_pos = end;
         let body = &self.chunk_buf[body_start..end];
         Ok(match opcode {
-            op::SCHEMA => Event::Schema(wire::schema(body).map_err(|m| bad(self, m.0))?),
-            op::CHANNEL => Event::Channel(wire::channel(body).map_err(|m| bad(self, m.0))?),
+            op::SCHEMA => Event::Schema(parse::schema(body).map_err(|m| bad(self, m.0))?),
+            op::CHANNEL => Event::Channel(parse::channel(body).map_err(|m| bad(self, m.0))?),
             op::MESSAGE => {
-                let (header, data) = wire::message(body).map_err(|m| bad(self, m.0))?;
+                let (header, data) = parse::message(body).map_err(|m| bad(self, m.0))?;
                 let range = end - data.len()..end;
                 Event::Message { offset: chunk_offset, header, data: Data::Chunk(range) }
             }
@@ -356,7 +356,7 @@ pub(crate) fn verify_chunk(
     zstd: &mut zstd::bulk::Decompressor<'static>,
     out: &mut Vec<u8>,
 ) -> Result<bool, ChunkError> {
-    let chunk = wire::chunk(body).map_err(|m| ChunkError::Damaged(format!("malformed chunk header: {}", m.0)))?;
+    let chunk = parse::chunk(body).map_err(|m| ChunkError::Damaged(format!("malformed chunk header: {}", m.0)))?;
     if chunk.uncompressed_size > MAX_CHUNK_BYTES {
         return Err(ChunkError::Damaged(format!(
             "chunk claims {} uncompressed bytes, over the limit of {} MiB",

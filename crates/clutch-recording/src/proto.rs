@@ -27,9 +27,6 @@ use prost_types::{
     FileDescriptorSet,
 };
 
-/// MCAP message and schema encoding of protobuf channels.
-pub const PROTOBUF_ENCODING: &str = "protobuf";
-
 /// The protobuf package of the records.
 const PACKAGE: &str = "clutch";
 
