@@ -46,13 +46,14 @@ pub enum RecordingError {
         /// The operating system's reason.
         source: std::io::Error,
     },
-    /// Writing failed (in the MCAP writer or the operating system).
-    #[error("{file}: writing the recording failed: {}", chain(source))]
+    /// Writing failed (compressing a chunk, a limit of the MCAP format, or the operating
+    /// system).
+    #[error("{file}: writing the recording failed: {source}")]
     Write {
         /// The file.
         file: String,
         /// The reason.
-        source: mcap::McapError,
+        source: std::io::Error,
     },
     /// The input does not start with the MCAP magic bytes.
     #[error("{file}: not an MCAP file (it does not start with the 8-byte MCAP magic)")]
@@ -182,19 +183,6 @@ pub enum DecodeError {
     /// A protobuf message.
     #[error("{0}")]
     Protobuf(String),
-}
-
-/// An error and its sources, joined with ": " (the mcap crate's I/O error hides the
-/// operating system's reason in its source).
-fn chain(e: &dyn std::error::Error) -> String {
-    let mut out = e.to_string();
-    let mut next = e.source();
-    while let Some(s) = next {
-        out.push_str(": ");
-        out.push_str(&s.to_string());
-        next = s.source();
-    }
-    out
 }
 
 impl RecordingError {

@@ -4,12 +4,11 @@ use std::collections::BTreeMap;
 use std::io::{Seek, Write};
 use std::path::Path;
 
-use clutch_model::SimSample;
-use clutch_observer::Estimate;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
 
-use mcap::records::Metadata;
+use clutch_model::SimSample;
+use clutch_observer::Estimate;
 
 use crate::encoding::Encoding;
 use crate::error::{DecodeError, RecordingError};
@@ -17,7 +16,9 @@ use crate::format::{
     metadata_crc, MetadataMap, CLUTCH_METADATA, LIBRARY_PREFIX, METADATA_CRC_KEY, PROJECT, SCHEMA_VERSION,
     SIMULATION_EPOCH_NS,
 };
-use crate::mcap::{Backend, Batch, ChunkCompression, McapWriter, Op, Target};
+use crate::mcap::{
+    next_id, Batch, Channel, Chunk, ChunkCompression, ChunkSink, FileWriter, Pending, Schema, MESSAGE_HEADER_BYTES,
+};
 use crate::output::OutputFile;
 use crate::proto::{descriptor_set, ProtoRecord};
 use crate::schema::{
@@ -48,9 +49,6 @@ pub const DEFAULT_COMPRESSION_LEVEL: u32 = 1;
 /// 4.3 % smaller at levels 1, 3, 5 and 9 (at level 1 in 1.2 times the time). JSON text
 /// compresses worse with it (28 % larger at level 1) and keeps zstd's choice.
 pub const PROTOBUF_MIN_MATCH: u32 = 4;
-
-/// Message record overhead inside a chunk: opcode, length, channel, sequence, two times.
-const MESSAGE_RECORD_OVERHEAD: u64 = 1 + 8 + 2 + 4 + 8 + 8;
 
 /// How a [`Recorder`] maps time and cuts chunks.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -97,8 +95,8 @@ pub struct RecordingSummary {
 
 #[derive(Debug, Clone, Default)]
 struct ChannelState {
-    /// Channel index, in registration order.
-    id: usize,
+    /// The MCAP channel id (1, 2, ... in registration order).
+    id: u16,
     topic: String,
     next_sequence: u32,
 }
@@ -109,6 +107,10 @@ struct ChannelState {
 /// Channels are registered the first time they are written to. Call [`finish`](Self::finish)
 /// and check its result: it writes the summary and reports the last I/O errors.
 ///
+/// The recorder owns the open chunk: each record is framed into it as it is written (a
+/// message's payload encoded in place), and a closed chunk goes whole to the file, which
+/// only compresses, checksums and writes it.
+///
 /// A recorder made by [`create`](Self::create) writes a temporary file beside the target
 /// (see [`OutputFile`]) that `finish` renames over it: until then an existing file of that
 /// name is untouched. Dropped without `finish` (after an error), it leaves the target as it
@@ -118,29 +120,30 @@ struct ChannelState {
 /// chunk into its writer when the chunk closes, on the caller's thread, and dropped without
 /// `finish` still tries to complete the file, but cannot report failure.
 pub struct Recorder<W: Write + Seek = OutputFile> {
-    /// Where the chunks go; `None` once finished or after the writer thread failed.
-    backend: Option<Backend<W>>,
-    /// The operations of the open chunk, not yet handed to the backend.
-    batch: Batch,
-    /// The most operations and message bytes of a batch so far.
-    batch_capacity: (usize, usize),
+    /// Where the closed chunks go; `None` once finished or after the writer thread failed.
+    sink: Option<ChunkSink<W>>,
+    /// The open chunk.
+    chunk: Chunk,
+    /// Holds the message that opens the next chunk while the open one is handed on.
+    carry: Chunk,
     /// What `finish` does to the writer last: rename an [`OutputFile`] over its target.
     commit: fn(&mut W) -> std::io::Result<()>,
     file: String,
     options: RecorderOptions,
-    /// Schema index (in registration order) of measurements, truth, estimates.
-    schemas: [Option<usize>; 3],
-    schema_count: usize,
-    channel_count: usize,
+    /// Schema id of measurements, truth, estimates, once registered.
+    schema_ids: [Option<u16>; 3],
+    /// Every schema and channel registered, in id order (the summary repeats them).
+    schemas: Vec<Schema>,
+    channels: Vec<Channel>,
     measurement: Option<ChannelState>,
     truth: Option<ChannelState>,
     estimates: BTreeMap<String, ChannelState>,
-    /// Log time of the first message of the open chunk, if a chunk is open.
+    /// Log time of the first message of the open chunk, if it has one.
     chunk_start_ns: Option<u64>,
     chunk_bytes: u64,
     chunks: u64,
     written: u64,
-    /// Messages that reached the operating system (updated by the backend).
+    /// Messages that reached the operating system (updated by the sink).
     flushed: Arc<AtomicU64>,
 }
 
@@ -201,7 +204,7 @@ impl<W: Write + Seek> Recorder<W> {
         file: String,
         commit: fn(&mut W) -> std::io::Result<()>,
     ) -> Result<Self, RecordingError> {
-        let err = |source| RecordingError::Write { file: file.clone(), source: mcap::McapError::Io(source) };
+        let err = |source| RecordingError::Write { file: file.clone(), source };
         let library = format!("{LIBRARY_PREFIX}{}", env!("CARGO_PKG_VERSION"));
         let level = match options.compression_level {
             0 => DEFAULT_COMPRESSION_LEVEL,
@@ -212,7 +215,7 @@ impl<W: Write + Seek> Recorder<W> {
             Encoding::Protobuf => Some(PROTOBUF_MIN_MATCH),
             Encoding::Json => None,
         };
-        let mut writer = McapWriter::new(writer, &library, ChunkCompression::Zstd { level, min_match }).map_err(err)?;
+        let mut writer = FileWriter::new(writer, &library, ChunkCompression::Zstd { level, min_match }).map_err(err)?;
         let mut all = metadata.clone();
         let ours = all.entry(CLUTCH_METADATA.to_owned()).or_default();
         // The project that wrote the file (every crate of the workspace shares its version).
@@ -229,18 +232,17 @@ impl<W: Write + Seek> Recorder<W> {
         // The header and metadata reach the file now, so that even a run killed before its
         // first chunk leaves a file that says what it is.
         writer.flush().map_err(err)?;
-        let target = Target::new(writer);
-        let flushed = target.flushed();
+        let (sink, flushed) = ChunkSink::new(writer);
         Ok(Self {
-            backend: Some(Backend::Direct(Box::new(target))),
-            batch: Batch::default(),
-            batch_capacity: (0, 0),
+            sink: Some(sink),
+            chunk: Chunk::default(),
+            carry: Chunk::default(),
             commit,
             file,
             options,
-            schemas: [None; 3],
-            schema_count: 0,
-            channel_count: 0,
+            schema_ids: [None; 3],
+            schemas: Vec::new(),
+            channels: Vec::new(),
             measurement: None,
             truth: None,
             estimates: BTreeMap::new(),
@@ -252,41 +254,34 @@ impl<W: Write + Seek> Recorder<W> {
         })
     }
 
-    /// Hands the open chunk's operations to the backend (`flush`: close the chunk and flush
-    /// it to the operating system; `wait`: return once done).
-    fn submit(&mut self, flush: bool, wait: bool) -> Result<(), RecordingError> {
-        // The next chunk's buffers start at the largest chunk's size so far, so they do not
-        // regrow (a batch of metadata only does not shrink them).
-        self.batch_capacity.0 = self.batch_capacity.0.max(self.batch.ops.len());
-        self.batch_capacity.1 = self.batch_capacity.1.max(self.batch.data.len());
-        let next = Batch {
-            ops: Vec::with_capacity(self.batch_capacity.0),
-            data: Vec::with_capacity(self.batch_capacity.1),
-            ..Batch::default()
+    /// Hands the open chunk (then `metadata`) to the sink, which writes it and, with
+    /// `flush`, flushes the file to the operating system; with `wait`, returns once done.
+    fn submit(
+        &mut self,
+        metadata: Option<(String, BTreeMap<String, String>)>,
+        flush: bool,
+        wait: bool,
+    ) -> Result<(), RecordingError> {
+        let chunk = std::mem::take(&mut self.chunk);
+        let Some(sink) = self.sink.as_mut() else {
+            return Err(self.write_err(std::io::Error::other("the recording failed earlier and cannot continue")));
         };
-        let mut batch = std::mem::replace(&mut self.batch, next);
-        batch.flush = flush;
-        batch.messages = self.written;
-        let Some(backend) = self.backend.as_mut() else {
-            return Err(self.mcap_err(mcap::McapError::Io(std::io::Error::other(
-                "the recording failed earlier and cannot continue",
-            ))));
-        };
-        match backend.submit(batch, wait) {
-            Ok(()) => Ok(()),
-            Err(Some(e)) => Err(self.mcap_err(e)),
+        match sink.submit(Batch::new(chunk, metadata, flush, self.written), wait) {
+            Ok(next) => {
+                self.chunk = next;
+                Ok(())
+            }
+            Err(Some(e)) => Err(self.write_err(e)),
             Err(None) => {
                 // The writer thread failed: its error, from joining it.
-                let (_, result) = self.backend.take().map(Backend::close).unwrap_or((None, Ok(())));
-                let e = result.err().unwrap_or_else(|| {
-                    mcap::McapError::Io(std::io::Error::other("the recorder's writer thread stopped"))
-                });
-                Err(self.mcap_err(e))
+                let (_, result) = self.sink.take().map(ChunkSink::close).unwrap_or((None, Ok(())));
+                let e = result.err().unwrap_or_else(|| std::io::Error::other("the recorder's writer thread stopped"));
+                Err(self.write_err(e))
             }
         }
     }
 
-    fn mcap_err(&self, source: mcap::McapError) -> RecordingError {
+    fn write_err(&self, source: std::io::Error) -> RecordingError {
         RecordingError::Write { file: self.file.clone(), source }
     }
 
@@ -348,7 +343,7 @@ impl<W: Write + Seek> Recorder<W> {
     }
 
     /// Registers `topic` for records `R`, and their schema on first use (`slot` 0, 1, 2 for
-    /// measurements, truth, estimates).
+    /// measurements, truth, estimates): their records go into the open chunk.
     fn add_channel<R: ProtoRecord>(
         &mut self,
         slot: usize,
@@ -357,27 +352,30 @@ impl<W: Write + Seek> Recorder<W> {
         topic: &str,
     ) -> Result<ChannelState, RecordingError> {
         let encoding = self.options.encoding;
-        let schema = match self.schemas[slot] {
-            Some(index) => index,
+        let schema_id = match self.schema_ids[slot] {
+            Some(id) => id,
             None => {
                 let data = match encoding {
                     Encoding::Protobuf => descriptor_set::<R>(),
                     Encoding::Json => json_schema.as_bytes().to_vec(),
                 };
-                let encoding = encoding.schema_encoding();
-                self.batch.ops.push(Op::Schema { name: schema_name.to_owned(), encoding, data });
-                self.schemas[slot] = Some(self.schema_count);
-                self.schema_count += 1;
-                self.schema_count - 1
+                let schema = next_id(self.schemas.len(), "schemas")
+                    .and_then(|id| Schema::new(id, schema_name, encoding.schema_encoding(), data))
+                    .map_err(|e| self.write_err(e))?;
+                self.chunk.add_schema(&schema);
+                let id = schema.id;
+                self.schema_ids[slot] = Some(id);
+                self.schemas.push(schema);
+                id
             }
         };
-        if self.channel_count >= usize::from(u16::MAX) {
-            return Err(self.mcap_err(mcap::McapError::Io(std::io::Error::other("too many channels"))));
-        }
-        let encoding = encoding.message_encoding();
-        self.batch.ops.push(Op::Channel { schema, topic: topic.to_owned(), encoding });
-        self.channel_count += 1;
-        Ok(ChannelState { id: self.channel_count - 1, topic: topic.to_owned(), next_sequence: 0 })
+        let channel = next_id(self.channels.len(), "channels")
+            .and_then(|id| Channel::new(id, schema_id, topic, encoding.message_encoding()))
+            .map_err(|e| self.write_err(e))?;
+        self.chunk.add_channel(&channel);
+        let id = channel.id;
+        self.channels.push(channel);
+        Ok(ChannelState { id, topic: topic.to_owned(), next_sequence: 0 })
     }
 
     fn write_record<T: serde::Serialize + ProtoRecord>(
@@ -387,30 +385,27 @@ impl<W: Write + Seek> Recorder<W> {
         record: &T,
     ) -> Result<(), RecordingError> {
         let log_time = log_time_ns(self.options.epoch_ns, t, &ch.topic)?;
-        // Encoded at the end of the batch's data; taken back off if it does not encode.
-        let at = self.batch.data.len();
+        // Encoded in place at the end of the open chunk; taken back if it does not encode.
+        let message = self.chunk.start_message(ch.id, ch.next_sequence, log_time);
         let encoded = match self.options.encoding {
-            Encoding::Protobuf => record.encode_proto(&mut self.batch.data).map_err(DecodeError::Protobuf),
-            Encoding::Json => serde_json::to_writer(&mut self.batch.data, record).map_err(DecodeError::Json),
+            Encoding::Protobuf => record.encode_proto(self.chunk.payload()).map_err(DecodeError::Protobuf),
+            Encoding::Json => serde_json::to_writer(self.chunk.payload(), record).map_err(DecodeError::Json),
         };
         if let Err(source) = encoded {
-            self.batch.data.truncate(at);
+            self.chunk.cancel(message);
             return Err(RecordingError::Encode { topic: ch.topic.clone(), source });
         }
-        let len = self.batch.data.len() - at;
-        let size = MESSAGE_RECORD_OVERHEAD + len as u64;
+        let size = (MESSAGE_HEADER_BYTES + self.chunk.payload_len(&message)) as u64;
+        let mut message = message;
         if let Some(start) = self.chunk_start_ns {
             // Close the chunk before it spans more than chunk_duration_ns of sample time or
             // chunk_bytes of messages. (A time that runs backwards also closes it.)
             let span_full = log_time < start || log_time - start >= self.options.chunk_duration_ns;
             if span_full || self.chunk_bytes + size > self.options.chunk_bytes {
-                // The new message starts the next batch.
-                let message = self.batch.data.split_off(at);
-                self.close_chunk(false)?;
-                self.batch.data.extend_from_slice(&message);
+                message = self.close_chunk_before(message)?;
             }
         }
-        self.batch.ops.push(Op::Message { channel: ch.id, sequence: ch.next_sequence, log_time, len });
+        self.chunk.commit(message);
         ch.next_sequence = ch.next_sequence.wrapping_add(1);
         self.chunk_start_ns.get_or_insert(log_time);
         self.chunk_bytes += size;
@@ -418,24 +413,40 @@ impl<W: Write + Seek> Recorder<W> {
         Ok(())
     }
 
-    /// Writes a metadata record now, after the chunks written so far (the open chunk is
-    /// closed first). Unlike the records given at construction, it is covered only by the
-    /// data section CRC. A reader's later record of a name replaces an earlier one.
-    pub fn write_metadata(&mut self, name: &str, map: BTreeMap<String, String>) -> Result<(), RecordingError> {
-        self.close_chunk(false)?;
-        self.batch.ops.push(Op::Metadata(Metadata { name: name.to_owned(), metadata: map }));
-        self.submit(true, true)
+    /// Closes the open chunk without the begun `message`, which starts the next chunk.
+    fn close_chunk_before(&mut self, message: Pending) -> Result<Pending, RecordingError> {
+        // Set aside while the chunk is handed on (a copy of one message per chunk).
+        let message = self.chunk.move_into(message, &mut self.carry);
+        if let Err(e) = self.close_chunk(false) {
+            self.carry.cancel(message);
+            return Err(e);
+        }
+        Ok(self.carry.move_into(message, &mut self.chunk))
     }
 
-    /// Closes the open chunk (if any): its operations go to the backend with a flush (on the
-    /// writer thread, if the recorder has one, without waiting for it).
-    fn close_chunk(&mut self, wait: bool) -> Result<(), RecordingError> {
+    /// Writes a metadata record now, after the chunks written so far (the open chunk is
+    /// closed first), and returns once it has reached the operating system. Unlike the
+    /// records given at construction, it is covered only by the data section CRC. A reader's
+    /// later record of a name replaces an earlier one.
+    pub fn write_metadata(&mut self, name: &str, map: BTreeMap<String, String>) -> Result<(), RecordingError> {
+        self.end_chunk();
+        self.submit(Some((name.to_owned(), map)), true, true)
+    }
+
+    /// Counts the open chunk, if it has messages, as closed.
+    fn end_chunk(&mut self) {
         if self.chunk_start_ns.is_some() {
             self.chunks += 1;
         }
         self.chunk_start_ns = None;
         self.chunk_bytes = 0;
-        self.submit(true, wait)
+    }
+
+    /// Closes the open chunk (if any): it goes to the sink with a flush (on the writer
+    /// thread, if the recorder has one, without waiting for it unless `wait`).
+    fn close_chunk(&mut self, wait: bool) -> Result<(), RecordingError> {
+        self.end_chunk();
+        self.submit(None, true, wait)
     }
 
     /// Closes the open chunk now (if any) and flushes it to the operating system; returns
@@ -462,22 +473,19 @@ impl<W: Write + Seek> Recorder<W> {
 
     /// Like [`finish`](Self::finish), and hands back the underlying writer.
     pub fn finish_into_inner(mut self) -> Result<(W, RecordingSummary), RecordingError> {
-        // The open chunk's operations, then the writer back from its thread.
-        if !self.batch.is_empty() {
-            self.submit(false, false)?;
+        // The open chunk, then the writer back from its thread.
+        if !self.chunk.is_empty() {
+            self.submit(None, false, false)?;
         }
-        let (target, result) = match self.backend.take() {
-            Some(backend) => backend.close(),
+        let (writer, result) = match self.sink.take() {
+            Some(sink) => sink.close(),
             None => (None, Ok(())),
         };
-        result.map_err(|e| self.mcap_err(e))?;
-        let Some(target) = target else {
-            return Err(self.mcap_err(mcap::McapError::Io(std::io::Error::other(
-                "the recording failed earlier and cannot be finished",
-            ))));
+        result.map_err(|e| self.write_err(e))?;
+        let Some(mut writer) = writer else {
+            return Err(self.write_err(std::io::Error::other("the recording failed earlier and cannot be finished")));
         };
-        let mut writer = target.writer;
-        let summary = writer.finish().map_err(|e| self.mcap_err(mcap::McapError::Io(e)))?;
+        let summary = writer.finish(&self.schemas, &self.channels).map_err(|e| self.write_err(e))?;
         let out = RecordingSummary {
             messages: summary.messages,
             chunks: summary.chunks,
@@ -485,41 +493,39 @@ impl<W: Write + Seek> Recorder<W> {
         };
         let file = std::mem::take(&mut self.file);
         let mut inner = writer.into_inner();
-        inner.flush().map_err(|e| RecordingError::Write { file: file.clone(), source: e.into() })?;
-        (self.commit)(&mut inner).map_err(|e| RecordingError::Write { file, source: e.into() })?;
+        inner.flush().map_err(|source| RecordingError::Write { file: file.clone(), source })?;
+        (self.commit)(&mut inner).map_err(|source| RecordingError::Write { file, source })?;
         Ok((inner, out))
     }
 }
 
 impl<W: Write + Seek + Send + 'static> Recorder<W> {
-    /// The same recorder with a writer thread of its own: each closed chunk is framed,
-    /// compressed and written on that thread while the caller goes on (the bytes written are
+    /// The same recorder with a writer thread of its own: each closed chunk is compressed,
+    /// checksummed and written on that thread while the caller goes on (the bytes written are
     /// the same). A write error then surfaces at a later write, [`flush`](Self::flush) or
     /// [`finish`](Self::finish). [`create`](Recorder::create) recorders have one.
     pub fn in_background(mut self) -> Result<Self, RecordingError> {
-        if let Some(Backend::Direct(target)) = self.backend.take() {
-            let backend = Backend::spawn(target).map_err(|e| self.mcap_err(mcap::McapError::Io(e)))?;
-            self.backend = Some(backend);
+        if let Some(sink) = self.sink.take() {
+            self.sink = Some(sink.spawn().map_err(|e| self.write_err(e))?);
         }
         Ok(self)
     }
 }
 
 impl<W: Write + Seek> Drop for Recorder<W> {
-    /// Dropped without [`finish`](Self::finish): the open chunk's messages are still handed
-    /// on and, if every write so far succeeded, the file is completed (summary and footer);
-    /// an [`OutputFile`] then still removes its temporary file. Errors cannot be reported
-    /// here.
+    /// Dropped without [`finish`](Self::finish): the open chunk is still handed on and, if
+    /// every write so far succeeded, the file is completed (summary and footer); an
+    /// [`OutputFile`] then still removes its temporary file. Errors cannot be reported here.
     fn drop(&mut self) {
-        if let Some(mut backend) = self.backend.take() {
-            let batch = std::mem::take(&mut self.batch);
-            if !batch.is_empty() {
-                let _ = backend.submit(batch, false);
+        if let Some(mut sink) = self.sink.take() {
+            let chunk = std::mem::take(&mut self.chunk);
+            if !chunk.is_empty() {
+                let _ = sink.submit(Batch::new(chunk, None, false, self.written), false);
             }
             // Complete the file only if no batch failed (a failed batch made the writer thread
             // drop the later ones: a summary would then describe a file with a gap).
-            if let (Some(mut target), Ok(())) = backend.close() {
-                let _ = target.writer.finish();
+            if let (Some(mut writer), Ok(())) = sink.close() {
+                let _ = writer.finish(&self.schemas, &self.channels);
             }
         }
     }

@@ -1,30 +1,28 @@
-//! [`McapWriter`]: the MCAP records of a [`Recorder`](super::Recorder)'s file, laid out as the
-//! mcap crate's writer lays them out (chunked, indexed, with a summary section), but each
-//! chunk gathered uncompressed in memory and compressed in one call.
+//! [`FileWriter`]: an MCAP file laid out as the mcap crate's writer lays it out (chunked,
+//! indexed, with a summary section), written one closed [`Chunk`] at a time.
 //!
 //! The mcap crate's writer streams every record through zstd as it arrives, in about seven
 //! small writes per message (opcode, length, four header fields, payload), each through a
 //! CRC update and a `ZSTD_compressStream2` call; for recordings of thousands of small
 //! messages per second that per-write cost was about as large as the compression itself.
-//! Here a message is copied once into the open chunk, and at its close the chunk's CRC is
-//! one pass and its compression one `ZSTD_compress2` over a buffer of known size, with a
-//! reused context.
+//! Here the chunk arrives whole, framed by its writer, and its CRC is one pass and its
+//! compression one `ZSTD_compress2` over a buffer of known size, with a reused context.
 //!
-//! Layout (`cargo test -p clutch-lab file_writer` checks it against the mcap crate's writer
-//! byte for byte, uncompressed): magic; header; then, in the order written, metadata records
-//! outside chunks and chunks holding the schemas, channels and messages, each chunk followed
-//! by one message index per channel with messages in it (in channel order); data end with the data
-//! section CRC; the summary section (schemas, channels, statistics, chunk indexes, metadata
-//! indexes, then the summary offsets of those groups); the footer with the summary CRC;
-//! magic.
+//! Layout (`cargo test -p clutch-recording file_writer` checks it against the mcap crate's
+//! writer byte for byte, uncompressed): magic; header; then, in the order written, metadata
+//! records outside chunks and chunks holding the schemas, channels and messages, each chunk
+//! followed by one message index per channel with messages in it (in channel order); data
+//! end with the data section CRC; the summary section (schemas, channels, statistics, chunk
+//! indexes, metadata indexes, then the summary offsets of those groups); the footer with the
+//! summary CRC; magic.
 
 use std::collections::BTreeMap;
 use std::io::{self, Write};
 
 use mcap::records::op;
 
-/// The MCAP magic, at both ends of a file.
-const MAGIC: &[u8; 8] = b"\x89MCAP0\r\n";
+use super::chunk::Chunk;
+use super::frame::{len32, put_map, put_prefix, put_record, put_str, Channel, Schema, MAGIC};
 
 /// How chunks are stored.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -46,21 +44,8 @@ pub(crate) struct FileSummary {
     pub(crate) topic_messages: BTreeMap<String, u64>,
 }
 
-struct SchemaRecord {
-    id: u16,
-    name: String,
-    encoding: String,
-    data: Vec<u8>,
-}
-
-struct ChannelRecord {
-    id: u16,
-    schema_id: u16,
-    topic: String,
-    encoding: String,
-}
-
 /// One chunk index record's fields.
+#[derive(Debug)]
 struct ChunkIndex {
     start: u64,
     end: u64,
@@ -72,33 +57,22 @@ struct ChunkIndex {
     uncompressed_size: u64,
 }
 
+#[derive(Debug)]
 struct MetadataIndex {
     offset: u64,
     length: u64,
     name: String,
 }
 
-/// The open chunk: its records uncompressed and, per channel, its message index.
-#[derive(Default)]
-struct OpenChunk {
-    records: Vec<u8>,
-    /// Log time range of its messages.
-    bounds: Option<(u64, u64)>,
-    /// Message index entries (log time, offset in `records`) per channel id; channel ids are
-    /// small and dense (1, 2, ...), so a vector indexed by id.
-    index: Vec<Vec<(u64, u64)>>,
-}
-
 /// Writes one MCAP file into `W` (see the module documentation for the layout). An error
 /// writing to `W` or compressing leaves the writer failed, and so does any call after
-/// [`finish`](Self::finish): later calls return an error. A refused call (a message on an
-/// unknown channel, too many schemas or channels, a string or schema over 4 GiB) returns an
-/// error and changes nothing.
+/// [`finish`](Self::finish): later calls return an error. A refused call (a metadata record
+/// or a message index over 4 GiB) returns an error and changes nothing.
 ///
-/// It registers what it is given: unlike the mcap crate's writer it neither merges identical
-/// schemas or channels nor checks that a channel's schema exists (the recorder registers
-/// each once).
-pub(crate) struct McapWriter<W: Write> {
+/// It writes the records it is given: schemas and channels are registered by whoever fills
+/// the chunks, which also numbers them, and are handed over again for the summary at
+/// [`finish`](Self::finish).
+pub(crate) struct FileWriter<W: Write> {
     out: W,
     /// Bytes written to `out` so far (the offset of the next record).
     position: u64,
@@ -106,13 +80,8 @@ pub(crate) struct McapWriter<W: Write> {
     data_crc: crc32fast::Hasher,
     compression: ChunkCompression,
     compressor: Option<zstd::bulk::Compressor<'static>>,
-    chunk: OpenChunk,
     /// The finished chunk record and its message indexes, reused between chunks.
     scratch: Vec<u8>,
-    /// The compressed records of a chunk, reused between chunks.
-    packed: Vec<u8>,
-    schemas: Vec<SchemaRecord>,
-    channels: Vec<ChannelRecord>,
     chunk_indexes: Vec<ChunkIndex>,
     metadata_indexes: Vec<MetadataIndex>,
     message_bounds: Option<(u64, u64)>,
@@ -121,7 +90,19 @@ pub(crate) struct McapWriter<W: Write> {
     finished: bool,
 }
 
-impl<W: Write> McapWriter<W> {
+impl<W: Write> std::fmt::Debug for FileWriter<W> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("FileWriter")
+            .field("position", &self.position)
+            .field("compression", &self.compression)
+            .field("chunks", &self.chunk_indexes.len())
+            .field("failed", &self.failed)
+            .field("finished", &self.finished)
+            .finish_non_exhaustive()
+    }
+}
+
+impl<W: Write> FileWriter<W> {
     /// Starts the file: magic and header (profile empty, `library` as given).
     pub(crate) fn new(out: W, library: &str, compression: ChunkCompression) -> io::Result<Self> {
         let compressor = match compression {
@@ -143,11 +124,7 @@ impl<W: Write> McapWriter<W> {
             data_crc: crc32fast::Hasher::new(),
             compression,
             compressor,
-            chunk: OpenChunk::default(),
             scratch: Vec::new(),
-            packed: Vec::new(),
-            schemas: Vec::new(),
-            channels: Vec::new(),
             chunk_indexes: Vec::new(),
             metadata_indexes: Vec::new(),
             message_bounds: None,
@@ -165,67 +142,11 @@ impl<W: Write> McapWriter<W> {
         Ok(w)
     }
 
-    /// Registers a schema (ids 1, 2, ...); its record goes into the open chunk.
-    pub(crate) fn add_schema(&mut self, name: &str, encoding: &str, data: &[u8]) -> io::Result<u16> {
-        self.check()?;
-        let id = next_id(self.schemas.len(), "schemas")?;
-        for (n, what) in
-            [(name.len(), "a schema name"), (encoding.len(), "a schema encoding"), (data.len(), "a schema")]
-        {
-            len32(n, what)?;
-        }
-        let sc = SchemaRecord { id, name: name.into(), encoding: encoding.into(), data: data.into() };
-        put_schema(&mut self.chunk.records, &sc);
-        self.schemas.push(sc);
-        Ok(id)
-    }
-
-    /// Registers a channel without metadata (ids 1, 2, ...); its record goes into the open
-    /// chunk.
-    pub(crate) fn add_channel(&mut self, schema_id: u16, topic: &str, encoding: &str) -> io::Result<u16> {
-        self.check()?;
-        let id = next_id(self.channels.len(), "channels")?;
-        len32(topic.len(), "a topic")?;
-        len32(encoding.len(), "a message encoding")?;
-        let ch = ChannelRecord { id, schema_id, topic: topic.into(), encoding: encoding.into() };
-        put_channel(&mut self.chunk.records, &ch);
-        self.channels.push(ch);
-        Ok(id)
-    }
-
-    /// Appends a message to the open chunk (publish time = log time).
-    pub(crate) fn write_message(&mut self, channel: u16, sequence: u32, log_time: u64, data: &[u8]) -> io::Result<()> {
-        self.check()?;
-        if channel == 0 || usize::from(channel) > self.channels.len() {
-            return Err(io::Error::other(format!("message on unknown channel {channel}")));
-        }
-        let c = &mut self.chunk;
-        let slot = usize::from(channel);
-        if c.index.len() <= slot {
-            c.index.resize_with(slot + 1, Vec::new);
-        }
-        if let Some(entries) = c.index.get_mut(slot) {
-            entries.push((log_time, c.records.len() as u64));
-        }
-        c.bounds = Some(widen(c.bounds, log_time));
-        let r = &mut c.records;
-        put_prefix(r, op::MESSAGE, 2 + 4 + 8 + 8 + data.len() as u64);
-        r.extend_from_slice(&channel.to_le_bytes());
-        r.extend_from_slice(&sequence.to_le_bytes());
-        r.extend_from_slice(&log_time.to_le_bytes());
-        r.extend_from_slice(&log_time.to_le_bytes());
-        r.extend_from_slice(data);
-        self.message_bounds = Some(widen(self.message_bounds, log_time));
-        *self.channel_messages.entry(channel).or_insert(0) += 1;
-        Ok(())
-    }
-
-    /// Closes the open chunk, then writes a metadata record outside chunks.
+    /// Writes a metadata record outside chunks.
     pub(crate) fn write_metadata(&mut self, name: &str, map: &BTreeMap<String, String>) -> io::Result<()> {
         self.check()?;
         len32(name.len(), "a metadata name")?;
         len32(map.iter().map(|(k, v)| 8 + k.len() + v.len()).sum(), "a metadata record")?;
-        self.close_chunk()?;
         let mut body = Vec::new();
         put_str(&mut body, name);
         put_map(&mut body, map);
@@ -237,16 +158,16 @@ impl<W: Write> McapWriter<W> {
         Ok(())
     }
 
-    /// Closes the open chunk (if any) and flushes `W`.
+    /// Flushes `W`.
     pub(crate) fn flush(&mut self) -> io::Result<()> {
-        self.close_chunk()?;
+        self.check()?;
         self.out.flush().inspect_err(|_| self.failed = true)
     }
 
-    /// Closes the open chunk, writes data end, the summary section, the footer and the magic,
-    /// flushes, and returns what the file holds.
-    pub(crate) fn finish(&mut self) -> io::Result<FileSummary> {
-        self.close_chunk()?;
+    /// Writes data end, the summary section (with the `schemas` and `channels` the chunks
+    /// registered), the footer and the magic, flushes, and returns what the file holds.
+    pub(crate) fn finish(&mut self, schemas: &[Schema], channels: &[Channel]) -> io::Result<FileSummary> {
+        self.check()?;
         // Nothing may follow the closing magic, failed or not.
         self.finished = true;
         let mut data_end = Vec::new();
@@ -261,17 +182,17 @@ impl<W: Write> McapWriter<W> {
             }
         };
         let from = s.len();
-        for sc in &self.schemas {
-            put_schema(&mut s, sc);
+        for sc in schemas {
+            sc.put(&mut s);
         }
         group(&s, op::SCHEMA, from);
         let from = s.len();
-        for ch in &self.channels {
-            put_channel(&mut s, ch);
+        for ch in channels {
+            ch.put(&mut s);
         }
         group(&s, op::CHANNEL, from);
         let from = s.len();
-        let stats = self.statistics();
+        let stats = self.statistics(schemas.len(), channels.len());
         put_record(&mut s, op::STATISTICS, &stats);
         group(&s, op::STATISTICS, from);
         let from = s.len();
@@ -318,7 +239,7 @@ impl<W: Write> McapWriter<W> {
         self.write_all_raw(&s)?;
         self.out.flush().inspect_err(|_| self.failed = true)?;
         let mut topic_messages = BTreeMap::new();
-        for ch in &self.channels {
+        for ch in channels {
             let n = self.channel_messages.get(&ch.id).copied().unwrap_or(0);
             if n > 0 {
                 *topic_messages.entry(ch.topic.clone()).or_insert(0) += n;
@@ -337,12 +258,13 @@ impl<W: Write> McapWriter<W> {
     }
 
     /// The statistics record's body.
-    fn statistics(&self) -> Vec<u8> {
+    fn statistics(&self, schemas: usize, channels: usize) -> Vec<u8> {
         let (start, end) = self.message_bounds.unwrap_or((0, 0));
         let mut b = Vec::new();
         b.extend_from_slice(&self.channel_messages.values().sum::<u64>().to_le_bytes());
-        b.extend_from_slice(&(self.schemas.len() as u16).to_le_bytes());
-        b.extend_from_slice(&(self.channels.len() as u32).to_le_bytes());
+        // At most u16::MAX of each: their ids are u16.
+        b.extend_from_slice(&(schemas as u16).to_le_bytes());
+        b.extend_from_slice(&(channels as u32).to_le_bytes());
         // No attachments.
         b.extend_from_slice(&0u32.to_le_bytes());
         b.extend_from_slice(&(self.metadata_indexes.len() as u32).to_le_bytes());
@@ -364,26 +286,26 @@ impl<W: Write> McapWriter<W> {
         }
     }
 
-    /// Writes the open chunk (if it holds anything) and its message indexes.
-    fn close_chunk(&mut self) -> io::Result<()> {
+    /// Writes `chunk` (if it holds anything): its CRC, its records compressed, then its
+    /// message indexes.
+    pub(crate) fn write_chunk(&mut self, chunk: &Chunk) -> io::Result<()> {
         self.check()?;
-        if self.chunk.records.is_empty() {
+        if chunk.is_empty() {
             return Ok(());
         }
         let name = self.compression_name();
-        if let Some(n) = self.chunk.index.iter().map(Vec::len).max() {
+        if let Some(n) = chunk.index().iter().map(Vec::len).max() {
             // A message index holds at most u32::MAX bytes of entries: without it the chunk
             // cannot be written, and its messages are lost.
             len32(16 * n, "a chunk's message index").inspect_err(|_| self.failed = true)?;
         }
-        let chunk = std::mem::take(&mut self.chunk);
-        let records = &chunk.records;
+        let records = chunk.records();
         let uncompressed_crc = crc32fast::hash(records);
         let mut out = std::mem::take(&mut self.scratch);
         out.clear();
         // The chunk record: header fields, then the (compressed) records.
-        let (start, end) = chunk.bounds.unwrap_or((0, 0));
-        let header_len = 8 + 8 + 8 + 4 + str_len(name) + 8;
+        let (start, end) = chunk.bounds().unwrap_or((0, 0));
+        let header_len = 8 + 8 + 8 + 4 + 4 + name.len() as u64 + 8;
         put_prefix(&mut out, op::CHUNK, 0);
         for v in [start, end, records.len() as u64] {
             out.extend_from_slice(&v.to_le_bytes());
@@ -395,13 +317,12 @@ impl<W: Write> McapWriter<W> {
         let data_at = out.len();
         match self.compressor.as_mut() {
             Some(c) => {
-                let mut packed = std::mem::take(&mut self.packed);
-                packed.clear();
-                packed.reserve(zstd::zstd_safe::compress_bound(records.len()));
-                let done = c.compress_to_buffer(records.as_slice(), &mut packed);
-                out.extend_from_slice(&packed);
-                self.packed = packed;
-                if let Err(e) = done {
+                // Compressed straight into the record, after its header.
+                out.reserve(zstd::zstd_safe::compress_bound(records.len()));
+                let mut tail = io::Cursor::new(&mut out);
+                tail.set_position(data_at as u64);
+                if let Err(e) = c.compress_to_buffer(records, &mut tail) {
+                    self.scratch = out;
                     self.failed = true;
                     return Err(e);
                 }
@@ -416,7 +337,7 @@ impl<W: Write> McapWriter<W> {
         let chunk_length = out.len() as u64;
         // Message indexes, one per channel with messages in the chunk, in channel order.
         let mut message_index_offsets = Vec::new();
-        for (id, entries) in chunk.index.iter().enumerate() {
+        for (id, entries) in chunk.index().iter().enumerate() {
             if entries.is_empty() {
                 continue;
             }
@@ -434,6 +355,17 @@ impl<W: Write> McapWriter<W> {
         let written = self.write_data(&out);
         self.scratch = out;
         written?;
+        for (id, entries) in chunk.index().iter().enumerate() {
+            if !entries.is_empty() {
+                *self.channel_messages.entry(id as u16).or_insert(0) += entries.len() as u64;
+            }
+        }
+        if let Some((a, b)) = chunk.bounds() {
+            self.message_bounds = Some(match self.message_bounds {
+                None => (a, b),
+                Some((x, y)) => (x.min(a), y.max(b)),
+            });
+        }
         self.chunk_indexes.push(ChunkIndex {
             start,
             end,
@@ -444,25 +376,15 @@ impl<W: Write> McapWriter<W> {
             compressed_size: compressed,
             uncompressed_size: records.len() as u64,
         });
-        // Keep the buffers' capacity for the next chunk.
-        let mut records = chunk.records;
-        records.clear();
-        let mut index = chunk.index;
-        index.iter_mut().for_each(Vec::clear);
-        self.chunk = OpenChunk { records, bounds: None, index };
         Ok(())
     }
 
     /// Writes bytes of the data section (they enter its CRC).
     fn write_data(&mut self, bytes: &[u8]) -> io::Result<()> {
-        self.write_raw(bytes)?;
+        self.check()?;
+        self.write_all_raw(bytes)?;
         self.data_crc.update(bytes);
         Ok(())
-    }
-
-    fn write_raw(&mut self, bytes: &[u8]) -> io::Result<()> {
-        self.check()?;
-        self.write_all_raw(bytes)
     }
 
     /// Writes without the state check (the end of [`finish`](Self::finish)).
@@ -490,77 +412,11 @@ fn failed_earlier() -> io::Error {
     io::Error::other("an earlier write to this recording failed")
 }
 
-/// `n` as the u32 length prefix of a string, byte array or map, or an error naming `what`.
-fn len32(n: usize, what: &str) -> io::Result<u32> {
-    u32::try_from(n).map_err(|_| io::Error::other(format!("{what} of {n} bytes is over the 4 GiB an MCAP field holds")))
-}
-
-fn next_id(count: usize, what: &str) -> io::Result<u16> {
-    u16::try_from(count + 1).map_err(|_| io::Error::other(format!("too many {what} for one MCAP file")))
-}
-
-fn widen(bounds: Option<(u64, u64)>, t: u64) -> (u64, u64) {
-    match bounds {
-        None => (t, t),
-        Some((a, b)) => (a.min(t), b.max(t)),
-    }
-}
-
-fn str_len(s: &str) -> u64 {
-    4 + s.len() as u64
-}
-
-fn put_prefix(out: &mut Vec<u8>, opcode: u8, len: u64) {
-    out.push(opcode);
-    out.extend_from_slice(&len.to_le_bytes());
-}
-
-fn put_record(out: &mut Vec<u8>, opcode: u8, body: &[u8]) {
-    put_prefix(out, opcode, body.len() as u64);
-    out.extend_from_slice(body);
-}
-
-fn put_str(out: &mut Vec<u8>, s: &str) {
-    put_bytes(out, s.as_bytes());
-}
-
-/// Lengths are checked by the callers ([`len32`]).
-fn put_bytes(out: &mut Vec<u8>, b: &[u8]) {
-    out.extend_from_slice(&(b.len() as u32).to_le_bytes());
-    out.extend_from_slice(b);
-}
-
-fn put_map(out: &mut Vec<u8>, map: &BTreeMap<String, String>) {
-    let mut b = Vec::new();
-    for (k, v) in map {
-        put_str(&mut b, k);
-        put_str(&mut b, v);
-    }
-    put_bytes(out, &b);
-}
-
-fn put_schema(out: &mut Vec<u8>, sc: &SchemaRecord) {
-    put_prefix(out, op::SCHEMA, 2 + str_len(&sc.name) + str_len(&sc.encoding) + 4 + sc.data.len() as u64);
-    out.extend_from_slice(&sc.id.to_le_bytes());
-    put_str(out, &sc.name);
-    put_str(out, &sc.encoding);
-    put_bytes(out, &sc.data);
-}
-
-fn put_channel(out: &mut Vec<u8>, ch: &ChannelRecord) {
-    let len = 2 + 2 + str_len(&ch.topic) + str_len(&ch.encoding) + 4;
-    put_prefix(out, op::CHANNEL, len);
-    out.extend_from_slice(&ch.id.to_le_bytes());
-    out.extend_from_slice(&ch.schema_id.to_le_bytes());
-    put_str(out, &ch.topic);
-    put_str(out, &ch.encoding);
-    // No channel metadata: an empty map.
-    out.extend_from_slice(&0u32.to_le_bytes());
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::mcap::chunk::MESSAGE_HEADER_BYTES;
+    use crate::mcap::frame::next_id;
     use std::io::Cursor;
 
     const LIBRARY: &str = "clutch/test";
@@ -603,21 +459,60 @@ mod tests {
         fn flush(&mut self);
     }
 
-    impl Ops for McapWriter<Cursor<Vec<u8>>> {
+    /// Our side as the recorder drives it: records framed into an open chunk, the chunk
+    /// written when it closes (before a metadata record, at a flush, at the end).
+    struct Ours {
+        file: FileWriter<Cursor<Vec<u8>>>,
+        chunk: Chunk,
+        schemas: Vec<Schema>,
+        channels: Vec<Channel>,
+    }
+
+    impl Ours {
+        fn new(compression: ChunkCompression) -> Self {
+            let file = FileWriter::new(Cursor::new(Vec::new()), LIBRARY, compression).unwrap();
+            Self { file, chunk: Chunk::default(), schemas: Vec::new(), channels: Vec::new() }
+        }
+
+        fn close_chunk(&mut self) {
+            self.file.write_chunk(&self.chunk).unwrap();
+            self.chunk.clear();
+        }
+
+        fn finish(mut self) -> (Vec<u8>, FileSummary) {
+            self.close_chunk();
+            let summary = self.file.finish(&self.schemas, &self.channels).unwrap();
+            (self.file.into_inner().into_inner(), summary)
+        }
+    }
+
+    impl Ops for Ours {
         fn metadata(&mut self, name: &str, map: &BTreeMap<String, String>) {
-            self.write_metadata(name, map).unwrap();
+            self.close_chunk();
+            self.file.write_metadata(name, map).unwrap();
         }
         fn schema(&mut self, name: &str, encoding: &str, data: &[u8]) -> u16 {
-            self.add_schema(name, encoding, data).unwrap()
+            let id = next_id(self.schemas.len(), "schemas").unwrap();
+            let schema = Schema::new(id, name, encoding, data.to_vec()).unwrap();
+            self.chunk.add_schema(&schema);
+            self.schemas.push(schema);
+            id
         }
         fn channel(&mut self, schema: u16, topic: &str, encoding: &str) -> u16 {
-            self.add_channel(schema, topic, encoding).unwrap()
+            let id = next_id(self.channels.len(), "channels").unwrap();
+            let channel = Channel::new(id, schema, topic, encoding).unwrap();
+            self.chunk.add_channel(&channel);
+            self.channels.push(channel);
+            id
         }
         fn message(&mut self, channel: u16, sequence: u32, log_time: u64, data: &[u8]) {
-            self.write_message(channel, sequence, log_time, data).unwrap();
+            let message = self.chunk.start_message(channel, sequence, log_time);
+            self.chunk.payload().extend_from_slice(data);
+            self.chunk.commit(message);
         }
         fn flush(&mut self) {
-            McapWriter::flush(self).unwrap();
+            self.close_chunk();
+            self.file.flush().unwrap();
         }
     }
 
@@ -642,10 +537,9 @@ mod tests {
     }
 
     fn ours(compression: ChunkCompression) -> (Vec<u8>, FileSummary) {
-        let mut w = McapWriter::new(Cursor::new(Vec::new()), LIBRARY, compression).unwrap();
+        let mut w = Ours::new(compression);
         operations(&mut w);
-        let summary = w.finish().unwrap();
-        (w.into_inner().into_inner(), summary)
+        w.finish()
     }
 
     fn theirs(compression: Option<mcap::Compression>) -> Vec<u8> {
@@ -716,6 +610,19 @@ mod tests {
         }
     }
 
+    /// A chunk with a schema, a channel and one message of `payload`.
+    fn one_message(payload: &[u8]) -> (Chunk, Schema, Channel) {
+        let schema = Schema::new(1, "s", "protobuf", vec![0; 300]).unwrap();
+        let channel = Channel::new(1, 1, "/t", "protobuf").unwrap();
+        let mut chunk = Chunk::default();
+        chunk.add_schema(&schema);
+        chunk.add_channel(&channel);
+        let m = chunk.start_message(1, 0, 1);
+        chunk.payload().extend_from_slice(payload);
+        chunk.commit(m);
+        (chunk, schema, channel)
+    }
+
     #[test]
     fn a_failed_write_fails_every_later_call() {
         struct Full(usize);
@@ -731,41 +638,54 @@ mod tests {
                 Ok(())
             }
         }
-        let mut w = McapWriter::new(Full(200), LIBRARY, ChunkCompression::Zstd { level: 1, min_match: None }).unwrap();
-        let s = w.add_schema("s", "protobuf", &[0; 300]).unwrap();
-        let c = w.add_channel(s, "/t", "protobuf").unwrap();
-        w.write_message(c, 0, 1, b"x").unwrap();
+        let mut w = FileWriter::new(Full(200), LIBRARY, ChunkCompression::None).unwrap();
+        let (chunk, schema, channel) = one_message(b"x");
+        assert!(w.write_chunk(&chunk).is_err());
+        assert!(w.write_chunk(&chunk).is_err());
+        assert!(w.write_metadata("m", &BTreeMap::new()).is_err());
         assert!(w.flush().is_err());
-        assert!(w.write_message(c, 1, 2, b"y").is_err());
-        assert!(w.finish().is_err());
-        assert!(w.write_message(9, 0, 0, b"").is_err());
+        assert!(w.finish(&[schema], &[channel]).is_err());
     }
 
     #[test]
     fn nothing_follows_a_finished_file() {
-        let mut w = McapWriter::new(Vec::new(), LIBRARY, ChunkCompression::None).unwrap();
-        let s = w.add_schema("s", "protobuf", b"").unwrap();
-        let c = w.add_channel(s, "/t", "protobuf").unwrap();
-        w.write_message(c, 0, 1, b"x").unwrap();
-        w.finish().unwrap();
+        let mut w = FileWriter::new(Vec::new(), LIBRARY, ChunkCompression::None).unwrap();
+        let (chunk, schema, channel) = one_message(b"x");
+        w.write_chunk(&chunk).unwrap();
+        let (schemas, channels) = ([schema], [channel]);
+        w.finish(&schemas, &channels).unwrap();
         let len = w.out.len();
-        assert!(w.finish().is_err());
-        assert!(w.write_message(c, 1, 2, b"y").is_err());
+        assert!(w.finish(&schemas, &channels).is_err());
+        assert!(w.write_chunk(&chunk).is_err());
         assert!(w.write_metadata("m", &BTreeMap::new()).is_err());
-        assert!(w.add_channel(s, "/u", "protobuf").is_err());
         assert!(w.flush().is_err());
         let file = w.into_inner();
         assert_eq!(file.len(), len);
         assert_eq!(mcap::MessageStream::new(&file).unwrap().count(), 1);
     }
 
+    /// A message taken back leaves the chunk as it was; one moved to the next chunk is
+    /// indexed there, at its new offset, and nowhere else.
     #[test]
-    fn messages_on_unknown_channels_are_refused() {
-        let mut w = McapWriter::new(Vec::new(), LIBRARY, ChunkCompression::None).unwrap();
-        assert!(w.write_message(0, 0, 0, b"").is_err());
-        assert!(w.write_message(1, 0, 0, b"").is_err());
-        let s = w.add_schema("s", "protobuf", b"").unwrap();
-        let c = w.add_channel(s, "/t", "protobuf").unwrap();
-        assert!(w.write_message(c, 0, 0, b"").is_ok());
+    fn begun_messages_are_taken_back_or_moved_whole() {
+        let (mut chunk, _, _) = one_message(b"first");
+        let before = chunk.records().to_vec();
+        let m = chunk.start_message(1, 1, 5);
+        chunk.payload().extend_from_slice(b"dropped");
+        assert_eq!(chunk.payload_len(&m), 7);
+        chunk.cancel(m);
+        assert_eq!(chunk.records(), &before[..]);
+        assert_eq!((chunk.index()[1].len(), chunk.bounds()), (1, Some((1, 1))));
+        let m = chunk.start_message(1, 1, 9);
+        chunk.payload().extend_from_slice(b"moved");
+        let mut next = Chunk::default();
+        let m = chunk.move_into(m, &mut next);
+        next.commit(m);
+        assert_eq!(chunk.records(), &before[..]);
+        assert_eq!(next.index()[1], [(9, 0)]);
+        assert_eq!(next.bounds(), Some((9, 9)));
+        let len = (MESSAGE_HEADER_BYTES - 9 + 5) as u64;
+        assert_eq!(&next.records()[1..9], &len.to_le_bytes());
+        assert_eq!(&next.records()[MESSAGE_HEADER_BYTES..], b"moved");
     }
 }

@@ -1,104 +1,62 @@
-//! The MCAP side of a [`Recorder`](super::Recorder): batches of encoded messages, one per
-//! chunk, applied to the file's [`McapWriter`] either at once (on the recording thread) or by
-//! a writer thread of their own, which then frames and compresses each chunk on another core
-//! while the recording thread simulates and encodes the next.
-//!
-//! Both ways apply the same operations in the same order to the same writer, so they write
-//! the same bytes.
+//! [`ChunkSink`]: where the closed chunks of a file go. Either the [`FileWriter`] writes each
+//! at once, on the thread that filled it, or a writer thread of its own does, which then
+//! compresses, checksums and writes a chunk on another core while the filling thread goes
+//! on with the next. Both write the same batches in the same order: the same bytes.
 
-use std::io::{Seek, Write};
+use std::collections::BTreeMap;
+use std::io::{self, Write};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::mpsc::{sync_channel, Receiver, SyncSender};
 use std::sync::Arc;
 use std::thread::JoinHandle;
 
-use mcap::records::Metadata;
-use mcap::McapError;
+use super::chunk::Chunk;
+use super::file_writer::FileWriter;
 
-use super::file_writer::McapWriter;
-
-/// Batches queued for the writer thread at most (each at most one chunk of messages).
+/// Batches queued for the writer thread at most (each at most one chunk).
 const QUEUE: usize = 2;
 
-/// One operation on the writer, in file order.
-#[derive(Debug)]
-pub(crate) enum Op {
-    /// Register a schema; it gets the next schema index (0, 1, ...).
-    Schema { name: String, encoding: &'static str, data: Vec<u8> },
-    /// Register a channel for schema index `schema`; it gets the next channel index.
-    Channel { schema: usize, topic: String, encoding: &'static str },
-    /// A message on channel index `channel`: the next `len` bytes of the batch's data.
-    Message { channel: usize, sequence: u32, log_time: u64, len: usize },
-    /// A metadata record.
-    Metadata(Metadata),
-}
-
-/// The operations of (at most) one chunk.
+/// One hand-over, written in this order: a closed chunk (nothing if it is empty), a metadata
+/// record, a flush to the operating system.
 #[derive(Debug, Default)]
 pub(crate) struct Batch {
-    pub(crate) ops: Vec<Op>,
-    /// The messages' bytes, back to back.
-    pub(crate) data: Vec<u8>,
-    /// Close the chunk and flush it to the operating system after the operations.
-    pub(crate) flush: bool,
+    chunk: Chunk,
+    /// A metadata record `(name, entries)` after the chunk.
+    metadata: Option<(String, BTreeMap<String, String>)>,
+    /// Flush the file to the operating system at the end.
+    flush: bool,
     /// Messages written through the end of this batch (what is flushed once it is).
-    pub(crate) messages: u64,
-    /// Told when the batch is applied (or has failed).
-    pub(crate) done: Option<SyncSender<()>>,
+    messages: u64,
+    /// Told when the batch is written (or has failed).
+    done: Option<SyncSender<()>>,
 }
 
 impl Batch {
-    pub(crate) fn is_empty(&self) -> bool {
-        self.ops.is_empty() && !self.flush && self.done.is_none()
+    /// `chunk`, then `metadata`, then a flush if `flush`; `messages` written through its end.
+    pub(crate) fn new(
+        chunk: Chunk,
+        metadata: Option<(String, BTreeMap<String, String>)>,
+        flush: bool,
+        messages: u64,
+    ) -> Self {
+        Self { chunk, metadata, flush, messages, done: None }
     }
 }
 
-/// The file's writer with the ids it gave our schemas and channels.
-pub(crate) struct Target<W: Write + Seek> {
-    pub(crate) writer: McapWriter<W>,
-    schemas: Vec<u16>,
-    channels: Vec<u16>,
-    /// Messages known to have reached the operating system.
+/// The file's writer and what is known to have reached the operating system.
+#[derive(Debug)]
+pub(crate) struct Target<W: Write> {
+    writer: FileWriter<W>,
+    /// Messages known to have reached the operating system, shared with the filling side.
     flushed: Arc<AtomicU64>,
 }
 
-impl<W: Write + Seek> Target<W> {
-    pub(crate) fn new(writer: McapWriter<W>) -> Self {
-        Self { writer, schemas: Vec::new(), channels: Vec::new(), flushed: Arc::new(AtomicU64::new(0)) }
-    }
-
-    /// Messages known to have reached the operating system, shared with the recorder.
-    pub(crate) fn flushed(&self) -> Arc<AtomicU64> {
-        Arc::clone(&self.flushed)
-    }
-
-    /// Applies `batch` in order; the first error stops it.
-    pub(crate) fn apply(&mut self, batch: &Batch) -> Result<(), McapError> {
-        self.apply_ops(batch).map_err(McapError::Io)
-    }
-
-    fn apply_ops(&mut self, batch: &Batch) -> std::io::Result<()> {
-        let mut at = 0;
-        for op in &batch.ops {
-            match op {
-                Op::Schema { name, encoding, data } => {
-                    let id = self.writer.add_schema(name, encoding, data)?;
-                    self.schemas.push(id);
-                }
-                Op::Channel { schema, topic, encoding } => {
-                    let schema_id = self.schemas.get(*schema).copied().unwrap_or(0);
-                    let id = self.writer.add_channel(schema_id, topic, encoding)?;
-                    self.channels.push(id);
-                }
-                Op::Message { channel, sequence, log_time, len } => {
-                    let channel_id = self.channels.get(*channel).copied().unwrap_or(0);
-                    let end = (at + len).min(batch.data.len());
-                    let data = batch.data.get(at..end).unwrap_or_default();
-                    self.writer.write_message(channel_id, *sequence, *log_time, data)?;
-                    at = end;
-                }
-                Op::Metadata(m) => self.writer.write_metadata(&m.name, &m.metadata)?,
-            }
+impl<W: Write> Target<W> {
+    /// Writes `batch` in order; the first error stops it.
+    fn write(&mut self, batch: &Batch) -> io::Result<()> {
+        self.writer.write_chunk(&batch.chunk)?;
+        if let Some((name, map)) = &batch.metadata {
+            self.writer.write_metadata(name, map)?;
         }
         if batch.flush {
             self.writer.flush()?;
@@ -108,62 +66,46 @@ impl<W: Write + Seek> Target<W> {
     }
 }
 
-/// Where batches go.
-pub(crate) enum Backend<W: Write + Seek> {
-    /// Applied on the recording thread.
+/// Where the batches of one file go.
+#[derive(Debug)]
+pub(crate) enum ChunkSink<W: Write> {
+    /// Written on the thread that hands them over.
     Direct(Box<Target<W>>),
-    /// Sent to the writer thread, which hands the target back when the queue closes.
+    /// Sent to the writer thread, which hands the target back when the queue closes and each
+    /// written chunk's buffers back through `spare`.
     Thread {
         queue: SyncSender<Batch>,
-        worker: JoinHandle<(Target<W>, Result<(), McapError>)>,
+        spare: Receiver<Chunk>,
+        worker: JoinHandle<(Target<W>, io::Result<()>)>,
         /// Set by the thread when a batch fails.
         failed: Arc<AtomicBool>,
+        /// The most record bytes of a chunk so far: what a new chunk has room for.
+        largest: usize,
     },
 }
 
-impl<W: Write + Seek + Send + 'static> Backend<W> {
-    /// Moves `target` to a writer thread of its own.
-    pub(crate) fn spawn(target: Box<Target<W>>) -> std::io::Result<Self> {
-        let (queue, rx) = sync_channel::<Batch>(QUEUE);
-        let failed = Arc::new(AtomicBool::new(false));
-        let flag = Arc::clone(&failed);
-        let worker =
-            std::thread::Builder::new().name("clutch-recorder".into()).spawn(move || work(*target, &rx, &flag))?;
-        Ok(Self::Thread { queue, worker, failed })
+impl<W: Write> ChunkSink<W> {
+    /// Batches written at once into `writer`, and the count of messages known to have
+    /// reached the operating system (updated as batches with a flush are written).
+    pub(crate) fn new(writer: FileWriter<W>) -> (Self, Arc<AtomicU64>) {
+        let flushed = Arc::new(AtomicU64::new(0));
+        (Self::Direct(Box::new(Target { writer, flushed: Arc::clone(&flushed) })), flushed)
     }
-}
 
-/// The writer thread: applies batches until the queue closes or one fails. After a failure
-/// it keeps receiving (and dropping) batches, so that the recorder is never blocked, and
-/// reports the failure when it is joined.
-fn work<W: Write + Seek>(
-    mut target: Target<W>,
-    rx: &Receiver<Batch>,
-    failed: &AtomicBool,
-) -> (Target<W>, Result<(), McapError>) {
-    let mut result = Ok(());
-    for batch in rx {
-        if result.is_ok() {
-            result = target.apply(&batch);
-            if result.is_err() {
-                failed.store(true, Ordering::Release);
-            }
-        }
-        if let Some(done) = batch.done {
-            let _ = done.send(());
-        }
-    }
-    (target, result)
-}
-
-impl<W: Write + Seek> Backend<W> {
-    /// Hands `batch` on: applied now, or queued (blocking while the queue is full); with
-    /// `wait`, returns once it is applied. `Err(None)` means the writer thread has failed
-    /// (on this batch or an earlier one): [`close`](Self::close) reports why.
-    pub(crate) fn submit(&mut self, mut batch: Batch, wait: bool) -> Result<(), Option<McapError>> {
+    /// Hands `batch` on: written now, or queued (blocking while the queue is full); with
+    /// `wait`, returns once it is written. Returns an empty chunk for the next records: the
+    /// same buffers when written at once, a written chunk's from the writer thread if one
+    /// has come back. `Err(None)` means the writer thread has failed (on this batch or an
+    /// earlier one): [`close`](Self::close) reports why.
+    pub(crate) fn submit(&mut self, mut batch: Batch, wait: bool) -> Result<Chunk, Option<io::Error>> {
         match self {
-            Self::Direct(target) => target.apply(&batch).map_err(Some),
-            Self::Thread { queue, failed, .. } => {
+            Self::Direct(target) => {
+                target.write(&batch).map_err(Some)?;
+                batch.chunk.clear();
+                Ok(batch.chunk)
+            }
+            Self::Thread { queue, spare, failed, largest, .. } => {
+                *largest = (*largest).max(batch.chunk.records().len());
                 let wait = if wait {
                     let (done, wait) = sync_channel(1);
                     batch.done = Some(done);
@@ -178,26 +120,66 @@ impl<W: Write + Seek> Backend<W> {
                 if failed.load(Ordering::Acquire) {
                     return Err(None);
                 }
-                Ok(())
+                Ok(spare.try_recv().unwrap_or_else(|_| Chunk::with_capacity(*largest)))
             }
         }
     }
 
-    /// The target back, with the first error of the writer thread.
-    pub(crate) fn close(self) -> (Option<Target<W>>, Result<(), McapError>) {
+    /// The file's writer back, with the first error of the writer thread.
+    pub(crate) fn close(self) -> (Option<FileWriter<W>>, io::Result<()>) {
         match self {
-            Self::Direct(target) => (Some(*target), Ok(())),
+            Self::Direct(target) => (Some(target.writer), Ok(())),
             Self::Thread { queue, worker, .. } => {
                 drop(queue);
                 match worker.join() {
-                    Ok((target, result)) => (Some(target), result),
-                    Err(_) => (None, Err(thread_gone())),
+                    Ok((target, result)) => (Some(target.writer), result),
+                    Err(_) => (None, Err(io::Error::other("the recorder's writer thread has stopped"))),
                 }
             }
         }
     }
 }
 
-fn thread_gone() -> McapError {
-    McapError::Io(std::io::Error::other("the recorder's writer thread has stopped"))
+impl<W: Write + Send + 'static> ChunkSink<W> {
+    /// The same sink with a writer thread of its own (unchanged if it has one).
+    pub(crate) fn spawn(self) -> io::Result<Self> {
+        let Self::Direct(target) = self else { return Ok(self) };
+        let (queue, rx) = sync_channel::<Batch>(QUEUE);
+        // Room for every chunk that can be in flight, so the thread never blocks on it.
+        let (back, spare) = sync_channel::<Chunk>(QUEUE + 2);
+        let failed = Arc::new(AtomicBool::new(false));
+        let flag = Arc::clone(&failed);
+        let worker = std::thread::Builder::new()
+            .name("clutch-recorder".into())
+            .spawn(move || work(*target, &rx, &back, &flag))?;
+        Ok(Self::Thread { queue, spare, worker, failed, largest: 0 })
+    }
+}
+
+/// The writer thread: writes batches until the queue closes or one fails, and hands each
+/// chunk's buffers back. After a failure it keeps receiving (and dropping) batches, so that
+/// the filling side is never blocked, and reports the failure when it is joined.
+fn work<W: Write>(
+    mut target: Target<W>,
+    rx: &Receiver<Batch>,
+    back: &SyncSender<Chunk>,
+    failed: &AtomicBool,
+) -> (Target<W>, io::Result<()>) {
+    let mut result = Ok(());
+    for batch in rx {
+        if result.is_ok() {
+            result = target.write(&batch);
+            if result.is_err() {
+                failed.store(true, Ordering::Release);
+            }
+        }
+        if let Some(done) = &batch.done {
+            let _ = done.send(());
+        }
+        let mut chunk = batch.chunk;
+        chunk.clear();
+        // A full return queue only means the other side has spares enough.
+        let _ = back.try_send(chunk);
+    }
+    (target, result)
 }
