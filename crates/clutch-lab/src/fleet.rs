@@ -33,8 +33,16 @@ pub enum FleetError {
         detail: String,
     },
     /// A folder cannot be listed.
-    #[error("{path}: {source}")]
+    #[error("{}: {source}", path.display())]
     Folder {
+        /// The folder.
+        path: PathBuf,
+        /// The operating system's reason.
+        source: std::io::Error,
+    },
+    /// The output folder cannot be created.
+    #[error("{}: {source}", path.display())]
+    OutDir {
         /// The folder.
         path: PathBuf,
         /// The operating system's reason.
@@ -131,6 +139,55 @@ pub fn output_paths(inputs: &[PathBuf], out_dir: &Path) -> Result<Vec<PathBuf>, 
         outputs.push(output);
     }
     Ok(outputs)
+}
+
+/// What a fleet replay will do, checked before anything is written: the inputs the
+/// arguments name ([`resolve_inputs`]), the output of each in the folder
+/// ([`output_paths`]), and the observers.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct FleetPlan {
+    /// The inputs, in order, each once.
+    pub inputs: Vec<PathBuf>,
+    /// The output of each input.
+    pub outputs: Vec<PathBuf>,
+    /// The folder of the outputs.
+    pub out_dir: PathBuf,
+}
+
+impl FleetPlan {
+    /// The plan of replaying what `args` name into `out_dir` with `specs`.
+    ///
+    /// # Errors
+    /// Invalid observers, or as [`resolve_inputs`] and [`output_paths`].
+    pub fn new(args: &[PathBuf], out_dir: &Path, specs: &[ObserverSpec]) -> Result<Self, FleetError> {
+        crate::observers::validate(specs)?;
+        let inputs = resolve_inputs(args)?;
+        let outputs = output_paths(&inputs, out_dir)?;
+        Ok(Self { inputs, outputs, out_dir: out_dir.to_owned() })
+    }
+
+    /// Creates the output folder (and its parents) if it is missing.
+    ///
+    /// # Errors
+    /// [`FleetError::OutDir`] with the operating system's reason.
+    pub fn create_out_dir(&self) -> Result<(), FleetError> {
+        std::fs::create_dir_all(&self.out_dir)
+            .map_err(|source| FleetError::OutDir { path: self.out_dir.clone(), source })
+    }
+
+    /// Creates the output folder and replays every input ([`replay_many`]).
+    ///
+    /// # Errors
+    /// As [`create_out_dir`](Self::create_out_dir) and [`replay_many`].
+    pub fn replay(
+        &self,
+        specs: &[ObserverSpec],
+        options: FleetOptions,
+        progress: &(dyn Fn(usize, usize) + Sync),
+    ) -> Result<FleetReport, FleetError> {
+        self.create_out_dir()?;
+        replay_many(&self.inputs, &self.outputs, specs, options, progress)
+    }
 }
 
 /// How a fleet replay runs.

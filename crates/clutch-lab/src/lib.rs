@@ -15,4 +15,5 @@ pub mod observers;
 pub mod replay;
 pub mod report;
 pub mod reproduce;
+pub mod simulate;
 pub mod study;

@@ -219,9 +219,9 @@ pub fn replay_file_with(
     // stays as it was.
     let label = output.display().to_string();
     let start = if options.writer_thread { Recorder::in_background } else { Ok };
-    let sink = Sink { writer: out, label: &label, start };
-    let (mut out, report) = replay_into(reader, &metadata, sink, &file, specs, options, progress)?;
-    out.commit().map_err(|e| ReplayError::Output(RecordingError::Write { file: label, source: e.into() }))?;
+    let destination = Destination { writer: out, label: &label, start };
+    let (mut out, report) = replay_into(reader, &metadata, destination, &file, specs, options, progress)?;
+    out.commit().map_err(|e| ReplayError::Output(RecordingError::Write { file: label, source: e }))?;
     Ok(report)
 }
 
@@ -282,24 +282,25 @@ pub fn replay<R: Read, W: Write + Seek>(
 ) -> Result<ReplayReport, ReplayError> {
     observers::validate(specs)?;
     let metadata = reader.metadata_status().clone();
-    let sink = Sink { writer, label: "<memory>", start: Ok };
-    replay_into(reader, &metadata, sink, file, specs, ReplayOptions::default(), progress).map(|(_, report)| report)
+    let destination = Destination { writer, label: "<memory>", start: Ok };
+    replay_into(reader, &metadata, destination, file, specs, ReplayOptions::default(), progress)
+        .map(|(_, report)| report)
 }
 
 /// Where a replay writes: the writer, the name its errors give it, and what the recorder
 /// becomes before the replay starts (for a file, one with a writer thread).
-struct Sink<'a, W: Write + Seek> {
+struct Destination<'a, W: Write + Seek> {
     writer: W,
     label: &'a str,
     start: fn(Recorder<W>) -> Result<Recorder<W>, RecordingError>,
 }
 
-/// The streaming core: replays into `sink` and hands its writer back finished. `metadata` is
+/// The streaming core: replays into `destination` and hands its writer back finished. `metadata` is
 /// what is known of the input's metadata.
 fn replay_into<R: Read, W: Write + Seek>(
     mut reader: Reader<R>,
     metadata: &MetadataStatus,
-    sink: Sink<'_, W>,
+    destination: Destination<'_, W>,
     file: &str,
     specs: &[ObserverSpec],
     options: ReplayOptions,
@@ -315,8 +316,9 @@ fn replay_into<R: Read, W: Write + Seek>(
     }
     .unwrap_or(SIMULATION_EPOCH_NS);
     let recorder = RecorderOptions { epoch_ns, encoding: options.encoding, ..RecorderOptions::default() };
-    let rec = Recorder::with_name(sink.writer, &md, recorder, sink.label.to_owned()).map_err(ReplayError::Output)?;
-    let mut rec = (sink.start)(rec).map_err(ReplayError::Output)?;
+    let rec = Recorder::with_name(destination.writer, &md, recorder, destination.label.to_owned())
+        .map_err(ReplayError::Output)?;
+    let mut rec = (destination.start)(rec).map_err(ReplayError::Output)?;
     let mut observers: Option<ObserverSet> = None;
     let mut samples = 0u64;
     let mut previous = f64::NEG_INFINITY;

@@ -66,8 +66,8 @@ pub struct Study {
 pub struct StudyOptions {
     /// Worker threads; `None` for every core.
     pub threads: Option<usize>,
-    /// Write each run's recording into this folder (`<scenario>-seed<k>.mcap`); `None`
-    /// writes nothing.
+    /// Write each run's recording into this folder (`<scenario>-seed<k>.mcap`; created, with
+    /// its parents, once the study is validated); `None` writes nothing.
     pub record_dir: Option<PathBuf>,
     /// Message encoding of those recordings.
     pub encoding: Encoding,
@@ -107,6 +107,14 @@ pub enum StudyError {
     /// A recording could not be written.
     #[error(transparent)]
     Recording(#[from] RecordingError),
+    /// The folder of the recordings cannot be created.
+    #[error("{}: {source}", path.display())]
+    RecordDir {
+        /// The folder.
+        path: PathBuf,
+        /// The operating system's reason.
+        source: std::io::Error,
+    },
 }
 
 /// What one observer achieved in one run.
@@ -330,6 +338,9 @@ impl Study {
         progress: &(dyn Fn(usize, usize) + Sync),
     ) -> Result<StudyResult, StudyError> {
         self.validate()?;
+        if let Some(dir) = &options.record_dir {
+            std::fs::create_dir_all(dir).map_err(|source| StudyError::RecordDir { path: dir.clone(), source })?;
+        }
         let start = Instant::now();
         let units = self.units();
         let cores = crate::experiment::cores();

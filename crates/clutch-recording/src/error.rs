@@ -164,6 +164,16 @@ pub enum RecordingError {
         /// The name given.
         name: String,
     },
+    /// Columns to write whose length differs from the measurements'.
+    #[error("column {column} has {len} values, the measurement times {expected}")]
+    ColumnLength {
+        /// The column (`truth.p_a`, `estimates["full"].d_hat`, ...).
+        column: String,
+        /// Its length.
+        len: usize,
+        /// The number of measurement times.
+        expected: usize,
+    },
     /// A record could not be encoded (a status that is not one of the labels).
     #[error("{topic}: cannot encode the record: {source}")]
     Encode {

@@ -1,6 +1,7 @@
 #![doc = include_str!("../README.md")]
 #![deny(missing_docs)]
 
+mod columns;
 mod doctor;
 mod encoding;
 mod error;
@@ -13,6 +14,7 @@ mod reader;
 mod recorder;
 mod schema;
 
+pub use columns::{read_columns, write_columns, Columns};
 pub use doctor::{doctor, ChannelReport, DamagedChunk, Report};
 pub use encoding::Encoding;
 pub use error::{DecodeError, RecordingError};
@@ -22,7 +24,7 @@ pub use format::{
 };
 pub use integrity::{check_data_section, MetadataStatus};
 pub use mcap::{MAX_CHUNK_BYTES, MAX_RECORD_BYTES};
-pub use reader::{read_columns, ChannelInfo, Columns, Item, Reader};
+pub use reader::{ChannelInfo, Item, Reader};
 pub use recorder::{
     Recorder, RecorderOptions, RecordingSummary, DEFAULT_CHUNK_BYTES, DEFAULT_CHUNK_DURATION_NS,
     DEFAULT_COMPRESSION_LEVEL, PROTOBUF_MIN_MATCH,

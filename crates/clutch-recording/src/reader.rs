@@ -1,6 +1,6 @@
 //! [`Reader`]: streams the typed records of a recording, robust to damaged files.
 
-use std::collections::{BTreeMap, HashMap};
+use std::collections::HashMap;
 use std::fs::File;
 use std::io::{BufReader, Read};
 use std::path::Path;
@@ -12,8 +12,7 @@ use crate::integrity::{check_leading, MetadataStatus};
 use crate::mcap::{parse, Event, Walker};
 use crate::proto::{Layout, ProtoRecord};
 use crate::schema::{
-    EstimateColumns, EstimateRecord, Measurement, MeasurementColumns, Topic, TruthColumns, TruthRecord,
-    ESTIMATE_SCHEMA_NAME, MEASUREMENT_SCHEMA_NAME, TRUTH_SCHEMA_NAME,
+    EstimateRecord, Measurement, Topic, TruthRecord, ESTIMATE_SCHEMA_NAME, MEASUREMENT_SCHEMA_NAME, TRUTH_SCHEMA_NAME,
 };
 
 /// One record of a recording, in file order.
@@ -479,40 +478,4 @@ impl<R: Read> Iterator for Reader<R> {
         }
         self.pump()
     }
-}
-
-/// A whole recording as columns.
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct Columns {
-    /// The metadata records.
-    pub metadata: MetadataMap,
-    /// `/measurements`.
-    pub measurements: MeasurementColumns,
-    /// `/truth` (empty for real data).
-    pub truth: TruthColumns,
-    /// `/estimate/<name>` by name.
-    pub estimates: BTreeMap<String, EstimateColumns>,
-}
-
-impl Columns {
-    /// Appends one item.
-    pub fn push(&mut self, item: Item) {
-        match item {
-            Item::Measurement(m) => self.measurements.push(&m),
-            Item::Truth(r) => self.truth.push(&r),
-            Item::Estimate { name, record } => self.estimates.entry(name).or_default().push(record),
-        }
-    }
-}
-
-/// Reads a whole file into columns; any damage is an error (use [`Reader`] to get the valid
-/// part of a damaged file).
-pub fn read_columns(path: impl AsRef<Path>) -> Result<Columns, RecordingError> {
-    let mut reader = Reader::open(path)?;
-    let mut columns = Columns::default();
-    for item in reader.by_ref() {
-        columns.push(item?);
-    }
-    columns.metadata = reader.metadata().clone();
-    Ok(columns)
 }

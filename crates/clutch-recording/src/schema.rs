@@ -438,6 +438,36 @@ macro_rules! estimate_record {
             pub fn scalars(&mut self) -> [(&'static str, Vec<f64>); ESTIMATE_FIELD_COUNT] {
                 [$((stringify!($name), std::mem::take(&mut self.$name))),*]
             }
+
+            /// Columns from their parts, the scalars in the order of
+            /// [`ESTIMATE_FIELDS`](clutch_observer::ESTIMATE_FIELDS).
+            pub fn from_parts(
+                t: Vec<f64>,
+                scalars: [Vec<f64>; ESTIMATE_FIELD_COUNT],
+                adapting: Vec<bool>,
+                status: Vec<String>,
+            ) -> Self {
+                let [$($name),*] = scalars;
+                Self { t, $($name,)* adapting, status }
+            }
+
+            /// The lengths of the columns by name, in record order.
+            pub fn lengths(&self) -> Vec<(&'static str, usize)> {
+                let mut v = vec![("t", self.t.len())];
+                v.extend([$((stringify!($name), self.$name.len())),*]);
+                v.extend([("adapting", self.adapting.len()), ("status", self.status.len())]);
+                v
+            }
+
+            /// Record `i`; `None` past the end.
+            pub fn get(&self, i: usize) -> Option<EstimateRecord> {
+                Some(EstimateRecord {
+                    t: *self.t.get(i)?,
+                    $($name: *self.$name.get(i)?,)*
+                    adapting: *self.adapting.get(i)?,
+                    status: self.status.get(i)?.clone(),
+                })
+            }
         }
 
         /// JSON Schema (draft 2020-12) of [`EstimateRecord`].

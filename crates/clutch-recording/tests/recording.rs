@@ -9,8 +9,8 @@ use std::time::{Duration, Instant};
 
 use clutch_model::Rng;
 use clutch_recording::{
-    doctor, read_columns, Encoding, EstimateRecord, Item, Measurement, MetadataMap, MetadataStatus, Reader, Recorder,
-    RecorderOptions, RecordingError, TruthRecord, SIMULATION_EPOCH_NS,
+    doctor, read_columns, write_columns, Encoding, EstimateColumns, EstimateRecord, Item, Measurement, MetadataMap,
+    MetadataStatus, Reader, Recorder, RecorderOptions, RecordingError, TruthColumns, TruthRecord, SIMULATION_EPOCH_NS,
 };
 
 /// Sample period of the synthetic runs: 1 ms, the rate of the paper's experiment.
@@ -383,6 +383,47 @@ fn file_round_trip_into_columns() {
     assert!(report.channels.iter().all(|c| c.summary_messages == Some(c.messages)));
     assert!(report.to_string().contains("OK: every check passed"), "{report}");
     std::fs::remove_file(&path).unwrap();
+}
+
+/// `write_columns` of the columns read back writes the file the recorder wrote, byte for
+/// byte (the estimate channels in the order given); another order gives other bytes and the
+/// same columns; a column of another length is refused before a file is opened.
+#[test]
+fn written_columns_are_the_file_a_recorder_writes() {
+    let original = temp_path("columns-original.mcap");
+    let mut synth = Synth::new(12);
+    let mut rec = Recorder::create(&original, &metadata()).unwrap();
+    for _ in 0..1500 {
+        for item in synth.next_sample() {
+            write_item(&mut rec, &item).unwrap();
+        }
+    }
+    rec.finish().unwrap();
+    let cols = read_columns(&original).unwrap();
+    let write = |path: &PathBuf, names: &[&str], truth: &TruthColumns| {
+        let estimates: Vec<(String, EstimateColumns)> =
+            names.iter().map(|n| ((*n).to_owned(), cols.estimates[*n].clone())).collect();
+        let options = RecorderOptions::default();
+        write_columns(path, &cols.metadata, &cols.measurements, Some(truth), &estimates, options)
+    };
+    let copy = temp_path("columns-copy.mcap");
+    let summary = write(&copy, &["full", "reduced"], &cols.truth).unwrap();
+    assert_eq!((summary.messages, summary.chunks), (6000, 2));
+    assert!(std::fs::read(&copy).unwrap() == std::fs::read(&original).unwrap());
+    let swapped = temp_path("columns-swapped.mcap");
+    write(&swapped, &["reduced", "full"], &cols.truth).unwrap();
+    assert!(std::fs::read(&swapped).unwrap() != std::fs::read(&original).unwrap());
+    // Compared as text: the unmeasured pressures are NaN, which equals nothing.
+    assert_eq!(format!("{:?}", read_columns(&swapped).unwrap()), format!("{cols:?}"));
+    let short = TruthColumns { p_a: cols.truth.p_a[..10].to_vec(), ..cols.truth.clone() };
+    let refused = temp_path("columns-refused.mcap");
+    let e = write(&refused, &["full"], &short).unwrap_err();
+    assert!(matches!(e, RecordingError::ColumnLength { len: 10, expected: 1500, .. }), "{e}");
+    assert!(e.to_string().contains("truth.p_a"), "{e}");
+    assert!(!refused.exists());
+    for path in [original, copy, swapped] {
+        std::fs::remove_file(path).unwrap();
+    }
 }
 
 #[test]

@@ -1,0 +1,198 @@
+//! The command line: the program, its commands, the options several commands share, and
+//! the parsers of option values. Each command's own options are in its file.
+
+use std::path::PathBuf;
+
+use clap::{Args, Parser, Subcommand, ValueEnum};
+use clutch_lab::observers::ObserverSelection;
+use clutch_lab::simulate::ScenarioChoice;
+use clutch_model::PlantKind;
+use clutch_recording::Encoding;
+
+use super::doctor::DoctorArgs;
+use super::replay::ReplayArgs;
+use super::report::ReportArgs;
+use super::reproduce::ReproduceArgs;
+use super::simulate::SimulateArgs;
+use super::study::StudyArgs;
+
+/// Adaptive nonlinear observer for an electropneumatic clutch actuator: simulate the
+/// paper's experiment, run the observers, record, replay, report.
+#[derive(Debug, Parser)]
+#[command(
+    name = "clutch",
+    version,
+    about,
+    after_help = "Files are written whole: a new file replaces an existing one only when the command succeeds.\n\
+                  Exit status: 0 success, 1 error (one line on stderr), 2 bad usage, 141 stdout closed early."
+)]
+pub struct Cli {
+    /// No progress output on stderr.
+    #[arg(long, short, global = true)]
+    pub quiet: bool,
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// The paper's experiment in simulation: realistic scenario, 150 s, both initial
+    /// conditions, full and reduced order; writes the recording and a Markdown report with
+    /// Table V beside the paper's numbers.
+    Reproduce(ReproduceArgs),
+    /// Simulate a scenario; print a summary, and with `--out` record measurements, truth
+    /// and the observers' estimates.
+    Simulate(SimulateArgs),
+    /// A study: every scenario with every seed, each run feeding all observers the same
+    /// samples, in parallel on all cores; prints Table V (mean ± sd over the seeds, final
+    /// parameters) and the tracking table as Markdown, and writes them with `--out` and
+    /// `--json`. The results do not depend on `--threads`.
+    Study(StudyArgs),
+    /// Run observers over the measurements of recordings and write new recordings. A
+    /// damaged input is replayed up to the damage, its metadata copied only if verified; the
+    /// output records the damage (`doctor` reports it) and the exit status is 1. With
+    /// `--out-dir`, every input (files, folders of `*.mcap`, glob patterns) is replayed on
+    /// all cores into that folder, and a summary table lists each file and observer (Table
+    /// V over its last 10 s, final parameters, status); a damaged or unreadable file is
+    /// listed and does not stop the others.
+    Replay(ReplayArgs),
+    /// Table V, parameter values and load curves of a recording.
+    Report(ReportArgs),
+    /// Check a recording: CRCs (the metadata's too), counts against the summary, that our
+    /// channels have what the reader needs, and the damage a replay recorded.
+    Doctor(DoctorArgs),
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum)]
+pub enum PlantArg {
+    /// Exactly (17): mean valve openings.
+    MeanValue,
+    /// Valves switched at the PWM frequency with opening and closing times.
+    Pwm,
+}
+
+// The scenario of `simulate` (no doc comment: clap would take it for the help text).
+#[derive(Debug, Args)]
+pub struct ScenarioArgs {
+    /// Scenario: `realistic` (the test-truck stand-in) or `clean`, with `+`/`-` modifiers
+    /// (`clean+pwm`, `realistic-sensor`, `clean+mismatch`; see `clutch study --help`).
+    #[arg(long, default_value = "realistic")]
+    scenario: String,
+    /// Simulated time, s.
+    #[arg(long, default_value_t = 150.0)]
+    duration: f64,
+    /// Seed of the sensor noise, vibration and reference jitter.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Override the scenario's plant.
+    #[arg(long, value_enum)]
+    plant: Option<PlantArg>,
+    /// Sensor imperfections on or off (default: as the scenario).
+    #[arg(long)]
+    noise: Option<bool>,
+}
+
+impl ScenarioArgs {
+    /// The scenario these options choose.
+    pub fn choice(&self) -> ScenarioChoice {
+        let plant = self.plant.map(|p| match p {
+            PlantArg::MeanValue => PlantKind::MeanValue,
+            PlantArg::Pwm => PlantKind::Pwm,
+        });
+        ScenarioChoice {
+            name: self.scenario.clone(),
+            duration: self.duration,
+            seed: self.seed,
+            plant,
+            noise: self.noise,
+        }
+    }
+}
+
+// The observers of `simulate`, `study` and `replay`.
+#[derive(Debug, Args)]
+pub struct ObserverArgs {
+    /// Observers to run, comma separated: `full`, `reduced` [default: full,reduced]; `none`
+    /// for none (`simulate` and `replay` then record the measurements and the truth only).
+    #[arg(long, value_delimiter = ',')]
+    observers: Option<Vec<String>>,
+    /// Initial load parameters theta0, `a,b` (default 10,10).
+    #[arg(long, value_parser = pair)]
+    theta0: Option<(f64, f64)>,
+    /// Initial damping D0, N s/m (default 50).
+    #[arg(long)]
+    d0: Option<f64>,
+    /// Observer configuration as JSON: one configuration (fields of the Rust `Config`,
+    /// missing ones default, unknown ones an error) for every observer of `--observers`, or
+    /// `{"observers": [{"name": .., "config": {..}}, ..]}` (then without `--observers`,
+    /// `--theta0`, `--d0`).
+    #[arg(long)]
+    config: Option<PathBuf>,
+}
+
+impl ObserverArgs {
+    /// The observers these options select.
+    pub fn selection(&self) -> ObserverSelection {
+        ObserverSelection {
+            names: self.observers.clone(),
+            theta0: self.theta0.map(|(a, b)| [a, b]),
+            d0: self.d0,
+            config: self.config.clone(),
+        }
+    }
+}
+
+/// Parse a finite number.
+pub fn finite(text: &str) -> Result<f64, String> {
+    let x = text.trim().parse::<f64>().map_err(|e| format!("{text:?}: {e}"))?;
+    if x.is_finite() {
+        Ok(x)
+    } else {
+        Err(format!("{text:?}: the value must be finite"))
+    }
+}
+
+/// A `--encoding` value.
+pub fn encoding(text: &str) -> Result<Encoding, String> {
+    text.parse()
+}
+
+/// Parse `a,b` into two finite numbers.
+pub fn pair(text: &str) -> Result<(f64, f64), String> {
+    let parts: Vec<&str> = text.split(',').collect();
+    match parts.as_slice() {
+        [a, b] => Ok((finite(a)?, finite(b)?)),
+        _ => Err(format!("{text:?}: expected two numbers separated by a comma")),
+    }
+}
+
+/// The seeds of a study.
+#[derive(Debug, Clone)]
+pub struct SeedList(pub Vec<u64>);
+
+/// Parse `1-8`, `1,3,5` or `4` (comma-separated seeds and inclusive ranges).
+pub fn seed_list(text: &str) -> Result<SeedList, String> {
+    let mut seeds = Vec::new();
+    for part in text.split(',') {
+        let part = part.trim();
+        let number = |t: &str| t.trim().parse::<u64>().map_err(|e| format!("seed {t:?} in {text:?}: {e}"));
+        match part.split_once('-') {
+            Some((a, b)) => {
+                let (a, b) = (number(a)?, number(b)?);
+                if a > b {
+                    return Err(format!("seed range {part:?}: the first seed is after the last"));
+                }
+                if b - a >= 100_000 {
+                    return Err(format!("seed range {part:?}: more than 100000 seeds"));
+                }
+                seeds.extend(a..=b);
+            }
+            None => seeds.push(number(part)?),
+        }
+    }
+    let mut seen = std::collections::BTreeSet::new();
+    if let Some(dup) = seeds.iter().find(|s| !seen.insert(**s)) {
+        return Err(format!("seed {dup} is given twice in {text:?}"));
+    }
+    Ok(SeedList(seeds))
+}

@@ -1,0 +1,150 @@
+//! [`Error`]: why a command stopped, the one error type of the program. Its message is the
+//! one line on stderr; the library's errors keep their own words, and what only the command
+//! line knows (which option a folder came from, how a fleet went) is said here.
+
+use std::path::PathBuf;
+
+use clutch_lab::fleet::FleetError;
+use clutch_lab::observers::SelectionError;
+use clutch_lab::replay::ReplayError;
+use clutch_lab::reproduce::ReproduceError;
+use clutch_lab::simulate::SimulateError;
+use clutch_lab::study::StudyError;
+use clutch_model::{Shortest, UNSTABLE_ERROR};
+use clutch_recording::RecordingError;
+
+/// Why a command stopped early: exit status 1 with its message on stderr, or 141 quietly
+/// for [`BrokenPipe`](Self::BrokenPipe).
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// The observers the options select.
+    #[error(transparent)]
+    Selection(#[from] SelectionError),
+    /// `simulate`.
+    #[error(transparent)]
+    Simulate(#[from] SimulateError),
+    /// `study`.
+    #[error(transparent)]
+    Study(#[from] StudyError),
+    /// `replay` of one file.
+    #[error(transparent)]
+    Replay(#[from] ReplayError),
+    /// `replay --out-dir`.
+    #[error(transparent)]
+    Fleet(#[from] FleetError),
+    /// `reproduce`.
+    #[error(transparent)]
+    Reproduce(#[from] ReproduceError),
+    /// `report` of a file that cannot be read.
+    #[error(transparent)]
+    Recording(#[from] RecordingError),
+    /// A folder an option names cannot be created.
+    #[error("{option} {}: {source}", path.display())]
+    Folder {
+        /// The option (`--out-dir`, `--record-dir`).
+        option: &'static str,
+        /// The folder.
+        path: PathBuf,
+        /// The operating system's reason.
+        source: std::io::Error,
+    },
+    /// An output file (`--out`, `--json`, `--summary`) cannot be written.
+    #[error("{}: {source}", path.display())]
+    Output {
+        /// The file.
+        path: PathBuf,
+        /// The operating system's reason.
+        source: std::io::Error,
+    },
+    /// Two outputs name one file.
+    #[error("--out and --json name the same file {}", path.display())]
+    SameOutput {
+        /// The file.
+        path: PathBuf,
+    },
+    /// `--threads 0`.
+    #[error("--threads 0: at least one thread")]
+    NoThreads,
+    /// `--threads` of a fleet replay.
+    #[error("--threads: {0}")]
+    Threads(FleetError),
+    /// `replay` with several inputs and `--out`.
+    #[error("--out takes one input; give --out-dir for many")]
+    OneOutput,
+    /// `replay` with neither `--out` nor `--out-dir`.
+    #[error("give --out or --out-dir")]
+    NoOutput,
+    /// The loop closed on an observer's estimates did not settle.
+    #[error("the tracking loop went unstable (error beyond {} mm in the last 10 s)", UNSTABLE_ERROR * 1e3)]
+    Unstable,
+    /// A replay of a damaged input: the output holds what was read before the damage.
+    #[error(
+        "input damaged: {} holds the {samples} samples read before the damage and records the damage (`clutch \
+         doctor` reports it): {damage}",
+        output.display()
+    )]
+    InputDamaged {
+        /// The output written.
+        output: PathBuf,
+        /// The samples replayed.
+        samples: u64,
+        /// The damage (boxed: it is large beside the other variants).
+        damage: Box<RecordingError>,
+    },
+    /// Files of a fleet that were damaged or not replayed.
+    #[error("{bad} of {files} files were damaged or could not be replayed (listed above)")]
+    FleetIncomplete {
+        /// Damaged and failed files.
+        bad: usize,
+        /// All files.
+        files: usize,
+    },
+    /// A `--window` whose start is not before its end.
+    #[error("window {},{}: the start must be before the end", Shortest(*.start), Shortest(*.end))]
+    WindowOrder {
+        /// Start, s.
+        start: f64,
+        /// End, s.
+        end: f64,
+    },
+    /// A `--window` without measurements in it.
+    #[error(
+        "window {},{} s lies outside the measurements ({measured}): Table V would be empty",
+        Shortest(*.start),
+        Shortest(*.end)
+    )]
+    WindowOutside {
+        /// Start, s.
+        start: f64,
+        /// End, s.
+        end: f64,
+        /// The span of the measurements, as text.
+        measured: String,
+    },
+    /// A file without any of our channels.
+    #[error("{}: no clutch channels (/measurements, /estimate/...) in this file", file.display())]
+    NoChannels {
+        /// The file.
+        file: PathBuf,
+    },
+    /// A report of a damaged file (printed up to the damage).
+    #[error("damaged file, reported up to the damage: {0}")]
+    ReportedDamage(String),
+    /// A file `doctor` found problems in (listed above).
+    #[error("{} is not healthy", file.display())]
+    Unhealthy {
+        /// The file.
+        file: PathBuf,
+    },
+    /// Writing to stdout failed.
+    #[error("cannot write to stdout: {0}")]
+    Stdout(std::io::Error),
+    /// The reader of stdout went away (`clutch ... | head`): no message.
+    #[error("stdout was closed")]
+    BrokenPipe,
+}
+
+/// `Err(Error::Output)` for a file that cannot be written.
+pub fn output_error(path: &std::path::Path) -> impl FnOnce(std::io::Error) -> Error + '_ {
+    move |source| Error::Output { path: path.to_owned(), source }
+}

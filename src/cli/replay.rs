@@ -1,0 +1,136 @@
+//! `clutch replay`: observers over the measurements of one recording (`--out`), or of a
+//! fleet on all cores with a summary (`--out-dir`).
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use clap::Args;
+use clutch_lab::fleet::{replay_many, FleetError, FleetOptions, FleetPlan};
+use clutch_lab::replay::{replay_file_with, ReplayOptions};
+use clutch_recording::output::write;
+use clutch_recording::Encoding;
+
+use super::args::{encoding, ObserverArgs};
+use super::console::{done, emit, note, warn};
+use super::error::{output_error, Error};
+
+// The options of `replay` (its help text is the doc comment of `Command::Replay`).
+#[derive(Debug, Args)]
+pub struct ReplayArgs {
+    /// Input recordings (MCAP with a `/measurements` channel of the documented schema).
+    #[arg(required = true)]
+    inputs: Vec<PathBuf>,
+    /// Output recording of a single input: not the input (under any spelling or link);
+    /// replaced only when the replay succeeds.
+    #[arg(long, conflicts_with = "out_dir", required_unless_present = "out_dir")]
+    out: Option<PathBuf>,
+    /// Folder for the outputs of many inputs, each named as its input.
+    #[arg(long)]
+    out_dir: Option<PathBuf>,
+    /// Worker threads with `--out-dir` [default: every core].
+    #[arg(long, requires = "out_dir")]
+    threads: Option<usize>,
+    /// With `--out-dir`: write the summary table (Markdown) to this file too.
+    #[arg(long, requires = "out_dir")]
+    summary: Option<PathBuf>,
+    /// With `--out-dir`: write the summary as JSON to this file.
+    #[arg(long, requires = "out_dir")]
+    json: Option<PathBuf>,
+    #[command(flatten)]
+    observers: ObserverArgs,
+    /// Message encoding of the recording: `protobuf` (compact, the default) or `json`.
+    #[arg(long, default_value = "protobuf", value_parser = encoding)]
+    encoding: Encoding,
+}
+
+pub fn run(quiet: bool, a: &ReplayArgs) -> Result<(), Error> {
+    match (&a.out, &a.out_dir, &a.inputs[..]) {
+        (Some(out), _, [input]) => replay_one(quiet, input, out, a),
+        (Some(_), _, _) => Err(Error::OneOutput),
+        (None, Some(dir), _) => replay_fleet(quiet, dir, a),
+        (None, None, _) => Err(Error::NoOutput),
+    }
+}
+
+fn replay_one(quiet: bool, input: &Path, out: &Path, a: &ReplayArgs) -> Result<(), Error> {
+    let start = Instant::now();
+    let specs = a.observers.selection().specs()?;
+    let label = "replay";
+    let mut last = Instant::now();
+    // `replay_file` refuses an output that is the input and replaces the output only on
+    // success.
+    let options = ReplayOptions { encoding: a.encoding, ..ReplayOptions::default() };
+    let report = replay_file_with(input, out, &specs, options, |n| {
+        if !quiet && start.elapsed().as_secs_f64() > 1.0 && last.elapsed().as_secs_f64() > 0.5 {
+            last = Instant::now();
+            note(format_args!("\r{label}: {n} samples"));
+        }
+    })?;
+    done(quiet, label, start);
+    let mut text = String::new();
+    let _ = writeln!(
+        text,
+        "replayed {} samples into {} ({} messages)",
+        report.samples,
+        out.display(),
+        report.output.messages
+    );
+    for (name, e) in &report.last {
+        let _ = writeln!(
+            text,
+            "  {name}: theta_hat = ({:.3}, {:.3}), D_hat = {:.0}",
+            e.theta_hat[0], e.theta_hat[1], e.d_hat
+        );
+    }
+    emit(&text)?;
+    if !report.input_metadata.is_verified() && report.input_damage.is_none() {
+        warn(&format!("the metadata of {} could not be verified and was not copied", input.display()));
+    }
+    match report.input_damage {
+        Some(damage) => {
+            Err(Error::InputDamaged { output: out.to_owned(), samples: report.samples, damage: Box::new(damage) })
+        }
+        None => Ok(()),
+    }
+}
+
+/// `replay --out-dir`: every input into the folder, on all cores, and the summary.
+fn replay_fleet(quiet: bool, dir: &Path, a: &ReplayArgs) -> Result<(), Error> {
+    // Everything is checked before a file is opened.
+    let specs = a.observers.selection().specs()?;
+    let options =
+        FleetOptions { threads: a.threads, replay: ReplayOptions { encoding: a.encoding, ..ReplayOptions::default() } };
+    options.validate().map_err(Error::Threads)?;
+    let plan = FleetPlan::new(&a.inputs, dir, &specs)?;
+    plan.create_out_dir().map_err(|e| match e {
+        FleetError::OutDir { path, source } => Error::Folder { option: "--out-dir", path, source },
+        e => e.into(),
+    })?;
+    let bar = if quiet {
+        indicatif::ProgressBar::hidden()
+    } else {
+        let bar = indicatif::ProgressBar::new(plan.inputs.len() as u64);
+        if let Ok(style) =
+            indicatif::ProgressStyle::with_template("replay {bar:30} {pos}/{len} files, {elapsed_precise}, eta {eta}")
+        {
+            bar.set_style(style);
+        }
+        bar
+    };
+    let report = replay_many(&plan.inputs, &plan.outputs, &specs, options, &|done, _| bar.set_position(done as u64))?;
+    bar.finish_and_clear();
+    let markdown = report.to_markdown();
+    if let Some(path) = &a.summary {
+        write(path, &markdown).map_err(output_error(path))?;
+    }
+    if let Some(path) = &a.json {
+        write(path, format!("{}\n", report.to_json())).map_err(output_error(path))?;
+    }
+    emit(&markdown)?;
+    let bad = report.count("damaged") + report.count("failed");
+    if bad > 0 {
+        return Err(Error::FleetIncomplete { bad, files: plan.inputs.len() });
+    }
+    Ok(())
+}
