@@ -6,50 +6,6 @@ from typing import Any, Dict, List, Optional, Sequence, Tuple, Union, final
 import numpy as np
 import numpy.typing as npt
 
-__all__ = [
-    "Params",
-    "Gains",
-    "Config",
-    "TravelGating",
-    "GammaSchedule",
-    "ProjectionBox",
-    "InputPolicy",
-    "Friction",
-    "Law",
-    "ExtraAdaptation",
-    "Leakage",
-    "Scenario",
-    "Observer",
-    "Estimate",
-    "ObserverState",
-    "GainCondition",
-    "simulate",
-    "run_observer",
-    "time_observer",
-    "read_recording",
-    "write_recording",
-    "replay",
-    "replay_rows",
-    "replay_many",
-    "fleet_plan",
-    "simulation_metadata",
-    "params_metadata",
-    "params_from_metadata",
-    "gain_condition",
-    "lyapunov",
-    "load_basis",
-    "paper_observers",
-    "comparison_observers",
-    "simulate_observed",
-    "table_v",
-    "study",
-    "STATUS_LABELS",
-    "ESTIMATE_FIELDS",
-    "MEASUREMENT_FIELDS",
-    "TRUTH_FIELDS",
-    "RUN_FIELDS",
-    "__version__",
-]
 
 __version__: str
 STATUS_LABELS: List[str]
@@ -537,14 +493,14 @@ def replay(
 ) -> Dict[str, Any]: ...
 def replay_rows(
     input: _Path, output: _Path, observers: Sequence[Tuple[str, Config]], encoding: str = "protobuf"
-) -> str: ...
+) -> List[Dict[str, Any]]: ...
 def replay_many(
     inputs: Sequence[_Path],
     out_dir: _Path,
     observers: Sequence[Tuple[str, Config]],
     threads: Optional[int] = None,
     encoding: str = "protobuf",
-) -> Tuple[str, str]: ...
+) -> Tuple[List[Dict[str, Any]], str]: ...
 def fleet_plan(
     inputs: Sequence[_Path], out_dir: _Path, observers: Sequence[Tuple[str, Config]]
 ) -> Tuple[List[str], List[str]]: ...

@@ -18,9 +18,7 @@ or unreadable one is a row with status ``failed`` and its error; neither stops t
 
 from __future__ import annotations
 
-import json
 import os
-from pathlib import Path
 from typing import Any, Dict, List, Optional, Sequence, Tuple, Union
 
 from . import _clutch
@@ -43,9 +41,7 @@ def replay_file_rows(
     """Replay one file (in Rust, the GIL released) and return its summary rows: the task a
     Dask worker runs. Never raises for the file itself (a damaged or missing input is a row
     with its status and error); invalid observers raise :class:`~clutch.ConfigError`."""
-    rows: List[Dict[str, Any]] = json.loads(
-        _clutch.replay_rows(os.fspath(input), os.fspath(output), list(observers), encoding))
-    return rows
+    return _clutch.replay_rows(os.fspath(input), os.fspath(output), list(observers), encoding)
 
 
 def _frame(rows: List[Dict[str, Any]]) -> Any:
@@ -81,11 +77,10 @@ def replay_many(
     obs = observer_list(observers)
     out = os.fspath(out_dir)
     if client is None:
-        rows_text, _ = _clutch.replay_many([os.fspath(p) for p in args], out, obs, threads, encoding)
-        rows: List[Dict[str, Any]] = json.loads(rows_text)
+        rows, _ = _clutch.replay_many([os.fspath(p) for p in args], out, obs, threads, encoding)
         return _frame(rows)
+    # The plan checks everything and creates the folder, as a local replay does.
     inputs, outputs = _clutch.fleet_plan([os.fspath(p) for p in args], out, obs)
-    Path(out).mkdir(parents=True, exist_ok=True)
     futures = [client.submit(replay_file_rows, i, o, obs, encoding, pure=False) for i, o in zip(inputs, outputs)]
     rows = [row for result in client.gather(futures) for row in result]
     return _frame(rows)

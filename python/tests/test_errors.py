@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import ast
+from pathlib import Path
+
 import clutch
 import clutch.errors
 
@@ -25,3 +28,24 @@ def test_public_names_have_docstrings() -> None:
 def test_the_native_module_is_private() -> None:
     assert "_clutch" not in clutch.__all__
     assert clutch.__version__ == clutch._clutch.__version__
+
+
+def test_every_native_name_is_exported_or_used() -> None:
+    # The native module's names are listed once, by the Rust module definition (its
+    # `__all__`, which mypy.stubtest holds the stub to); the package's are listed once, in
+    # its `__init__.py`. Each native name is exported by the package or used by one of its
+    # modules, so neither list can forget one.
+    package = Path(clutch.__file__).parent
+    used = set()
+    for source in package.glob("*.py"):
+        for node in ast.walk(ast.parse(source.read_text())):
+            if isinstance(node, ast.ImportFrom) and node.module == "_clutch":
+                used |= {alias.name for alias in node.names}
+            elif isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name) and node.value.id == "_clutch":
+                used.add(node.attr)
+    native = set(clutch._clutch.__all__)
+    assert native, "the native module lists no names"
+    assert native - used - set(clutch.__all__) == set()
+    assert used - native <= {"__version__"}, used - native
+    assert len(clutch.__all__) == len(set(clutch.__all__))
+    assert all(hasattr(clutch, name) for name in clutch.__all__)

@@ -2,6 +2,7 @@
 //! `TravelGating`, `GammaSchedule`, `ProjectionBox`, `InputPolicy`. Each is a newtype over
 //! the Rust type and is validated at construction (`clutch.ConfigError`).
 
+use clutch_lab::observers::ObserverSpec;
 use clutch_observer::gating::{DEFAULT_MIN_TRAVEL, DEFAULT_TRAVEL_WINDOW};
 use clutch_observer::projection::{DEFAULT_D_MAX, DEFAULT_D_MIN, DEFAULT_THETA_MAX, DEFAULT_THETA_MIN};
 use clutch_observer::{
@@ -14,7 +15,7 @@ use pyo3::types::PyDict;
 use crate::errors::{config_error, config_option_error};
 use crate::options::{ExtraAdaptation, Friction, Leakage};
 use crate::params::{Gains, Params};
-use crate::record::{kwargs, record_methods, Record};
+use crate::rebuild::{kwargs, rebuild_methods, Rebuild};
 
 fn base() -> RustConfig<f64> {
     RustConfig::default()
@@ -34,13 +35,13 @@ pub struct TravelGating {
     min_travel: f64,
 }
 
-impl Record for TravelGating {
+impl Rebuild for TravelGating {
     fn kwargs<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         kwargs!(py, { window: self.window, min_travel: self.min_travel })
     }
 }
 
-record_methods!(TravelGating {
+rebuild_methods!(TravelGating {
     #[new]
     #[pyo3(signature = (*, window = DEFAULT_TRAVEL_WINDOW, min_travel = DEFAULT_MIN_TRAVEL))]
     fn new(window: u16, min_travel: f64) -> PyResult<Self> {
@@ -64,13 +65,13 @@ fn schedule_default() -> RustSchedule<f64> {
     RustSchedule::default()
 }
 
-impl Record for GammaSchedule {
+impl Rebuild for GammaSchedule {
     fn kwargs<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         kwargs!(py, { lo: self.0.lo, hi: self.0.hi, factor: self.0.factor })
     }
 }
 
-record_methods!(GammaSchedule {
+rebuild_methods!(GammaSchedule {
     #[new]
     #[pyo3(signature = (*, lo = schedule_default().lo, hi = schedule_default().hi, factor = schedule_default().factor))]
     fn new(lo: f64, hi: f64, factor: f64) -> PyResult<Self> {
@@ -121,13 +122,13 @@ impl ProjectionBox {
     }
 }
 
-impl Record for ProjectionBox {
+impl Rebuild for ProjectionBox {
     fn kwargs<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         kwargs!(py, { theta_min: self.theta_min, theta_max: self.theta_max, d_min: self.d_min, d_max: self.d_max })
     }
 }
 
-record_methods!(ProjectionBox {
+rebuild_methods!(ProjectionBox {
     #[new]
     #[pyo3(signature = (*, theta_min = (DEFAULT_THETA_MIN[0], DEFAULT_THETA_MIN[1]),
         theta_max = (DEFAULT_THETA_MAX[0], DEFAULT_THETA_MAX[1]), d_min = DEFAULT_D_MIN, d_max = DEFAULT_D_MAX))]
@@ -159,14 +160,14 @@ fn policy_default() -> RustPolicy<f64> {
     RustPolicy::default()
 }
 
-impl Record for InputPolicy {
+impl Rebuild for InputPolicy {
     fn kwargs<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let p = &self.0;
         kwargs!(py, { margin: p.margin, max_jump: p.max_jump, stale_after: p.stale_after, settle: p.settle })
     }
 }
 
-record_methods!(InputPolicy {
+rebuild_methods!(InputPolicy {
     #[new]
     #[pyo3(signature = (*, margin = policy_default().margin, max_jump = policy_default().max_jump,
         stale_after = policy_default().stale_after, settle = policy_default().settle))]
@@ -244,7 +245,7 @@ impl Config {
     }
 }
 
-impl Record for Config {
+impl Rebuild for Config {
     fn kwargs<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let c = self.rust();
         kwargs!(py, {
@@ -268,7 +269,7 @@ impl Record for Config {
     }
 }
 
-record_methods!(Config {
+rebuild_methods!(Config {
     #[new]
     #[pyo3(signature = (*, params = Params(base().params), gains = Gains(base().gains), order = base().order.name(),
         discretisation = base().discretisation.name(), substeps = base().discretisation.substeps(),
@@ -357,3 +358,28 @@ record_methods!(Config {
     /// Initial `D_hat`, N s/m.
     #[getter] fn d0(&self) -> f64 { self.rust().d0 }
 });
+
+/// Observers as Python passes them, `(name, Config)` pairs, as the library's
+/// `ObserverSpec`s.
+#[derive(Debug, Clone, FromPyObject)]
+pub struct Observers(Vec<(String, Config)>);
+
+impl Observers {
+    /// No observer.
+    pub fn none() -> Self {
+        Self(Vec::new())
+    }
+
+    /// The observers, in the order given.
+    pub fn specs(self) -> Vec<ObserverSpec> {
+        self.0.into_iter().map(|(name, c)| ObserverSpec::new(name, *c.rust())).collect()
+    }
+}
+
+/// The library's observers as `(name, Config)` pairs.
+///
+/// # Errors
+/// A configuration that does not validate (the library's sets all do).
+pub fn observer_pairs(specs: Vec<ObserverSpec>) -> PyResult<Vec<(String, Config)>> {
+    specs.into_iter().map(|s| Ok((s.name, Config::from_rust(s.config)?))).collect()
+}

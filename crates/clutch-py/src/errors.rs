@@ -3,7 +3,10 @@
 //! `OSError` subclass that fits.
 
 use clutch_lab::experiment::ExperimentError;
+use clutch_lab::fleet::FleetError;
 use clutch_lab::observers::ObserverError;
+use clutch_lab::replay::ReplayError;
+use clutch_lab::study::StudyError;
 use clutch_model::ParamError;
 use clutch_observer::ConfigError;
 use clutch_recording::RecordingError;
@@ -57,20 +60,26 @@ fn config_error_with_message(e: &ConfigError, message: String) -> PyErr {
     py::ConfigError::new_err((message, kind, field))
 }
 
+/// An `OSError` for `e`, of the subclass Python chooses from the errno of `source` (a plain
+/// `OSError` without one), naming `file`.
+fn os_error(e: &dyn std::error::Error, source: &std::io::Error, file: String) -> PyErr {
+    match source.raw_os_error() {
+        Some(errno) => PyOSError::new_err((errno, e.to_string(), file)),
+        None => PyOSError::new_err(e.to_string()),
+    }
+}
+
 /// `clutch.RecordingError`, or an `OSError` subclass (chosen by Python from the errno) for
 /// the variants that wrap an operating-system error.
 pub fn recording_error(e: &RecordingError) -> PyErr {
-    let os = |source: &std::io::Error, file: String| match source.raw_os_error() {
-        Some(errno) => PyOSError::new_err((errno, e.to_string(), file)),
-        None => PyOSError::new_err(e.to_string()),
-    };
+    let os = |source: &std::io::Error, file: String| os_error(e, source, file);
     let kind = match e {
         RecordingError::SameFile { .. } => "same_file",
         RecordingError::Create { path, source } | RecordingError::Open { path, source } => {
             return os(source, path.display().to_string())
         }
         RecordingError::Read { file, source, .. } => return os(source, file.clone()),
-        RecordingError::Write { .. } => return PyOSError::new_err(e.to_string()),
+        RecordingError::Write { file, source } => return os(source, file.clone()),
         RecordingError::NotMcap { .. } => "not_mcap",
         RecordingError::Truncated { .. } => "truncated",
         RecordingError::Unfinished { .. } => "unfinished",
@@ -81,6 +90,7 @@ pub fn recording_error(e: &RecordingError) -> PyErr {
         RecordingError::InvalidTime { .. } => "invalid_time",
         RecordingError::InvalidEstimateName { .. } => "invalid_estimate_name",
         RecordingError::Encode { .. } => "encode",
+        RecordingError::ColumnLength { .. } => "column_length",
         _ => "other",
     };
     py::RecordingError::new_err((e.to_string(), kind, None::<&str>, e.offset()))
@@ -138,4 +148,41 @@ pub fn config_option_error(kind: &'static str, field: &str, message: String) -> 
 /// errors of the reader or the writer).
 pub fn recording_kind_error(kind: &'static str, message: String) -> PyErr {
     py::RecordingError::new_err((message, kind, None::<&str>, None::<u64>))
+}
+
+/// A replay that failed: the recording error of its input or output, the observers', or a
+/// `clutch.RecordingError` of its own kind (`no_measurements`, `out_of_order`).
+pub fn replay_error(e: &ReplayError) -> PyErr {
+    match e {
+        ReplayError::Input(r) | ReplayError::Output(r) => recording_error(r),
+        ReplayError::Observer(x) => observer_error(x),
+        ReplayError::NoMeasurements { .. } => recording_kind_error("no_measurements", e.to_string()),
+        ReplayError::OutOfOrder { .. } => recording_kind_error("out_of_order", e.to_string()),
+        _ => recording_kind_error("other", e.to_string()),
+    }
+}
+
+/// A fleet replay that cannot start: the observers', an `OSError` for a folder that cannot
+/// be listed or created, `clutch.InputError` (`inputs`) otherwise.
+pub fn fleet_error(e: &FleetError) -> PyErr {
+    match e {
+        FleetError::Observer(x) => observer_error(x),
+        FleetError::Folder { path, source } | FleetError::OutDir { path, source } => {
+            os_error(e, source, path.display().to_string())
+        }
+        other => input_error("value", "inputs", other.to_string()),
+    }
+}
+
+/// A study that cannot run, mapped through its source where it has one.
+pub fn study_error(e: &StudyError) -> PyErr {
+    match e {
+        StudyError::Observer(o) => observer_error(o),
+        StudyError::Recording(r) => recording_error(r),
+        StudyError::Run { source, .. } => experiment_error(source),
+        StudyError::RecordDir { path, source } => os_error(e, source, path.display().to_string()),
+        StudyError::Scenario(_) => param_kind_error("scenario", "scenarios", e.to_string()),
+        StudyError::Duplicate { kind, .. } => input_error("duplicate", kind, e.to_string()),
+        _ => input_error("empty", "study", e.to_string()),
+    }
 }

@@ -3,12 +3,12 @@
 
 use clutch_lab::experiment::{run, ObservedRun, Scoring};
 use clutch_lab::metrics::table_v_window;
-use clutch_lab::observers::ObserverSpec;
+use clutch_lab::observers::{comparison_set, ObserverSpec};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use crate::arrays::Columns;
-use crate::config::Config;
+use crate::config::{observer_pairs, Config, Observers};
 use crate::errors::experiment_error;
 use crate::observer::{Estimate, EstimateColumns};
 use crate::scenario::Scenario;
@@ -21,14 +21,14 @@ use crate::scenario::Scenario;
 #[pyo3(signature = (base = None))]
 pub fn paper_observers(base: Option<Config>) -> PyResult<Vec<(String, Config)>> {
     let base = base.map_or_else(clutch_observer::Config::paper, |c| *c.rust());
-    ObserverSpec::paper_set(&base).into_iter().map(|s| Ok((s.name, Config::from_rust(s.config)?))).collect()
+    observer_pairs(ObserverSpec::paper_set(&base))
 }
 
 /// The observers `clutch reproduce` compares: the paper's four (`paper_observers()`) and
 /// the project's default from both initial conditions, `default_ic1` and `default_ic2`.
 #[pyfunction]
 pub fn comparison_observers() -> PyResult<Vec<(String, Config)>> {
-    clutch_lab::observers::comparison_set().into_iter().map(|s| Ok((s.name, Config::from_rust(s.config)?))).collect()
+    observer_pairs(comparison_set())
 }
 
 /// Table V as `clutch_lab::experiment::run` computes it in one streaming pass (the GIL
@@ -41,14 +41,11 @@ pub fn comparison_observers() -> PyResult<Vec<(String, Config)>> {
 pub fn table_v<'py>(
     py: Python<'py>,
     scenario: &Scenario,
-    observers: Option<Vec<(String, Config)>>,
+    observers: Option<Observers>,
     window: Option<(f64, f64)>,
 ) -> PyResult<Vec<Bound<'py, PyDict>>> {
     let sc = scenario.0.clone();
-    let specs: Vec<ObserverSpec> = match observers {
-        Some(o) => o.into_iter().map(|(name, c)| ObserverSpec::new(name, *c.rust())).collect(),
-        None => clutch_lab::observers::comparison_set(),
-    };
+    let specs = observers.map_or_else(comparison_set, Observers::specs);
     let window = window.unwrap_or_else(|| table_v_window(sc.duration));
     let scoring = Scoring { window, times: Vec::new() };
     let results = py.detach(|| run(&sc, &specs, &scoring, |_, _| {})).map_err(|e| experiment_error(&e))?;
@@ -84,10 +81,10 @@ type ObservedColumns<'py> = (Bound<'py, PyDict>, Vec<(String, Bound<'py, PyDict>
 pub fn simulate_observed<'py>(
     py: Python<'py>,
     scenario: &Scenario,
-    observers: Vec<(String, Config)>,
+    observers: Observers,
 ) -> PyResult<ObservedColumns<'py>> {
     let sc = scenario.0.clone();
-    let specs: Vec<ObserverSpec> = observers.into_iter().map(|(name, c)| ObserverSpec::new(name, *c.rust())).collect();
+    let specs = observers.specs();
     let names: Vec<String> = specs.iter().map(|s| s.name.clone()).collect();
     let (run, columns) = py
         .detach(|| {

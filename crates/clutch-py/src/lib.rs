@@ -9,7 +9,7 @@ mod lyapunov;
 mod observer;
 mod options;
 mod params;
-mod record;
+mod rebuild;
 mod recording;
 mod scenario;
 mod study;

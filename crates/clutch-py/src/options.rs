@@ -9,7 +9,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use crate::errors::{config_error, config_option_error};
-use crate::record::{kwargs, record_methods, Record};
+use crate::rebuild::{kwargs, rebuild_methods, Rebuild};
 
 fn friction_default() -> RustFriction<f64> {
     RustFriction::default()
@@ -35,7 +35,7 @@ fn dead_band_default() -> f64 {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Friction(pub RustFriction<f64>);
 
-impl Record for Friction {
+impl Rebuild for Friction {
     fn kwargs<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let f = &self.0;
         kwargs!(py, {
@@ -53,7 +53,7 @@ fn option<T>(argument: &str, value: &str, parsed: Result<T, clutch_observer::Con
     parsed.map_err(|e| config_option_error("unknown_option", argument, format!("{argument} = {value:?}: {e}")))
 }
 
-record_methods!(Friction {
+rebuild_methods!(Friction {
     #[new]
     #[pyo3(signature = (*, speed = friction_default().speed.name(), dead_band = dead_band_default(),
         speed_tau = speed_tau_default(), drive = friction_default().drive.name(),
@@ -94,13 +94,13 @@ record_methods!(Friction {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Law(pub RustLaw<f64>);
 
-impl Record for Law {
+impl Rebuild for Law {
     fn kwargs<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         kwargs!(py, { gain: self.0.gain, min: self.0.min, max: self.0.max })
     }
 }
 
-record_methods!(Law {
+rebuild_methods!(Law {
     #[new]
     #[pyo3(signature = (*, gain, min, max))]
     fn new(gain: f64, min: f64, max: f64) -> PyResult<Self> {
@@ -126,13 +126,13 @@ record_methods!(Law {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ExtraAdaptation(pub RustExtra<f64>);
 
-impl Record for ExtraAdaptation {
+impl Rebuild for ExtraAdaptation {
     fn kwargs<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         kwargs!(py, { coulomb: self.0.coulomb.map(Law), conductances: self.0.conductances.map(Law) })
     }
 }
 
-record_methods!(ExtraAdaptation {
+rebuild_methods!(ExtraAdaptation {
     #[new]
     #[pyo3(signature = (*, coulomb = None, conductances = None))]
     fn new(coulomb: Option<Law>, conductances: Option<Law>) -> Self {
@@ -151,7 +151,7 @@ record_methods!(ExtraAdaptation {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Leakage(pub RustLeakage<f64>);
 
-impl Record for Leakage {
+impl Rebuild for Leakage {
     fn kwargs<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         kwargs!(py, { theta: self.0.theta, d: self.0.d, extra: self.0.extra })
     }
@@ -161,7 +161,7 @@ fn leakage_default() -> RustLeakage<f64> {
     RustLeakage::default()
 }
 
-record_methods!(Leakage {
+rebuild_methods!(Leakage {
     #[new]
     #[pyo3(signature = (*, theta = leakage_default().theta, d = leakage_default().d, extra = leakage_default().extra))]
     fn new(theta: f64, d: f64, extra: f64) -> PyResult<Self> {

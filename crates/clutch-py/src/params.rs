@@ -7,7 +7,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use crate::errors::{config_error, param_error};
-use crate::record::{kwargs, record_methods, Record};
+use crate::rebuild::{kwargs, rebuild_methods, Rebuild};
 
 /// Physical parameters of the actuator (Table I), SI units; the defaults are the paper's.
 ///
@@ -21,7 +21,7 @@ fn d() -> RustParams<f64> {
     RustParams::default()
 }
 
-impl Record for Params {
+impl Rebuild for Params {
     fn kwargs<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let p = &self.0;
         kwargs!(py, {
@@ -33,7 +33,7 @@ impl Record for Params {
     }
 }
 
-record_methods!(Params {
+rebuild_methods!(Params {
     #[new]
     #[pyo3(signature = (*, m = d().m, a_a = d().a_a, a_b = d().a_b, a_0 = d().a_0, v_a0 = d().v_a0,
         v_b0 = d().v_b0, p_0 = d().p_0, p_s = d().p_s, t_0 = d().t_0, r = d().r, rho_0 = d().rho_0,
@@ -120,14 +120,14 @@ fn matrix(m: [[f64; 2]; 2]) -> Matrix {
     ((m[0][0], m[0][1]), (m[1][0], m[1][1]))
 }
 
-impl Record for Gains {
+impl Rebuild for Gains {
     fn kwargs<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let k = &self.0;
         kwargs!(py, { l_y: k.l_y, l_v: k.l_v, l_m: k.l_m, gamma: matrix(k.gamma), gamma_d: k.gamma_d })
     }
 }
 
-record_methods!(Gains {
+rebuild_methods!(Gains {
     #[new]
     #[pyo3(signature = (*, l_y = g().l_y, l_v = g().l_v, l_m = g().l_m, gamma = matrix(g().gamma), gamma_d = g().gamma_d))]
     fn new(l_y: f64, l_v: f64, l_m: f64, gamma: Matrix, gamma_d: f64) -> PyResult<Self> {

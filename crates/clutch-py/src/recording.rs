@@ -4,21 +4,20 @@
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 
-use clutch_lab::fleet::{self, FileResult, FleetOptions};
+use clutch_lab::fleet::{replay_many as replay_fleet, FleetOptions, FleetPlan, FleetRow};
 use clutch_lab::metadata;
-use clutch_lab::observers::ObserverSpec;
 use clutch_lab::replay::ReplayOptions;
 use clutch_observer::ESTIMATE_FIELDS;
 use clutch_recording::{
-    is_estimate_name, read_columns, Encoding, EstimateRecord, MeasurementColumns, MetadataMap, MetadataStatus,
-    Recorder, RecorderOptions, RecordingError, RecordingSummary, TruthColumns,
+    read_columns, write_columns, Encoding, EstimateColumns, MeasurementColumns, MetadataMap, MetadataStatus,
+    RecorderOptions, RecordingSummary, TruthColumns,
 };
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use crate::arrays::{bools, column, labels, required_column, same_length, Columns};
-use crate::config::Config;
-use crate::errors::{input_error, observer_error, recording_error};
+use crate::config::Observers;
+use crate::errors::{fleet_error, input_error, recording_error, replay_error};
 use crate::observer::{status_code, status_label, Estimate};
 use crate::params::Params;
 use crate::scenario::Scenario;
@@ -95,8 +94,8 @@ fn check_lengths(lengths: &[(&str, usize)]) -> PyResult<usize> {
     same_length(lengths)
 }
 
-/// The estimate columns of one observer, as records to write.
-fn estimate_records(name: &str, t: &[f64], d: &Bound<'_, PyDict>) -> PyResult<Vec<EstimateRecord>> {
+/// The estimate columns of one observer, to write.
+fn estimate_columns(name: &str, t: &[f64], d: &Bound<'_, PyDict>) -> PyResult<EstimateColumns> {
     let what = format!("estimates[{name:?}]");
     let mut scalars = Vec::with_capacity(ESTIMATE_FIELDS.len());
     for field in ESTIMATE_FIELDS {
@@ -114,12 +113,9 @@ fn estimate_records(name: &str, t: &[f64], d: &Bound<'_, PyDict>) -> PyResult<Ve
     lengths.extend(ESTIMATE_FIELDS.iter().zip(&scalars).map(|(f, c)| (f.name, c.len())));
     lengths.extend([("adapting", adapting.len()), ("status", status.len())]);
     check_lengths(&lengths)?;
-    Ok((0..t.len())
-        .map(|i| {
-            let values = core::array::from_fn(|k| scalars[k][i]);
-            EstimateRecord::from_values(t[i], values, adapting[i], status[i].clone())
-        })
-        .collect())
+    let scalars =
+        scalars.try_into().map_err(|_| input_error("missing", name, format!("{what}: a column is missing")))?;
+    Ok(EstimateColumns::from_parts(t.to_vec(), scalars, adapting, status))
 }
 
 /// Write arrays into a new recording at `path`, sample by sample as a live recorder would:
@@ -145,7 +141,7 @@ pub fn write_recording<'py>(
     encoding: &str,
 ) -> PyResult<Bound<'py, PyDict>> {
     let m = named_columns(measurements, "measurements", |get| MeasurementColumns::from_named(get))?;
-    let n = check_lengths(&m.lengths())?;
+    check_lengths(&m.lengths())?;
     let truth = match truth {
         None => None,
         Some(d) => {
@@ -157,40 +153,21 @@ pub fn write_recording<'py>(
             Some(cols)
         }
     };
-    let mut est: Vec<(String, Vec<EstimateRecord>)> = Vec::new();
+    let mut est: Vec<(String, EstimateColumns)> = Vec::new();
     if let Some(e) = estimates {
         for (name, d) in e.iter() {
             let name: String = name.extract()?;
-            // Checked before the file is opened.
-            if !is_estimate_name(&name) {
-                let e = RecordingError::InvalidEstimateName { name };
-                return Err(recording_error(&e));
-            }
             let d = d
                 .cast::<PyDict>()
                 .map_err(|_| input_error("dtype", &name, format!("estimates[{name:?}] must be a dict of arrays")))?;
-            est.push((name.clone(), estimate_records(&name, &m.t, d)?));
+            let columns = estimate_columns(&name, &m.t, d)?;
+            est.push((name, columns));
         }
     }
-    let encoding = encoding_of(encoding)?;
+    let options = RecorderOptions { encoding: encoding_of(encoding)?, ..RecorderOptions::default() };
     let metadata = metadata.unwrap_or_default();
     let summary = py
-        .detach(|| {
-            let mut rec =
-                Recorder::create_with(&path, &metadata, RecorderOptions { encoding, ..RecorderOptions::default() })?;
-            for i in 0..n {
-                if let Some(measurement) = m.get(i) {
-                    rec.write_measurement(&measurement)?;
-                }
-                if let Some(record) = truth.as_ref().and_then(|c| c.get(i)) {
-                    rec.write_truth(&record)?;
-                }
-                for (name, records) in &est {
-                    rec.write_estimate(name, &records[i])?;
-                }
-            }
-            rec.finish()
-        })
+        .detach(|| write_columns(&path, &metadata, &m, truth.as_ref(), &est, options))
         .map_err(|e| recording_error(&e))?;
     summary_dict(py, summary)
 }
@@ -199,10 +176,9 @@ pub fn write_recording<'py>(
 /// (named `name`), `params` and `truth_params` (the nominal and the true parameters) and,
 /// for each `(name, Config)` of `observers`, `observer.<name>` and `gains.<name>`.
 #[pyfunction]
-#[pyo3(signature = (scenario, observers = Vec::new(), name = "custom"))]
-pub fn simulation_metadata(scenario: &Scenario, observers: Vec<(String, Config)>, name: &str) -> MetadataMap {
-    let specs: Vec<ObserverSpec> = observers.into_iter().map(|(n, c)| ObserverSpec::new(n, *c.rust())).collect();
-    metadata::simulation_metadata(name, &scenario.0, &specs)
+#[pyo3(signature = (scenario, observers = Observers::none(), name = "custom"))]
+pub fn simulation_metadata(scenario: &Scenario, observers: Observers, name: &str) -> MetadataMap {
+    metadata::simulation_metadata(name, &scenario.0, &observers.specs())
 }
 
 /// A metadata record of `params`: each field's value as JSON text (as the Rust program
@@ -234,11 +210,11 @@ pub fn replay<'py>(
     py: Python<'py>,
     input: PathBuf,
     output: PathBuf,
-    observers: Vec<(String, Config)>,
+    observers: Observers,
     encoding: &str,
 ) -> PyResult<Bound<'py, PyDict>> {
     let options = ReplayOptions { encoding: encoding_of(encoding)?, ..ReplayOptions::default() };
-    let specs: Vec<ObserverSpec> = observers.into_iter().map(|(name, c)| ObserverSpec::new(name, *c.rust())).collect();
+    let specs = observers.specs();
     let report = py
         .detach(|| clutch_lab::replay::replay_file_with(&input, &output, &specs, options, |_| {}))
         .map_err(|e| replay_error(&e))?;
@@ -263,24 +239,6 @@ fn metadata_label(status: &MetadataStatus) -> String {
     }
 }
 
-fn replay_error(e: &clutch_lab::replay::ReplayError) -> PyErr {
-    use clutch_lab::replay::ReplayError;
-    match e {
-        ReplayError::Input(r) | ReplayError::Output(r) => recording_error(r),
-        ReplayError::Observer(x) => observer_error(x),
-        other => crate::errors::recording_kind_error(replay_kind(other), other.to_string()),
-    }
-}
-
-fn replay_kind(e: &clutch_lab::replay::ReplayError) -> &'static str {
-    use clutch_lab::replay::ReplayError;
-    match e {
-        ReplayError::NoMeasurements { .. } => "no_measurements",
-        ReplayError::OutOfOrder { .. } => "out_of_order",
-        _ => "other",
-    }
-}
-
 /// The encoding named `name` ("protobuf" or "json"), or `clutch.InputError`.
 pub fn encoding_of(name: &str) -> PyResult<Encoding> {
     Encoding::parse(name).ok_or_else(|| {
@@ -292,88 +250,89 @@ pub fn encoding_of(name: &str) -> PyResult<Encoding> {
     })
 }
 
-/// The summary rows of one replayed file as JSON text (`clutch_lab::fleet::FleetRow`).
-fn rows_json(result: &FileResult) -> String {
-    serde_json::to_string(&result.rows()).unwrap_or_else(|e| format!("[{{\"error\": \"{e}\"}}]"))
+/// One summary row of a fleet replay as a `dict` (`clutch.fleet.COLUMNS`, in that order).
+fn row_dict(py: Python<'_>, r: FleetRow) -> PyResult<Bound<'_, PyDict>> {
+    Ok(Columns::new(py)
+        .item("file", r.file)?
+        .item("output", r.output)?
+        .item("status", r.status)?
+        .item("error", r.error)?
+        .item("samples", r.samples)?
+        .item("observer", r.observer)?
+        .item("max_vs_true_kpa", r.max_vs_true_kpa)?
+        .item("mean_vs_true_kpa", r.mean_vs_true_kpa)?
+        .item("max_vs_measured_kpa", r.max_vs_measured_kpa)?
+        .item("mean_vs_measured_kpa", r.mean_vs_measured_kpa)?
+        .item("theta_hat_1", r.theta_hat_1)?
+        .item("theta_hat_2", r.theta_hat_2)?
+        .item("d_hat", r.d_hat)?
+        .item("f_hat", r.f_hat)?
+        .item("wall_s", r.wall_s)?
+        .finish())
+}
+
+fn row_dicts(py: Python<'_>, rows: Vec<FleetRow>) -> PyResult<Vec<Bound<'_, PyDict>>> {
+    rows.into_iter().map(|r| row_dict(py, r)).collect()
 }
 
 /// Replay one file for a fleet (`clutch_lab::fleet`), the GIL released: the file's summary
-/// rows as JSON text. A damaged, missing or unreadable input is a row with its status and
-/// error, never an exception; invalid observers raise `clutch.ConfigError`.
+/// rows, one `dict` per observer. A damaged, missing or unreadable input is a row with its
+/// status and error, never an exception; invalid observers raise `clutch.ConfigError`.
 #[pyfunction]
 #[pyo3(signature = (input, output, observers, encoding = "protobuf"))]
-pub fn replay_rows(
-    py: Python<'_>,
+pub fn replay_rows<'py>(
+    py: Python<'py>,
     input: PathBuf,
     output: PathBuf,
-    observers: Vec<(String, Config)>,
+    observers: Observers,
     encoding: &str,
-) -> PyResult<String> {
+) -> PyResult<Vec<Bound<'py, PyDict>>> {
     // A task of a Dask worker: one core, so no writer thread of its own.
     let replay = ReplayOptions { encoding: encoding_of(encoding)?, writer_thread: false };
     let options = FleetOptions { threads: Some(1), replay };
-    let specs: Vec<ObserverSpec> = observers.into_iter().map(|(name, c)| ObserverSpec::new(name, *c.rust())).collect();
-    let report = py
-        .detach(|| fleet::replay_many(&[input], &[output], &specs, options, &|_, _| {}))
-        .map_err(|e| fleet_error(&e))?;
-    Ok(report.files.first().map_or_else(|| "[]".to_owned(), rows_json))
+    let specs = observers.specs();
+    let report =
+        py.detach(|| replay_fleet(&[input], &[output], &specs, options, &|_, _| {})).map_err(|e| fleet_error(&e))?;
+    row_dicts(py, report.files.first().map(|f| f.rows()).unwrap_or_default())
 }
 
 /// Replay many files on `threads` threads (default every core) into `out_dir`, the GIL
-/// released (`clutch_lab::fleet`): inputs are files, folders (their `*.mcap`) or glob
-/// patterns. Returns the summary rows as JSON text and the Markdown summary.
+/// released (`clutch_lab::fleet::FleetPlan`): inputs are files, folders (their `*.mcap`) or
+/// glob patterns. Returns the summary rows (one `dict` per file and observer) and the
+/// Markdown summary.
 #[pyfunction]
 #[pyo3(signature = (inputs, out_dir, observers, threads = None, encoding = "protobuf"))]
-pub fn replay_many(
-    py: Python<'_>,
+pub fn replay_many<'py>(
+    py: Python<'py>,
     inputs: Vec<PathBuf>,
     out_dir: PathBuf,
-    observers: Vec<(String, Config)>,
+    observers: Observers,
     threads: Option<usize>,
     encoding: &str,
-) -> PyResult<(String, String)> {
+) -> PyResult<(Vec<Bound<'py, PyDict>>, String)> {
     let options = FleetOptions {
         threads,
         replay: ReplayOptions { encoding: encoding_of(encoding)?, ..ReplayOptions::default() },
     };
     options.validate().map_err(|e| input_error("value", "threads", e.to_string()))?;
-    let specs: Vec<ObserverSpec> = observers.into_iter().map(|(name, c)| ObserverSpec::new(name, *c.rust())).collect();
+    let specs = observers.specs();
     let report = py
-        .detach(|| {
-            let inputs = fleet::resolve_inputs(&inputs)?;
-            let outputs = fleet::output_paths(&inputs, &out_dir)?;
-            std::fs::create_dir_all(&out_dir)
-                .map_err(|source| fleet::FleetError::Folder { path: out_dir.clone(), source })?;
-            fleet::replay_many(&inputs, &outputs, &specs, options, &|_, _| {})
-        })
+        .detach(|| FleetPlan::new(&inputs, &out_dir, &specs)?.replay(&specs, options, &|_, _| {}))
         .map_err(|e| fleet_error(&e))?;
-    let rows = serde_json::to_string(&report.rows()).unwrap_or_else(|e| format!("[{{\"error\": \"{e}\"}}]"));
-    Ok((rows, report.to_markdown()))
+    Ok((row_dicts(py, report.rows())?, report.to_markdown()))
 }
 
 /// The inputs `inputs` name (files, folders, glob patterns) and their outputs in `out_dir`,
-/// checked as `replay_many` checks them (and the observers), without replaying: the plan a
-/// Dask client submits file by file.
+/// checked as `replay_many` checks them (and the observers), and the folder created, without
+/// replaying (`clutch_lab::fleet::FleetPlan`): the plan a Dask client submits file by file.
 #[pyfunction]
 pub fn fleet_plan(
     inputs: Vec<PathBuf>,
     out_dir: PathBuf,
-    observers: Vec<(String, Config)>,
+    observers: Observers,
 ) -> PyResult<(Vec<String>, Vec<String>)> {
-    let specs: Vec<ObserverSpec> = observers.into_iter().map(|(name, c)| ObserverSpec::new(name, *c.rust())).collect();
-    clutch_lab::observers::validate(&specs).map_err(|e| observer_error(&e))?;
-    let inputs = fleet::resolve_inputs(&inputs).map_err(|e| fleet_error(&e))?;
-    let outputs = fleet::output_paths(&inputs, &out_dir).map_err(|e| fleet_error(&e))?;
+    let plan = FleetPlan::new(&inputs, &out_dir, &observers.specs()).map_err(|e| fleet_error(&e))?;
+    plan.create_out_dir().map_err(|e| fleet_error(&e))?;
     let text = |v: Vec<PathBuf>| v.into_iter().map(|p| p.to_string_lossy().into_owned()).collect();
-    Ok((text(inputs), text(outputs)))
-}
-
-fn fleet_error(e: &fleet::FleetError) -> PyErr {
-    match e {
-        fleet::FleetError::Observer(x) => observer_error(x),
-        fleet::FleetError::Folder { source, .. } => {
-            pyo3::exceptions::PyOSError::new_err((source.raw_os_error().unwrap_or(0), e.to_string()))
-        }
-        other => input_error("value", "inputs", other.to_string()),
-    }
+    Ok((text(plan.inputs), text(plan.outputs)))
 }

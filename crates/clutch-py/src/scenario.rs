@@ -7,7 +7,7 @@ use pyo3::types::PyDict;
 use crate::arrays::Columns;
 use crate::errors::{param_error, unknown_param_option};
 use crate::params::Params;
-use crate::record::{kwargs, record_methods, Record};
+use crate::rebuild::{kwargs, rebuild_methods, Rebuild};
 
 /// A simulated run: the closed loop of reference, tracking controller, truth plant and
 /// sensor. Two equal scenarios give bit-identical runs.
@@ -79,7 +79,7 @@ impl Scenario {
     }
 }
 
-impl Record for Scenario {
+impl Rebuild for Scenario {
     fn kwargs<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let s = &self.0;
         kwargs!(py, {
@@ -100,7 +100,7 @@ impl Record for Scenario {
     }
 }
 
-record_methods!(Scenario {
+rebuild_methods!(Scenario {
     #[new]
     #[pyo3(signature = (*, nominal = Params(r().nominal), truth = Params(r().truth), plant = "pwm",
         duration = r().duration, seed = r().seed, sample_period = r().sample_period,

@@ -3,12 +3,11 @@
 
 use std::path::PathBuf;
 
-use clutch_lab::observers::ObserverSpec;
-use clutch_lab::study::{Study, StudyError, StudyOptions, StudyScenario};
+use clutch_lab::study::{Study, StudyOptions, StudyScenario};
 use pyo3::prelude::*;
 
-use crate::config::Config;
-use crate::errors::{experiment_error, input_error, observer_error, param_kind_error, recording_error};
+use crate::config::Observers;
+use crate::errors::study_error;
 use crate::scenario::Scenario;
 
 /// A scenario of a study: a name for `Scenario.parse`-style specs (`"realistic"`,
@@ -19,17 +18,6 @@ pub enum ScenarioArg {
     Name(String),
     /// A named scenario object (a reference to the Python object: it is cloned once used).
     Named((String, Py<Scenario>)),
-}
-
-fn study_error(e: &StudyError) -> PyErr {
-    match e {
-        StudyError::Observer(o) => observer_error(o),
-        StudyError::Recording(r) => recording_error(r),
-        StudyError::Run { source, .. } => experiment_error(source),
-        StudyError::Scenario(_) => param_kind_error("scenario", "scenarios", e.to_string()),
-        StudyError::Duplicate { kind, .. } => input_error("duplicate", kind, e.to_string()),
-        _ => input_error("empty", "study", e.to_string()),
-    }
 }
 
 /// Run a study (`clutch_lab::study`): every scenario with every seed, each run feeding all
@@ -44,7 +32,7 @@ pub fn study(
     py: Python<'_>,
     scenarios: Vec<ScenarioArg>,
     seeds: Vec<u64>,
-    observers: Vec<(String, Config)>,
+    observers: Observers,
     duration: f64,
     threads: Option<usize>,
     record_dir: Option<PathBuf>,
@@ -58,8 +46,7 @@ pub fn study(
             ScenarioArg::Named((name, sc)) => StudyScenario { name, scenario: sc.get().0.clone() },
         });
     }
-    let observers = observers.into_iter().map(|(n, c)| ObserverSpec::new(n, *c.rust())).collect();
-    let study = Study { scenarios: specs, seeds, observers };
+    let study = Study { scenarios: specs, seeds, observers: observers.specs() };
     let options = StudyOptions { threads, record_dir, encoding };
     let result = py.detach(|| study.run(&options, &|_, _| {})).map_err(|e| study_error(&e))?;
     Ok((result.to_json(), result.to_markdown()))
