@@ -29,7 +29,7 @@ Errors. Every Rust error arrives as one of these, all subclasses of :class:`Valu
 - :class:`ConfigError`: gains, observer settings or the first sample are unusable
   (``clutch_observer::ConfigError``; its ``Params`` variant raises :class:`ParamError`).
 - :class:`RecordingError`: a file is not a valid recording, is damaged or truncated
-  (``clutch_lab::recording::RecordingError``); ``offset`` says where the damage starts.
+  (``clutch_recording::RecordingError``); ``offset`` says where the damage starts.
   Operating-system failures (missing file, permissions) raise the fitting
   :class:`OSError` subclass instead.
 - :class:`InputError`: arrays that are not 1-D, of another dtype than float64/float32,

@@ -25,7 +25,7 @@ exception                 raised for (Rust type)                     ``kind`` va
                                                                      ``unknown_option``,
                                                                      ``state_mismatch``,
                                                                      ``duplicate_name``
-:class:`RecordingError`   ``clutch_lab::recording::RecordingError``: ``not_mcap``, ``truncated``,
+:class:`RecordingError`   ``clutch_recording::RecordingError``: ``not_mcap``, ``truncated``,
                           a file that is not a valid recording, or   ``unfinished``, ``damaged``,
                           an output that is its input; has           ``unsupported_compression``,
                           ``offset``, the byte where damage starts   ``wrong_encoding``,
@@ -33,6 +33,7 @@ exception                 raised for (Rust type)                     ``kind`` va
                                                                      ``invalid_time``,
                                                                      ``invalid_estimate_name``,
                                                                      ``encode``, ``same_file``
+                                                                     ``column_length``
 :class:`InputError`       arrays handed to the binding: wrong        ``shape``, ``dtype``,
                           dimension, dtype, unequal lengths, empty   ``length``, ``empty``
 ========================  =========================================  =====================
@@ -74,7 +75,7 @@ class ConfigError(ClutchError):
 
 
 class RecordingError(ClutchError):
-    """A file is not a valid recording, or a record cannot be written (``clutch_lab::recording::RecordingError``).
+    """A file is not a valid recording, or a record cannot be written (``clutch_recording::RecordingError``).
 
     Attributes:
         offset: byte offset where the damage starts, when the error has one.

@@ -1,9 +1,9 @@
-"""MCAP recordings through the Rust recording layer (``clutch_lab::recording``): read a file
+"""MCAP recordings through the Rust recording layer (``clutch_recording``): read a file
 into arrays, write arrays into a file, replay a file with observers.
 
 The layout of a file (topics ``/measurements``, ``/truth``, ``/estimate/<name>``, JSON
 messages with JSON Schemas, metadata records) is described in the Rust crate's
-``clutch_lab::recording`` documentation.
+``clutch_recording`` documentation.
 """
 
 from __future__ import annotations
