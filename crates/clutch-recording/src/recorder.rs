@@ -16,15 +16,15 @@ use crate::format::{
     metadata_crc, MetadataMap, CLUTCH_METADATA, LIBRARY_PREFIX, METADATA_CRC_KEY, PROJECT, SCHEMA_VERSION,
     SIMULATION_EPOCH_NS,
 };
-use crate::mcap::{
-    next_id, Batch, Channel, Chunk, ChunkCompression, ChunkSink, FileWriter, Pending, Schema, MESSAGE_HEADER_BYTES,
-};
 use crate::output::OutputFile;
 use crate::proto::{descriptor_set, ProtoRecord};
 use crate::schema::{
     check_estimate_name, log_time_ns, EstimateRecord, Measurement, TruthRecord, ESTIMATE_SCHEMA, ESTIMATE_SCHEMA_NAME,
     ESTIMATE_TOPIC_PREFIX, MEASUREMENT_SCHEMA, MEASUREMENT_SCHEMA_NAME, MEASUREMENT_TOPIC, TRUTH_SCHEMA,
     TRUTH_SCHEMA_NAME, TRUTH_TOPIC,
+};
+use clutch_mcap::{
+    next_id, Batch, Channel, Chunk, ChunkCompression, ChunkSink, FileWriter, Pending, Schema, MESSAGE_HEADER_BYTES,
 };
 
 /// Default chunk span in sample time: 1 s.

@@ -6,15 +6,15 @@
 
 use mcap::records::op;
 
-use super::frame::{put_prefix, Channel, Schema};
+use crate::frame::{put_prefix, Channel, Schema};
 
 /// Bytes of a message record before its payload: opcode, length, channel, sequence, log
 /// time, publish time.
-pub(crate) const MESSAGE_HEADER_BYTES: usize = 1 + 8 + 2 + 4 + 8 + 8;
+pub const MESSAGE_HEADER_BYTES: usize = 1 + 8 + 2 + 4 + 8 + 8;
 
 /// The records of one chunk, uncompressed, and what its message indexes need.
 #[derive(Debug, Default)]
-pub(crate) struct Chunk {
+pub struct Chunk {
     records: Vec<u8>,
     /// Log time range of its messages.
     bounds: Option<(u64, u64)>,
@@ -27,7 +27,7 @@ pub(crate) struct Chunk {
 /// appended. [`Chunk::commit`] completes and indexes it, [`Chunk::cancel`] takes it back.
 #[derive(Debug)]
 #[must_use = "a begun message is completed by `commit` or taken back by `cancel`"]
-pub(crate) struct Pending {
+pub struct Pending {
     /// Offset of the record in the chunk.
     at: usize,
     channel: u16,
@@ -36,43 +36,43 @@ pub(crate) struct Pending {
 
 impl Chunk {
     /// An empty chunk with room for `bytes` of records.
-    pub(crate) fn with_capacity(bytes: usize) -> Self {
+    pub fn with_capacity(bytes: usize) -> Self {
         Self { records: Vec::with_capacity(bytes), ..Self::default() }
     }
 
     /// Whether it holds no record at all (an empty chunk is never written).
-    pub(crate) fn is_empty(&self) -> bool {
+    pub fn is_empty(&self) -> bool {
         self.records.is_empty()
     }
 
     /// The records, uncompressed.
-    pub(crate) fn records(&self) -> &[u8] {
+    pub fn records(&self) -> &[u8] {
         &self.records
     }
 
     /// Log time range of the messages, `None` without any.
-    pub(crate) fn bounds(&self) -> Option<(u64, u64)> {
+    pub fn bounds(&self) -> Option<(u64, u64)> {
         self.bounds
     }
 
     /// The message index entries of each channel id, `(log time, offset)`.
-    pub(crate) fn index(&self) -> &[Vec<(u64, u64)>] {
+    pub fn index(&self) -> &[Vec<(u64, u64)>] {
         &self.index
     }
 
     /// Frames a schema record into the chunk.
-    pub(crate) fn add_schema(&mut self, schema: &Schema) {
+    pub fn add_schema(&mut self, schema: &Schema) {
         schema.put(&mut self.records);
     }
 
     /// Frames a channel record into the chunk.
-    pub(crate) fn add_channel(&mut self, channel: &Channel) {
+    pub fn add_channel(&mut self, channel: &Channel) {
         channel.put(&mut self.records);
     }
 
     /// Begins a message record (publish time = log time); its payload is then appended to
     /// [`payload`](Self::payload).
-    pub(crate) fn start_message(&mut self, channel: u16, sequence: u32, log_time: u64) -> Pending {
+    pub fn start_message(&mut self, channel: u16, sequence: u32, log_time: u64) -> Pending {
         let at = self.records.len();
         let r = &mut self.records;
         // The length is filled in by `commit`.
@@ -85,22 +85,22 @@ impl Chunk {
     }
 
     /// Where the payload of the begun message goes: its bytes are appended here.
-    pub(crate) fn payload(&mut self) -> &mut Vec<u8> {
+    pub fn payload(&mut self) -> &mut Vec<u8> {
         &mut self.records
     }
 
     /// Bytes of the begun message's payload so far.
-    pub(crate) fn payload_len(&self, message: &Pending) -> usize {
+    pub fn payload_len(&self, message: &Pending) -> usize {
         self.records.len().saturating_sub(message.at + MESSAGE_HEADER_BYTES)
     }
 
     /// Takes the begun message back out: the chunk is as before [`start_message`](Self::start_message).
-    pub(crate) fn cancel(&mut self, message: Pending) {
+    pub fn cancel(&mut self, message: Pending) {
         self.records.truncate(message.at);
     }
 
     /// Moves the begun message to the end of `next` (the chunk that follows this one).
-    pub(crate) fn move_into(&mut self, message: Pending, next: &mut Self) -> Pending {
+    pub fn move_into(&mut self, message: Pending, next: &mut Self) -> Pending {
         let at = next.records.len();
         next.records.extend_from_slice(self.records.get(message.at..).unwrap_or_default());
         self.records.truncate(message.at);
@@ -108,7 +108,7 @@ impl Chunk {
     }
 
     /// Completes the begun message: its length, its message index entry, the time bounds.
-    pub(crate) fn commit(&mut self, message: Pending) {
+    pub fn commit(&mut self, message: Pending) {
         let Pending { at, channel, log_time } = message;
         let len = self.records.len().saturating_sub(at + 9) as u64;
         if let Some(field) = self.records.get_mut(at + 1..at + 9) {
@@ -128,7 +128,7 @@ impl Chunk {
     }
 
     /// Empties the chunk and keeps its buffers for the next one.
-    pub(crate) fn clear(&mut self) {
+    pub fn clear(&mut self) {
         self.records.clear();
         self.bounds = None;
         self.index.iter_mut().for_each(Vec::clear);

@@ -10,8 +10,8 @@ use std::sync::mpsc::{sync_channel, Receiver, SyncSender};
 use std::sync::Arc;
 use std::thread::JoinHandle;
 
-use super::chunk::Chunk;
-use super::file_writer::FileWriter;
+use crate::chunk::Chunk;
+use crate::file_writer::FileWriter;
 
 /// Batches queued for the writer thread at most (each at most one chunk).
 const QUEUE: usize = 2;
@@ -19,7 +19,7 @@ const QUEUE: usize = 2;
 /// One hand-over, written in this order: a closed chunk (nothing if it is empty), a metadata
 /// record, a flush to the operating system.
 #[derive(Debug, Default)]
-pub(crate) struct Batch {
+pub struct Batch {
     chunk: Chunk,
     /// A metadata record `(name, entries)` after the chunk.
     metadata: Option<(String, BTreeMap<String, String>)>,
@@ -33,19 +33,14 @@ pub(crate) struct Batch {
 
 impl Batch {
     /// `chunk`, then `metadata`, then a flush if `flush`; `messages` written through its end.
-    pub(crate) fn new(
-        chunk: Chunk,
-        metadata: Option<(String, BTreeMap<String, String>)>,
-        flush: bool,
-        messages: u64,
-    ) -> Self {
+    pub fn new(chunk: Chunk, metadata: Option<(String, BTreeMap<String, String>)>, flush: bool, messages: u64) -> Self {
         Self { chunk, metadata, flush, messages, done: None }
     }
 }
 
 /// The file's writer and what is known to have reached the operating system.
 #[derive(Debug)]
-pub(crate) struct Target<W: Write> {
+pub struct Target<W: Write> {
     writer: FileWriter<W>,
     /// Messages known to have reached the operating system, shared with the filling side.
     flushed: Arc<AtomicU64>,
@@ -68,14 +63,17 @@ impl<W: Write> Target<W> {
 
 /// Where the batches of one file go.
 #[derive(Debug)]
-pub(crate) enum ChunkSink<W: Write> {
+pub enum ChunkSink<W: Write> {
     /// Written on the thread that hands them over.
     Direct(Box<Target<W>>),
     /// Sent to the writer thread, which hands the target back when the queue closes and each
     /// written chunk's buffers back through `spare`.
     Thread {
+        /// The batches to write.
         queue: SyncSender<Batch>,
+        /// Written chunks' buffers, for reuse.
         spare: Receiver<Chunk>,
+        /// The writer thread.
         worker: JoinHandle<(Target<W>, io::Result<()>)>,
         /// Set by the thread when a batch fails.
         failed: Arc<AtomicBool>,
@@ -87,7 +85,7 @@ pub(crate) enum ChunkSink<W: Write> {
 impl<W: Write> ChunkSink<W> {
     /// Batches written at once into `writer`, and the count of messages known to have
     /// reached the operating system (updated as batches with a flush are written).
-    pub(crate) fn new(writer: FileWriter<W>) -> (Self, Arc<AtomicU64>) {
+    pub fn new(writer: FileWriter<W>) -> (Self, Arc<AtomicU64>) {
         let flushed = Arc::new(AtomicU64::new(0));
         (Self::Direct(Box::new(Target { writer, flushed: Arc::clone(&flushed) })), flushed)
     }
@@ -97,7 +95,7 @@ impl<W: Write> ChunkSink<W> {
     /// same buffers when written at once, a written chunk's from the writer thread if one
     /// has come back. `Err(None)` means the writer thread has failed (on this batch or an
     /// earlier one): [`close`](Self::close) reports why.
-    pub(crate) fn submit(&mut self, mut batch: Batch, wait: bool) -> Result<Chunk, Option<io::Error>> {
+    pub fn submit(&mut self, mut batch: Batch, wait: bool) -> Result<Chunk, Option<io::Error>> {
         match self {
             Self::Direct(target) => {
                 target.write(&batch).map_err(Some)?;
@@ -126,7 +124,7 @@ impl<W: Write> ChunkSink<W> {
     }
 
     /// The file's writer back, with the first error of the writer thread.
-    pub(crate) fn close(self) -> (Option<FileWriter<W>>, io::Result<()>) {
+    pub fn close(self) -> (Option<FileWriter<W>>, io::Result<()>) {
         match self {
             Self::Direct(target) => (Some(target.writer), Ok(())),
             Self::Thread { queue, worker, .. } => {
@@ -142,7 +140,7 @@ impl<W: Write> ChunkSink<W> {
 
 impl<W: Write + Send + 'static> ChunkSink<W> {
     /// The same sink with a writer thread of its own (unchanged if it has one).
-    pub(crate) fn spawn(self) -> io::Result<Self> {
+    pub fn spawn(self) -> io::Result<Self> {
         let Self::Direct(target) = self else { return Ok(self) };
         let (queue, rx) = sync_channel::<Batch>(QUEUE);
         // Room for every chunk that can be in flight, so the thread never blocks on it.

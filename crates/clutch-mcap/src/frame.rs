@@ -13,26 +13,37 @@ pub(crate) const MAGIC: &[u8; 8] = b"\x89MCAP0\r\n";
 
 /// A schema record's fields. Ids are 1, 2, ... in registration order.
 #[derive(Debug, Clone, PartialEq, Eq)]
-pub(crate) struct Schema {
-    pub(crate) id: u16,
-    pub(crate) name: String,
-    pub(crate) encoding: String,
-    pub(crate) data: Vec<u8>,
+pub struct Schema {
+    /// Its id (1, 2, ...).
+    pub id: u16,
+    /// Its name.
+    pub name: String,
+    /// Its encoding (`protobuf`, `jsonschema`, ...).
+    pub encoding: String,
+    /// The schema itself.
+    pub data: Vec<u8>,
 }
 
 /// A channel record's fields (without channel metadata). Ids are 1, 2, ... in registration
 /// order.
 #[derive(Debug, Clone, PartialEq, Eq)]
-pub(crate) struct Channel {
-    pub(crate) id: u16,
-    pub(crate) schema_id: u16,
-    pub(crate) topic: String,
-    pub(crate) encoding: String,
+pub struct Channel {
+    /// Its id (1, 2, ...).
+    pub id: u16,
+    /// The id of its schema (0 for none).
+    pub schema_id: u16,
+    /// Its topic.
+    pub topic: String,
+    /// Its message encoding (`protobuf`, `json`, ...).
+    pub encoding: String,
 }
 
 impl Schema {
     /// The schema with id `id`, or an error if a field is over the 4 GiB a record holds.
-    pub(crate) fn new(id: u16, name: &str, encoding: &str, data: Vec<u8>) -> io::Result<Self> {
+    ///
+    /// # Errors
+    /// A field over 4 GiB.
+    pub fn new(id: u16, name: &str, encoding: &str, data: Vec<u8>) -> io::Result<Self> {
         for (n, what) in
             [(name.len(), "a schema name"), (encoding.len(), "a schema encoding"), (data.len(), "a schema")]
         {
@@ -52,7 +63,10 @@ impl Schema {
 
 impl Channel {
     /// The channel with id `id`, or an error if a field is over the 4 GiB a record holds.
-    pub(crate) fn new(id: u16, schema_id: u16, topic: &str, encoding: &str) -> io::Result<Self> {
+    ///
+    /// # Errors
+    /// A field over 4 GiB.
+    pub fn new(id: u16, schema_id: u16, topic: &str, encoding: &str) -> io::Result<Self> {
         len32(topic.len(), "a topic")?;
         len32(encoding.len(), "a message encoding")?;
         Ok(Self { id, schema_id, topic: topic.into(), encoding: encoding.into() })
@@ -71,7 +85,10 @@ impl Channel {
 }
 
 /// The id after `count` registered records (1, 2, ...), or an error naming `what`.
-pub(crate) fn next_id(count: usize, what: &str) -> io::Result<u16> {
+///
+/// # Errors
+/// More than `u16::MAX` records.
+pub fn next_id(count: usize, what: &str) -> io::Result<u16> {
     u16::try_from(count + 1).map_err(|_| io::Error::other(format!("too many {what} for one MCAP file")))
 }
 

@@ -8,7 +8,7 @@
 //! Here the chunk arrives whole, framed by its writer, and its CRC is one pass and its
 //! compression one `ZSTD_compress2` over a buffer of known size, with a reused context.
 //!
-//! Layout (`cargo test -p clutch-recording file_writer` checks it against the mcap crate's
+//! Layout (`cargo test -p clutch-mcap file_writer` checks it against the mcap crate's
 //! writer byte for byte, uncompressed): magic; header; then, in the order written, metadata
 //! records outside chunks and chunks holding the schemas, channels and messages, each chunk
 //! followed by one message index per channel with messages in it (in channel order); data
@@ -21,15 +21,20 @@ use std::io::{self, Write};
 
 use mcap::records::op;
 
-use super::chunk::Chunk;
-use super::frame::{len32, put_map, put_prefix, put_record, put_str, Channel, Schema, MAGIC};
+use crate::chunk::Chunk;
+use crate::frame::{len32, put_map, put_prefix, put_record, put_str, Channel, Schema, MAGIC};
 
 /// How chunks are stored.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub(crate) enum ChunkCompression {
+pub enum ChunkCompression {
     /// zstd at `level` (1 to 19; 0 is zstd's default, 3), with zstd's minimum match length
     /// for that level or the one given.
-    Zstd { level: i32, min_match: Option<u32> },
+    Zstd {
+        /// The zstd level.
+        level: i32,
+        /// The minimum match length, bytes, if not zstd's for the level.
+        min_match: Option<u32>,
+    },
     /// Uncompressed (the empty compression name): what the layout test compares.
     #[cfg_attr(not(test), allow(dead_code))]
     None,
@@ -37,11 +42,13 @@ pub(crate) enum ChunkCompression {
 
 /// What a finished file holds, from the statistics record.
 #[derive(Debug, Clone, PartialEq, Eq)]
-pub(crate) struct FileSummary {
-    pub(crate) messages: u64,
-    pub(crate) chunks: u64,
+pub struct FileSummary {
+    /// Messages, all channels.
+    pub messages: u64,
+    /// Chunks.
+    pub chunks: u64,
     /// Messages per topic.
-    pub(crate) topic_messages: BTreeMap<String, u64>,
+    pub topic_messages: BTreeMap<String, u64>,
 }
 
 /// One chunk index record's fields.
@@ -72,7 +79,7 @@ struct MetadataIndex {
 /// It writes the records it is given: schemas and channels are registered by whoever fills
 /// the chunks, which also numbers them, and are handed over again for the summary at
 /// [`finish`](Self::finish).
-pub(crate) struct FileWriter<W: Write> {
+pub struct FileWriter<W: Write> {
     out: W,
     /// Bytes written to `out` so far (the offset of the next record).
     position: u64,
@@ -104,7 +111,7 @@ impl<W: Write> std::fmt::Debug for FileWriter<W> {
 
 impl<W: Write> FileWriter<W> {
     /// Starts the file: magic and header (profile empty, `library` as given).
-    pub(crate) fn new(out: W, library: &str, compression: ChunkCompression) -> io::Result<Self> {
+    pub fn new(out: W, library: &str, compression: ChunkCompression) -> io::Result<Self> {
         let compressor = match compression {
             ChunkCompression::Zstd { level, min_match } => {
                 let mut c = zstd::bulk::Compressor::new(level)?;
@@ -143,7 +150,7 @@ impl<W: Write> FileWriter<W> {
     }
 
     /// Writes a metadata record outside chunks.
-    pub(crate) fn write_metadata(&mut self, name: &str, map: &BTreeMap<String, String>) -> io::Result<()> {
+    pub fn write_metadata(&mut self, name: &str, map: &BTreeMap<String, String>) -> io::Result<()> {
         self.check()?;
         len32(name.len(), "a metadata name")?;
         len32(map.iter().map(|(k, v)| 8 + k.len() + v.len()).sum(), "a metadata record")?;
@@ -159,14 +166,14 @@ impl<W: Write> FileWriter<W> {
     }
 
     /// Flushes `W`.
-    pub(crate) fn flush(&mut self) -> io::Result<()> {
+    pub fn flush(&mut self) -> io::Result<()> {
         self.check()?;
         self.out.flush().inspect_err(|_| self.failed = true)
     }
 
     /// Writes data end, the summary section (with the `schemas` and `channels` the chunks
     /// registered), the footer and the magic, flushes, and returns what the file holds.
-    pub(crate) fn finish(&mut self, schemas: &[Schema], channels: &[Channel]) -> io::Result<FileSummary> {
+    pub fn finish(&mut self, schemas: &[Schema], channels: &[Channel]) -> io::Result<FileSummary> {
         self.check()?;
         // Nothing may follow the closing magic, failed or not.
         self.finished = true;
@@ -253,7 +260,7 @@ impl<W: Write> FileWriter<W> {
     }
 
     /// The underlying writer (complete only after [`finish`](Self::finish)).
-    pub(crate) fn into_inner(self) -> W {
+    pub fn into_inner(self) -> W {
         self.out
     }
 
@@ -288,7 +295,7 @@ impl<W: Write> FileWriter<W> {
 
     /// Writes `chunk` (if it holds anything): its CRC, its records compressed, then its
     /// message indexes.
-    pub(crate) fn write_chunk(&mut self, chunk: &Chunk) -> io::Result<()> {
+    pub fn write_chunk(&mut self, chunk: &Chunk) -> io::Result<()> {
         self.check()?;
         if chunk.is_empty() {
             return Ok(());
@@ -415,8 +422,8 @@ fn failed_earlier() -> io::Error {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::mcap::chunk::MESSAGE_HEADER_BYTES;
-    use crate::mcap::frame::next_id;
+    use crate::chunk::MESSAGE_HEADER_BYTES;
+    use crate::frame::next_id;
     use std::io::Cursor;
 
     const LIBRARY: &str = "clutch/test";
