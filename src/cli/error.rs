@@ -17,25 +17,29 @@ use clutch_recording::RecordingError;
 /// for [`BrokenPipe`](Self::BrokenPipe).
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
-    /// The observers the options select.
+    /// The observers the options select (`--observers`, `--theta0`, `--d0`, `--config`)
+    /// cannot be run.
     #[error(transparent)]
     Selection(#[from] SelectionError),
-    /// `simulate`.
+    /// `simulate`: the scenario, the feedback, the run or its recording.
     #[error(transparent)]
     Simulate(#[from] SimulateError),
-    /// `study`.
+    /// `study`: the grid or one of its runs (a record folder that cannot be created is
+    /// [`Folder`](Self::Folder)).
     #[error(transparent)]
     Study(#[from] StudyError),
-    /// `replay` of one file.
+    /// `replay` of one file: the input, the output or the observers.
     #[error(transparent)]
     Replay(#[from] ReplayError),
-    /// `replay --out-dir`.
+    /// `replay --out-dir`: the plan (inputs, outputs, observers) or the replay (an output
+    /// folder that cannot be created is [`Folder`](Self::Folder)).
     #[error(transparent)]
     Fleet(#[from] FleetError),
     /// `reproduce`.
     #[error(transparent)]
     Reproduce(#[from] ReproduceError),
-    /// `report` of a file that cannot be read.
+    /// `report` of a file that cannot be opened or is not MCAP (damage further on is
+    /// [`ReportedDamage`](Self::ReportedDamage)).
     #[error(transparent)]
     Recording(#[from] RecordingError),
     /// A folder an option names cannot be created.

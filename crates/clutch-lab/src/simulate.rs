@@ -135,9 +135,11 @@ pub fn feedback_of(arg: &str, specs: &[ObserverSpec]) -> Result<Feedback, Simula
 pub struct Simulation {
     /// Samples and pressure ranges.
     pub summary: RunSummary,
-    /// The tracking of the controller as it was fed.
+    /// The tracking of the controller as it was fed (the true state, or an observer's
+    /// estimates).
     pub tracking: TrackingMetrics,
-    /// With observer feedback: the tracking of the same run under true feedback.
+    /// With observer feedback: the tracking of the same run under true feedback, to compare
+    /// with.
     pub true_feedback: Option<TrackingMetrics>,
     /// The recording written, if one was asked for.
     pub recording: Option<RecordingSummary>,
