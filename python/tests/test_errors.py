@@ -31,10 +31,10 @@ def test_the_native_module_is_private() -> None:
 
 
 def test_every_native_name_is_exported_or_used() -> None:
-    # The native module's names are listed once, by the Rust module definition (its
-    # `__all__`, which mypy.stubtest holds the stub to); the package's are listed once, in
-    # its `__init__.py`. Each native name is exported by the package or used by one of its
-    # modules, so neither list can forget one.
+    # The native module's names come from the Rust module definition (its `__all__`; the
+    # stub's `__all__` repeats them for type checkers, and mypy.stubtest holds the two
+    # together); the package's are listed in its `__init__.py`. Each native name is
+    # exported by the package or used by one of its modules, so the lists agree.
     package = Path(clutch.__file__).parent
     used = set()
     for source in package.glob("*.py"):
