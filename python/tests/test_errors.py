@@ -34,10 +34,13 @@ def test_every_native_name_is_exported_or_used() -> None:
     # The native module's names come from the Rust module definition (its `__all__`; the
     # stub's `__all__` repeats them for type checkers, and mypy.stubtest holds the two
     # together); the package's are listed in its `__init__.py`. Each native name is
-    # exported by the package or used by one of its modules, so the lists agree.
+    # exported by the package or used by one of its modules or scripts, so the lists agree.
     package = Path(clutch.__file__).parent
+    scripts = Path(__file__).resolve().parents[2] / "scripts"
     used = set()
-    for source in package.glob("*.py"):
+    # The package's modules, and the project's scripts (scripts/bench_python.py times the
+    # native loop itself).
+    for source in [*package.glob("*.py"), *scripts.glob("*.py")]:
         for node in ast.walk(ast.parse(source.read_text())):
             if isinstance(node, ast.ImportFrom) and node.module == "_clutch":
                 used |= {alias.name for alias in node.names}
