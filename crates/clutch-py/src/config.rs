@@ -2,19 +2,21 @@
 //! `TravelGating`, `GammaSchedule`, `ProjectionBox`, `InputPolicy`. Each is a newtype over
 //! the Rust type and is validated at construction (`clutch.ConfigError`).
 
+use clutch_lab::observers::ObserverSpec;
+use clutch_lab::ukf::{UkfConfig, UkfParams};
 use clutch_observer::gating::{DEFAULT_MIN_TRAVEL, DEFAULT_TRAVEL_WINDOW};
 use clutch_observer::projection::{DEFAULT_D_MAX, DEFAULT_D_MIN, DEFAULT_THETA_MAX, DEFAULT_THETA_MIN};
 use clutch_observer::{
-    Config as RustConfig, ConfigError, Discretisation, GammaSchedule as RustSchedule, Gating,
-    InputPolicy as RustPolicy, Order, Projection, ValidConfig,
+    Adaptation, Config as RustConfig, ConfigError, Discretisation, GammaSchedule as RustSchedule, Gating,
+    InputPolicy as RustPolicy, Order, Projection, ValidConfig, ValveTiming,
 };
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use crate::errors::{config_error, config_option_error};
-use crate::options::{ExtraAdaptation, Friction, Leakage};
+use crate::options::{ExtraAdaptation, Friction, Leakage, LeastSquares};
 use crate::params::{Gains, Params};
-use crate::record::{kwargs, record_methods, Record};
+use crate::rebuild::{kwargs, rebuild_methods, Rebuild};
 
 fn base() -> RustConfig<f64> {
     RustConfig::default()
@@ -34,13 +36,13 @@ pub struct TravelGating {
     min_travel: f64,
 }
 
-impl Record for TravelGating {
+impl Rebuild for TravelGating {
     fn kwargs<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         kwargs!(py, { window: self.window, min_travel: self.min_travel })
     }
 }
 
-record_methods!(TravelGating {
+rebuild_methods!(TravelGating {
     #[new]
     #[pyo3(signature = (*, window = DEFAULT_TRAVEL_WINDOW, min_travel = DEFAULT_MIN_TRAVEL))]
     fn new(window: u16, min_travel: f64) -> PyResult<Self> {
@@ -64,13 +66,13 @@ fn schedule_default() -> RustSchedule<f64> {
     RustSchedule::default()
 }
 
-impl Record for GammaSchedule {
+impl Rebuild for GammaSchedule {
     fn kwargs<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         kwargs!(py, { lo: self.0.lo, hi: self.0.hi, factor: self.0.factor })
     }
 }
 
-record_methods!(GammaSchedule {
+rebuild_methods!(GammaSchedule {
     #[new]
     #[pyo3(signature = (*, lo = schedule_default().lo, hi = schedule_default().hi, factor = schedule_default().factor))]
     fn new(lo: f64, hi: f64, factor: f64) -> PyResult<Self> {
@@ -121,13 +123,13 @@ impl ProjectionBox {
     }
 }
 
-impl Record for ProjectionBox {
+impl Rebuild for ProjectionBox {
     fn kwargs<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         kwargs!(py, { theta_min: self.theta_min, theta_max: self.theta_max, d_min: self.d_min, d_max: self.d_max })
     }
 }
 
-record_methods!(ProjectionBox {
+rebuild_methods!(ProjectionBox {
     #[new]
     #[pyo3(signature = (*, theta_min = (DEFAULT_THETA_MIN[0], DEFAULT_THETA_MIN[1]),
         theta_max = (DEFAULT_THETA_MAX[0], DEFAULT_THETA_MAX[1]), d_min = DEFAULT_D_MIN, d_max = DEFAULT_D_MAX))]
@@ -159,14 +161,14 @@ fn policy_default() -> RustPolicy<f64> {
     RustPolicy::default()
 }
 
-impl Record for InputPolicy {
+impl Rebuild for InputPolicy {
     fn kwargs<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let p = &self.0;
         kwargs!(py, { margin: p.margin, max_jump: p.max_jump, stale_after: p.stale_after, settle: p.settle })
     }
 }
 
-record_methods!(InputPolicy {
+rebuild_methods!(InputPolicy {
     #[new]
     #[pyo3(signature = (*, margin = policy_default().margin, max_jump = policy_default().max_jump,
         stale_after = policy_default().stale_after, settle = policy_default().settle))]
@@ -208,6 +210,58 @@ fn gating_rust(g: &GatingArg) -> PyResult<Gating<f64>> {
     }
 }
 
+/// The `adaptation` argument: `"gradient"` (the paper's laws) or a `LeastSquares`.
+#[derive(Debug, Clone, FromPyObject, IntoPyObject)]
+pub enum AdaptationArg {
+    /// `"gradient"`, or `"least_squares"` with its default settings.
+    Name(String),
+    /// The least squares with their settings.
+    LeastSquares(LeastSquares),
+}
+
+fn adaptation_rust(a: &AdaptationArg) -> PyResult<Adaptation<f64>> {
+    match a {
+        AdaptationArg::Name(s) => match s.as_str() {
+            "gradient" => Ok(Adaptation::Gradient),
+            "least_squares" => Ok(Adaptation::LeastSquares(clutch_observer::LeastSquares::default())),
+            other => Err(config_option_error(
+                "unknown_option",
+                "adaptation",
+                format!("adaptation = {other:?}: expected \"gradient\", \"least_squares\" or a LeastSquares"),
+            )),
+        },
+        AdaptationArg::LeastSquares(l) => Ok(Adaptation::LeastSquares(l.0)),
+    }
+}
+
+fn adaptation_py(a: Adaptation<f64>) -> AdaptationArg {
+    match a {
+        Adaptation::Gradient => AdaptationArg::Name("gradient".into()),
+        Adaptation::LeastSquares(l) => AdaptationArg::LeastSquares(LeastSquares(l)),
+    }
+}
+
+/// The valve timing from its name and period: `"mean_value"` or `"pulsed"`.
+fn timing_rust(name: &str, period: u16) -> PyResult<ValveTiming> {
+    match name {
+        "mean_value" => Ok(ValveTiming::MeanValue),
+        "pulsed" => Ok(ValveTiming::Pulsed { period }),
+        other => Err(config_option_error(
+            "unknown_option",
+            "valve_timing",
+            format!("valve_timing = {other:?}: expected \"mean_value\" or \"pulsed\""),
+        )),
+    }
+}
+
+/// The PWM period of a valve timing, samples (the default's where mean-value).
+fn timing_period(t: ValveTiming) -> u16 {
+    match t {
+        ValveTiming::Pulsed { period } => period,
+        ValveTiming::MeanValue => clutch_observer::config::DEFAULT_PWM_PERIOD,
+    }
+}
+
 fn gating_py(g: Gating<f64>) -> GatingArg {
     match g {
         Gating::Travel { window, min_travel } => GatingArg::Travel(TravelGating { window, min_travel }),
@@ -244,13 +298,16 @@ impl Config {
     }
 }
 
-impl Record for Config {
+impl Rebuild for Config {
     fn kwargs<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let c = self.rust();
         kwargs!(py, {
             params: Params(c.params),
             gains: Gains(c.gains),
             order: c.order.name(),
+            valve_timing: c.valve_timing.name(),
+            pwm_period: timing_period(c.valve_timing),
+            adaptation: adaptation_py(c.adaptation),
             discretisation: c.discretisation.name(),
             substeps: c.discretisation.substeps(),
             gating: gating_py(c.gating),
@@ -268,10 +325,11 @@ impl Record for Config {
     }
 }
 
-record_methods!(Config {
+rebuild_methods!(Config {
     #[new]
     #[pyo3(signature = (*, params = Params(base().params), gains = Gains(base().gains), order = base().order.name(),
-        discretisation = base().discretisation.name(), substeps = base().discretisation.substeps(),
+        valve_timing = base().valve_timing.name(), pwm_period = timing_period(base().valve_timing),
+        adaptation = adaptation_py(base().adaptation), discretisation = base().discretisation.name(), substeps = base().discretisation.substeps(),
         gating = gating_py(base().gating), schedule = base().schedule.map(GammaSchedule),
         projection = ProjectionBox::from_rust(base().projection), input = InputPolicy(base().input),
         friction = Friction(base().friction), extra_adaptation = ExtraAdaptation(base().extra_adaptation),
@@ -282,6 +340,9 @@ record_methods!(Config {
         params: Params,
         gains: Gains,
         order: &str,
+        valve_timing: &str,
+        pwm_period: u16,
+        adaptation: AdaptationArg,
         discretisation: &str,
         substeps: u16,
         gating: GatingArg,
@@ -302,6 +363,8 @@ record_methods!(Config {
             params: params.0,
             gains: gains.0,
             order,
+            valve_timing: timing_rust(valve_timing, pwm_period)?,
+            adaptation: adaptation_rust(&adaptation)?,
             discretisation,
             gating: gating_rust(&gating)?,
             schedule: schedule.map(|s| s.0),
@@ -324,12 +387,19 @@ record_methods!(Config {
         Self::from_rust(RustConfig::<f64>::paper())
     }
 
-    /// Nominal physical parameters: the observer's model (its `theta` and `d` are not used).
+    /// Nominal physical parameters: the observer's model (its `theta` and `d` only by the
+    /// leakage of the gradient laws).
     #[getter] fn params(&self) -> Params { Params(self.rust().params) }
     /// Injection and adaptation gains.
     #[getter] fn gains(&self) -> Gains { Gains(self.rust().gains) }
     /// `"full"` or `"reduced"`.
     #[getter] fn order(&self) -> &'static str { self.rust().order.name() }
+    /// `"mean_value"` or `"pulsed"`: how the valve flows are spread over a PWM period.
+    #[getter] fn valve_timing(&self) -> &'static str { self.rust().valve_timing.name() }
+    /// The PWM period of the pulsed valve timing, samples.
+    #[getter] fn pwm_period(&self) -> u16 { timing_period(self.rust().valve_timing) }
+    /// `"gradient"` or the `LeastSquares` settings.
+    #[getter] fn adaptation(&self) -> AdaptationArg { adaptation_py(self.rust().adaptation) }
     /// `"interval"` or `"paper_impulse"`.
     #[getter] fn discretisation(&self) -> &'static str { self.rust().discretisation.name() }
     /// Euler sub-steps per sample.
@@ -357,3 +427,175 @@ record_methods!(Config {
     /// Initial `D_hat`, N s/m.
     #[getter] fn d0(&self) -> f64 { self.rust().d0 }
 });
+
+fn ukf_default() -> UkfConfig {
+    UkfConfig::default()
+}
+
+/// The joint unscented Kalman filter peer (the Rust `clutch_lab::ukf`): the plant state and
+/// `ln theta`, `ln D` (with `coulomb` also `ln F`, with `conductances` the two valve scales)
+/// as random walks, on the nominal model and initial values of `config`. `alpha` spreads
+/// the sigma points; `measurement` (m) is the position noise; the `q_*` are the process
+/// noise intensities per sqrt(s) (position m, velocity m/s, friction state, masses relative
+/// to ambient, the logarithms of the load and damping, of `F`, the scales), the `p0_*` the
+/// initial standard deviations. Used where a `Config` is: `[("ukf", clutch.Ukf())]`.
+#[pyclass(module = "clutch", frozen, eq, from_py_object)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Ukf {
+    config: Config,
+    noise: UkfConfig,
+}
+
+impl Ukf {
+    /// The base configuration and the noise model.
+    pub fn parts(&self) -> (&Config, &UkfConfig) {
+        (&self.config, &self.noise)
+    }
+}
+
+impl Rebuild for Ukf {
+    fn kwargs<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let u = &self.noise;
+        kwargs!(py, {
+            config: self.config,
+            coulomb: u.estimate.coulomb,
+            conductances: u.estimate.conductances,
+            alpha: u.alpha,
+            measurement: u.measurement,
+            q_position: u.q_position,
+            q_velocity: u.q_velocity,
+            q_friction: u.q_friction,
+            q_mass: u.q_mass,
+            q_load: u.q_load,
+            q_coulomb: u.q_coulomb,
+            q_conductances: u.q_conductances,
+            p0_theta: u.p0_theta,
+            p0_damping: u.p0_damping,
+            p0_coulomb: u.p0_coulomb,
+            p0_conductances: u.p0_conductances,
+        })
+    }
+}
+
+rebuild_methods!(Ukf {
+    #[new]
+    #[pyo3(signature = (*, config = None, coulomb = ukf_default().estimate.coulomb,
+        conductances = ukf_default().estimate.conductances, alpha = ukf_default().alpha,
+        measurement = ukf_default().measurement, q_position = ukf_default().q_position,
+        q_velocity = ukf_default().q_velocity, q_friction = ukf_default().q_friction, q_mass = ukf_default().q_mass,
+        q_load = ukf_default().q_load, q_coulomb = ukf_default().q_coulomb,
+        q_conductances = ukf_default().q_conductances, p0_theta = ukf_default().p0_theta,
+        p0_damping = ukf_default().p0_damping, p0_coulomb = ukf_default().p0_coulomb,
+        p0_conductances = ukf_default().p0_conductances))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        config: Option<Config>,
+        coulomb: bool,
+        conductances: bool,
+        alpha: f64,
+        measurement: f64,
+        q_position: f64,
+        q_velocity: f64,
+        q_friction: f64,
+        q_mass: f64,
+        q_load: f64,
+        q_coulomb: f64,
+        q_conductances: f64,
+        p0_theta: f64,
+        p0_damping: f64,
+        p0_coulomb: f64,
+        p0_conductances: f64,
+    ) -> PyResult<Self> {
+        let config = match config {
+            Some(c) => c,
+            None => Config::from_rust(RustConfig::default())?,
+        };
+        let noise = UkfConfig {
+            estimate: UkfParams { coulomb, conductances },
+            alpha,
+            measurement,
+            q_position,
+            q_velocity,
+            q_friction,
+            q_mass,
+            q_load,
+            q_coulomb,
+            q_conductances,
+            p0_theta,
+            p0_damping,
+            p0_coulomb,
+            p0_conductances,
+        };
+        noise.validate().map_err(|e| config_error(&e))?;
+        Ok(Self { config, noise })
+    }
+
+    /// The nominal model, sample period, input policy and initial values.
+    #[getter] fn config(&self) -> Config { self.config }
+    /// Whether `F` is estimated too.
+    #[getter] fn coulomb(&self) -> bool { self.noise.estimate.coulomb }
+    /// Whether the conductance scales are estimated too.
+    #[getter] fn conductances(&self) -> bool { self.noise.estimate.conductances }
+    /// Spread of the sigma points.
+    #[getter] fn alpha(&self) -> f64 { self.noise.alpha }
+    /// Position measurement noise, m.
+    #[getter] fn measurement(&self) -> f64 { self.noise.measurement }
+    /// Process noise of the velocity, m/s per sqrt(s).
+    #[getter] fn q_velocity(&self) -> f64 { self.noise.q_velocity }
+    /// Process noise of the chamber masses, relative, per sqrt(s).
+    #[getter] fn q_mass(&self) -> f64 { self.noise.q_mass }
+    /// Random walk of `ln theta` and `ln D`, per sqrt(s).
+    #[getter] fn q_load(&self) -> f64 { self.noise.q_load }
+});
+
+/// One observer as Python passes it: a `Config` (the adaptive observer) or a `Ukf`.
+#[derive(Debug, Clone, FromPyObject, IntoPyObject)]
+pub enum EstimatorArg {
+    /// The adaptive observer.
+    Observer(Config),
+    /// The unscented Kalman filter peer.
+    Ukf(Ukf),
+}
+
+/// Observers as Python passes them, `(name, Config or Ukf)` pairs, as the library's
+/// `ObserverSpec`s.
+#[derive(Debug, Clone, FromPyObject)]
+pub struct Observers(Vec<(String, EstimatorArg)>);
+
+impl Observers {
+    /// No observer.
+    pub fn none() -> Self {
+        Self(Vec::new())
+    }
+
+    /// The observers, in the order given.
+    pub fn specs(self) -> Vec<ObserverSpec> {
+        self.0
+            .into_iter()
+            .map(|(name, e)| match e {
+                EstimatorArg::Observer(c) => ObserverSpec::new(name, *c.rust()),
+                EstimatorArg::Ukf(u) => ObserverSpec::ukf(name, *u.config.rust(), u.noise),
+            })
+            .collect()
+    }
+}
+
+/// The library's observers as `(name, Config or Ukf)` pairs.
+///
+/// # Errors
+/// A configuration that does not validate (the library's sets all do).
+pub fn observer_pairs(specs: Vec<ObserverSpec>) -> PyResult<Vec<(String, EstimatorArg)>> {
+    specs
+        .into_iter()
+        .map(|s| {
+            let config = Config::from_rust(s.config)?;
+            Ok((
+                s.name,
+                match s.ukf {
+                    None => EstimatorArg::Observer(config),
+                    Some(noise) => EstimatorArg::Ukf(Ukf { config, noise }),
+                },
+            ))
+        })
+        .collect()
+}

@@ -1,15 +1,17 @@
 //! The robustness options of `Config`: `Friction` (how the LuGre state estimate is
-//! driven), `Law` and `ExtraAdaptation` (further adapted parameters) and `Leakage`. Each is
-//! a newtype over the Rust type, validated at construction (`clutch.ConfigError`).
+//! driven), `LeastSquares` (the least-squares adaptation), `Law` and `ExtraAdaptation`
+//! (further adapted parameters of the gradient laws) and `Leakage`. Each is a newtype over
+//! the Rust type, validated at construction (`clutch.ConfigError`).
 
 use clutch_observer::{
     ExtraAdaptation as RustExtra, Friction as RustFriction, FrictionSpeed, Law as RustLaw, Leakage as RustLeakage,
+    LeastSquares as RustLs,
 };
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use crate::errors::{config_error, config_option_error};
-use crate::record::{kwargs, record_methods, Record};
+use crate::rebuild::{kwargs, rebuild_methods, Rebuild};
 
 fn friction_default() -> RustFriction<f64> {
     RustFriction::default()
@@ -35,7 +37,7 @@ fn dead_band_default() -> f64 {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Friction(pub RustFriction<f64>);
 
-impl Record for Friction {
+impl Rebuild for Friction {
     fn kwargs<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let f = &self.0;
         kwargs!(py, {
@@ -53,7 +55,7 @@ fn option<T>(argument: &str, value: &str, parsed: Result<T, clutch_observer::Con
     parsed.map_err(|e| config_option_error("unknown_option", argument, format!("{argument} = {value:?}: {e}")))
 }
 
-record_methods!(Friction {
+rebuild_methods!(Friction {
     #[new]
     #[pyo3(signature = (*, speed = friction_default().speed.name(), dead_band = dead_band_default(),
         speed_tau = speed_tau_default(), drive = friction_default().drive.name(),
@@ -94,13 +96,13 @@ record_methods!(Friction {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Law(pub RustLaw<f64>);
 
-impl Record for Law {
+impl Rebuild for Law {
     fn kwargs<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         kwargs!(py, { gain: self.0.gain, min: self.0.min, max: self.0.max })
     }
 }
 
-record_methods!(Law {
+rebuild_methods!(Law {
     #[new]
     #[pyo3(signature = (*, gain, min, max))]
     fn new(gain: f64, min: f64, max: f64) -> PyResult<Self> {
@@ -126,13 +128,13 @@ record_methods!(Law {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ExtraAdaptation(pub RustExtra<f64>);
 
-impl Record for ExtraAdaptation {
+impl Rebuild for ExtraAdaptation {
     fn kwargs<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         kwargs!(py, { coulomb: self.0.coulomb.map(Law), conductances: self.0.conductances.map(Law) })
     }
 }
 
-record_methods!(ExtraAdaptation {
+rebuild_methods!(ExtraAdaptation {
     #[new]
     #[pyo3(signature = (*, coulomb = None, conductances = None))]
     fn new(coulomb: Option<Law>, conductances: Option<Law>) -> Self {
@@ -151,7 +153,7 @@ record_methods!(ExtraAdaptation {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Leakage(pub RustLeakage<f64>);
 
-impl Record for Leakage {
+impl Rebuild for Leakage {
     fn kwargs<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         kwargs!(py, { theta: self.0.theta, d: self.0.d, extra: self.0.extra })
     }
@@ -161,7 +163,7 @@ fn leakage_default() -> RustLeakage<f64> {
     RustLeakage::default()
 }
 
-record_methods!(Leakage {
+rebuild_methods!(Leakage {
     #[new]
     #[pyo3(signature = (*, theta = leakage_default().theta, d = leakage_default().d, extra = leakage_default().extra))]
     fn new(theta: f64, d: f64, extra: f64) -> PyResult<Self> {
@@ -176,4 +178,102 @@ record_methods!(Leakage {
     #[getter] fn d(&self) -> f64 { self.0.d }
     /// Toward the nominal further parameters, 1/s.
     #[getter] fn extra(&self) -> f64 { self.0.extra }
+});
+
+fn ls_default() -> RustLs<f64> {
+    RustLs::default()
+}
+
+/// The least-squares adaptation of `theta`, `D` and the Coulomb level `F` from the filtered
+/// force balance (the Rust `clutch_observer::regression`): `bandwidth` (Hz) of the
+/// regression filter, `memory` (s) of its forgetting, `residual` (N) the standard deviation
+/// of what the model does not explain, `prior` the initial standard deviations of
+/// `(theta_1, theta_2, D, F)`, `coulomb` whether `F` is estimated, `smoothing` (samples),
+/// `speed_noise` (m/s) and `rest_sigmas` the friction state's smoothing and dead band,
+/// `sliding_only` and `settle` which samples update the estimates, `f_range` (N) the
+/// interval of `F`. The defaults are the project's observer's.
+#[pyclass(module = "clutch", frozen, eq, from_py_object)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LeastSquares(pub RustLs<f64>);
+
+impl Rebuild for LeastSquares {
+    fn kwargs<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let l = &self.0;
+        kwargs!(py, {
+            bandwidth: l.bandwidth,
+            memory: l.memory,
+            residual: l.residual,
+            prior: (l.prior[0], l.prior[1], l.prior[2], l.prior[3]),
+            coulomb: l.coulomb,
+            smoothing: l.smoothing,
+            speed_noise: l.speed_noise,
+            rest_sigmas: l.rest_sigmas,
+            sliding_only: l.sliding_only,
+            settle: l.settle,
+            f_range: (l.f_range[0], l.f_range[1]),
+        })
+    }
+}
+
+rebuild_methods!(LeastSquares {
+    #[new]
+    #[pyo3(signature = (*, bandwidth = ls_default().bandwidth, memory = ls_default().memory,
+        residual = ls_default().residual,
+        prior = (ls_default().prior[0], ls_default().prior[1], ls_default().prior[2], ls_default().prior[3]),
+        coulomb = ls_default().coulomb, smoothing = ls_default().smoothing, speed_noise = ls_default().speed_noise,
+        rest_sigmas = ls_default().rest_sigmas, sliding_only = ls_default().sliding_only, settle = ls_default().settle,
+        f_range = (ls_default().f_range[0], ls_default().f_range[1])))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        bandwidth: f64,
+        memory: f64,
+        residual: f64,
+        prior: (f64, f64, f64, f64),
+        coulomb: bool,
+        smoothing: u16,
+        speed_noise: f64,
+        rest_sigmas: f64,
+        sliding_only: bool,
+        settle: f64,
+        f_range: (f64, f64),
+    ) -> PyResult<Self> {
+        let l = RustLs {
+            bandwidth,
+            memory,
+            residual,
+            prior: [prior.0, prior.1, prior.2, prior.3],
+            coulomb,
+            smoothing,
+            speed_noise,
+            rest_sigmas,
+            sliding_only,
+            settle,
+            f_range: [f_range.0, f_range.1],
+        };
+        l.validate().map_err(|e| config_error(&e))?;
+        Ok(Self(l))
+    }
+
+    /// Corner of the regression filter, Hz.
+    #[getter] fn bandwidth(&self) -> f64 { self.0.bandwidth }
+    /// Memory of the forgetting, s.
+    #[getter] fn memory(&self) -> f64 { self.0.memory }
+    /// Standard deviation of the regression's residual, N.
+    #[getter] fn residual(&self) -> f64 { self.0.residual }
+    /// Initial standard deviations of `theta_1`, `theta_2`, `D` (N s/m), `F` (N).
+    #[getter] fn prior(&self) -> (f64, f64, f64, f64) { (self.0.prior[0], self.0.prior[1], self.0.prior[2], self.0.prior[3]) }
+    /// Whether the Coulomb level is estimated.
+    #[getter] fn coulomb(&self) -> bool { self.0.coulomb }
+    /// Largest half-width of the friction state's centred difference, samples.
+    #[getter] fn smoothing(&self) -> u16 { self.0.smoothing }
+    /// The noise the smoothed velocity may keep, m/s.
+    #[getter] fn speed_noise(&self) -> f64 { self.0.speed_noise }
+    /// Dead band of the friction state, in standard deviations of the speed's noise.
+    #[getter] fn rest_sigmas(&self) -> f64 { self.0.rest_sigmas }
+    /// Whether the estimates move only while the piston slides.
+    #[getter] fn sliding_only(&self) -> bool { self.0.sliding_only }
+    /// How long the piston must have slid, in time constants of one filter stage.
+    #[getter] fn settle(&self) -> f64 { self.0.settle }
+    /// Interval of `F_hat`, N.
+    #[getter] fn f_range(&self) -> (f64, f64) { (self.0.f_range[0], self.0.f_range[1]) }
 });

@@ -200,7 +200,7 @@ impl<T: Real> Observer<T> {
                 self.state.history.push(y);
                 let adapt = self.cfg.gating.allows(&self.state.history) && self.state.settle_left == 0;
                 self.state.settle_left = self.state.settle_left.saturating_sub(1);
-                self.scheme.integrate(&self.cfg, &self.model, x, reg, (y0, delta), opening, adapt);
+                self.scheme.integrate(&self.cfg, &self.model, (x, reg), (y0, delta), opening, adapt);
                 x.delta_prev = delta;
                 x.y_prev = y;
                 if let Some(c) = &self.scheme.regression {
@@ -217,7 +217,7 @@ impl<T: Real> Observer<T> {
             PositionCheck::Reanchored => {
                 // After a long dropout the displacement since the last good sample is
                 // unknown: predict this interval open-loop and restart from y.
-                self.scheme.integrate_open_loop(&self.cfg, &self.model, x, reg, y, opening, self.range);
+                self.scheme.integrate_open_loop(&self.cfg, &self.model, (x, reg), y, opening, self.range);
                 self.state.regression.restart(y);
                 if self.cfg.order == Order::Full {
                     x.y_hat.set(y);
@@ -231,7 +231,7 @@ impl<T: Real> Observer<T> {
             }
             PositionCheck::NonFinite | PositionCheck::OutOfRange | PositionCheck::Jump => {
                 let y0 = x.y_prev;
-                self.scheme.integrate_open_loop(&self.cfg, &self.model, x, reg, y0, opening, self.range);
+                self.scheme.integrate_open_loop(&self.cfg, &self.model, (x, reg), y0, opening, self.range);
                 if let Some(c) = &self.scheme.regression {
                     if check == PositionCheck::Jump {
                         // A plausible position far from the observer's prediction: the
