@@ -26,14 +26,14 @@ pub const CLUTCH_OBSERVER_ALIGN: usize = 8;
 #[repr(C)]
 #[derive(Debug)]
 pub struct clutch_observer_t {
-    opaque: [u64; CLUTCH_OBSERVER_SIZE / 8],
+    opaque: [u64; 128],
 }
 
 /// The `double` observer, opaque: as `clutch_observer_t`, for the `*_f64` calls.
 #[repr(C)]
 #[derive(Debug)]
 pub struct clutch_observer_f64_t {
-    opaque: [u64; CLUTCH_OBSERVER_F64_SIZE / 8],
+    opaque: [u64; 208],
 }
 
 // SAFETY: arrays of integers.

@@ -22,14 +22,14 @@ pub const CLUTCH_STATE_ALIGN: usize = CLUTCH_OBSERVER_ALIGN;
 #[repr(C)]
 #[derive(Debug)]
 pub struct clutch_state_t {
-    opaque: [u64; CLUTCH_STATE_SIZE / 8],
+    opaque: [u64; 72],
 }
 
 /// The saved state of a `double` observer, opaque.
 #[repr(C)]
 #[derive(Debug)]
 pub struct clutch_state_f64_t {
-    opaque: [u64; CLUTCH_STATE_F64_SIZE / 8],
+    opaque: [u64; 88],
 }
 
 // SAFETY: arrays of integers.
