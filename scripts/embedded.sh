@@ -9,8 +9,13 @@
 #   - the instructions per update stay within 10 % of embedded/icount.txt (`--bless`
 #     records the new counts),
 #   - no double-precision soft-float routine and no panic path is reachable from the f32
-#     update, and no panic path from the f64 one (call graph of the linked firmware).
-# Installs what it needs (Rust target, llvm-tools, qemu-system-arm from Debian if missing).
+#     update, and no panic path from the f64 one (call graph of the linked firmware),
+#   - the C firmware (embedded/c: the C interface's static library for the same target,
+#     linked by arm-none-eabi-gcc) gives the same bits on the same data, its updates cost
+#     within 5 % of the Rust firmware's instructions measured in the same run, and no
+#     export of the library reaches a panic path except construction's known one (below).
+# Installs what it needs (Rust target, llvm-tools, qemu-system-arm, gcc-arm-none-eabi and
+# libnewlib-arm-none-eabi from Debian if missing).
 # scripts/test.sh calls it; it can also run alone: `scripts/embedded.sh [--bless]`.
 # `scripts/embedded.sh --paper` runs the same checks for `Config::paper()` instead of the
 # default (the bit-exact check against the host included) and prints its counts; it
@@ -55,19 +60,25 @@ fail() {
   failures+=("$*")
 }
 
-step "tools: $target, llvm-tools, qemu-system-arm"
+step "tools: $target, llvm-tools, qemu-system-arm, arm-none-eabi-gcc"
 rustup target add "$target" >/dev/null 2>&1
 rustup component add llvm-tools >/dev/null 2>&1
 tools="$(rustc --print sysroot)/lib/rustlib/$(rustc -vV | sed -n 's/^host: //p')/bin"
 objdump="$tools/llvm-objdump"
 [[ -x $objdump ]] || { echo "llvm-objdump not found in $tools" >&2; exit 1; }
-if ! command -v qemu-system-arm >/dev/null; then
+# Debian packages by the command they provide.
+missing=()
+command -v qemu-system-arm >/dev/null || missing+=(qemu-system-arm)
+command -v arm-none-eabi-gcc >/dev/null || missing+=(gcc-arm-none-eabi)
+[[ -d /usr/lib/arm-none-eabi/newlib ]] || missing+=(libnewlib-arm-none-eabi)
+if [[ ${#missing[@]} -ne 0 ]]; then
   sudo=""
   [[ $(id -u) -eq 0 ]] || sudo=sudo
   $sudo apt-get update -qq
-  $sudo apt-get install -y -qq --no-install-recommends qemu-system-arm >/dev/null
+  $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
 fi
 qemu-system-arm --version | head -1
+arm-none-eabi-gcc --version | head -1
 
 step "test data: Scenario::realistic() through the host f32 observer"
 cargo run --quiet --release -p clutch-embedded-gen --bin gen "${features[@]}" -- --out data
@@ -172,6 +183,83 @@ else
   grep -v '^reachable from' "$CARGO_TARGET_DIR/reach-f64.txt"
   fail "observer_update_f64 reaches panic or indirect code (above)"
 fi
+
+step "C firmware (embedded/c): the C interface's static library for $target, linked by arm-none-eabi-gcc"
+# The library is built in the root workspace (its `ffi` profile: panic = abort, fat LTO),
+# into the root target directory; the lock files of both workspaces pin the same libm and
+# nalgebra, and the comparison below would show it if they did not.
+root_target="$(cd .. && pwd)/target"
+(cd .. && CARGO_TARGET_DIR="$root_target" cargo build --quiet --profile ffi -p clutch-observer-ffi --target "$target")
+lib="$root_target/$target/ffi/libclutch_observer_ffi.a"
+c_elf="$CARGO_TARGET_DIR/clutch-c-firmware.elf"
+c_defines=()
+[[ $paper -eq 1 ]] && c_defines=(-DREPLAY_PAPER)
+# The flags of an M4F product: hard float, single-precision FPU. Data through the
+# assembler's include path (c/data.S).
+arm-none-eabi-gcc -mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16 -std=c11 -O2 -g \
+  -Wall -Wextra -Werror -ffreestanding -ffunction-sections -fdata-sections "${c_defines[@]}" \
+  -I../crates/clutch-observer-ffi/include -Ic -Wa,-I,data \
+  c/firmware.c c/replay.c c/startup.c c/data.S \
+  -nostartfiles -T c/link.ld -Wl,--gc-sections -Wl,-z,noexecstack -Wl,-Map,"$CARGO_TARGET_DIR/clutch-c-firmware.map" \
+  "$lib" -lgcc -o "$c_elf"
+c_out="$CARGO_TARGET_DIR/c-firmware.out"
+rc=0
+timeout 300 "${qemu[@]}" -kernel "$c_elf" >"$c_out" || rc=$?
+cat "$c_out"
+[[ $rc -eq 0 ]] || fail "the C firmware exited with status $rc (mismatch, fault or timeout)"
+for run in "${runs[@]}"; do
+  grep -q "^BITEXACT c-$run " "$c_out" || fail "no bit-exact result for the C firmware's $run"
+done
+# The C update against the Rust one of this run: within 5 % (issue 25).
+c_tolerance=5
+for run in full reduced; do
+  for key in mean max; do
+    c=$(sed -n "s/^ICOUNT c-$run .*\b$key=\([0-9]*\).*/\1/p" "$c_out")
+    r=${measured[${run}_$key]:-}
+    if [[ -z $c || -z $r ]]; then
+      fail "no instruction count ($key) for the C or the Rust $run run"
+    elif ((c * 100 > r * (100 + c_tolerance))); then
+      fail "C $run $key = $c instructions, more than $c_tolerance % over the Rust firmware's $r"
+    else
+      awk -v c="$c" -v r="$r" -v n="$run $key" 'BEGIN { printf "C %s = %d instructions, Rust %d (%+.1f %%)\n", n, c, r, 100 * (c - r) / r }'
+    fi
+  done
+done
+# What the library puts into the linked image (input sections from the archive, by the
+# linker map), beside the image as a whole (which holds 1.4 MB of recorded data).
+awk '
+  function hex(s, i, v) { v = 0; s = tolower(substr(s, 3)); for (i = 1; i <= length(s); i++) v = v * 16 + index("0123456789abcdef", substr(s, i, 1)) - 1; return v }
+  /^\.[A-Za-z_.]+/ { out = $1 }
+  out !~ /^\.(text|rodata|ARM\.exidx|data|bss)$/ { next }
+  /libclutch_observer_ffi\.a\(/ && $0 ~ /0x[0-9a-f]+ +0x[0-9a-f]+/ {
+    n = split($0, f, " "); for (i = 1; i < n; i++) if (f[i] ~ /^0x/ && f[i + 1] ~ /^0x/) { size = hex(f[i + 1]); break }
+    if (out == ".bss") bss += size; else if (out == ".data") data += size; else text += size
+  }
+  END { printf "library in the C firmware: text %d, data %d, bss %d bytes\n", text, data, bss }
+' "$CARGO_TARGET_DIR/clutch-c-firmware.map"
+arm-none-eabi-size "$c_elf"
+# No export reaches a panic or an indirect branch, and the float update no f64 routine.
+# The one known exception: construction solves the load basis with nalgebra's LU
+# (clutch_model::load::solve3), whose dimension assertions the optimiser keeps although
+# they hold for a 3x3 matrix; any other panic path fails.
+c_dis="$CARGO_TARGET_DIR/c-firmware.dis"
+"$objdump" -d --no-show-raw-insn "$c_elf" >"$c_dis"
+reach "$c_dis" clutch_observer_update | tail -1 || fail "clutch_observer_update reaches f64 soft-float, panic or indirect code (above)"
+exports=$(sed -n 's/^[a-z_ ]*\*\{0,1\}\(clutch_[a-z0-9_]*\)(.*/\1/p' ../crates/clutch-observer-ffi/include/clutch_observer.h)
+[[ $(wc -w <<<"$exports") -ge 18 ]] || fail "found only $(wc -w <<<"$exports") functions in the header"
+known=0
+for f in $exports; do
+  if ! grep -q "<$f>:" "$c_dis"; then
+    fail "$f is not in the C firmware: it must call every function of the header"
+    continue
+  fi
+  found=$(reach --allow-f64 "$c_dis" "$f" | grep -E '^(panic path reachable|indirect branch)' || true)
+  problems=$(grep -vE '^panic path reachable: .* -> clutch_model::load::solve3 -> _RNvNtC[A-Za-z0-9_]*core9panicking[0-9a-z_]*$' <<<"$found" || true)
+  [[ -z $problems ]] || fail "$f reaches: $problems"
+  [[ -z $found ]] || known=$((known + 1))
+done
+echo "call graph: $(wc -w <<<"$exports") exported functions, no panic path and no indirect branch but construction's" \
+  "(in clutch_model::load::solve3, reached from $known of them)"
 
 if [[ ${#failures[@]} -ne 0 ]]; then
   printf '\nembedded: %d check(s) failed:\n' "${#failures[@]}" >&2

@@ -127,9 +127,9 @@ static int fpu_is_ieee(void) {
     uint32_t cpacr = *(volatile uint32_t *)0xE000ED88u;
     uint32_t fpscr;
     __asm__ volatile("vmrs %0, fpscr" : "=r"(fpscr));
-    replay_put("FPU CPACR=0x");
+    replay_put("FPU CPACR=");
     replay_put_hex(cpacr);
-    replay_put(" FPSCR=0x");
+    replay_put(" FPSCR=");
     replay_put_hex(fpscr);
     replay_line();
     if ((cpacr >> 20 & 0xfu) != 0xfu || (fpscr & (3u << 24 | 3u << 22)) != 0u) {
@@ -176,6 +176,39 @@ static int probe_init(void) {
 
 static int probe_update(void) { return clutch_observer_update(&probe, 1.1e-3f, 0.5f, 0.0f, &probe_est) >= 0; }
 
+/* The calls the replay does not make, on the target too: check, version, and a save and
+ * restore in the middle of a run, after which the updates must repeat bit for bit. */
+static int rest_of_the_interface(void) {
+    static clutch_state_t saved;
+    clutch_config_t cfg;
+    clutch_estimate_t first[50], again;
+    int ok = clutch_config_default(&cfg) == CLUTCH_OK && clutch_config_check(&cfg) == CLUTCH_OK;
+    cfg.substeps = 0;
+    ok &= clutch_config_check(&cfg) == CLUTCH_ERR_OUT_OF_RANGE;
+    ok &= clutch_version() != 0 && clutch_version()[0] != '\0';
+    ok &= probe_init() && clutch_observer_save(&probe, &saved) == CLUTCH_OK;
+    for (int k = 0; k < 50; k++) clutch_observer_update(&probe, 1e-3f + 1e-5f * (float)k, 0.5f, 0.0f, &first[k]);
+    ok &= clutch_observer_restore(&probe, &saved) == CLUTCH_OK;
+    for (int k = 0; k < 50; k++) {
+        uint64_t a[REPLAY_WORDS], b[REPLAY_WORDS];
+        clutch_observer_update(&probe, 1e-3f + 1e-5f * (float)k, 0.5f, 0.0f, &again);
+        replay_words_f32(&again, a);
+        replay_words_f32(&first[k], b);
+        for (int i = 0; i < REPLAY_WORDS; i++) ok &= a[i] == b[i];
+    }
+    static clutch_observer_f64_t d;
+    static clutch_state_f64_t s64;
+    clutch_config_f64_t c64;
+    clutch_estimate_f64_t e64;
+    ok &= clutch_config_paper_f64(&c64) == CLUTCH_OK && clutch_config_check_f64(&c64) == CLUTCH_OK;
+    ok &= clutch_observer_init_f64(&d, &c64, 1e-3, 0.0, 0.0) == CLUTCH_OK;
+    ok &= clutch_observer_save_f64(&d, &s64) == CLUTCH_OK && clutch_observer_restore_f64(&d, &s64) == CLUTCH_OK;
+    ok &= clutch_observer_update_f64(&d, 1e-3, 0.5, 0.0, &e64) == CLUTCH_OK;
+    replay_put(ok ? "API check, version, save and restore: ok" : "ERROR check, version, save or restore");
+    replay_line();
+    return ok;
+}
+
 #define RUN(name, order, file) \
     {name, BASE, order, samples_bin, (size_t)(samples_bin_end - samples_bin), file, (size_t)(file##_end - file)}
 
@@ -190,6 +223,7 @@ int main(void) {
     ok &= replay_f32(&runs[1]);
     ok &= replay_f64(&runs[2]);
     ok &= replay_f64(&runs[3]);
+    ok &= rest_of_the_interface();
     uint32_t init = deepest(probe_init, &ok);
     uint32_t update = deepest(probe_update, &ok);
     replay_put("STACK init=");

@@ -44,9 +44,9 @@ static int SUFFIX(same)(const replay_run *run, uint32_t k, const ESTIMATE *e) {
             replay_put_u32(k);
             replay_put(" ");
             replay_put(FIELD_NAMES[i]);
-            replay_put(": C 0x");
+            replay_put(": C ");
             replay_put_hex(got[i]);
-            replay_put(" host 0x");
+            replay_put(" host ");
             replay_put_hex(want);
             replay_line();
             ok = 0;
@@ -98,7 +98,7 @@ int SUFFIX(replay)(const replay_run *run) {
             replay_put_u32(k);
             replay_put(": code ");
             replay_put(clutch_code_name(code));
-            replay_put(" does not fit status 0x");
+            replay_put(" does not fit status ");
             replay_put_hex(STATUS_WORD(&est));
             replay_line();
             return 0;

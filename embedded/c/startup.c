@@ -16,28 +16,37 @@ static uint32_t semihost(uint32_t op, const void *arg) {
     return r0;
 }
 
-#define SYS_WRITE0 0x04u
+#define SYS_OPEN 0x01u
+#define SYS_WRITE 0x05u
 #define SYS_EXIT 0x18u
 #define ADP_STOPPED_APPLICATION_EXIT 0x20026u
 #define ADP_STOPPED_RUN_TIME_ERROR 0x20023u
 
-/* Output goes out a line at a time (one semihosting call each). */
+/* Output goes to the host's standard output (":tt" opened for writing, as the Rust
+ * firmware's semihosting crate does), a line at a time. */
 static char line[256];
 static uint32_t used;
+static uint32_t stdout_handle = UINT32_MAX;
+
+static void flush(void) {
+    if (stdout_handle == UINT32_MAX) {
+        const uint32_t open[3] = {(uint32_t)(uintptr_t)":tt", 4u /* "w" */, 3u};
+        stdout_handle = semihost(SYS_OPEN, open);
+    }
+    const uint32_t write[3] = {stdout_handle, (uint32_t)(uintptr_t)line, used};
+    semihost(SYS_WRITE, write);
+    used = 0;
+}
 
 void out_write(const char *s) {
     for (; *s != '\0'; s++) {
         line[used++] = *s;
-        if (*s == '\n' || used == sizeof line - 1u) {
-            line[used] = '\0';
-            semihost(SYS_WRITE0, line);
-            used = 0;
-        }
+        if (*s == '\n' || used == sizeof line) flush();
     }
 }
 
 void out_exit(int ok) {
-    if (used != 0u) out_write("\n");
+    if (used != 0u) flush();
     semihost(SYS_EXIT, (const void *)(uintptr_t)(ok ? ADP_STOPPED_APPLICATION_EXIT : ADP_STOPPED_RUN_TIME_ERROR));
     for (;;) {
     }
