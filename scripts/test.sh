@@ -1,8 +1,10 @@
 #!/usr/bin/env bash
 # The whole test suite, from a fresh machine: installs what it needs (Rust components and
-# the thumbv7em target here; scripts/embedded.sh installs QEMU, scripts/python.sh creates
+# the thumbv7em target here; scripts/embedded.sh installs QEMU and the Arm C compiler,
+# scripts/python.sh creates
 # .venv with its tools), then runs formatting, lints, every Rust test, the no_std builds,
-# the no-panic proof, the firmware under QEMU, the Python suite and a recording read by
+# the no-panic proof, the Rust and C firmware under QEMU, the C interface on the host
+# (scripts/ffi.sh), the Python suite and a recording read by
 # Foxglove's reader (scripts/foxglove.sh, Node.js). CI (.ci/run) calls
 # exactly this.
 set -euo pipefail
@@ -31,8 +33,11 @@ step "no reachable panic in Observer::update (link-time proof, f32 and f64)"
 cargo build --profile nopanic -p clutch-observer --features panic-proof --example no_panic
 ./target/nopanic/examples/no_panic
 
-step "embedded: f32 observer on an emulated Cortex-M4F (QEMU), bit-identical to the host"
+step "embedded: f32 observer on an emulated Cortex-M4F (QEMU), bit-identical to the host; the C firmware too"
 ./scripts/embedded.sh
+
+step "ffi: the C interface on the host (static library, host C test, the README's example)"
+./scripts/ffi.sh
 
 step "python: the package in its own virtual environment (.venv), stubtest, pytest"
 ./scripts/python.sh
