@@ -175,7 +175,7 @@ mod tests {
 
     #[test]
     fn every_code_has_its_own_name() {
-        let codes = (-13..=8).map(|c| name(c)).collect::<Vec<_>>();
+        let codes = (-13..=8).map(name).collect::<Vec<_>>();
         assert!(codes.iter().all(|n| *n != "unknown"));
         let mut unique = codes.clone();
         unique.sort_unstable();

@@ -110,7 +110,7 @@ impl<T: Base> clutch_config<T> {
     /// # Errors
     /// `CLUTCH_ERR_UNKNOWN_CHOICE` for an unknown base or order, `CLUTCH_ERR_OUT_OF_RANGE`
     /// for more sub-steps than a `u16` holds.
-    pub(crate) fn to_config(&self) -> Result<Config<T>, clutch_code_t> {
+    pub(crate) fn to_config(self) -> Result<Config<T>, clutch_code_t> {
         let base = match self.base {
             CLUTCH_BASE_DEFAULT => T::default_config(),
             CLUTCH_BASE_PAPER => Config::paper(),
@@ -127,8 +127,16 @@ impl<T: Base> clutch_config<T> {
             Discretisation::Interval { .. } => Discretisation::Interval { substeps },
             Discretisation::PaperImpulse { .. } => Discretisation::PaperImpulse { substeps },
         };
-        let gains =
-            Gains { l_y: self.l_y, l_v: self.l_v, l_m: self.l_m, gamma: self.gamma, gamma_d: self.gamma_d, ..base.gains };
+        // Every field is set today; a gain added to clutch-observer later comes from the base.
+        #[allow(clippy::needless_update)]
+        let gains = Gains {
+            l_y: self.l_y,
+            l_v: self.l_v,
+            l_m: self.l_m,
+            gamma: self.gamma,
+            gamma_d: self.gamma_d,
+            ..base.gains
+        };
         Ok(Config {
             order,
             discretisation,
@@ -304,12 +312,10 @@ mod tests {
         assert_eq!((g.l_y, g.l_v, g.l_m, g.gamma, g.gamma_d), (11.0, 2100.0, 2e-5, c.gamma, 3e5));
         // Everything else is the base's.
         let d = Config::<f32>::default();
-        assert_eq!(Config { order: d.order, discretisation: d.discretisation, gains: d.gains, ..r }, Config {
-            sample_period: 2e-3,
-            theta0: [5.0, 6.0],
-            d0: 70.0,
-            ..d
-        });
+        assert_eq!(
+            Config { order: d.order, discretisation: d.discretisation, gains: d.gains, ..r },
+            Config { sample_period: 2e-3, theta0: [5.0, 6.0], d0: 70.0, ..d }
+        );
         // SAFETY: a pointer to a local.
         assert_eq!(unsafe { clutch_config_check(&c) }, CLUTCH_OK);
         // Each setting changes the tag.
