@@ -1,8 +1,9 @@
-//! The observer's robust laws outside Proposition 1 (leakage toward the nominal model, the
+//! The observer's laws outside Proposition 1 (the least-squares adaptation of the default
+//! with its pulsed valve timing; for the gradient laws leakage toward the nominal model, the
 //! dead zone on the adaptation error, the further adapted Coulomb level and conductance
-//! scales, the filtered friction speed, the bounded friction state): no Lyapunov decrease
-//! is claimed for them, so this checks what
-//! is claimed instead, boundedness. Long runs (20 s, 20 000 samples) on random admissible
+//! scales; the filtered friction speed, the bounded friction state): no Lyapunov decrease
+//! is claimed for them, so this checks what is claimed instead, boundedness, from random
+//! priors (initial estimates anywhere in a wide range). Long runs (20 s, 20 000 samples) on random admissible
 //! inputs, a plant whose Coulomb level and valve conductances differ from the model, and
 //! random sensor noise: every estimate stays finite, every adapted parameter inside its
 //! box, and the Lyapunov function (26) of the error stays bounded.
@@ -34,6 +35,9 @@ fn runner() -> TestRunner {
 /// One random run: the observer's options, the plant's mismatch and the input.
 #[derive(Debug, Clone, Copy)]
 struct Case {
+    /// Least squares (with this bandwidth, Hz, and memory, s) or the gradient laws.
+    least_squares: Option<(f64, f64)>,
+    pulsed: bool,
     speed: u8,
     drive: u8,
     leakage: f64,
@@ -52,10 +56,18 @@ fn case() -> impl Strategy<Value = Case> {
         (0u8..3, 0u8..3, (0.0..0.2f64, 0.0..0.05f64), 0.0..2.0f64),
         ((1.0..20.0f64, 1.0..20.0f64), 10.0..1e4f64),
         (0.8..1.2f64, (0.9..1.1f64, 0.9..1.1f64), 0.0..5e-5f64, any::<u64>()),
+        (prop::option::of((1.0..20.0f64, 1.0..100.0f64)), any::<bool>()),
     )
         .prop_map(
-            |((speed, drive, (leakage, dead_zone), gain_scale), ((t1, t2), d0), (f_ratio, (cs, ce), noise, seed))| {
+            |(
+                (speed, drive, (leakage, dead_zone), gain_scale),
+                ((t1, t2), d0),
+                (f_ratio, (cs, ce), noise, seed),
+                (least_squares, pulsed),
+            )| {
                 Case {
+                    least_squares,
+                    pulsed,
                     speed,
                     drive,
                     leakage,
@@ -75,6 +87,9 @@ fn case() -> impl Strategy<Value = Case> {
 /// The conductance-scale law of the mechanisms study (`conductance_scales`).
 const CONDUCTANCE_LAW: Law<f64> = Law { gain: 3.0, min: 0.5, max: 2.0 };
 
+/// The Coulomb law of the gradient adaptation (the default of before the least squares).
+const COULOMB_LAW: Law<f64> = Law { gain: 3000.0, min: 150.0, max: 600.0 };
+
 /// The default observer with the options of `c`; with `free`, the friction state unbounded
 /// (the paper's), the control that shows the property can fail.
 fn config(c: &Case, free: bool) -> Config<f64> {
@@ -85,22 +100,25 @@ fn config(c: &Case, free: bool) -> Config<f64> {
         _ => FrictionSpeed::Agreed { dead_band: 0.01 },
     };
     let drive = [FrictionDrive::FilteredAtRest, FrictionDrive::Filtered, FrictionDrive::Estimate][usize::from(c.drive)];
-    let law = |l: Option<Law<f64>>| l.map(|l| Law { gain: l.gain * c.gain_scale, ..l });
+    let law = |l: Law<f64>| Some(Law { gain: l.gain * c.gain_scale, ..l });
+    let adaptation = match c.least_squares {
+        Some((bandwidth, memory)) => Adaptation::LeastSquares(LeastSquares { bandwidth, memory, ..LeastSquares::default() }),
+        None => Adaptation::Gradient,
+    };
     Config {
+        adaptation,
+        valve_timing: if c.pulsed { d.valve_timing } else { ValveTiming::MeanValue },
         friction: Friction {
             speed,
             drive,
             state: if free { FrictionState::Free } else { FrictionState::Bounded },
             ..Friction::robust()
         },
+        // The gradient laws' options (the least squares ignore them): leakage, dead zone and
+        // both further laws, the conductance scales too, with the gains of the study scaled.
         leakage: Leakage { theta: c.leakage, d: c.leakage, extra: c.leakage },
         dead_zone: c.dead_zone,
-        // Both further laws, the conductance scales too (an option the default leaves off),
-        // with the gains of the study scaled.
-        extra_adaptation: ExtraAdaptation {
-            coulomb: law(d.extra_adaptation.coulomb),
-            conductances: law(Some(CONDUCTANCE_LAW)),
-        },
+        extra_adaptation: ExtraAdaptation { coulomb: law(COULOMB_LAW), conductances: law(CONDUCTANCE_LAW) },
         theta0: c.theta0,
         d0: c.d0,
         ..d
@@ -173,6 +191,11 @@ fn run(c: &Case, free: bool) -> Result<f64, TestCaseError> {
     else {
         return Err(TestCaseError::fail("the configuration has a projection box and both further laws"));
     };
+    // The interval of F_hat: the least squares' own, or the gradient law's.
+    let f_range = match &cfg.adaptation {
+        Adaptation::LeastSquares(ls) => (ls.f_range[0], ls.f_range[1]),
+        Adaptation::Gradient => (coulomb.min, coulomb.max),
+    };
     let h = 1e-4;
     let mut worst = 0.0f64;
     for k in 1..=20_000u32 {
@@ -189,7 +212,7 @@ fn run(c: &Case, free: bool) -> Result<f64, TestCaseError> {
             prop_assert!((theta_min[i]..=theta_max[i]).contains(&th), "theta_hat {th} at {k} ms");
         }
         prop_assert!((d_min..=d_max).contains(&e.d_hat), "D_hat {} at {k} ms", e.d_hat);
-        prop_assert!((coulomb.min..=coulomb.max).contains(&e.f_hat), "F_hat {} at {k} ms", e.f_hat);
+        prop_assert!((f_range.0..=f_range.1).contains(&e.f_hat), "F_hat {} at {k} ms", e.f_hat);
         for s in e.c_scale {
             prop_assert!((scales.min..=scales.max).contains(&s), "scale {s} at {k} ms");
         }

@@ -587,9 +587,15 @@ impl<T: Real> Regression<T> {
                 self.x.iter().zip(u).zip(c.lo.iter().zip(c.hi)).zip(c.scale).enumerate()
             {
                 let next = *x + ui * error;
-                if free.get(i).copied().unwrap_or(false) && (next < *lo / s || next > hi / s) {
-                    bound_hit = Some(i);
-                    break;
+                if free.get(i).copied().unwrap_or(false) {
+                    if next < *lo / s {
+                        bound_hit = Some((i, *lo / s));
+                        break;
+                    }
+                    if next > hi / s {
+                        bound_hit = Some((i, hi / s));
+                        break;
+                    }
                 }
             }
             match bound_hit {
@@ -599,11 +605,10 @@ impl<T: Real> Regression<T> {
                     }
                     return;
                 }
-                Some(i) => {
-                    if let (Some(x), Some(lo), Some(hi), Some(s), Some(f)) =
-                        (self.x.get_mut(i), c.lo.get(i), c.hi.get(i), c.scale.get(i), free.get_mut(i))
-                    {
-                        *x = x.limit(*lo / *s, *hi / *s);
+                Some((i, bound)) => {
+                    // It stops at the bound it would cross, and is held there for this step.
+                    if let (Some(x), Some(f)) = (self.x.get_mut(i), free.get_mut(i)) {
+                        *x = bound;
                         *f = false;
                     }
                 }
@@ -678,4 +683,109 @@ fn dot<T: Real>(a: &[T; REGRESSION_PARAMS], b: &[T; REGRESSION_PARAMS]) -> T {
         s += *x * *y;
     }
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clutch_model::{Params, Rng};
+
+    fn constants(ls: &LeastSquares<f64>) -> RegressionConstants<f64> {
+        let p = Params::<f64>::default();
+        RegressionConstants::new(ls, p.k_z / p.f, 1e-3, ([0.01; 2], [100.0; 2], [1.0, 1e5]))
+    }
+
+    #[test]
+    fn the_cholesky_solve_solves() {
+        // A random symmetric positive definite R = A A^T + I and a random v: R u = v.
+        let mut rng = Rng::new(3, 0);
+        for _ in 0..50 {
+            let a: [[f64; 4]; 4] = core::array::from_fn(|_| core::array::from_fn(|_| rng.normal()));
+            let r: [[f64; 4]; 4] = core::array::from_fn(|i| {
+                core::array::from_fn(|j| (0..4).map(|k| a[i][k] * a[j][k]).sum::<f64>() + if i == j { 1.0 } else { 0.0 })
+            });
+            let v: [f64; 4] = core::array::from_fn(|_| rng.normal());
+            let u = solve_spd(&r, v).unwrap();
+            for i in 0..4 {
+                let back: f64 = (0..4).map(|j| r[i][j] * u[j]).sum();
+                assert!((back - v[i]).abs() < 1e-10, "{back} {}", v[i]);
+            }
+        }
+        // Not positive definite: refused, not a wrong answer.
+        let mut r = [[0.0; 4]; 4];
+        r[0][0] = -1.0;
+        assert!(solve_spd(&r, [1.0; 4]).is_none());
+    }
+
+    #[test]
+    fn least_squares_recover_the_parameters_of_noisy_linear_data() {
+        // target = psi . x_true + noise, psi random: the estimate reaches x_true within a few
+        // standard errors, and a parameter that is not estimated stays where it started.
+        let ls = LeastSquares { residual: 1.0, ..LeastSquares::default() };
+        let c = constants(&ls);
+        let truth = [4.2, 5.3, 1.9, 3.1];
+        let mut reg = Regression::new(&c, [10.0, 10.0, 50.0, 300.0], 0.0, 0.0);
+        let mut rng = Rng::new(5, 1);
+        for _ in 0..20_000 {
+            let psi: [f64; 4] = core::array::from_fn(|_| 100.0 * rng.normal());
+            let target = dot(&psi, &truth) + rng.normal();
+            reg.rls(&c, psi, target);
+        }
+        for (x, t) in reg.x.iter().zip(truth) {
+            assert!((x - t).abs() < 1e-3, "{:?}", reg.x);
+        }
+        // F not estimated: a zero regressor and the unit information leave it alone.
+        let fixed = LeastSquares { coulomb: false, ..ls };
+        let c = constants(&fixed);
+        let mut reg = Regression::new(&c, [10.0, 10.0, 50.0, 300.0], 0.0, 0.0);
+        for _ in 0..2000 {
+            let psi = [100.0 * rng.normal(), 100.0 * rng.normal(), 100.0 * rng.normal(), 0.0];
+            reg.rls(&c, psi, dot(&psi, &truth));
+        }
+        assert_eq!(reg.x[3], 3.0);
+    }
+
+    #[test]
+    fn a_bound_holds_its_parameter_and_the_others_take_the_constrained_solution() {
+        // Data from x = (150, 2, 1, 1) (theta_1 far above its box of [0.01, 100]) with a
+        // regressor that couples theta_1 to theta_2: theta_1 stops at 100 and theta_2 fits
+        // what theta_1 cannot carry, instead of running away.
+        let ls = LeastSquares { residual: 1.0, ..LeastSquares::default() };
+        let c = constants(&ls);
+        let mut reg = Regression::new(&c, [10.0, 10.0, 1000.0, 100.0], 0.0, 0.0);
+        let mut rng = Rng::new(9, 2);
+        for _ in 0..20_000 {
+            let a = rng.normal();
+            let psi = [a, a + 0.1 * rng.normal(), rng.normal(), rng.normal()];
+            let target = psi[0] * 150.0 + psi[1] * 2.0 + psi[2] + psi[3];
+            reg.rls(&c, psi, target);
+        }
+        assert_eq!(reg.x[0], 100.0);
+        assert!(reg.x[1] > 40.0 && reg.x[1] < 60.0, "{:?}", reg.x);
+        assert!(reg.x.iter().all(|x| x.is_finite()));
+    }
+
+    #[test]
+    fn the_noise_estimate_finds_the_sensor_noise_and_the_friction_state_slides() {
+        // A piston at rest with a 20 um white position noise: the estimate is 20 um within
+        // 5 %, and the friction state, held at rest by the 3-sigma dead band, hardly moves (one
+        // sample in some 370 passes the band: measured 0.027 after 20 s).
+        let c = constants(&LeastSquares::default());
+        let model = Params::<f64>::default().validate().unwrap();
+        let mut reg = Regression::new(&c, [4.0, 5.0, 2000.0, 300.0], model.mass_a(1.013e5, 2e-3), 2e-3);
+        let mut rng = Rng::new(11, 3);
+        for _ in 0..20_000 {
+            let y = 2e-3 + 20e-6 * rng.normal();
+            reg.update(&c, &model, RegressionInput { y, p_b: 1.013e5 }, false);
+        }
+        let sigma = reg.noise.sqrt();
+        assert!((sigma / 20e-6 - 1.0).abs() < 0.05, "{sigma}");
+        assert!(reg.z.abs() < 0.1, "{}", reg.z);
+        // Sliding down at 3 mm/s through the same noise: the state reaches -1.
+        for k in 0..2000 {
+            let y = 2e-3 - 3e-3 * f64::from(k) * 1e-3 + 20e-6 * rng.normal();
+            reg.update(&c, &model, RegressionInput { y: y.max(0.0), p_b: 1.013e5 }, false);
+        }
+        assert!(reg.z < -0.99, "{}", reg.z);
+    }
 }
