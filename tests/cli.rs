@@ -586,6 +586,16 @@ fn study_arguments_are_checked_before_anything_runs() {
 fn simulate_with_observer_feedback_reports_both_trackings() {
     let d = empty_dir("feedback");
     let out = d.join("fed.mcap");
+    // Started at the truth with a tight prior, as an ECU starts from its stored
+    // calibration and its confidence in it: 6 s are too short for the least squares to
+    // converge from a wide prior with the position estimate fed back.
+    let stored = d.join("stored.json");
+    std::fs::write(
+        &stored,
+        r#"{"adaptation": {"LeastSquares": {"prior": [0.4, 0.5, 200, 30]}}, "theta0": [4, 5], "d0": 2000}"#,
+    )
+    .unwrap();
+    let stored = stored.to_str().unwrap();
     let o = clutch(&[
         "simulate",
         "--scenario",
@@ -596,12 +606,8 @@ fn simulate_with_observer_feedback_reports_both_trackings() {
         "full",
         "--feedback",
         "full",
-        // Started at the truth, as an ECU starts from its stored calibration: 6 s are too
-        // short for a start far from it to converge (the loop would not settle).
-        "--theta0",
-        "4,5",
-        "--d0",
-        "2000",
+        "--config",
+        stored,
         "--out",
         out.to_str().unwrap(),
         "-q",
@@ -612,24 +618,30 @@ fn simulate_with_observer_feedback_reports_both_trackings() {
     assert!(text.contains("true feedback") && !text.contains("UNSTABLE"), "{text}");
     assert!(clutch(&["doctor", out.to_str().unwrap()]).status.success());
     // Without a recording too, and with the position estimate.
-    let o = clutch(&[
-        "simulate",
-        "--duration",
-        "3",
-        "--observers",
-        "full",
-        "--feedback",
-        "full:y_hat",
-        "--theta0",
-        "4,5",
-        "--d0",
-        "2000",
-        "-q",
-    ]);
+    let with_position = |config: Option<&str>| {
+        let mut args = vec![
+            "simulate",
+            "--scenario",
+            "clean",
+            "--duration",
+            "3",
+            "--observers",
+            "full",
+            "--feedback",
+            "full:y_hat",
+        ];
+        if let Some(c) = config {
+            args.extend(["--config", c]);
+        }
+        args.push("-q");
+        clutch(&args)
+    };
+    let o = with_position(Some(stored));
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(stdout(&o).contains("observer full, y_hat"), "{}", stdout(&o));
-    // A loop that does not settle is reported, with exit status 1: 3 s from (10, 10).
-    let o = clutch(&["simulate", "--duration", "3", "--observers", "full", "--feedback", "full", "-q"]);
+    // A loop that does not settle is reported, with exit status 1: the position estimate
+    // fed back for 3 s from the default's start (10, 10), 50 with its wide prior.
+    let o = with_position(None);
     assert!(stdout(&o).contains("UNSTABLE"), "{}", stdout(&o));
     assert_clean_failure(&o, 1, "went unstable");
     // The fed observer must be among those run.

@@ -6,8 +6,10 @@ readable reprs, equality, pickling, immutable: ``replace(field=value)`` gives a 
 copy): :class:`Params` (Table I), :class:`Gains` (Table IV), :class:`Config` (the
 observer configuration, with :class:`TravelGating`, :class:`GammaSchedule`,
 :class:`ProjectionBox`, :class:`InputPolicy`, and the robustness options :class:`Friction`,
-:class:`ExtraAdaptation` with its :class:`Law`, :class:`Leakage`; ``Config.paper()`` is the
-paper's observer, ``Config()`` the project's default), :class:`Scenario` (a simulated run).
+:class:`ExtraAdaptation` with its :class:`Law`, :class:`Leakage`, and the least-squares
+adaptation :class:`LeastSquares`; ``Config.paper()`` is the paper's observer, ``Config()``
+the project's default), :class:`Ukf` (the joint unscented Kalman filter peer, usable
+wherever a ``Config`` is), :class:`Scenario` (a simulated run).
 
 - :func:`simulate` runs a scenario: a :class:`Run` of named numpy arrays.
 - :func:`run_observer` runs the observer over whole arrays (the GIL released): an
@@ -50,12 +52,14 @@ from ._clutch import (
     InputPolicy,
     Law,
     Leakage,
+    LeastSquares,
     Observer,
     ObserverState,
     Params,
     ProjectionBox,
     Scenario,
     TravelGating,
+    Ukf,
     __version__,
     gain_condition,
     paper_observers,
@@ -84,6 +88,8 @@ __all__ = [
     "Law",
     "ExtraAdaptation",
     "Leakage",
+    "LeastSquares",
+    "Ukf",
     "Scenario",
     "Run",
     "simulate",

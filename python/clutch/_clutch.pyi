@@ -18,6 +18,8 @@ __all__ = [
     "Law",
     "ExtraAdaptation",
     "Leakage",
+    "LeastSquares",
+    "Ukf",
     "Scenario",
     "Observer",
     "Estimate",
@@ -307,7 +309,53 @@ class Leakage:
     def __getnewargs_ex__(self) -> Tuple[Tuple[()], Dict[str, Any]]: ...
     def __eq__(self, value: object, /) -> bool: ...
 
+@final
+class LeastSquares:
+    """The least-squares adaptation of theta, D and F from the filtered force balance."""
+
+    def __new__(
+        cls,
+        *,
+        bandwidth: float = ...,
+        memory: float = ...,
+        residual: float = ...,
+        prior: Tuple[float, float, float, float] = ...,
+        coulomb: bool = ...,
+        smoothing: int = ...,
+        speed_noise: float = ...,
+        rest_sigmas: float = ...,
+        sliding_only: bool = ...,
+        settle: float = ...,
+        f_range: Tuple[float, float] = ...,
+    ) -> LeastSquares: ...
+    @property
+    def bandwidth(self) -> float: ...
+    @property
+    def memory(self) -> float: ...
+    @property
+    def residual(self) -> float: ...
+    @property
+    def prior(self) -> Tuple[float, float, float, float]: ...
+    @property
+    def coulomb(self) -> bool: ...
+    @property
+    def smoothing(self) -> int: ...
+    @property
+    def speed_noise(self) -> float: ...
+    @property
+    def rest_sigmas(self) -> float: ...
+    @property
+    def sliding_only(self) -> bool: ...
+    @property
+    def settle(self) -> float: ...
+    @property
+    def f_range(self) -> Tuple[float, float]: ...
+    def replace(self, **changes: Any) -> LeastSquares: ...
+    def __getnewargs_ex__(self) -> Tuple[Tuple[()], Dict[str, Any]]: ...
+    def __eq__(self, value: object, /) -> bool: ...
+
 _Gating = Union[str, TravelGating]
+_Adaptation = Union[str, LeastSquares]
 
 @final
 class Config:
@@ -319,6 +367,9 @@ class Config:
         params: Params = ...,
         gains: Gains = ...,
         order: str = ...,
+        valve_timing: str = ...,
+        pwm_period: int = ...,
+        adaptation: _Adaptation = ...,
         discretisation: str = ...,
         substeps: int = ...,
         gating: _Gating = ...,
@@ -341,6 +392,12 @@ class Config:
     def gains(self) -> Gains: ...
     @property
     def order(self) -> str: ...
+    @property
+    def valve_timing(self) -> str: ...
+    @property
+    def pwm_period(self) -> int: ...
+    @property
+    def adaptation(self) -> _Adaptation: ...
     @property
     def discretisation(self) -> str: ...
     @property
@@ -370,6 +427,52 @@ class Config:
     def replace(self, **changes: Any) -> Config: ...
     def __getnewargs_ex__(self) -> Tuple[Tuple[()], Dict[str, Any]]: ...
     def __eq__(self, value: object, /) -> bool: ...
+
+@final
+class Ukf:
+    """The joint unscented Kalman filter peer, usable wherever a Config is."""
+
+    def __new__(
+        cls,
+        *,
+        config: Optional[Config] = None,
+        coulomb: bool = ...,
+        conductances: bool = ...,
+        alpha: float = ...,
+        measurement: float = ...,
+        q_position: float = ...,
+        q_velocity: float = ...,
+        q_friction: float = ...,
+        q_mass: float = ...,
+        q_load: float = ...,
+        q_coulomb: float = ...,
+        q_conductances: float = ...,
+        p0_theta: float = ...,
+        p0_damping: float = ...,
+        p0_coulomb: float = ...,
+        p0_conductances: float = ...,
+    ) -> Ukf: ...
+    @property
+    def config(self) -> Config: ...
+    @property
+    def coulomb(self) -> bool: ...
+    @property
+    def conductances(self) -> bool: ...
+    @property
+    def alpha(self) -> float: ...
+    @property
+    def measurement(self) -> float: ...
+    @property
+    def q_velocity(self) -> float: ...
+    @property
+    def q_mass(self) -> float: ...
+    @property
+    def q_load(self) -> float: ...
+    def replace(self, **changes: Any) -> Ukf: ...
+    def __getnewargs_ex__(self) -> Tuple[Tuple[()], Dict[str, Any]]: ...
+    def __eq__(self, value: object, /) -> bool: ...
+
+_Estimator = Union[Config, Ukf]
 
 @final
 class Scenario:
@@ -533,23 +636,23 @@ def write_recording(
     encoding: str = "protobuf",
 ) -> Dict[str, Any]: ...
 def replay(
-    input: _Path, output: _Path, observers: Sequence[Tuple[str, Config]], encoding: str = "protobuf"
+    input: _Path, output: _Path, observers: Sequence[Tuple[str, _Estimator]], encoding: str = "protobuf"
 ) -> Dict[str, Any]: ...
 def replay_rows(
-    input: _Path, output: _Path, observers: Sequence[Tuple[str, Config]], encoding: str = "protobuf"
+    input: _Path, output: _Path, observers: Sequence[Tuple[str, _Estimator]], encoding: str = "protobuf"
 ) -> List[Dict[str, Any]]: ...
 def replay_many(
     inputs: Sequence[_Path],
     out_dir: _Path,
-    observers: Sequence[Tuple[str, Config]],
+    observers: Sequence[Tuple[str, _Estimator]],
     threads: Optional[int] = None,
     encoding: str = "protobuf",
 ) -> Tuple[List[Dict[str, Any]], str]: ...
 def fleet_plan(
-    inputs: Sequence[_Path], out_dir: _Path, observers: Sequence[Tuple[str, Config]]
+    inputs: Sequence[_Path], out_dir: _Path, observers: Sequence[Tuple[str, _Estimator]]
 ) -> Tuple[List[str], List[str]]: ...
 def simulation_metadata(
-    scenario: Scenario, observers: Sequence[Tuple[str, Config]] = ..., name: str = "custom"
+    scenario: Scenario, observers: Sequence[Tuple[str, _Estimator]] = ..., name: str = "custom"
 ) -> Dict[str, Dict[str, str]]: ...
 def params_metadata(params: Params) -> Dict[str, str]: ...
 def params_from_metadata(record: Dict[str, str]) -> Optional[Params]: ...
@@ -558,20 +661,20 @@ def lyapunov(
     params: Params, gains: Gains, truth: Dict[str, Any], estimate: Dict[str, Any], alpha: Optional[float] = None
 ) -> Optional[_F64]: ...
 def load_basis(params: Params, y: npt.ArrayLike) -> Tuple[_F64, _F64]: ...
-def paper_observers(base: Optional[Config] = None) -> List[Tuple[str, Config]]: ...
-def comparison_observers() -> List[Tuple[str, Config]]: ...
+def paper_observers(base: Optional[Config] = None) -> List[Tuple[str, _Estimator]]: ...
+def comparison_observers() -> List[Tuple[str, _Estimator]]: ...
 def simulate_observed(
-    scenario: Scenario, observers: List[Tuple[str, Config]]
+    scenario: Scenario, observers: List[Tuple[str, _Estimator]]
 ) -> Tuple[Dict[str, npt.NDArray[np.float64]], List[Tuple[str, Dict[str, npt.NDArray[Any]]]]]: ...
 def table_v(
     scenario: Scenario,
-    observers: Optional[Sequence[Tuple[str, Config]]] = None,
+    observers: Optional[Sequence[Tuple[str, _Estimator]]] = None,
     window: Optional[Tuple[float, float]] = None,
 ) -> List[Dict[str, Any]]: ...
 def study(
     scenarios: Sequence[Union[str, Tuple[str, Scenario]]],
     seeds: Sequence[int],
-    observers: Sequence[Tuple[str, Config]],
+    observers: Sequence[Tuple[str, _Estimator]],
     duration: float = 150.0,
     threads: Optional[int] = None,
     record_dir: Optional[str] = None,

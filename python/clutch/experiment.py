@@ -8,7 +8,7 @@ from typing import Dict, Mapping, Optional, Sequence, Tuple, Union
 from . import _clutch
 from ._clutch import Config, Scenario, comparison_observers, paper_observers, table_v
 from .observer import Estimates
-from .recording import Measurements, Recording, Truth
+from .recording import Estimator, Measurements, Recording, Truth
 from .simulation import Run
 
 __all__ = ["run_experiment", "paper_observers", "comparison_observers", "table_v", "recording_of"]
@@ -17,7 +17,7 @@ __all__ = ["run_experiment", "paper_observers", "comparison_observers", "table_v
 def recording_of(
     run: Run,
     estimates: Optional[Mapping[str, Estimates]] = None,
-    configs: Optional[Mapping[str, Config]] = None,
+    configs: Optional[Mapping[str, Estimator]] = None,
     name: str = "custom",
 ) -> Recording:
     """A :class:`Recording` of a simulated run and the estimates of observers on it (the
@@ -39,7 +39,7 @@ def recording_of(
 
 def run_experiment(
     scenario: Optional[Scenario] = None,
-    observers: Union[Mapping[str, Config], Sequence[Tuple[str, Config]], None] = None,
+    observers: Union[Mapping[str, Estimator], Sequence[Tuple[str, Estimator]], None] = None,
 ) -> Recording:
     """Simulate ``scenario`` (default: the realistic 150 s run) with each observer (name ->
     ``Config``; default: :func:`comparison_observers`, the paper's four and the project's

@@ -23,7 +23,7 @@ from typing import Any, Dict, List, Optional, Sequence, Tuple, Union
 
 from . import _clutch
 from ._clutch import Config
-from .recording import Observers, observer_list
+from .recording import Estimator, Observers, observer_list
 
 PathLike = Union[str, "os.PathLike[str]"]
 
@@ -36,7 +36,7 @@ COLUMNS = (
 
 
 def replay_file_rows(
-    input: PathLike, output: PathLike, observers: Sequence[Tuple[str, Config]], encoding: str = "protobuf"
+    input: PathLike, output: PathLike, observers: Sequence[Tuple[str, Estimator]], encoding: str = "protobuf"
 ) -> List[Dict[str, Any]]:
     """Replay one file (in Rust, the GIL released) and return its summary rows: the task a
     Dask worker runs. Never raises for the file itself (a damaged or missing input is a row

@@ -15,7 +15,7 @@ import numpy as np
 import numpy.typing as npt
 
 from . import _clutch
-from ._clutch import MEASUREMENT_FIELDS, TRUTH_FIELDS, Config, Params
+from ._clutch import MEASUREMENT_FIELDS, TRUTH_FIELDS, Config, Params, Ukf
 from ._columns import Columns
 from .observer import Estimates
 
@@ -167,10 +167,12 @@ def write_recording(
     return _clutch.write_recording(os.fspath(path), m, _as_dict(truth), est, metadata, encoding)
 
 
-Observers = Union[Mapping[str, Config], Sequence[Tuple[str, Config]]]
+#: One observer: the adaptive observer's ``Config`` or the ``Ukf`` peer.
+Estimator = Union[Config, Ukf]
+Observers = Union[Mapping[str, Estimator], Sequence[Tuple[str, Estimator]]]
 
 
-def observer_list(observers: Optional[Observers]) -> List[Tuple[str, Config]]:
+def observer_list(observers: Optional[Observers]) -> List[Tuple[str, Estimator]]:
     """``(name, Config)`` pairs of ``observers`` (a mapping or pairs); ``None`` gives the
     paper's four and the project's default from both initial conditions
     (:func:`clutch.comparison_observers`)."""

@@ -3,8 +3,10 @@
 
 use clutch_model::Real;
 
-/// The last `N` values pushed, newest first.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// The last `N` values pushed, newest first. Two rings are equal when they hold the same
+/// values in the same order (where the storage starts does not matter: a ring read back
+/// from its serialised form starts at index 0).
+#[derive(Debug, Clone, Copy)]
 pub(crate) struct Ring<T, const N: usize> {
     values: [T; N],
     /// Index of the newest value.
@@ -37,6 +39,13 @@ impl<T: Real, const N: usize> Ring<T, N> {
     /// The values newest first.
     pub(crate) fn iter(&self) -> impl Iterator<Item = T> + '_ {
         (0..N).map(move |age| self.get(age))
+    }
+}
+
+impl<T: PartialEq, const N: usize> PartialEq for Ring<T, N> {
+    fn eq(&self, other: &Self) -> bool {
+        (0..N)
+            .all(|age| self.values.get((self.head + age) % N.max(1)) == other.values.get((other.head + age) % N.max(1)))
     }
 }
 
@@ -85,6 +94,20 @@ mod tests {
         }
         assert_eq!((r.get(0), r.get(1), r.get(2), r.get(9)), (4.0, 3.0, 2.0, 2.0));
         assert_eq!(r.iter().collect::<heapless_vec::Vec3>(), heapless_vec::Vec3([4.0, 3.0, 2.0]));
+    }
+
+    #[test]
+    fn equality_is_by_the_values_in_order_not_by_storage() {
+        let mut a = Ring::<f64, 3>::filled(0.0);
+        for x in [1.0, 2.0, 3.0, 4.0] {
+            a.push(x);
+        }
+        // The same values newest first, stored from index 0.
+        let b = Ring::<f64, 3> { values: [4.0, 3.0, 2.0], head: 0 };
+        assert_ne!(a.head, b.head);
+        assert_eq!(a, b);
+        let c = Ring::<f64, 3> { values: [4.0, 2.0, 3.0], head: 0 };
+        assert_ne!(a, c);
     }
 
     mod heapless_vec {
