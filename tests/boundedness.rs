@@ -20,7 +20,7 @@ use clutch_model::{Duties, Integrator, Model, Params, PlantState, Rng};
 use clutch_observer::lyapunov::{Domain, Weights};
 use clutch_observer::{
     gain_condition, lyapunov, Adaptation, Config, ExtraAdaptation, Friction, FrictionDrive, FrictionSpeed,
-    FrictionState, Law, Leakage, Observer, ObserverVector, Projection, Sample, ValveTiming,
+    FrictionState, Gating, Law, Leakage, Observer, ObserverVector, Projection, Sample, ValveTiming,
 };
 use proptest::prelude::*;
 use proptest::test_runner::{Config as PtConfig, RngSeed, TestRunner};
@@ -108,6 +108,10 @@ fn config(c: &Case, free: bool) -> Config<f64> {
     let law = |l: Law<f64>| Some(Law { gain: l.gain * c.gain_scale, ..l });
     Config {
         adaptation: Adaptation::Gradient,
+        // The gradient laws with the gains and gating they were designed with (Table IV,
+        // travel gating: the default before the least squares).
+        gains: Config::paper().gains,
+        gating: Gating::default(),
         valve_timing: if c.pulsed { d.valve_timing } else { ValveTiming::MeanValue },
         friction: Friction {
             speed,
@@ -222,7 +226,8 @@ fn run(c: &Case, free: bool) -> Result<f64, TestCaseError> {
     Ok(worst)
 }
 
-/// Bound on max V / max(V(0), V_1) over a run (see `run`): measured up to 40.8 over the
+/// Bound on max V / max(V(0), V_1) over a run (see `run`): measured up to 39.4 (both valve
+/// timings; 40.8 with the mean-value timing alone) over the
 /// default 64 cases and 47.6 over 200; the free friction state of the control reaches
 /// 2093 within the first 24 cases (and 8e16 within 200). About three times the largest
 /// bounded measurement.
