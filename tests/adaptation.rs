@@ -1,8 +1,8 @@
-//! The default observer's adaptation (least squares on the force balance, design ref. 5
-//! and docs/accuracy.md): it finds each truck's load and damping from any prior, does not
-//! use a nominal `theta` or `D`, is consistent on the exact model, follows a wearing clutch
-//! and beats the unscented Kalman filter peer. Every scored run gives the observer a nominal
-//! model whose `theta` and `D` are not the truth (the prior rule of docs/accuracy.md).
+//! The default observer's adaptation (least squares on the force balance, docs/design.md §5.7):
+//! it finds each truck's load and damping from any prior, does not use a nominal `theta` or
+//! `D`, is consistent on the exact model, follows a wearing clutch and beats the unscented
+//! Kalman filter peer. Every scored run gives the observer a nominal model whose `theta` and
+//! `D` are not the truth (the prior rule of docs/design.md §7.6).
 
 mod common;
 

@@ -1,4 +1,4 @@
-//! Physics of clutch-model against the design reference: Appendix A, flows (15)-(16),
+//! Physics of clutch-model against docs/design.md §2 and §10: Appendix A, flows (15)-(16),
 //! equilibrium, integrator order, truth step, controller tracking, PWM vs mean value,
 //! determinism.
 
@@ -61,7 +61,7 @@ fn load_test_vector_of_the_design_reference() {
 #[test]
 fn lipschitz_constant_k() {
     let b = LoadBasis::<f64>::from_knots([0.0, 0.5e-3, 8e-3]).unwrap();
-    // Design reference: K = 1.60e6 1/m; exactly sqrt(1.6e6^2 + 1e5^2).
+    // docs/design.md §2.3: K = 1.60e6 1/m; exactly sqrt(1.6e6^2 + 1e5^2).
     assert!((b.k_max() - (1.6e6f64.powi(2) + 1e10).sqrt()).abs() < 1.0);
     // K bounds every finite difference of phi on a dense grid, and is nearly attained.
     let mut worst = 0.0f64;
@@ -233,7 +233,7 @@ fn rk4_is_fourth_order_on_a_smooth_segment() {
 // ---------------------------------------------------------------- PWM valve truth
 
 /// Largest allowed difference between the PWM truth's period-mean opening and the map
-/// (12)-(13), as a fraction of full opening (design reference section 2: 1e-3).
+/// (12)-(13), as a fraction of full opening (docs/design.md §2.5: 1e-3).
 const MEAN_OPENING_TOL: f64 = 1e-3;
 /// Sampling step of the opening trace, s: 1000 samples per 10 ms period. The opening is
 /// piecewise linear, so the trapezoid integral errs only in the steps that hold a kink, by
@@ -353,7 +353,7 @@ fn replay_p_a(sc: &Scenario, duties: &[Duties<f64>], substeps: u32) -> Vec<f64> 
     out
 }
 
-/// Halving the truth step changes p_A by less than 0.1 kPa (design reference section 2).
+/// Halving the truth step changes p_A by less than 0.1 kPa (docs/design.md §2.6).
 const STEP_HALVING_BOUND_PA: f64 = 100.0;
 /// In closed loop the controller's dead band turns a difference of a fraction of a pascal
 /// into an exhaust pulse one PWM period earlier or later, and its adaptive feedforward

@@ -1,4 +1,4 @@
-//! The observer against the design reference: right-hand side, one hand-computed step,
+//! The observer against docs/design.md §4, §5 and §10: right-hand side, one hand-computed step,
 //! consistency of the discretisation, convergence, the realistic scenario (Table V),
 //! f32 against f64, bad input, dropouts and spikes, a one-hour run.
 
@@ -16,7 +16,7 @@ use common::{clean, realistic, run, sample, sample32, table_v};
 /// Gains of the further adapted parameters (extra.rs): `(gamma_F, gamma_C)`.
 type ExtraGains = (f64, f64);
 
-/// The observer of design ref. 4 written out from the formulas, sharing no code with the
+/// The observer of docs/design.md §4 written out from the formulas, sharing no code with the
 /// crates: basis coefficients in closed form, flows in the ratio form of (9)-(10); with the
 /// further adapted `F_hat` and conductance scales of extra.rs.
 #[allow(clippy::too_many_arguments)]
@@ -229,7 +229,7 @@ fn drift(disc: Discretisation) -> (f64, f64) {
 
 /// Drift bounds of the default observer started at the truth on the clean recording
 /// (theta rel, D rel): measured 0.5 % / 2.0 % (the paper's observer: 1.3 % / 7.6 %), bound
-/// at the design reference's 2 % / 10 % for the paper's scheme.
+/// at the 2 % / 10 % of docs/design.md §10 for the paper's scheme.
 const DEFAULT_DRIFT_BOUNDS: (f64, f64) = (0.02, 0.10);
 
 #[test]
@@ -251,7 +251,7 @@ fn consistency_default_scheme_stays_at_the_truth_and_paper_impulse_drifts() {
     println!("  Interval N=20:           {th_20:.4} {d_20:.4}");
     println!("  Interval N=40:           {th_40:.4} {d_40:.4}");
     println!("  PaperImpulse N=10:       {th_imp:.4} {d_imp:.4}");
-    // Design ref. 10: within 2 % / 10 % with the default scheme ...
+    // docs/design.md §10: within 2 % / 10 % with the default scheme ...
     assert!(th < 0.02 && d < 0.10, "{th} {d}");
     // ... and the literal Appendix B reading drifts at least three times as much in D.
     assert!(d_imp > 3.0 * d, "{d_imp} vs {d}");
@@ -723,7 +723,7 @@ fn travel_gating_is_on_in_slow_motion_and_off_at_standstill_with_noise() {
         100.0 * on_still
     );
     // Enough of both for the fractions to mean something: measured 8941 and 68 278 samples
-    // with the tracking controller of DESIGN.md section 7 (which reaches the slip speeds
+    // with the tracking controller of docs/design.md §7.2 (which reaches the slip speeds
     // less often than the old one).
     assert!(slow > 7_000 && still > 40_000);
     assert!(on_slow > 0.99, "{on_slow}");

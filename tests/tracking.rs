@@ -1,5 +1,5 @@
 //! Tracking quality of the stand-in truck's controller per segment of the reference
-//! (design reference section 7, issue 11), and the segment classification of simulated
+//! (docs/design.md §7.8, issue 11), and the segment classification of simulated
 //! runs with a jittered reference.
 
 use clutch_model::{ControllerGains, Phase, Scenario, Tracking, TrackingMetrics};

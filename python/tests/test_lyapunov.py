@@ -47,6 +47,6 @@ def test_lyapunov_is_zero_at_the_truth_and_positive_elsewhere(run: clutch.Run) -
 
 
 def test_load_curve_matches_the_design_test_vector() -> None:
-    # The design reference's load test vector: 2525 N at 2 mm for theta = (4, 5).
+    # The load test vector of docs/design.md §2.3: 2525 N at 2 mm for theta = (4, 5).
     f = clutch.load_curve(Params(), [0.0, 2e-3], (4.0, 5.0))
     assert f[0] == pytest.approx(0.0, abs=1e-9) and f[1] == pytest.approx(2525.0, abs=1e-9)

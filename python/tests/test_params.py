@@ -26,7 +26,7 @@ ALL = [Params, Gains, TravelGating, GammaSchedule, ProjectionBox, InputPolicy, C
 
 def test_paper_defaults() -> None:
     p = Params()
-    # Table I / design reference values, and the load test vector's theta = (4, 5).
+    # Table I / docs/design.md §3.1 values, and the load test vector's theta = (4, 5).
     assert (p.m, p.a_a, p.p_s, p.theta, p.knots, p.y_max) == (10.0, 0.0123, 9.5e5, (4.0, 5.0), (0.0, 0.5e-3, 8e-3), 15e-3)
     g = Gains()
     assert (g.l_y, g.l_v, g.l_m, g.gamma, g.gamma_d) == (10.0, 2000.0, 1e-5, ((0.1, 0.0), (0.0, 0.1)), 4e5)

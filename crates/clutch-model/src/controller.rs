@@ -1,8 +1,8 @@
 //! The tracking controller that drives the valves in simulation.
 //!
 //! Not the paper's contribution: it has to excite the plant the way the truck's controller
-//! did, and so track the reference the way a production controller does (design reference
-//! section 7: an overshooting stand-in spends time in the load plateau the truck did not).
+//! did, and so track the reference the way a production controller does (docs/design.md §7.2:
+//! an overshooting stand-in spends time in the load plateau the truck did not).
 //! It runs once per PWM period `h`, at the period start `t`, and its duties are latched for
 //! the period. It uses the nominal model and the true state.
 //!

@@ -21,7 +21,7 @@ const DRAW_STREAM: u64 = 0x7E0C_C0DE;
 /// Ranges of the factors that multiply the truth's parameters, one draw per seed.
 ///
 /// Each range is `(lo, hi)`; `(1, 1)` keeps that parameter at the scenario's truth. The
-/// defaults ([`TruthSpread::trucks`]) are those of the design reference's family of trucks.
+/// defaults ([`TruthSpread::trucks`]) are those of the family of trucks of docs/design.md §7.5.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
@@ -65,7 +65,7 @@ pub struct TruthFactors {
 }
 
 impl TruthSpread {
-    /// The family of trucks of the design reference: `theta_i` x U(0.7, 1.3), `D` x
+    /// The family of trucks of docs/design.md §7.5: `theta_i` x U(0.7, 1.3), `D` x
     /// log-uniform(0.5, 2), `F` x U(0.9, 1.2), `K_z` x U(0.8, 1.05), each valve conductance
     /// x U(0.95, 1.05).
     pub fn trucks() -> Self {
@@ -148,7 +148,7 @@ impl Default for Drift {
 }
 
 impl Drift {
-    /// The `wear` drift of the design reference: `theta` 20 % up and `D` 30 % down.
+    /// The `wear` drift of docs/design.md §7.5: `theta` 20 % up and `D` 30 % down.
     pub fn wear() -> Self {
         Self { theta: 0.2, d: -0.3 }
     }

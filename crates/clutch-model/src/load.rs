@@ -8,7 +8,7 @@ use crate::real::Real;
 /// Value of `phi_1` at `k2` and above (Appendix A), N per unit of `theta_1`.
 pub const PHI1_PLATEAU: f64 = 400.0;
 /// Slope of the linear piece of `phi_2` on `[k1, k2)` (Appendix A), N/m per unit of
-/// `theta_2`. The paper's text says "one"; its matrix `B_2` imposes `1e5` (design ref. 9.1).
+/// `theta_2`. The paper's text says "one"; its matrix `B_2` imposes `1e5` (docs/design.md §9.1).
 pub const PHI2_SLOPE: f64 = 1e5;
 
 /// The two load basis functions `phi(y) = (phi_1(y), phi_2(y))` of Appendix A, with the

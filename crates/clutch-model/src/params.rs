@@ -6,7 +6,7 @@ use crate::real::Real;
 
 /// Physical parameters of the clutch actuator (Table I), SI units throughout.
 ///
-/// The defaults are those of the project's design reference; each field says where its
+/// The defaults are those of docs/design.md §3.1; each field says where its
 /// value comes from. Build a [`Model`] with [`Params::validate`], which checks every field
 /// once; the physics functions then take the validated model.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -225,7 +225,7 @@ mod tests {
 
     #[test]
     fn the_plain_ramp_error_it_corrects() {
-        // Design reference section 2: a pulse of u P gives about 0.17 at u = 0.07, where
+        // docs/design.md §2.5: a pulse of u P gives about 0.17 at u = 0.07, where
         // the map gives 0.03; the rule's pulse gives the map.
         let rule = PulseRule::new(&ValveTiming::default(), 0.05, 0.75).unwrap();
         assert!((rule.mean_of_on_time(0.07 * 0.01) - 0.17).abs() < 1e-12);

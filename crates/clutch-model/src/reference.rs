@@ -6,7 +6,7 @@ use crate::rng::Rng;
 /// One period of the reference: disengage, hold, partly re-engage, slip slowly, close.
 ///
 /// Times are seconds from the start of the period, positions metres. Defaults are the
-/// design reference's reconstruction: engaged at 0 for 0.30 s; ramp to 9 mm in 0.15 s;
+/// reconstruction of docs/design.md §7.1: engaged at 0 for 0.30 s; ramp to 9 mm in 0.15 s;
 /// hold until 1.25 s; ramp to 3 mm in 0.10 s; slow slip ramp to 0.5 mm until 2.15 s;
 /// close to 0 by 2.25 s; hold to 2.5 s.
 #[derive(Debug, Clone, Copy, PartialEq)]

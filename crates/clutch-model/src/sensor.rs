@@ -19,11 +19,11 @@ pub struct Vibration {
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(default))]
 pub struct SensorConfig {
-    /// Standard deviation of white Gaussian position noise, m (design ref.: 0.02 mm).
+    /// Standard deviation of white Gaussian position noise, m (docs/design.md §7.3: 0.02 mm).
     pub noise_std: Option<f64>,
-    /// Quantisation step of the position reading, m (design ref.: 0.01 mm).
+    /// Quantisation step of the position reading, m (docs/design.md §7.3: 0.01 mm).
     pub quantum: Option<f64>,
-    /// Engine vibration (design ref.: 0.02 mm at 30 Hz; the phase is drawn from the seed).
+    /// Engine vibration (docs/design.md §7.3: 0.02 mm at 30 Hz; the phase is drawn from the seed).
     pub vibration: Option<Vibration>,
     /// Standard deviation of the chamber-A pressure measurement noise, Pa (2 kPa). This
     /// pressure is recorded for validation only; the observer never sees it.
@@ -31,7 +31,7 @@ pub struct SensorConfig {
 }
 
 impl SensorConfig {
-    /// The production sensor of the design reference: every imperfection on.
+    /// The production sensor of docs/design.md §7.3: every imperfection on.
     pub fn realistic() -> Self {
         Self {
             noise_std: Some(0.02e-3),

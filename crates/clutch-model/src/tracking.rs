@@ -1,5 +1,5 @@
-//! Tracking quality per segment of the reference sequence (design reference section 7:
-//! "report overshoot and tracking RMS per segment of the sequence").
+//! Tracking quality per segment of the reference sequence (docs/design.md §7.8: overshoot
+//! and tracking RMS per segment of the sequence).
 //!
 //! [`Tracking`] is fed `(t, reference, y)` one sample at a time and classifies each sample
 //! by the [`Phase`] its time belongs to, asking the [`Reference`] itself (so per-period

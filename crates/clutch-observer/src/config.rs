@@ -21,7 +21,8 @@ use crate::valve_timing::ValveTiming;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum Order {
-    /// The full-order observer (18)-(20), with the position estimate `y_hat`.
+    /// The full-order observer (18)-(20), with the position estimate `y_hat` (the paper's
+    /// contribution; both `Config::paper()` and `Config::default()`).
     #[default]
     Full,
     /// The reduced-order baseline (the paper's reference \[24\]): no `y_hat` state, `phi`
@@ -56,7 +57,7 @@ impl FromStr for Order {
     }
 }
 
-/// How the continuous observer is discretised between 1 ms samples (design ref. 5).
+/// How the continuous observer is discretised between 1 ms samples (docs/design.md §5.1).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
@@ -70,7 +71,7 @@ pub enum Discretisation {
     },
     /// The literal reading of Appendix B as it runs in real time, for comparison: the
     /// displacement of the previous interval enters the first sub-step as an impulse, and
-    /// all sub-steps hold the previous position. Biases `D_hat` (design ref. 5).
+    /// all sub-steps hold the previous position. Biases `D_hat` (docs/design.md §5.2).
     PaperImpulse {
         /// Euler sub-steps per sample.
         substeps: u16,
@@ -129,6 +130,9 @@ impl FromStr for Discretisation {
 }
 
 impl Default for Discretisation {
+    /// [`Interval`](Self::Interval) with [`DEFAULT_SUBSTEPS`]: used by both `Config::paper()`
+    /// and `Config::default()`, the project's reading of Appendix B at the paper's 0.1 ms step
+    /// ([`PaperImpulse`](Self::PaperImpulse) is the literal reading, kept for comparison).
     fn default() -> Self {
         Self::Interval { substeps: DEFAULT_SUBSTEPS }
     }
@@ -185,7 +189,8 @@ impl<T: Real> Adaptation<T> {
 }
 
 impl<T> Default for Adaptation<T> {
-    /// The paper's gradient laws.
+    /// The paper's choice, the gradient laws (19)-(20), which `Config::paper()` uses. The
+    /// robust choice of `Config::default()` is [`LeastSquares`](Self::LeastSquares).
     fn default() -> Self {
         Self::Gradient
     }
@@ -202,6 +207,14 @@ impl<T> Default for Adaptation<T> {
 pub const DEFAULT_SUBSTEPS: u16 = 10;
 
 /// Everything the observer needs besides the samples.
+///
+/// **Which observer.** Many fields have a paper's choice and a robust one (the friction
+/// options, the adaptation, the valve timing, the gating, the Gamma schedule, the mass
+/// injection `l_m`). [`Config::paper()`](Config::paper) and `Config::default()` are the only
+/// places that pick between them; each sub-struct's `Default` says which of the two it is (or
+/// that both configurations use it), and anything else that builds a `Config` (the command
+/// line, the observer files, the Python binding, the C interface, the tests) starts from one of
+/// the two and changes named fields. The table is in docs/design.md §1.1.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(
@@ -279,6 +292,9 @@ impl Default for Config<f64> {
     ///
     /// The initial condition is the paper's first, `theta0 = (10, 10)`, `D0 = 50`; from any
     /// other the estimates converge to the same values within the first tens of seconds.
+    ///
+    /// With [`Config::paper`], the only place that picks between the paper's and the robust
+    /// choice of an option (see [`Config`]).
     fn default() -> Self {
         let paper = Self::paper();
         Self {
@@ -331,6 +347,9 @@ impl<T: Real> Config<T> {
     /// in 3-6 mm, projection onto a wide box, the first initial condition of Fig. 5
     /// (`theta0 = (10, 10)`, `D0 = 50`). Kept beside any improved default so that the
     /// comparison with the paper's Table V stays reproducible.
+    ///
+    /// With `Config::default()`, the only place that picks between the paper's and the
+    /// robust choice of an option (see [`Config`]).
     pub fn paper() -> Self {
         paper_f64().cast()
     }

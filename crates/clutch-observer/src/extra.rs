@@ -1,6 +1,6 @@
 //! Further adapted parameters, beyond the paper's `theta` and `D`: the Coulomb friction
 //! level `F` and a scale on each valve conductance, which a calibrated actuator still gets
-//! wrong by several percent (design ref. 7).
+//! wrong by several percent (docs/design.md §7.4).
 //!
 //! Without them the adaptation of `theta` and `D` absorbs the calibration mismatch: on the
 //! clean mean-value plant with the `realistic` mismatch and a perfect sensor, the paper's
@@ -88,7 +88,9 @@ pub struct ExtraAdaptation<T> {
 }
 
 impl<T> Default for ExtraAdaptation<T> {
-    /// Nothing further adapted: the paper.
+    /// Nothing further adapted: the paper's choice, which both `Config::paper()` and
+    /// `Config::default()` use (these laws are options of the gradient adaptation, which the
+    /// default replaces by least squares).
     fn default() -> Self {
         Self { coulomb: None, conductances: None }
     }

@@ -6,7 +6,7 @@
 //! differences of `y` average about 0.023 m/s at rest: `(K_z/F) |dy/dt|` is then a decay of
 //! several hundred per second, so `z_hat` forgets the presliding state within
 //! milliseconds, and the friction that holds the piston at standstill goes into the load
-//! and damping estimates and into `m_hat_A` instead (design ref. 10). The other choices
+//! and damping estimates and into `m_hat_A` instead (docs/design.md §5.4). The other choices
 //! here trade the proof for robustness to that noise.
 
 use clutch_model::Real;
@@ -98,7 +98,8 @@ pub struct Friction<T> {
 }
 
 impl Default for Friction<f64> {
-    /// [`Friction::robust`], the default of [`Config::default`](crate::Config).
+    /// The robust choice, [`Friction::robust`], which `Config::default()` uses;
+    /// `Config::paper()` uses the paper's, [`Friction::paper`].
     fn default() -> Self {
         Self::robust()
     }

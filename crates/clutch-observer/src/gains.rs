@@ -54,12 +54,15 @@ pub struct Gains<T> {
 }
 
 impl Default for Gains<f64> {
+    /// Table IV: the paper's choice. `Config::paper()` takes it as it is, `Config::default()`
+    /// with a tenth of its `l_m` (`DEFAULT_L_M`, docs/design.md §3.2).
     fn default() -> Self {
         Self { l_y: 10.0, l_v: 2000.0, l_m: 1e-5, gamma: [[0.1, 0.0], [0.0, 0.1]], gamma_d: 4e5 }
     }
 }
 
 impl Default for Gains<f32> {
+    /// Table IV (the paper's choice) rounded to `f32`.
     fn default() -> Self {
         Gains::<f64>::default().cast()
     }

@@ -47,6 +47,10 @@ pub const DEFAULT_TRAVEL_WINDOW: u16 = 60;
 pub const DEFAULT_MIN_TRAVEL: f64 = 0.05e-3;
 
 impl Default for Gating<f64> {
+    /// The paper's choice: the travel rule (60 samples, 0.05 mm), adaptation shut down at
+    /// standstill, which `Config::paper()` uses. The robust choice of `Config::default()` is
+    /// [`Always`](Self::Always): its least squares update only while the piston slides, by
+    /// themselves (docs/design.md §5.6 and §5.7).
     fn default() -> Self {
         Self::Travel { window: DEFAULT_TRAVEL_WINDOW, min_travel: DEFAULT_MIN_TRAVEL }
     }

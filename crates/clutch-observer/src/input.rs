@@ -35,6 +35,8 @@ pub struct InputPolicy<T> {
 }
 
 impl Default for InputPolicy<f64> {
+    /// Used by both `Config::paper()` and `Config::default()`: the paper has no bad-input
+    /// policy, so there is no choice between its observer and the robust one here.
     fn default() -> Self {
         Self { margin: 1e-3, max_jump: 1e-3, stale_after: 20, settle: 200 }
     }

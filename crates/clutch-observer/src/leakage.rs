@@ -30,7 +30,10 @@ pub struct Leakage<T> {
 }
 
 impl Default for Leakage<f64> {
-    /// No leakage: the paper.
+    /// No leakage: the paper's choice, which both `Config::paper()` and `Config::default()`
+    /// use (leakage is an option of the gradient adaptation, which the default replaces by
+    /// least squares; it pulls toward the nominal `theta` and `D`, on which no score may
+    /// rest: docs/design.md §7.6).
     fn default() -> Self {
         Self { theta: 0.0, d: 0.0, extra: 0.0 }
     }

@@ -242,7 +242,7 @@ pub fn lyapunov_rate_from<T: Real>(
 }
 
 /// `dV/dt` along the crates' own right-hand sides: the plant (17) (`Model::rhs`, mean-value
-/// valves, no end stops) and the full-order observer (section 4) with `dy/dt = v`, the
+/// valves, no end stops) and the full-order observer (docs/design.md §4) with `dy/dt = v`, the
 /// measured `y` equal to the true one, constant Gamma, no gating and no projection.
 pub fn lyapunov_rate<T: Real>(
     model: &Model<T>,

@@ -36,7 +36,10 @@ pub const DEFAULT_D_MAX: f64 = 1e5;
 
 impl Default for Projection<f64> {
     /// `theta_hat` in `[0.01, 100]^2`, `D_hat` in `[1, 1e5]` N s/m: wide enough for both
-    /// of the paper's initial conditions and far from the truth (4, 5), 2000.
+    /// of the paper's initial conditions and far from the truth (4, 5), 2000. Neither the
+    /// paper's nor the robust choice: the paper states no bounds, and both `Config::paper()`
+    /// and `Config::default()` use this box (the least squares as their intervals of `theta`
+    /// and `D`).
     fn default() -> Self {
         Self::Box {
             theta_min: DEFAULT_THETA_MIN,

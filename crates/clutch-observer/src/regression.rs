@@ -144,12 +144,16 @@ pub struct LeastSquares<T> {
 }
 
 impl Default for LeastSquares<f32> {
+    /// The robust choice (see the `f64` impl) rounded to `f32`.
     fn default() -> Self {
         LeastSquares::<f64>::default().cast()
     }
 }
 
 impl Default for LeastSquares<f64> {
+    /// The robust choice: the settings `Config::default()` adapts with (each field's doc gives
+    /// its value and why). The paper has no least squares: `Config::paper()` adapts by the
+    /// gradient laws (19)-(20) instead.
     fn default() -> Self {
         Self {
             bandwidth: 7.0,

@@ -7,7 +7,7 @@ use crate::error::{check_range, ConfigError};
 /// Gamma times `factor` while the position at which `phi` is evaluated lies in `[lo, hi]`.
 ///
 /// The paper motivates the region by the steep real load curve there; the B-spline basis
-/// is steepest in 0-0.5 mm instead (design ref. 9.7), and the region is kept as the paper
+/// is steepest in 0-0.5 mm instead (docs/design.md §9.7), and the region is kept as the paper
 /// ran it.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
@@ -22,6 +22,8 @@ pub struct GammaSchedule<T> {
 }
 
 impl Default for GammaSchedule<f64> {
+    /// The paper's choice: Gamma x30 in 3-6 mm (Section IV), which `Config::paper()` uses.
+    /// `Config::default()` has no schedule (`Config::schedule` is `None`).
     fn default() -> Self {
         Self { lo: 3e-3, hi: 6e-3, factor: 30.0 }
     }

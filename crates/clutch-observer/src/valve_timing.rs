@@ -21,13 +21,18 @@ use clutch_model::{Opening, Real};
 use crate::error::{check_range, ConfigError};
 
 /// How the valve flows (18d) are spread over a PWM period.
+///
+/// There is no `Default`: `Config::paper()` picks [`ValveTiming::MeanValue`] (the paper's
+/// choice) and `Config::default()` picks [`ValveTiming::Pulsed`] with a period of 10 samples
+/// (the robust choice), docs/design.md §5.5.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub enum ValveTiming {
-    /// Evenly, at the mean opening (12)-(13) (the paper's model (17)).
+    /// Evenly, at the mean opening (12)-(13) (the paper's model (17)): the paper's choice.
     MeanValue,
-    /// From the start of each period, for the fraction of it the mean opening gives.
+    /// From the start of each period, for the fraction of it the mean opening gives: the
+    /// robust choice.
     Pulsed {
         /// The PWM period, samples (10: 100 Hz at 1 ms sampling).
         period: u16,

@@ -6,7 +6,7 @@ use super::shared::{shared_rhs, RhsInput};
 use super::state::ObserverVector;
 use crate::gains::Gains;
 
-/// Right-hand side of the full-order observer (18)-(20) (design ref. 4):
+/// Right-hand side of the full-order observer (18)-(20) (docs/design.md §4):
 ///
 /// ```text
 /// dy_hat/dt   = v_hat + l_y (y - y_hat)                                          (18a)

@@ -1,4 +1,4 @@
-//! The discrete-time adaptive observer (design ref. 5), full and reduced order.
+//! The discrete-time adaptive observer (docs/design.md §5), full and reduced order.
 //!
 //! - [`full_order_rhs`] (`full.rs`) and [`reduced_order_rhs`] (`reduced.rs`): the continuous
 //!   right-hand sides of the two orders, built on the part they share (`shared.rs`).
@@ -167,7 +167,7 @@ impl<T: Real> Observer<T> {
 
     /// Consume one sample and return the estimate at its time.
     ///
-    /// Integrates the interval that ended at this sample (design ref. 5) with the duties
+    /// Integrates the interval that ended at this sample (docs/design.md §5.1) with the duties
     /// applied during it: classify the sample, integrate its interval, report. Bad input
     /// never panics and never makes the state non-finite: see
     /// [`InputPolicy`](crate::InputPolicy) for what is rejected and what the status says.

@@ -1,6 +1,7 @@
-//! The discrete-time scheme of design ref. 5: how one sample interval is integrated in `N`
-//! explicit Euler sub-steps, in the default `Interval` reading, in the literal Appendix B
-//! reading (`PaperImpulse`), and open-loop when the sample cannot be used.
+//! The discrete-time scheme of docs/design.md §5.1 and §5.2: how one sample interval is
+//! integrated in `N` explicit Euler sub-steps, in the default `Interval` reading, in the
+//! literal Appendix B reading (`PaperImpulse`), and open-loop when the sample cannot be used
+//! (docs/design.md §5.8).
 
 use clutch_model::{Model, Opening, Real};
 
@@ -74,7 +75,7 @@ impl<T: Real> Scheme<T> {
         }
     }
 
-    /// One explicit Euler sub-step of length `h` (design ref. 5), with the exact update
+    /// One explicit Euler sub-step of length `h` (docs/design.md §5.1), with the exact update
     /// of the `|dy/dt| z_hat` part of (18c): `z' = z exp(-(K_z/F)|dy/dt| h) + (K_z/F) h v_hat`.
     /// Plain Euler of that term is unstable once `(K_z/F)|dy/dt| h > 2`.
     #[inline(always)]

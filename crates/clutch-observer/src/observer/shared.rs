@@ -112,7 +112,7 @@ pub(crate) fn shared_rhs<T: Real>(
     }
 }
 
-/// Right-hand side of the chosen order (section 4 of the design reference).
+/// Right-hand side of the chosen order (docs/design.md §4).
 #[inline(always)]
 pub fn observer_rhs<T: Real>(
     order: Order,
