@@ -42,7 +42,10 @@ fn previous_default() -> Config<f64> {
         valve_timing: ValveTiming::MeanValue,
         gating: Gating::default(),
         gains: Config::paper().gains,
-        extra_adaptation: ExtraAdaptation { coulomb: Some(Law { gain: 3000.0, min: 150.0, max: 600.0 }), conductances: None },
+        extra_adaptation: ExtraAdaptation {
+            coulomb: Some(Law { gain: 3000.0, min: 150.0, max: 600.0 }),
+            conductances: None,
+        },
         leakage: Leakage { theta: 0.1, d: 0.1, extra: 0.1 },
         dead_zone: 0.04,
         ..d

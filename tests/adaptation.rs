@@ -58,7 +58,9 @@ fn the_default_finds_each_trucks_load_and_damping_from_both_initial_conditions()
                 e.d_hat,
                 truth.d
             );
-            assert!(err(e.theta_hat[0], truth.theta[0]) < THETA_GOAL && err(e.theta_hat[1], truth.theta[1]) < THETA_GOAL);
+            assert!(
+                err(e.theta_hat[0], truth.theta[0]) < THETA_GOAL && err(e.theta_hat[1], truth.theta[1]) < THETA_GOAL
+            );
             assert!(err(e.d_hat, truth.d) < D_GOAL, "{} against {}", e.d_hat, truth.d);
             assert!(mean < TRUCK_MISMATCH_MEAN_GOAL, "{mean}");
             // No fault and nothing rejected on a run with nothing wrong in its samples.
@@ -78,7 +80,8 @@ fn the_default_does_not_use_a_nominal_theta_or_d() {
     // for bit, on `realistic` (whose nominal is its truth) and on a truck.
     for (name, seed) in [("realistic", 1), ("truck", 2)] {
         let (_, samples) = simulate(name, seed, 30.0);
-        let runs: Vec<Vec<Estimate<f64>>> = [1.0, 0.7, 1.3].into_iter().map(|k| run(&samples, nominal_scaled(k))).collect();
+        let runs: Vec<Vec<Estimate<f64>>> =
+            [1.0, 0.7, 1.3].into_iter().map(|k| run(&samples, nominal_scaled(k))).collect();
         assert!(runs[1] == runs[0] && runs[2] == runs[0], "{name}: the nominal theta or D changed an estimate");
     }
     // The test can fail: the gradient laws' leakage toward the nominal values does use them.
@@ -107,8 +110,16 @@ fn on_the_exact_model_the_estimates_converge_to_the_truth() {
             let est = run(samples, cfg);
             let (_, mean) = table_v(&est, samples);
             let e = est.last().copied().unwrap_or_default();
-            println!("clean from {theta0:?}, {d0}, nominal x{k}: {:.3} kPa, theta {:?}, D {:.0}", mean / 1e3, e.theta_hat, e.d_hat);
-            assert!((e.theta_hat[0] / 4.0 - 1.0).abs() < CLEAN_THETA_GOAL && (e.theta_hat[1] / 5.0 - 1.0).abs() < CLEAN_THETA_GOAL);
+            println!(
+                "clean from {theta0:?}, {d0}, nominal x{k}: {:.3} kPa, theta {:?}, D {:.0}",
+                mean / 1e3,
+                e.theta_hat,
+                e.d_hat
+            );
+            assert!(
+                (e.theta_hat[0] / 4.0 - 1.0).abs() < CLEAN_THETA_GOAL
+                    && (e.theta_hat[1] / 5.0 - 1.0).abs() < CLEAN_THETA_GOAL
+            );
             assert!(mean < CLEAN_MEAN_GOAL, "{mean}");
         }
     }
@@ -143,7 +154,11 @@ fn a_wearing_clutch_is_followed_over_an_hour() {
         }
     }
     let mean = sum / f64::from(n);
-    println!("wear, seed 1: theta within {:.2} % over the last 1800 s, {:.2} kPa over the last 10 s", worst * 100.0, mean / 1e3);
+    println!(
+        "wear, seed 1: theta within {:.2} % over the last 1800 s, {:.2} kPa over the last 10 s",
+        worst * 100.0,
+        mean / 1e3
+    );
     assert!(worst < WEAR_THETA_GOAL && mean < WEAR_MEAN_GOAL, "{worst} {mean}");
 }
 
@@ -155,8 +170,14 @@ fn the_default_beats_the_kalman_filter_peer_and_the_papers_observer_on_realistic
     let (_, default) = table_v(&run(samples, Config::default()), samples);
     let (_, paper) = table_v(&run(samples, Config::paper()), samples);
     let mut ukf = Ukf::new(&Config::default(), UkfConfig::default(), sample(&samples[0])).unwrap();
-    let est: Vec<Estimate<f64>> = std::iter::once(ukf.estimate()).chain(samples[1..].iter().map(|s| ukf.update(&sample(s)))).collect();
+    let est: Vec<Estimate<f64>> =
+        std::iter::once(ukf.estimate()).chain(samples[1..].iter().map(|s| ukf.update(&sample(s)))).collect();
     let (_, peer) = table_v(&est, samples);
-    println!("realistic seed 1, Table V mean: default {:.2}, UKF {:.2}, paper {:.2} kPa", default / 1e3, peer / 1e3, paper / 1e3);
+    println!(
+        "realistic seed 1, Table V mean: default {:.2}, UKF {:.2}, paper {:.2} kPa",
+        default / 1e3,
+        peer / 1e3,
+        paper / 1e3
+    );
     assert!(default < peer && default < paper, "{default} {peer} {paper}");
 }

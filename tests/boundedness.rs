@@ -102,7 +102,9 @@ fn config(c: &Case, free: bool) -> Config<f64> {
     let drive = [FrictionDrive::FilteredAtRest, FrictionDrive::Filtered, FrictionDrive::Estimate][usize::from(c.drive)];
     let law = |l: Law<f64>| Some(Law { gain: l.gain * c.gain_scale, ..l });
     let adaptation = match c.least_squares {
-        Some((bandwidth, memory)) => Adaptation::LeastSquares(LeastSquares { bandwidth, memory, ..LeastSquares::default() }),
+        Some((bandwidth, memory)) => {
+            Adaptation::LeastSquares(LeastSquares { bandwidth, memory, ..LeastSquares::default() })
+        }
         None => Adaptation::Gradient,
     };
     Config {

@@ -706,7 +706,9 @@ mod tests {
         for _ in 0..50 {
             let a: [[f64; 4]; 4] = core::array::from_fn(|_| core::array::from_fn(|_| rng.normal()));
             let r: [[f64; 4]; 4] = core::array::from_fn(|i| {
-                core::array::from_fn(|j| (0..4).map(|k| a[i][k] * a[j][k]).sum::<f64>() + if i == j { 1.0 } else { 0.0 })
+                core::array::from_fn(|j| {
+                    (0..4).map(|k| a[i][k] * a[j][k]).sum::<f64>() + if i == j { 1.0 } else { 0.0 }
+                })
             });
             let v: [f64; 4] = core::array::from_fn(|_| rng.normal());
             let u = solve_spd(&r, v).unwrap();
