@@ -4,6 +4,8 @@ estimates agree bit for bit."""
 
 from __future__ import annotations
 
+import pickle
+
 import numpy as np
 import pytest
 
@@ -92,14 +94,40 @@ def test_a_loop_closed_on_an_observer(realistic: clutch.Scenario) -> None:
 
 
 def test_the_dead_zone_is_a_config_field(realistic: clutch.Scenario) -> None:
-    default = clutch.Config()
-    assert default.dead_zone == 0.04 and clutch.Config.paper().dead_zone == 0.0
-    assert default.replace(dead_zone=0.0).dead_zone == 0.0
+    # An option of the gradient laws: off in both the default and the paper's observer.
+    gradient = clutch.Config(adaptation="gradient", dead_zone=0.04)
+    assert gradient.dead_zone == 0.04 and clutch.Config().dead_zone == 0.0 and clutch.Config.paper().dead_zone == 0.0
+    assert gradient.replace(dead_zone=0.0).dead_zone == 0.0
     with pytest.raises(clutch.ConfigError, match="dead_zone"):
         clutch.Config(dead_zone=-1.0)
-    # The dead zone changes what the adaptation sees, so the estimates differ.
+    # The dead zone changes what the gradient laws see, so the estimates differ.
     sc = realistic.replace(duration=5.0)
     run = clutch.simulate(sc)
-    a = clutch.run_observer(default, run.y_meas, run.u_supp, run.u_ex)
-    b = clutch.run_observer(default.replace(dead_zone=0.0), run.y_meas, run.u_supp, run.u_ex)
+    a = clutch.run_observer(gradient, run.y_meas, run.u_supp, run.u_ex)
+    b = clutch.run_observer(gradient.replace(dead_zone=0.0), run.y_meas, run.u_supp, run.u_ex)
     assert not np.array_equal(a.theta_hat_1, b.theta_hat_1)
+
+
+def test_least_squares_and_the_ukf_from_python(realistic: clutch.Scenario) -> None:
+    c = clutch.Config()
+    assert isinstance(c.adaptation, clutch.LeastSquares) and c.valve_timing == "pulsed" and c.pwm_period == 10
+    assert c.adaptation == clutch.LeastSquares() and c.gating == "always"
+    ls = clutch.LeastSquares(bandwidth=3.0, memory=10.0)
+    assert pickle.loads(pickle.dumps(ls)) == ls and ls.replace(memory=30.0).memory == 30.0
+    with pytest.raises(clutch.ConfigError):
+        clutch.LeastSquares(bandwidth=-1.0)
+    with pytest.raises(clutch.ConfigError):
+        clutch.Config(adaptation="newton")
+    assert clutch.Config(adaptation="least_squares") == c
+    # The least squares forget their start: both initial conditions end at the same
+    # estimates on a 30 s run.
+    run = clutch.simulate(realistic.replace(duration=30.0))
+    ends = [clutch.run_observer(c.replace(theta0=t, d0=d), run.y_meas, run.u_supp, run.u_ex)
+            for t, d in [((10.0, 10.0), 50.0), ((1.0, 1.0), 5000.0)]]
+    assert abs(ends[0].theta_hat_1[-1] - ends[1].theta_hat_1[-1]) < 0.01 * ends[0].theta_hat_1[-1]
+    # The UKF peer goes where a Config goes.
+    u = clutch.Ukf(alpha=0.3)
+    assert u.alpha == 0.3 and pickle.loads(pickle.dumps(u)) == u and isinstance(u.config, clutch.Config)
+    rec = clutch.run_experiment(realistic.replace(duration=3.0), observers={"default": c, "ukf": u})
+    assert set(rec.estimates) == {"default", "ukf"}
+    assert np.isfinite(rec.estimates["ukf"].p_hat_a).all()

@@ -33,7 +33,9 @@ def test_paper_defaults() -> None:
     c = Config()
     assert (c.order, c.discretisation, c.substeps, c.theta0, c.d0, c.sample_period) == (
         "full", "interval", 10, (10.0, 10.0), 50.0, 1e-3)
-    assert c.gating == TravelGating(window=60, min_travel=0.05e-3)
+    # The default's least squares gate themselves; the paper's gradient laws by travel.
+    assert c.gating == "always"
+    assert Config.paper().gating == TravelGating(window=60, min_travel=0.05e-3)
     # The default runs without the paper's Gamma schedule (docs/accuracy.md); the paper's
     # observer has it.
     assert c.schedule is None
@@ -78,7 +80,8 @@ def test_config_options_round_trip() -> None:
         "reduced", "paper_impulse", 20, "always", None, None)
     assert pickle.loads(pickle.dumps(c)) == c
     assert Config(gating="never").gating == "never"
-    assert Config(gating="travel") == Config()
+    assert Config(gating="always") == Config()
+    assert Config(gating="travel").gating == TravelGating(window=60, min_travel=0.05e-3)
 
 
 @pytest.mark.parametrize(
