@@ -416,9 +416,9 @@ impl<T: Real> Regression<T> {
             .iter()
             .chain(self.y.iter())
             .chain(self.previous.iter())
+            .chain(self.positions.stored().iter())
+            .chain(self.forces.stored().iter())
             .copied()
-            .chain(self.positions.iter())
-            .chain(self.forces.iter())
         {
             zero += v * T::ZERO;
         }

@@ -36,7 +36,14 @@ impl<T: Real, const N: usize> Ring<T, N> {
         self.values.get(i).copied().unwrap_or(T::ZERO)
     }
 
+    /// The values in storage order (for checks that do not depend on the order: cheaper
+    /// than `iter`, which computes each index).
+    pub(crate) fn stored(&self) -> &[T; N] {
+        &self.values
+    }
+
     /// The values newest first.
+    #[cfg(any(test, feature = "serde"))]
     pub(crate) fn iter(&self) -> impl Iterator<Item = T> + '_ {
         (0..N).map(move |age| self.get(age))
     }

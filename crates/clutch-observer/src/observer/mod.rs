@@ -177,7 +177,10 @@ impl<T: Real> Observer<T> {
         // The integrated quantities are updated in place; this copy is what a fault rolls
         // back to (one copy per sample: on the Cortex-M4F each is a call of memcpy).
         let before = self.state.integrated;
-        let regression_before = self.state.regression;
+        // The least squares' state only where they run (the gradient laws leave it as it
+        // was set up: copying and checking it would cost them for nothing).
+        let least_squares = self.scheme.regression.is_some();
+        let regression_before = least_squares.then_some(self.state.regression);
         let x = &mut self.state.integrated;
         let reg = self.scheme.regression.is_some().then_some(&mut self.state.regression);
 
@@ -257,11 +260,13 @@ impl<T: Real> Observer<T> {
         };
         let mut status =
             Status { position: check, duties: duty_check, misses, stale: misses >= policy.stale_after, fault: false };
-        let y_report = if x.is_finite() && self.state.regression.is_finite() {
+        let y_report = if x.is_finite() && (!least_squares || self.state.regression.is_finite()) {
             y_report
         } else {
             *x = before;
-            self.state.regression = regression_before;
+            if let Some(r) = regression_before {
+                self.state.regression = r;
+            }
             status.fault = true;
             before.y_prev
         };
