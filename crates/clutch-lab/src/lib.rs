@@ -16,5 +16,6 @@ pub mod replay;
 pub mod report;
 pub mod reproduce;
 pub mod simulate;
+mod strict_json;
 pub mod study;
 pub mod ukf;

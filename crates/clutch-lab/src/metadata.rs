@@ -121,10 +121,11 @@ pub fn recorded_params(md: &MetadataMap) -> Option<Params<f64>> {
 }
 
 /// Parse an observer configuration from JSON text (fields as in [`Config`]; missing fields
-/// take the defaults).
+/// take the defaults), as strictly as a `--config` file.
 ///
 /// # Errors
-/// The JSON parser's message.
+/// The JSON parser's message: an unknown or repeated key, an array for an object, a wrong
+/// type.
 pub fn config_from_json(text: &str) -> Result<Config<f64>, String> {
-    serde_json::from_str(text).map_err(|e| e.to_string())
+    crate::strict_json::from_str(text)
 }

@@ -13,7 +13,7 @@
 use std::collections::{BTreeMap, VecDeque};
 use std::fs::File;
 use std::io::{BufReader, Read, Seek, Write};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use clutch_model::Shortest;
 use clutch_observer::Estimate;
@@ -21,7 +21,7 @@ use clutch_observer::Estimate;
 use crate::metadata;
 use crate::metrics::{table_v_window, TableV, TABLE_V_SPAN};
 use crate::observers::{self, ObserverError, ObserverSet, ObserverSpec};
-use clutch_recording::output::{same_file, OutputFile};
+use clutch_recording::output::{same_file, OutputFile, PendingFile};
 use clutch_recording::{
     check_data_section, Encoding, EstimateRecord, Item, MetadataMap, MetadataStatus, Reader, Recorder, RecorderOptions,
     RecordingError, RecordingSummary, CLUTCH_METADATA, INPUT_DAMAGE_KEY, INPUT_METADATA_KEY, REPLAY_METADATA,
@@ -72,12 +72,32 @@ pub struct ReplayOptions {
     /// compression runs on another core ([`Recorder::in_background`]). A fleet that
     /// already keeps every core busy replays without it.
     pub writer_thread: bool,
+    /// Where the output of a damaged input goes (default: where any other output goes).
+    pub damaged: DamagedOutput,
 }
 
 impl Default for ReplayOptions {
     fn default() -> Self {
-        Self { encoding: Encoding::default(), writer_thread: true }
+        Self { encoding: Encoding::default(), writer_thread: true, damaged: DamagedOutput::default() }
     }
+}
+
+/// Where [`replay_file_with`] puts the output of a damaged input (see
+/// [`ReplayReport::damage`]): what could be read before the damage, with the damage recorded.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum DamagedOutput {
+    /// Over the output, as the output of an intact input: the replay did what it could.
+    #[default]
+    Replace,
+    /// Beside the output under a new name, `<stem>.damaged<ext>` (then `.damaged-2`, ...;
+    /// never the name of an existing file, [`PendingFile::keep_beside`]), the output left as it
+    /// was: for callers to whom a damaged input is a failure (`clutch replay`).
+    Beside,
+}
+
+impl DamagedOutput {
+    /// The tag of the name beside the output ([`Beside`](Self::Beside)).
+    pub const TAG: &'static str = "damaged";
 }
 
 /// The last [`TABLE_V_SPAN`] seconds of a replay: every observer's `p_hat_A` and the
@@ -160,6 +180,28 @@ pub struct ReplayReport {
     /// against the recorded truth (if the input has `/truth`) and the measured pressure (if
     /// it has `p_a_meas`); a side without data has no samples (`max()` is `None`).
     pub scores: Vec<(String, TableV)>,
+    /// Whether the input had metadata records at all.
+    pub input_has_metadata: bool,
+    /// Whether any CRC of the input was checked ([`Reader::crc_checked`]); without one,
+    /// damage to it could not have been noticed.
+    pub input_crc_checked: bool,
+    /// Where the output is: its target or, for a damaged input replayed with
+    /// [`DamagedOutput::Beside`], the name beside it; `None` while it is pending
+    /// ([`replay_file_pending`]).
+    pub written: Option<PathBuf>,
+}
+
+impl ReplayReport {
+    /// The damage of the input, if it was damaged: where it stopped the replay, or its
+    /// metadata (whose records then were not copied); the output records it either way.
+    pub fn damage(&self) -> Option<String> {
+        match (&self.input_damage, &self.input_metadata) {
+            (Some(e), MetadataStatus::Damaged(why)) => Some(format!("{e}; metadata: {why}")),
+            (Some(e), _) => Some(e.to_string()),
+            (None, MetadataStatus::Damaged(why)) => Some(format!("metadata: {why}")),
+            (None, _) => None,
+        }
+    }
 }
 
 /// Replay `input` into `output` with the observers `specs`; `progress` sees the number of
@@ -195,6 +237,29 @@ pub fn replay_file_with(
     options: ReplayOptions,
     progress: impl FnMut(u64),
 ) -> Result<ReplayReport, ReplayError> {
+    let (pending, mut report) = replay_file_pending(input, output, specs, options, progress)?;
+    let placed = match (options.damaged, report.damage()) {
+        (DamagedOutput::Beside, Some(_)) => pending.keep_beside(DamagedOutput::TAG),
+        _ => pending.commit(),
+    };
+    let written = placed.map_err(|source| ReplayError::Output(RecordingError::Create { path: output.to_owned(), source }))?;
+    report.written = Some(written);
+    Ok(report)
+}
+
+/// [`replay_file_with`], the output left complete under its temporary name ([`PendingFile`])
+/// for the caller to commit or keep beside once it knows whether the command succeeded
+/// (`options.damaged` is the caller's business then).
+///
+/// # Errors
+/// As [`replay_file`].
+pub fn replay_file_pending(
+    input: &Path,
+    output: &Path,
+    specs: &[ObserverSpec],
+    options: ReplayOptions,
+    progress: impl FnMut(u64),
+) -> Result<(PendingFile, ReplayReport), ReplayError> {
     // Everything that can be checked is checked before a file is opened.
     observers::validate(specs)?;
     observers::refuse_oracles(specs)?;
@@ -221,9 +286,9 @@ pub fn replay_file_with(
     let label = output.display().to_string();
     let start = if options.writer_thread { Recorder::in_background } else { Ok };
     let destination = Destination { writer: out, label: &label, start };
-    let (mut out, report) = replay_into(reader, &metadata, destination, &file, specs, options, progress)?;
-    out.commit().map_err(|e| ReplayError::Output(RecordingError::Write { file: label, source: e }))?;
-    Ok(report)
+    let (out, report) = replay_into(reader, &metadata, destination, &file, specs, options, progress)?;
+    let pending = out.finish().map_err(|e| ReplayError::Output(RecordingError::Write { file: label, source: e }))?;
+    Ok((pending, report))
 }
 
 /// Metadata of the replay's output: the input's records, if `status` says they are as
@@ -259,6 +324,9 @@ fn output_metadata(input: &MetadataMap, status: &MetadataStatus, file: &str, spe
         MetadataStatus::Damaged(why) => {
             replay.insert(INPUT_METADATA_KEY.to_string(), format!("not copied: damaged: {why}"));
             replay.insert(INPUT_DAMAGE_KEY.to_string(), format!("metadata: {why}"));
+        }
+        _ if input.is_empty() => {
+            replay.insert(INPUT_METADATA_KEY.to_string(), "none in the input".to_string());
         }
         _ => {
             let why = "not copied: it could not be verified (no metadata CRC, and no data section CRC reached)";
@@ -381,5 +449,16 @@ fn replay_into<R: Read, W: Write + Seek>(
     let last = observers.map(|set| set.named().map(|(n, e)| (n.to_owned(), *e)).collect()).unwrap_or_default();
     let input_metadata = metadata.clone();
     let scores = specs.iter().map(|s| s.name.clone()).zip(trailing.scores()).collect();
-    Ok((writer, ReplayReport { samples, output, input_damage, last, input_metadata, scores }))
+    let report = ReplayReport {
+        samples,
+        output,
+        input_damage,
+        last,
+        input_metadata,
+        scores,
+        input_has_metadata: !reader.metadata().is_empty(),
+        input_crc_checked: reader.crc_checked(),
+        written: None,
+    };
+    Ok((writer, report))
 }

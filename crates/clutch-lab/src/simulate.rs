@@ -10,6 +10,7 @@ use clutch_model::{
     Feedback, FeedbackPosition, ParamError, PlantKind, RunSummary, Scenario, SensorConfig, Shortest, Tracking,
     TrackingMetrics, UnknownScenario,
 };
+use clutch_recording::output::PendingFile;
 use clutch_recording::{Encoding, Recorder, RecorderOptions, RecordingError, RecordingSummary};
 
 use crate::experiment::{ExperimentError, ObservedRun, Threading};
@@ -155,7 +156,7 @@ impl Simulation {
 /// Where a simulated run is recorded.
 #[derive(Debug, Clone, Copy)]
 pub struct RecordTo<'a> {
-    /// The recording (replaced only when complete).
+    /// The recording (complete, then put in place by the caller).
     pub path: &'a Path,
     /// Its message encoding.
     pub encoding: Encoding,
@@ -167,6 +168,10 @@ pub struct RecordTo<'a> {
 /// run at all (nothing would see their estimates). With observer feedback the scenario is
 /// simulated a second time under true feedback, for [`Simulation::true_feedback`].
 ///
+/// The recording comes back complete but not in place ([`PendingFile`]): an existing file of
+/// its name stays as it was until the caller, who knows whether the command succeeded (a
+/// loop that went unstable, a summary that could not be printed), commits it.
+///
 /// # Errors
 /// A scenario that cannot be simulated, observers that cannot start, a recording that
 /// cannot be written.
@@ -176,10 +181,11 @@ pub fn simulate(
     specs: &[ObserverSpec],
     record: Option<RecordTo<'_>>,
     mut progress: impl FnMut(f64),
-) -> Result<Simulation, SimulateError> {
+) -> Result<(Simulation, Option<PendingFile>), SimulateError> {
     let mut summary = RunSummary::default();
     let mut tracking = Tracking::for_scenario(scenario).map_err(SimulateError::Model)?;
     let mut recording = None;
+    let mut pending = None;
     match record {
         None if scenario.feedback == Feedback::Truth => {
             let sim = scenario.simulate().map_err(SimulateError::Model)?;
@@ -221,7 +227,9 @@ pub fn simulate(
                     progress(s.k as f64 / total);
                 }
             }
-            recording = Some(rec.finish()?);
+            let (file, written) = rec.finish_pending()?;
+            recording = Some(written);
+            pending = Some(file);
         }
     }
     // With observer feedback, the same run with true feedback for comparison.
@@ -235,5 +243,5 @@ pub fn simulate(
         }
         Some(t.metrics())
     };
-    Ok(Simulation { summary, tracking: tracking.metrics(), true_feedback, recording })
+    Ok((Simulation { summary, tracking: tracking.metrics(), true_feedback, recording }, pending))
 }

@@ -30,6 +30,7 @@ use crate::error::{check_range, ConfigError};
 /// The gain and the projection interval of one further adapted parameter.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct Law<T> {
     /// Adaptation gain (units in [`ExtraAdaptation`]).
     pub gain: T,
@@ -77,7 +78,7 @@ impl<T: Real> Law<T> {
 /// Which further parameters are adapted; `None` keeps the nominal value (the paper).
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-#[cfg_attr(feature = "serde", serde(default, bound(deserialize = "T: serde::Deserialize<'de>")))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields, bound(deserialize = "T: serde::Deserialize<'de>")))]
 pub struct ExtraAdaptation<T> {
     /// The Coulomb level `F_hat`, N, from the nominal `F`: gain `gamma_F` in N/m (the rate
     /// is `gamma_F z_hat e` with `e` in m/s), interval in N.

@@ -16,6 +16,7 @@ use crate::error::{check_range, ConfigError};
 /// The speed in the `|.| z_hat` term of (18c).
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub enum FrictionSpeed<T> {
     /// `|dy/dt|` of the sample interval, as the paper writes (18c).
     Measured,
@@ -84,7 +85,10 @@ pub enum FrictionState {
 /// The friction-state options of the observer.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-#[cfg_attr(feature = "serde", serde(default, bound(deserialize = "T: serde::Deserialize<'de>, Friction<T>: Default")))]
+#[cfg_attr(
+    feature = "serde",
+    serde(default, deny_unknown_fields, bound(deserialize = "T: serde::Deserialize<'de>, Friction<T>: Default"))
+)]
 pub struct Friction<T> {
     /// The speed in (18c). Paper: `Measured`.
     pub speed: FrictionSpeed<T>,

@@ -19,7 +19,10 @@ use crate::error::{check_range, ConfigError};
 /// Leakage rates toward the nominal values, 1/s.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-#[cfg_attr(feature = "serde", serde(default, bound(deserialize = "T: serde::Deserialize<'de>, Leakage<T>: Default")))]
+#[cfg_attr(
+    feature = "serde",
+    serde(default, deny_unknown_fields, bound(deserialize = "T: serde::Deserialize<'de>, Leakage<T>: Default"))
+)]
 pub struct Leakage<T> {
     /// Toward the nominal `theta`, 1/s.
     pub theta: T,

@@ -14,6 +14,8 @@ use crate::integrity::MetadataStatus;
 use crate::mcap::{parse, verify_chunk, ChunkError, MAGIC_LEN, MAX_CHUNK_BYTES, MAX_RECORD_BYTES};
 use crate::proto::Layout;
 use crate::reader::Reader;
+
+mod summary;
 use crate::schema::{Topic, MEASUREMENT_TOPIC};
 
 /// One channel as found by [`doctor`].
@@ -49,6 +51,13 @@ pub struct Report {
     pub library: Option<String>,
     /// Chunks read (up to the damage, if any).
     pub chunks: u64,
+    /// Chunks whose CRC was checked; a chunk that stores 0 ("not computed") is not.
+    pub checked_chunks: u64,
+    /// The data section's CRC: `Some(true)` checked, `Some(false)` not stored (0), `None`
+    /// not reached.
+    pub data_crc: Option<bool>,
+    /// The summary section's CRC, as `data_crc`.
+    pub summary_crc: Option<bool>,
     /// Channels, by topic.
     pub channels: Vec<ChannelReport>,
     /// Names of the metadata records.
@@ -94,6 +103,9 @@ pub fn doctor(path: impl AsRef<Path>) -> Report {
         file_len: std::fs::metadata(path).ok().map(|m| m.len()),
         library: None,
         chunks: 0,
+        checked_chunks: 0,
+        data_crc: None,
+        summary_crc: None,
         channels: Vec::new(),
         metadata: Vec::new(),
         metadata_status: MetadataStatus::Unverified,
@@ -104,7 +116,7 @@ pub fn doctor(path: impl AsRef<Path>) -> Report {
         problems: Vec::new(),
         notes: Vec::new(),
     };
-    let mut reader = match Reader::open(path) {
+    let mut reader = match Reader::open_with_layout(path) {
         Ok(r) => r,
         Err(e) => {
             report.problems.push(e.to_string());
@@ -120,6 +132,9 @@ pub fn doctor(path: impl AsRef<Path>) -> Report {
     let seen = reader.seen().clone();
     report.library = seen.library.clone();
     report.chunks = seen.chunks;
+    report.checked_chunks = seen.chunks - seen.unverified_chunks;
+    report.data_crc = seen.data_crc;
+    report.summary_crc = seen.summary_crc;
     report.metadata = seen.metadata_names.clone();
     report.metadata_status = reader.metadata_status().clone();
     if let MetadataStatus::Damaged(why) = &report.metadata_status {
@@ -197,11 +212,21 @@ pub fn doctor(path: impl AsRef<Path>) -> Report {
             if topics.is_empty() { "none".to_owned() } else { topics.join(", ") }
         ));
     }
+    // A zero CRC means "not computed" in MCAP: in a file of ours it is damage (the reader
+    // says so), in another writer's file it is not checked, and said.
     if seen.unverified_chunks > 0 {
         report.notes.push(format!(
-            "{} of {} chunks carry no CRC, so their contents could not be verified",
+            "{} of {} chunks carry no CRC (0), so their contents were not checked",
             seen.unverified_chunks, seen.chunks
         ));
+    }
+    for (crc, what) in [(seen.data_crc, "data"), (seen.summary_crc, "summary")] {
+        if crc == Some(false) {
+            report.notes.push(format!("the {what} section stores no CRC (0): not checked"));
+        }
+    }
+    if seen.checked_crcs == 0 && error.is_none() {
+        report.notes.push("no CRC of this file was checked: damage to it could not be noticed".to_owned());
     }
     if seen.foreign_messages > 0 {
         report.notes.push(format!("{} messages on other topics were skipped", seen.foreign_messages));
@@ -213,29 +238,39 @@ pub fn doctor(path: impl AsRef<Path>) -> Report {
             report.damage_offset = Some(offset);
             scan_chunks_after(path, offset, &mut report);
         }
-    } else if let Some(s) = stats {
-        let read: u64 = channels.iter().map(|c| c.messages).sum();
-        if s.message_count != read {
-            report.problems.push(format!("summary counts {} messages, the file holds {read}", s.message_count));
-        }
-        for ch in &report.channels {
-            if let Some(n) = ch.summary_messages.filter(|&n| n != ch.messages) {
+    } else {
+        if let Some(s) = stats {
+            let read: u64 = channels.iter().map(|c| c.messages).sum();
+            if s.message_count != read {
+                report.problems.push(format!("summary counts {} messages, the file holds {read}", s.message_count));
+            }
+            for ch in &report.channels {
+                if let Some(n) = ch.summary_messages.filter(|&n| n != ch.messages) {
+                    report
+                        .problems
+                        .push(format!("{}: summary counts {n} messages, the file holds {}", ch.topic, ch.messages));
+                }
+            }
+            if u64::from(s.chunk_count) != seen.chunks {
                 report
                     .problems
-                    .push(format!("{}: summary counts {n} messages, the file holds {}", ch.topic, ch.messages));
+                    .push(format!("summary counts {} chunks, the file holds {}", s.chunk_count, seen.chunks));
             }
-        }
-        if u64::from(s.chunk_count) != seen.chunks {
-            report.problems.push(format!("summary counts {} chunks, the file holds {}", s.chunk_count, seen.chunks));
-        }
-        let declared: BTreeMap<u16, u64> = s.channel_message_counts.clone();
-        for id in declared.keys() {
-            if !channels.iter().any(|c| c.id == *id) {
-                report.problems.push(format!("summary counts messages on channel {id}, which the file never declares"));
+            let declared: BTreeMap<u16, u64> = s.channel_message_counts.clone();
+            for id in declared.keys() {
+                if !channels.iter().any(|c| c.id == *id) {
+                    report
+                        .problems
+                        .push(format!("summary counts messages on channel {id}, which the file never declares"));
+                }
             }
+        } else {
+            // Optional in MCAP; the reader does not need it.
+            report.notes.push("the file has no statistics record: the message counts were not compared".to_owned());
         }
-    } else {
-        report.problems.push("the file has no statistics record in its summary section".to_owned());
+        if let Some(layout) = &seen.layout {
+            report.problems.extend(summary::compare(layout, stats));
+        }
     }
     report
 }
@@ -382,6 +417,19 @@ impl fmt::Display for Report {
             writeln!(f, "  written by: {lib}")?;
         }
         writeln!(f, "  chunks read: {}", self.chunks)?;
+        let section = |crc: Option<bool>| match crc {
+            Some(true) => "checked",
+            Some(false) => "not checked (stored as 0)",
+            None => "not reached",
+        };
+        writeln!(
+            f,
+            "  CRCs: {} of {} chunks checked; data section {}; summary section {}",
+            self.checked_chunks,
+            self.chunks,
+            section(self.data_crc),
+            section(self.summary_crc)
+        )?;
         if !self.metadata.is_empty() {
             let status = match self.metadata_status {
                 MetadataStatus::Verified => "verified",

@@ -33,6 +33,48 @@ fn identical(a: &Path, _: &fs::Metadata, b: &Path, _: &fs::Metadata) -> bool {
     matches!((fs::canonicalize(a), fs::canonicalize(b)), (Ok(x), Ok(y)) if x == y)
 }
 
+/// The identity of an existing file: device and inode on Unix (what [`same_file`]
+/// compares), `None` elsewhere and for a file that cannot be inspected.
+pub fn file_id(path: &Path) -> Option<(u64, u64)> {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::MetadataExt;
+        fs::metadata(path).ok().map(|m| (m.dev(), m.ino()))
+    }
+    #[cfg(not(unix))]
+    {
+        let _ = path;
+        None
+    }
+}
+
+/// How many symbolic links [`resolved_target`] follows, as the operating systems' own limit.
+const MAX_LINKS: u32 = 40;
+
+/// The file an [`OutputFile`] for `path` replaces, as an absolute path without links, `.`
+/// or `..`: for an existing file its canonical path; for a name that does not exist yet its
+/// folder resolved (as far as it exists) and the name, or where a dangling link points.
+/// Two paths with the same resolved target name one output, however they are spelt.
+pub fn resolved_target(path: &Path) -> PathBuf {
+    resolve(path, MAX_LINKS)
+}
+
+fn resolve(path: &Path, links: u32) -> PathBuf {
+    if let Ok(p) = fs::canonicalize(path) {
+        return p;
+    }
+    if let Some(link) = dangling_link_target(path).filter(|_| links > 0) {
+        return resolve(&link, links - 1);
+    }
+    match (path.parent(), path.file_name()) {
+        (Some(dir), Some(name)) => {
+            let dir = if dir.as_os_str().is_empty() { Path::new(".") } else { dir };
+            resolve(dir, links).join(name)
+        }
+        _ => std::path::absolute(path).unwrap_or_else(|_| path.to_owned()),
+    }
+}
+
 /// Buffer of the file writer, bytes.
 const BUFFER: usize = 1 << 16;
 
@@ -127,6 +169,116 @@ impl OutputFile {
         sync_directory(&self.target);
         Ok(())
     }
+}
+
+impl OutputFile {
+    /// Flushes, syncs the file to disk and closes it without putting it in place: the
+    /// complete file waits under its temporary name until the caller knows whether the
+    /// command succeeded ([`PendingFile`]).
+    ///
+    /// # Errors
+    /// The flush or sync failed; the temporary file is then removed.
+    pub fn finish(mut self) -> io::Result<PendingFile> {
+        self.file.flush()?;
+        if self.temp.is_some() {
+            self.file.get_ref().sync_all()?;
+        }
+        Ok(PendingFile { target: self.target.clone(), temp: self.temp.take() })
+    }
+}
+
+/// A complete output not yet in place ([`OutputFile::finish`]): [`commit`](Self::commit)
+/// renames it over its target once the command has succeeded, [`keep_beside`](Self::keep_beside)
+/// gives a result worth keeping from a failed command a new name beside the target, never
+/// the name of an existing file; dropped, it is removed and the target stays as it was.
+#[derive(Debug)]
+pub struct PendingFile {
+    target: PathBuf,
+    /// The temporary file; `None` once placed, and for a target written directly.
+    temp: Option<PathBuf>,
+}
+
+impl PendingFile {
+    /// The file [`commit`](Self::commit) replaces.
+    pub fn target(&self) -> &Path {
+        &self.target
+    }
+
+    /// Where the bytes are now: the temporary file (or the target, written directly).
+    pub fn path(&self) -> &Path {
+        self.temp.as_deref().unwrap_or(&self.target)
+    }
+
+    /// Renames the file over its target and syncs the folder; returns the target.
+    ///
+    /// # Errors
+    /// The rename failed; the target is then untouched and the temporary file removed.
+    pub fn commit(mut self) -> io::Result<PathBuf> {
+        if let Some(temp) = &self.temp {
+            fs::rename(temp, &self.target)?;
+            self.temp = None;
+            sync_directory(&self.target);
+        }
+        Ok(self.target.clone())
+    }
+
+    /// Gives the file the first free name of `<stem>.<tag><ext>`, `<stem>.<tag>-2<ext>`, ...
+    /// beside the target (`out.mcap` with the tag `damaged`: `out.damaged.mcap`) and returns
+    /// it. The name is taken by a hard link, which fails rather than replace a file created
+    /// meanwhile; where the file system has no hard links, by a rename to a name checked to be
+    /// free. A target written directly has nothing to keep: its path is returned.
+    ///
+    /// # Errors
+    /// No name could be taken; the temporary file is then removed.
+    pub fn keep_beside(mut self, tag: &str) -> io::Result<PathBuf> {
+        let Some(temp) = self.temp.clone() else {
+            return Ok(self.target.clone());
+        };
+        let mut last = None;
+        for n in 1..TEMP_ATTEMPTS {
+            let name = beside_name(&self.target, tag, n)?;
+            let taken = match fs::hard_link(&temp, &name) {
+                Ok(()) => fs::remove_file(&temp),
+                Err(e) if e.kind() == io::ErrorKind::AlreadyExists => {
+                    last = Some(e);
+                    continue;
+                }
+                Err(_) if fs::symlink_metadata(&name).is_err() => fs::rename(&temp, &name),
+                Err(e) => {
+                    last = Some(e);
+                    continue;
+                }
+            };
+            taken?;
+            self.temp = None;
+            sync_directory(&name);
+            return Ok(name);
+        }
+        Err(last.unwrap_or_else(|| io::Error::other("no free name left beside the target")))
+    }
+}
+
+impl Drop for PendingFile {
+    fn drop(&mut self) {
+        if let Some(temp) = self.temp.take() {
+            let _ = fs::remove_file(temp);
+        }
+    }
+}
+
+/// `<stem>.<tag><ext>` beside `target` for `n` = 1, `<stem>.<tag>-<n><ext>` after that.
+fn beside_name(target: &Path, tag: &str, n: u32) -> io::Result<PathBuf> {
+    let stem = target.file_stem().ok_or_else(|| io::Error::new(io::ErrorKind::InvalidInput, "not a file name"))?;
+    let mut name = stem.to_owned();
+    name.push(format!(".{tag}"));
+    if n > 1 {
+        name.push(format!("-{n}"));
+    }
+    if let Some(ext) = target.extension() {
+        name.push(".");
+        name.push(ext);
+    }
+    Ok(target.with_file_name(name))
 }
 
 /// Creates `<target name>.partial-<pid>-<n>` beside `target`, a name no other file has.
@@ -294,6 +446,71 @@ mod tests {
         std::os::unix::fs::symlink("later.txt", d.join("dangling.txt")).unwrap();
         write(d.join("dangling.txt"), "x").unwrap();
         assert_eq!(fs::read(d.join("later.txt")).unwrap(), b"x");
+    }
+
+    #[test]
+    fn a_pending_file_is_placed_kept_beside_or_removed() {
+        let d = dir("pending");
+        let target = d.join("out.mcap");
+        fs::write(&target, "old").unwrap();
+        let pending = |contents: &str| {
+            let mut out = OutputFile::create(&target).unwrap();
+            out.write_all(contents.as_bytes()).unwrap();
+            let p = out.finish().unwrap();
+            assert_eq!(fs::read(p.path()).unwrap(), contents.as_bytes());
+            assert_eq!(p.target(), fs::canonicalize(&target).unwrap());
+            p
+        };
+        // Dropped: removed, the target as it was.
+        drop(pending("one"));
+        assert_eq!(names(&d), ["out.mcap"]);
+        assert_eq!(fs::read(&target).unwrap(), b"old");
+        // Kept beside: a new name each time, never one that exists.
+        fs::write(d.join("out.damaged-3.mcap"), "someone else's").unwrap();
+        for (contents, want) in
+            [("two", "out.damaged.mcap"), ("three", "out.damaged-2.mcap"), ("four", "out.damaged-4.mcap")]
+        {
+            let kept = pending(contents).keep_beside("damaged").unwrap();
+            assert_eq!(kept.file_name().unwrap(), want);
+            assert_eq!(fs::read(&kept).unwrap(), contents.as_bytes());
+        }
+        assert_eq!(fs::read(d.join("out.damaged-3.mcap")).unwrap(), b"someone else's");
+        assert_eq!(fs::read(&target).unwrap(), b"old");
+        // Committed: over the target, nothing left beside it.
+        assert_eq!(pending("five").commit().unwrap(), fs::canonicalize(&target).unwrap());
+        assert_eq!(fs::read(&target).unwrap(), b"five");
+        assert_eq!(
+            names(&d),
+            ["out.damaged-2.mcap", "out.damaged-3.mcap", "out.damaged-4.mcap", "out.damaged.mcap", "out.mcap"]
+        );
+        // A name without an extension.
+        let mut out = OutputFile::create(d.join("bare")).unwrap();
+        out.write_all(b"x").unwrap();
+        assert_eq!(out.finish().unwrap().keep_beside("unstable").unwrap().file_name().unwrap(), "bare.unstable");
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn resolved_targets_name_one_file_however_spelt() {
+        let d = dir("resolved");
+        let canonical = fs::canonicalize(&d).unwrap();
+        fs::write(d.join("real.txt"), "x").unwrap();
+        std::os::unix::fs::symlink("real.txt", d.join("link.txt")).unwrap();
+        std::os::unix::fs::symlink("later.txt", d.join("dangling.txt")).unwrap();
+        std::os::unix::fs::symlink("loop-b", d.join("loop-a")).unwrap();
+        std::os::unix::fs::symlink("loop-a", d.join("loop-b")).unwrap();
+        let real = canonical.join("real.txt");
+        for spelling in [d.join("real.txt"), d.join("link.txt"), d.join(".").join("real.txt")] {
+            assert_eq!(resolved_target(&spelling), real, "{}", spelling.display());
+        }
+        // Names that do not exist yet: their folder resolved; a dangling link where it points.
+        assert_eq!(resolved_target(&d.join("new.txt")), canonical.join("new.txt"));
+        assert_eq!(resolved_target(&d.join("dangling.txt")), canonical.join("later.txt"));
+        assert_eq!(resolved_target(&d.join("missing").join("new.txt")), canonical.join("missing").join("new.txt"));
+        // A loop of links ends.
+        assert!(resolved_target(&d.join("loop-a")).starts_with(&canonical));
+        assert_eq!(file_id(&d.join("link.txt")), file_id(&d.join("real.txt")));
+        assert!(file_id(&d.join("real.txt")).is_some() && file_id(&d.join("new.txt")).is_none());
     }
 
     #[cfg(unix)]

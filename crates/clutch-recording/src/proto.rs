@@ -17,7 +17,12 @@
 //! The reader does not assume this numbering: it maps the fields of the file's own
 //! descriptor to ours by name (a `double` or `float` for a number, a `bool`, and an enum
 //! whose value names are our labels or a `string` for `status`), so a third-party writer
-//! with its own field numbers reads as well as ours.
+//! with its own field numbers reads as well as ours. In a proto3 schema a field without
+//! `optional` has implicit presence: a proto3 writer leaves it out when it is 0 (the duty of
+//! a closed valve, most samples), and the reader takes it as 0, as protobuf does (so a
+//! proto3 writer that may not have measured `p_a_meas` declares it `optional`). In proto2,
+//! and for proto3 `optional` fields, a field left out is not set, and a message without one
+//! the reader needs does not decode.
 
 use clutch_observer::Status;
 use prost::Message as _;
@@ -252,10 +257,17 @@ pub(crate) struct Layout {
     fields: Vec<(u32, Read)>,
     /// `direct[n]` is the index into `fields` of number `n`, for small numbers.
     direct: Vec<Option<usize>>,
+    /// What a message holds before its fields are read: the defaults of the fields a proto3
+    /// writer leaves out when they are 0, nothing else.
+    template: Slots,
 }
 
-/// A message descriptor by its full name (`package.Name`, nested names with dots).
-fn find_message<'a>(set: &'a FileDescriptorSet, full_name: &str) -> Option<(&'a DescriptorProto, String)> {
+/// A message descriptor by its full name (`package.Name`, nested names with dots), with the
+/// file that defines it.
+fn find_message<'a>(
+    set: &'a FileDescriptorSet,
+    full_name: &str,
+) -> Option<(&'a DescriptorProto, &'a FileDescriptorProto)> {
     fn search<'a>(scope: &str, messages: &'a [DescriptorProto], want: &str) -> Option<(&'a DescriptorProto, String)> {
         for m in messages {
             let name = if scope.is_empty() { m.name().to_owned() } else { format!("{scope}.{}", m.name()) };
@@ -269,7 +281,15 @@ fn find_message<'a>(set: &'a FileDescriptorSet, full_name: &str) -> Option<(&'a 
         None
     }
     let want = full_name.trim_start_matches('.');
-    set.file.iter().find_map(|f| search(f.package(), &f.message_type, want))
+    set.file.iter().find_map(|f| search(f.package(), &f.message_type, want).map(|(m, _)| (m, f)))
+}
+
+/// Whether `field` of a message in `file` has implicit presence: proto3 without `optional`
+/// and outside a `oneof`, so that a writer leaves it out when it equals its default (0,
+/// false, the enum's value 0, ""). proto2 and proto3 `optional` fields have explicit
+/// presence: left out means not set.
+fn implicit_presence(file: &FileDescriptorProto, field: &FieldDescriptorProto) -> bool {
+    file.syntax() == "proto3" && !field.proto3_optional() && field.oneof_index.is_none()
 }
 
 /// An enum descriptor by its full type name (`.package.Name`).
@@ -314,11 +334,13 @@ impl Layout {
     pub(crate) fn new(schema_name: &str, data: &[u8], fields: &[ProtoField]) -> Result<Self, Vec<String>> {
         let set =
             FileDescriptorSet::decode(data).map_err(|e| vec![format!("is not a protobuf FileDescriptorSet ({e})")])?;
-        let (message, _) = find_message(&set, schema_name)
+        let (message, file) = find_message(&set, schema_name)
             .ok_or_else(|| vec![format!("does not define the message {schema_name:?} it is named for")])?;
         let mut problems = Vec::new();
         let mut missing = Vec::new();
         let mut out: Vec<(u32, Read)> = Vec::new();
+        // The values of the fields a message leaves out when they are 0 (proto3).
+        let mut template = Slots::new();
         for (i, ours) in fields.iter().enumerate() {
             let Some(theirs) = message.field.iter().find(|f| f.name() == ours.name) else {
                 if ours.required {
@@ -371,6 +393,18 @@ impl Layout {
                     None
                 }
             };
+            if let (Some(read), true) = (&read, implicit_presence(file, theirs)) {
+                let default = match read {
+                    Read::Double(i) | Read::Float(i) | Read::Bool(i) => Some((*i, 0.0)),
+                    // The label of the enum's value 0, if it is one of ours.
+                    Read::Enum(i, map) => map.iter().find(|(n, _)| *n == 0).map(|(_, l)| (*i, *l as f64)),
+                    // "" is not a status label: a missing status stays missing.
+                    Read::Text(_) => None,
+                };
+                if let Some((i, x)) = default {
+                    template.set(i, x);
+                }
+            }
             if let Some(read) = read {
                 let number = u32::try_from(theirs.number()).unwrap_or(0);
                 if number == 0 || out.iter().any(|(n, _)| *n == number) {
@@ -397,7 +431,7 @@ impl Layout {
                 *d = Some(k);
             }
         }
-        Ok(Self { fields: out, direct })
+        Ok(Self { fields: out, direct, template })
     }
 
     fn lookup(&self, number: u32) -> Option<&Read> {
@@ -408,9 +442,10 @@ impl Layout {
         self.fields.get(k).map(|(_, r)| r)
     }
 
-    /// Decodes one message into slots; unknown fields are skipped.
+    /// Decodes one message into slots; unknown fields are skipped, and a proto3 field with
+    /// implicit presence that the message leaves out is its default.
     pub(crate) fn decode(&self, mut bytes: &[u8]) -> Result<Slots, String> {
-        let mut slots = Slots::new();
+        let mut slots = self.template.clone();
         while !bytes.is_empty() {
             let key = varint(&mut bytes)?;
             let number = u32::try_from(key >> 3).map_err(|_| format!("field key {key} is out of range"))?;

@@ -1,6 +1,6 @@
 //! [`Reader`]: streams the typed records of a recording, robust to damaged files.
 
-use std::collections::HashMap;
+use std::collections::{BTreeMap, HashMap};
 use std::fs::File;
 use std::io::{BufReader, Read};
 use std::path::Path;
@@ -9,7 +9,7 @@ use crate::encoding::Encoding;
 use crate::error::{DecodeError, RecordingError};
 use crate::format::{MetadataMap, LIBRARY_PREFIX};
 use crate::integrity::{check_leading, MetadataStatus};
-use crate::mcap::{parse, Event, Walker};
+use crate::mcap::{parse, ChunkFacts, Event, Walker};
 use crate::proto::{Layout, ProtoRecord};
 use crate::schema::{
     EstimateRecord, Measurement, Topic, TruthRecord, ESTIMATE_SCHEMA_NAME, MEASUREMENT_SCHEMA_NAME, TRUTH_SCHEMA_NAME,
@@ -111,11 +111,58 @@ pub(crate) struct Seen {
     pub(crate) chunks: u64,
     pub(crate) unverified_chunks: u64,
     pub(crate) statistics: Option<parse::Statistics>,
-    pub(crate) chunk_indexes: Vec<parse::ChunkIndex>,
     pub(crate) data_end: bool,
+    /// Whether the data section stored a CRC (which then matched); `None` before its end.
+    pub(crate) data_crc: Option<bool>,
+    /// Whether the footer stored a summary CRC (which then matched); `None` before it.
+    pub(crate) summary_crc: Option<bool>,
+    /// CRCs checked so far: the chunks', the data and summary sections', the metadata's.
+    pub(crate) checked_crcs: u64,
     pub(crate) complete: bool,
     pub(crate) foreign_messages: u64,
     pub(crate) metadata_names: Vec<String>,
+    /// The records of the file and where they are, for the doctor to compare the summary
+    /// with the data; kept only when asked for ([`Reader::open_with_layout`]).
+    pub(crate) layout: Option<FileLayout>,
+}
+
+/// Where the records of a file are and what the summary says of them.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct FileLayout {
+    /// The chunks of the data section, in file order.
+    pub(crate) chunks: Vec<ChunkSeen>,
+    /// The schemas and channels of the data section, in file order.
+    pub(crate) schemas: Vec<parse::Schema>,
+    pub(crate) channels: Vec<parse::Channel>,
+    /// The metadata records of the data section: start, length, name.
+    pub(crate) metadata: Vec<(u64, u64, String)>,
+    /// Smallest and largest log time of all messages.
+    pub(crate) log_times: Option<(u64, u64)>,
+    /// What the summary section repeats and indexes.
+    pub(crate) summary_schemas: Vec<parse::Schema>,
+    pub(crate) summary_channels: Vec<parse::Channel>,
+    pub(crate) chunk_indexes: Vec<parse::ChunkIndex>,
+    pub(crate) metadata_indexes: Vec<parse::MetadataIndex>,
+    pub(crate) summary_offsets: Vec<parse::SummaryOffset>,
+    /// Every record of the summary section: opcode, start, length.
+    pub(crate) summary_records: Vec<(u8, u64, u64)>,
+}
+
+/// A chunk of the data section with the message indexes after it.
+#[derive(Debug, Clone)]
+pub(crate) struct ChunkSeen {
+    pub(crate) facts: ChunkFacts,
+    /// The offset of each channel's message index record after the chunk.
+    pub(crate) message_indexes: BTreeMap<u16, u64>,
+    /// Bytes of those records.
+    pub(crate) message_index_length: u64,
+    /// Smallest and largest log time of its messages.
+    pub(crate) log_times: Option<(u64, u64)>,
+}
+
+/// `range` widened to take `t`.
+fn widen(range: &mut Option<(u64, u64)>, t: u64) {
+    *range = Some(range.map_or((t, t), |(a, b)| (a.min(t), b.max(t))));
 }
 
 /// Streams the measurements, truth and estimates of an MCAP file in file order.
@@ -171,9 +218,23 @@ impl Reader<BufReader<File>> {
     /// Fails for a file that cannot be opened or is not MCAP; damage further on is reported
     /// by the iterator.
     pub fn open(path: impl AsRef<Path>) -> Result<Self, RecordingError> {
-        let path = path.as_ref();
-        let file = File::open(path).map_err(|source| RecordingError::Open { path: path.to_owned(), source })?;
-        Self::with_name(BufReader::with_capacity(1 << 16, file), path.display().to_string())
+        Self::open_keeping(path.as_ref(), None)
+    }
+
+    /// [`open`](Self::open), keeping the [`FileLayout`] of the file (memory grows with the
+    /// number of chunks).
+    pub(crate) fn open_with_layout(path: &Path) -> Result<Self, RecordingError> {
+        Self::open_keeping(path, Some(FileLayout::default()))
+    }
+
+    fn open_keeping(path: &Path, layout: Option<FileLayout>) -> Result<Self, RecordingError> {
+        let open_error = |source| RecordingError::Open { path: path.to_owned(), source };
+        // A folder opens on Unix and fails on the first read: say what it is instead.
+        if std::fs::metadata(path).is_ok_and(|m| m.is_dir()) {
+            return Err(open_error(std::io::Error::new(std::io::ErrorKind::IsADirectory, "is a directory")));
+        }
+        let file = File::open(path).map_err(open_error)?;
+        Self::start(BufReader::with_capacity(1 << 16, file), path.display().to_string(), layout)
     }
 }
 
@@ -185,6 +246,10 @@ impl<R: Read> Reader<R> {
 
     /// Reads from any byte source; errors name it `name`.
     pub fn with_name(source: R, name: String) -> Result<Self, RecordingError> {
+        Self::start(source, name, None)
+    }
+
+    fn start(source: R, name: String, layout: Option<FileLayout>) -> Result<Self, RecordingError> {
         let mut reader = Self {
             walker: Walker::new(source, name)?,
             strict: false,
@@ -192,7 +257,7 @@ impl<R: Read> Reader<R> {
             channels: HashMap::new(),
             metadata: MetadataMap::new(),
             pending: None,
-            seen: Seen::default(),
+            seen: Seen { layout, ..Seen::default() },
             done: false,
             metadata_status: MetadataStatus::Unverified,
             leading_checked: false,
@@ -236,6 +301,9 @@ impl<R: Read> Reader<R> {
         if !self.leading_checked {
             self.leading_checked = true;
             self.metadata_status = check_leading(&self.metadata, self.strict);
+            if self.metadata_status.is_verified() {
+                self.seen.checked_crcs += 1;
+            }
         }
     }
 
@@ -249,6 +317,13 @@ impl<R: Read> Reader<R> {
     /// Whether the reader has reached the end of a complete file, every check passed.
     pub fn is_complete(&self) -> bool {
         self.seen.complete
+    }
+
+    /// Whether any CRC of the file read so far was checked: a chunk's, the data or summary
+    /// section's, or the recorder's metadata CRC. A file of another writer may store none
+    /// (MCAP allows 0 for "not computed"); damage to it then cannot be noticed.
+    pub fn crc_checked(&self) -> bool {
+        self.seen.checked_crcs > 0
     }
 
     /// Bytes read from the source so far.
@@ -291,14 +366,30 @@ impl<R: Read> Reader<R> {
                 self.check_leading_metadata();
             }
             let in_summary = self.walker.in_summary;
+            if let (true, Some(layout)) = (in_summary, self.seen.layout.as_mut()) {
+                layout.summary_records.push(self.walker.last_record());
+            }
             match event {
                 Event::Header(h) => {
                     self.strict = h.library.starts_with(LIBRARY_PREFIX);
                     self.seen.library = Some(h.library);
                 }
-                // The summary repeats schemas and channels; the data section is authoritative.
-                Event::Schema(_) | Event::Channel(_) if in_summary => {}
+                // The summary repeats schemas and channels; the data section is authoritative
+                // (the doctor compares them).
+                Event::Schema(s) if in_summary => {
+                    if let Some(layout) = self.seen.layout.as_mut() {
+                        layout.summary_schemas.push(s);
+                    }
+                }
+                Event::Channel(c) if in_summary => {
+                    if let Some(layout) = self.seen.layout.as_mut() {
+                        layout.summary_channels.push(c);
+                    }
+                }
                 Event::Schema(s) => {
+                    if let Some(layout) = self.seen.layout.as_mut() {
+                        layout.schemas.push(s.clone());
+                    }
                     if let Some(prev) = self.schemas.get(&s.id) {
                         if *prev != s && self.strict {
                             let offset = self.walker.record_offset();
@@ -309,6 +400,9 @@ impl<R: Read> Reader<R> {
                     }
                 }
                 Event::Channel(c) => {
+                    if let Some(layout) = self.seen.layout.as_mut() {
+                        layout.channels.push(c.clone());
+                    }
                     if let Err(detail) = self.add_channel(c) {
                         let offset = self.walker.record_offset();
                         return self.damaged(offset, detail);
@@ -317,6 +411,12 @@ impl<R: Read> Reader<R> {
                 Event::Message { offset, header, data } => {
                     if in_summary {
                         return self.damaged(offset, "message record in the summary section".to_owned());
+                    }
+                    if let Some(layout) = self.seen.layout.as_mut() {
+                        widen(&mut layout.log_times, header.log_time);
+                        if let Some(chunk) = layout.chunks.last_mut().filter(|c| c.facts.offset == offset) {
+                            widen(&mut chunk.log_times, header.log_time);
+                        }
                     }
                     let strict = self.strict;
                     let Some(entry) = self.channels.get_mut(&header.channel_id) else {
@@ -398,10 +498,12 @@ impl<R: Read> Reader<R> {
                         }
                     };
                 }
-                Event::Metadata { name, map } => {
+                Event::Metadata { offset, length, name, map } => {
                     if in_summary {
-                        let offset = self.walker.record_offset();
                         return self.damaged(offset, "metadata record in the summary section".to_owned());
+                    }
+                    if let Some(layout) = self.seen.layout.as_mut() {
+                        layout.metadata.push((offset, length, name.clone()));
                     }
                     self.seen.metadata_names.push(name.clone());
                     self.metadata.insert(name, map);
@@ -410,18 +512,78 @@ impl<R: Read> Reader<R> {
                         self.metadata_status = MetadataStatus::Unverified;
                     }
                 }
-                Event::ChunkStart { verified, .. } => {
+                Event::ChunkStart(facts) => {
                     self.seen.chunks += 1;
-                    if !verified {
+                    if facts.verified {
+                        self.seen.checked_crcs += 1;
+                    } else {
                         self.seen.unverified_chunks += 1;
+                        if self.strict {
+                            // The recorder always stores one: a zero is a changed byte, and
+                            // what the chunk holds could be changed too.
+                            let detail = "the chunk stores no CRC (0), which this writer always writes: its \
+                                          records cannot be checked"
+                                .to_owned();
+                            return self.damaged(facts.offset, detail);
+                        }
+                    }
+                    if let Some(layout) = self.seen.layout.as_mut() {
+                        layout.chunks.push(ChunkSeen {
+                            facts,
+                            message_indexes: BTreeMap::new(),
+                            message_index_length: 0,
+                            log_times: None,
+                        });
+                    }
+                }
+                Event::MessageIndex { offset, length, channel_id } => {
+                    if let Some(chunk) = self.seen.layout.as_mut().and_then(|l| l.chunks.last_mut()) {
+                        chunk.message_indexes.insert(channel_id, offset);
+                        chunk.message_index_length += length;
                     }
                 }
                 Event::Statistics(s) => self.seen.statistics = Some(s),
-                Event::ChunkIndex(ci) => self.seen.chunk_indexes.push(ci),
+                Event::ChunkIndex(ci) => {
+                    if let Some(layout) = self.seen.layout.as_mut() {
+                        layout.chunk_indexes.push(ci);
+                    }
+                }
+                Event::MetadataIndex(mi) => {
+                    if let Some(layout) = self.seen.layout.as_mut() {
+                        layout.metadata_indexes.push(mi);
+                    }
+                }
+                Event::SummaryOffset(so) => {
+                    if let Some(layout) = self.seen.layout.as_mut() {
+                        layout.summary_offsets.push(so);
+                    }
+                }
                 Event::DataEnd { crc_checked } => {
                     self.seen.data_end = true;
+                    self.seen.data_crc = Some(crc_checked);
+                    if crc_checked {
+                        self.seen.checked_crcs += 1;
+                    } else if self.strict {
+                        let offset = self.walker.record_offset();
+                        let detail = "the data section stores no CRC (0), which this writer always writes: the \
+                                      records outside chunks cannot be checked"
+                            .to_owned();
+                        return self.damaged(offset, detail);
+                    }
                     if crc_checked && self.metadata_status == MetadataStatus::Unverified {
                         self.metadata_status = MetadataStatus::Verified;
+                    }
+                }
+                Event::Footer(footer) => {
+                    let stored = footer.summary_crc != 0;
+                    self.seen.summary_crc = Some(stored);
+                    if stored {
+                        self.seen.checked_crcs += 1;
+                    } else if self.strict && footer.summary_start != 0 {
+                        let offset = self.walker.record_offset();
+                        let detail = "the summary section stores no CRC (0), which this writer always writes"
+                            .to_owned();
+                        return self.damaged(offset, detail);
                     }
                 }
                 Event::Unknown { offset, opcode, in_chunk } => {

@@ -16,7 +16,7 @@ use crate::format::{
     metadata_crc, MetadataMap, CLUTCH_METADATA, LIBRARY_PREFIX, METADATA_CRC_KEY, PROJECT, SCHEMA_VERSION,
     SIMULATION_EPOCH_NS,
 };
-use crate::output::OutputFile;
+use crate::output::{OutputFile, PendingFile};
 use crate::proto::{descriptor_set, ProtoRecord};
 use crate::schema::{
     check_estimate_name, log_time_ns, EstimateRecord, Measurement, TruthRecord, ESTIMATE_SCHEMA, ESTIMATE_SCHEMA_NAME,
@@ -176,6 +176,17 @@ impl Recorder<OutputFile> {
         let file =
             OutputFile::create(path).map_err(|source| RecordingError::Create { path: path.to_owned(), source })?;
         Self::with_label(file, metadata, options, path.display().to_string(), OutputFile::commit)?.in_background()
+    }
+
+    /// Like [`finish`](Self::finish), but leaves the complete recording under its temporary
+    /// name ([`PendingFile`]), for the caller to put in place once it knows that the command
+    /// succeeded.
+    pub fn finish_pending(mut self) -> Result<(PendingFile, RecordingSummary), RecordingError> {
+        self.commit = |_| Ok(());
+        let file = self.file.clone();
+        let (out, summary) = self.finish_into_inner()?;
+        let pending = out.finish().map_err(|source| RecordingError::Write { file, source })?;
+        Ok((pending, summary))
     }
 }
 

@@ -4,6 +4,7 @@
 use clutch_observer::Config;
 
 use super::{ObserverSpec, Oracle};
+use crate::strict_json;
 use crate::ukf::UkfConfig;
 
 /// The observers of a JSON configuration file, the format of `clutch replay --config`
@@ -90,16 +91,17 @@ impl NamedEntry {
         let config = match (self.base, self.config) {
             (None | Some(Base::Default | Base::Ukf), None) => Config::default(),
             (Some(Base::Paper), None) => Config::paper(),
-            (None | Some(Base::Default | Base::Ukf), Some(v)) => serde_json::from_value(v).map_err(context)?,
+            (None | Some(Base::Default | Base::Ukf), Some(v)) => strict_json::from_value(&v).map_err(context)?,
             (Some(Base::Paper), Some(v)) => {
+                // An array is not merged but replaces the base, and is then refused.
                 let mut merged = serde_json::to_value(Config::<f64>::paper()).map_err(context)?;
                 merge(&mut merged, v);
-                serde_json::from_value(merged).map_err(context)?
+                strict_json::from_value(&merged).map_err(context)?
             }
         };
         let ukf = match (self.base, self.ukf) {
             (Some(Base::Ukf), None) => Some(UkfConfig::default()),
-            (Some(Base::Ukf), Some(v)) => Some(serde_json::from_value(v).map_err(context)?),
+            (Some(Base::Ukf), Some(v)) => Some(strict_json::from_value(&v).map_err(context)?),
             (_, None) => None,
             (_, Some(_)) => {
                 return Err(format!("observer {name:?}: \"ukf\" noise settings need \"base\": \"ukf\""));
@@ -118,22 +120,24 @@ struct NamedList {
 }
 
 impl ConfigFile {
-    /// Parse the JSON `text`. Names and configurations are not validated here (see
-    /// [`validate`]).
+    /// Parse the JSON `text` strictly ([`strict_json`](crate::strict_json)). Names and
+    /// configurations are not validated here (see [`validate`]).
     ///
     /// # Errors
-    /// Text that is not JSON, a value of the wrong type, an unknown field (named, with its
-    /// line and column) or an empty observer list.
+    /// Text that is not JSON, a value of the wrong type, an unknown field at any level or a
+    /// key given twice in one object (named, with its line and column where the file is
+    /// read as a whole; with the observer's name inside an entry), an array where an object
+    /// is expected, or an empty observer list.
     pub fn from_json(text: &str) -> Result<Self, String> {
-        let value: serde_json::Value = serde_json::from_str(text).map_err(|e| e.to_string())?;
+        let value = strict_json::parse(text)?;
         if value.get("observers").is_some() {
-            let list: NamedList = serde_json::from_str(text).map_err(|e| e.to_string())?;
+            let list: NamedList = strict_json::from_str(text)?;
             if list.observers.is_empty() {
                 return Err("the observer list is empty".to_owned());
             }
             Ok(Self::Named(list.observers.into_iter().map(NamedEntry::config).collect::<Result<_, _>>()?))
         } else {
-            let config = Box::new(serde_json::from_str(text).map_err(|e| e.to_string())?);
+            let config = Box::new(strict_json::from_str(text)?);
             Ok(Self::One { config, sets_order: value.get("order").is_some() })
         }
     }

@@ -5,5 +5,5 @@
 pub(crate) mod parse;
 mod walk;
 
-pub(crate) use walk::{verify_chunk, ChunkError, Event, Walker, MAGIC_LEN};
+pub(crate) use walk::{verify_chunk, ChunkError, ChunkFacts, Event, Walker, MAGIC_LEN};
 pub use walk::{MAX_CHUNK_BYTES, MAX_RECORD_BYTES};

@@ -185,16 +185,19 @@ pub(crate) fn message(body: &[u8]) -> Parsed<(MessageHeader, &[u8])> {
 /// Chunk record (op 0x06): header fields and the compressed records.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub(crate) struct Chunk<'a> {
+    pub(crate) message_start_time: u64,
+    pub(crate) message_end_time: u64,
     pub(crate) uncompressed_size: u64,
     pub(crate) uncompressed_crc: u32,
     pub(crate) compression: String,
+    pub(crate) compressed_size: u64,
     pub(crate) records: &'a [u8],
 }
 
 pub(crate) fn chunk(body: &[u8]) -> Parsed<Chunk<'_>> {
     let mut c = Cursor::new(body);
-    let _start = c.u64("chunk message start time")?;
-    let _end = c.u64("chunk message end time")?;
+    let message_start_time = c.u64("chunk message start time")?;
+    let message_end_time = c.u64("chunk message end time")?;
     let uncompressed_size = c.u64("chunk uncompressed size")?;
     let uncompressed_crc = c.u32("chunk uncompressed crc")?;
     let compression = c.string("chunk compression")?;
@@ -202,7 +205,20 @@ pub(crate) fn chunk(body: &[u8]) -> Parsed<Chunk<'_>> {
     let n = usize::try_from(compressed_size)
         .map_err(|_| Malformed(format!("chunk compressed size {compressed_size} too large")))?;
     let records = c.bytes(n, "chunk records")?;
-    Ok(Chunk { uncompressed_size, uncompressed_crc, compression, records })
+    Ok(Chunk {
+        message_start_time,
+        message_end_time,
+        uncompressed_size,
+        uncompressed_crc,
+        compression,
+        compressed_size,
+        records,
+    })
+}
+
+/// Message Index record (op 0x07): the channel it indexes (its entries are not needed).
+pub(crate) fn message_index_channel(body: &[u8]) -> Parsed<u16> {
+    Cursor::new(body).u16("message index channel id")
 }
 
 /// Metadata record (op 0x0C).
@@ -219,6 +235,8 @@ pub(crate) struct Statistics {
     pub(crate) channel_count: u32,
     pub(crate) metadata_count: u32,
     pub(crate) chunk_count: u32,
+    pub(crate) message_start_time: u64,
+    pub(crate) message_end_time: u64,
     pub(crate) channel_message_counts: BTreeMap<u16, u64>,
 }
 
@@ -230,37 +248,100 @@ pub(crate) fn statistics(body: &[u8]) -> Parsed<Statistics> {
     let _attachments = c.u32("statistics attachment count")?;
     let metadata_count = c.u32("statistics metadata count")?;
     let chunk_count = c.u32("statistics chunk count")?;
-    let _start = c.u64("statistics message start time")?;
-    let _end = c.u64("statistics message end time")?;
+    let message_start_time = c.u64("statistics message start time")?;
+    let message_end_time = c.u64("statistics message end time")?;
     let channel_message_counts = c.u16_u64_map("statistics channel message counts")?;
-    Ok(Statistics { message_count, schema_count, channel_count, metadata_count, chunk_count, channel_message_counts })
+    Ok(Statistics {
+        message_count,
+        schema_count,
+        channel_count,
+        metadata_count,
+        chunk_count,
+        message_start_time,
+        message_end_time,
+        channel_message_counts,
+    })
 }
 
 /// Footer record (op 0x02).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(crate) struct Footer {
     pub(crate) summary_start: u64,
+    /// 0 when the writer stored none.
+    pub(crate) summary_crc: u32,
 }
 
 pub(crate) fn footer(body: &[u8]) -> Parsed<Footer> {
     let mut c = Cursor::new(body);
-    Ok(Footer { summary_start: c.u64("footer summary start")? })
+    let summary_start = c.u64("footer summary start")?;
+    let _offsets = c.u64("footer summary offset start")?;
+    Ok(Footer { summary_start, summary_crc: c.u32("footer summary crc")? })
 }
 
-/// Chunk Index record (op 0x08): where a chunk is.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+/// Chunk Index record (op 0x08): where a chunk is and what it holds, as an indexed reader
+/// trusts it.
+#[derive(Debug, Clone, PartialEq, Eq)]
 pub(crate) struct ChunkIndex {
+    pub(crate) message_start_time: u64,
+    pub(crate) message_end_time: u64,
     pub(crate) chunk_start_offset: u64,
     pub(crate) chunk_length: u64,
+    /// The offset of each channel's message index record after the chunk.
+    pub(crate) message_index_offsets: BTreeMap<u16, u64>,
+    /// Bytes of the message index records after the chunk.
+    pub(crate) message_index_length: u64,
+    pub(crate) compression: String,
+    pub(crate) compressed_size: u64,
+    pub(crate) uncompressed_size: u64,
 }
 
 pub(crate) fn chunk_index(body: &[u8]) -> Parsed<ChunkIndex> {
     let mut c = Cursor::new(body);
-    let _start = c.u64("chunk index message start time")?;
-    let _end = c.u64("chunk index message end time")?;
-    let chunk_start_offset = c.u64("chunk index chunk start offset")?;
-    let chunk_length = c.u64("chunk index chunk length")?;
-    Ok(ChunkIndex { chunk_start_offset, chunk_length })
+    Ok(ChunkIndex {
+        message_start_time: c.u64("chunk index message start time")?,
+        message_end_time: c.u64("chunk index message end time")?,
+        chunk_start_offset: c.u64("chunk index chunk start offset")?,
+        chunk_length: c.u64("chunk index chunk length")?,
+        message_index_offsets: c.u16_u64_map("chunk index message index offsets")?,
+        message_index_length: c.u64("chunk index message index length")?,
+        compression: c.string("chunk index compression")?,
+        compressed_size: c.u64("chunk index compressed size")?,
+        uncompressed_size: c.u64("chunk index uncompressed size")?,
+    })
+}
+
+/// Metadata Index record (op 0x0D): where a metadata record is.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub(crate) struct MetadataIndex {
+    pub(crate) offset: u64,
+    pub(crate) length: u64,
+    pub(crate) name: String,
+}
+
+pub(crate) fn metadata_index(body: &[u8]) -> Parsed<MetadataIndex> {
+    let mut c = Cursor::new(body);
+    Ok(MetadataIndex {
+        offset: c.u64("metadata index offset")?,
+        length: c.u64("metadata index length")?,
+        name: c.string("metadata index name")?,
+    })
+}
+
+/// Summary Offset record (op 0x0E): where the records of one opcode are in the summary.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) struct SummaryOffset {
+    pub(crate) group_opcode: u8,
+    pub(crate) group_start: u64,
+    pub(crate) group_length: u64,
+}
+
+pub(crate) fn summary_offset(body: &[u8]) -> Parsed<SummaryOffset> {
+    let mut c = Cursor::new(body);
+    Ok(SummaryOffset {
+        group_opcode: c.bytes(1, "summary offset group opcode")?[0],
+        group_start: c.u64("summary offset group start")?,
+        group_length: c.u64("summary offset group length")?,
+    })
 }
 
 #[cfg(test)]

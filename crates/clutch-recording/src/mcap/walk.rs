@@ -48,14 +48,21 @@ pub(crate) enum Event {
         header: MessageHeader,
         data: Data,
     },
+    /// A metadata record starting at `offset`, `length` bytes long (opcode and length
+    /// included).
     Metadata {
+        offset: u64,
+        length: u64,
         name: String,
         map: std::collections::BTreeMap<String, String>,
     },
-    /// A chunk passed its checks; its records follow. `verified` is false when the writer
-    /// stored no CRC (0).
-    ChunkStart {
-        verified: bool,
+    /// A chunk passed its checks; its records follow.
+    ChunkStart(ChunkFacts),
+    /// A message index record (after a chunk), `length` bytes with opcode and length.
+    MessageIndex {
+        offset: u64,
+        length: u64,
+        channel_id: u16,
     },
     Statistics(parse::Statistics),
     /// The end of the data section; `crc_checked` when it stored a data section CRC, which
@@ -64,7 +71,11 @@ pub(crate) enum Event {
         crc_checked: bool,
     },
     ChunkIndex(parse::ChunkIndex),
-    /// A record with a known opcode the reader does not need (message index, attachment...).
+    MetadataIndex(parse::MetadataIndex),
+    SummaryOffset(parse::SummaryOffset),
+    /// The footer; a summary CRC it stores has matched (the linear reader fails otherwise).
+    Footer(parse::Footer),
+    /// A record with a known opcode the reader does not need (attachment, its index...).
     Other,
     /// A record with an opcode the MCAP spec does not define (`in_chunk`: inside a chunk).
     Unknown {
@@ -72,6 +83,22 @@ pub(crate) enum Event {
         opcode: u8,
         in_chunk: bool,
     },
+}
+
+/// A chunk as the data section holds it, to compare its chunk index with.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub(crate) struct ChunkFacts {
+    /// Start of the chunk record.
+    pub(crate) offset: u64,
+    /// Bytes of the record, opcode and length included.
+    pub(crate) length: u64,
+    pub(crate) message_start_time: u64,
+    pub(crate) message_end_time: u64,
+    pub(crate) compression: String,
+    pub(crate) compressed_size: u64,
+    pub(crate) uncompressed_size: u64,
+    /// False when the writer stored no CRC (0): the records could not be checked.
+    pub(crate) verified: bool,
 }
 
 pub(crate) struct Walker<R> {
@@ -82,6 +109,9 @@ pub(crate) struct Walker<R> {
     offset: u64,
     /// Start of the last top-level record returned.
     last_start: u64,
+    /// Opcode and length (with opcode and length fields) of the last top-level record.
+    last_opcode: u8,
+    last_length: u64,
     /// Bytes read from the source.
     fed: u64,
     /// Whether the start magic has been passed (a record was seen).
@@ -116,6 +146,8 @@ impl<R: Read> Walker<R> {
             file,
             offset: MAGIC_LEN,
             last_start: 0,
+            last_opcode: 0,
+            last_length: 0,
             fed: 0,
             started: false,
             in_summary: false,
@@ -140,6 +172,12 @@ impl<R: Read> Walker<R> {
     /// Start of the record last returned: the chunk holding it, or the record itself.
     pub(crate) fn record_offset(&self) -> u64 {
         self.chunk_offset.unwrap_or(self.last_start)
+    }
+
+    /// The last top-level record: its opcode, start and length (opcode and length fields
+    /// included).
+    pub(crate) fn last_record(&self) -> (u8, u64, u64) {
+        (self.last_opcode, self.last_start, self.last_length)
     }
 
     /// Bytes read from the source so far.
@@ -194,6 +232,8 @@ impl<R: Read> Walker<R> {
             };
             self.started = true;
             self.last_start = start;
+            self.last_opcode = opcode;
+            self.last_length = self.offset - start;
             return self.top_level(opcode, start).map(Some);
         }
     }
@@ -270,23 +310,25 @@ impl<R: Read> Walker<R> {
             op::CHUNK => self.load_chunk(start)?,
             op::METADATA => {
                 let (name, map) = parse::metadata(body).map_err(|m| malformed(self, m))?;
-                Event::Metadata { name, map }
+                Event::Metadata { offset: start, length: 9 + body.len() as u64, name, map }
             }
+            op::MESSAGE_INDEX => Event::MessageIndex {
+                offset: start,
+                length: 9 + body.len() as u64,
+                channel_id: parse::message_index_channel(body).map_err(|m| malformed(self, m))?,
+            },
             op::STATISTICS => Event::Statistics(parse::statistics(body).map_err(|m| malformed(self, m))?),
             op::CHUNK_INDEX => Event::ChunkIndex(parse::chunk_index(body).map_err(|m| malformed(self, m))?),
+            op::METADATA_INDEX => Event::MetadataIndex(parse::metadata_index(body).map_err(|m| malformed(self, m))?),
+            op::SUMMARY_OFFSET => Event::SummaryOffset(parse::summary_offset(body).map_err(|m| malformed(self, m))?),
             op::DATA_END => {
                 self.in_summary = true;
                 self.summary_start = Some(self.offset);
                 let crc = body.get(..4).and_then(|b| <[u8; 4]>::try_from(b).ok()).map_or(0, u32::from_le_bytes);
                 Event::DataEnd { crc_checked: crc != 0 }
             }
-            op::FOOTER => {
-                parse::footer(body).map_err(|m| malformed(self, m))?;
-                Event::Other
-            }
-            op::MESSAGE_INDEX | op::ATTACHMENT | op::ATTACHMENT_INDEX | op::METADATA_INDEX | op::SUMMARY_OFFSET => {
-                Event::Other
-            }
+            op::FOOTER => Event::Footer(parse::footer(body).map_err(|m| malformed(self, m))?),
+            op::ATTACHMENT | op::ATTACHMENT_INDEX => Event::Other,
             opcode => Event::Unknown { offset: start, opcode, in_chunk: false },
         })
     }
@@ -303,9 +345,20 @@ impl<R: Read> Walker<R> {
             }
             Err(ChunkError::Damaged(detail)) => return Err(self.damaged(start, detail)),
         };
+        let header = parse::chunk(&self.scratch).map_err(|m| self.damaged(start, m.0))?;
+        let facts = ChunkFacts {
+            offset: start,
+            length: 9 + self.scratch.len() as u64,
+            message_start_time: header.message_start_time,
+            message_end_time: header.message_end_time,
+            compression: header.compression,
+            compressed_size: header.compressed_size,
+            uncompressed_size: header.uncompressed_size,
+            verified,
+        };
         self.chunk_pos = 0;
         self.chunk_offset = Some(start);
-        Ok(Event::ChunkStart { verified })
+        Ok(Event::ChunkStart(facts))
     }
 
     fn chunk_record(&mut self, chunk_offset: u64) -> Result<Event, RecordingError> {
