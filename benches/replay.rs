@@ -44,7 +44,7 @@ fn benches(c: &mut Criterion) {
             write_hour(&input, encoding);
         }
         let output = dir.join(format!("hour-{name}-replay.mcap"));
-        let options = ReplayOptions { encoding, writer_thread };
+        let options = ReplayOptions { encoding, writer_thread, ..ReplayOptions::default() };
         g.bench_function(name, |b| {
             b.iter(|| {
                 let r = replay_file_with(&input, &output, &specs, options, |_| {}).expect("replay");

@@ -78,9 +78,17 @@ pub enum Error {
     /// `replay` with neither `--out` nor `--out-dir`.
     #[error("give --out or --out-dir")]
     NoOutput,
-    /// The loop closed on an observer's estimates did not settle.
-    #[error("the tracking loop went unstable (error beyond {} mm in the last 10 s)", UNSTABLE_ERROR * 1e3)]
-    Unstable,
+    /// The loop closed on an observer's estimates did not settle; its recording, if one
+    /// was asked for, is kept beside `--out` (which stays as it was).
+    #[error(
+        "the tracking loop went unstable (error beyond {} mm in the last 10 s){}",
+        UNSTABLE_ERROR * 1e3,
+        kept.as_ref().map(|p| format!("; its recording is {}, --out was left as it was", p.display())).unwrap_or_default()
+    )]
+    Unstable {
+        /// Where the recording of the run was kept.
+        kept: Option<PathBuf>,
+    },
     /// A replay of a damaged input: the output holds what was read before the damage.
     #[error(
         "input damaged: {} holds the {samples} samples read before the damage and records the damage (`clutch \

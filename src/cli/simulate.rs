@@ -11,7 +11,7 @@ use clutch_recording::Encoding;
 
 use super::args::{encoding, ObserverArgs, ScenarioArgs};
 use super::console::{done, emit, progress};
-use super::error::Error;
+use super::error::{output_error, Error};
 
 // The options of `simulate` (its help text is the doc comment of `Command::Simulate`).
 #[derive(Debug, Args)]
@@ -56,11 +56,15 @@ pub fn run(quiet: bool, a: &SimulateArgs) -> Result<(), Error> {
         sc.feedback = feedback_of(arg, &specs)?;
     }
     let record = a.out.as_deref().map(|path| RecordTo { path, encoding: a.encoding });
-    let run = simulate(&choice.name, &sc, &specs, record, progress(quiet, "simulate"))?;
+    // The recording comes back complete but not in place: an existing `--out` is replaced
+    // only once the run has succeeded (a stable loop, the summary printed).
+    let (run, pending) = simulate(&choice.name, &sc, &specs, record, progress(quiet, "simulate"))?;
     done(quiet, "simulate", start);
     let mut text = String::new();
     if let (Some(path), Some(s)) = (&a.out, &run.recording) {
-        let _ = writeln!(text, "recording          {} ({} messages, {} chunks)", path.display(), s.messages, s.chunks);
+        let place =
+            if run.stable() { path.display().to_string() } else { "beside --out (the loop went unstable)".into() };
+        let _ = writeln!(text, "recording          {place} ({} messages, {} chunks)", s.messages, s.chunks);
     }
     let _ = writeln!(text, "samples            {}", run.summary.samples);
     let _ = writeln!(text, "controller fed     {}", sc.feedback.label());
@@ -75,9 +79,23 @@ pub fn run(quiet: bool, a: &SimulateArgs) -> Result<(), Error> {
     let _ = writeln!(text, "p_A range          {:.1} - {:.1} kPa", p_a.0 / 1e3, p_a.1 / 1e3);
     let _ = writeln!(text, "p_B range          {:.1} - {:.1} kPa", p_b.0 / 1e3, p_b.1 / 1e3);
     emit(&text)?;
-    if run.stable() {
-        Ok(())
-    } else {
-        Err(Error::Unstable)
+    match (pending, run.stable()) {
+        (Some(file), true) => {
+            let target = file.target().to_owned();
+            file.commit().map_err(output_error(&target))?;
+            Ok(())
+        }
+        (None, true) => Ok(()),
+        // Worth keeping to see what went wrong, but not over the file `--out` names.
+        (Some(file), false) => {
+            let target = file.target().to_owned();
+            let kept = file.keep_beside(UNSTABLE_TAG).map_err(output_error(&target))?;
+            Err(Error::Unstable { kept: Some(kept) })
+        }
+        (None, false) => Err(Error::Unstable { kept: None }),
     }
 }
+
+/// The tag of the name an unstable run's recording gets beside `--out`
+/// (`run.mcap`: `run.unstable.mcap`).
+const UNSTABLE_TAG: &str = "unstable";

@@ -242,7 +242,8 @@ pub fn replay_file_with(
         (DamagedOutput::Beside, Some(_)) => pending.keep_beside(DamagedOutput::TAG),
         _ => pending.commit(),
     };
-    let written = placed.map_err(|source| ReplayError::Output(RecordingError::Create { path: output.to_owned(), source }))?;
+    let written =
+        placed.map_err(|source| ReplayError::Output(RecordingError::Create { path: output.to_owned(), source }))?;
     report.written = Some(written);
     Ok(report)
 }

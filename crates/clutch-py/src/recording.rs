@@ -288,7 +288,7 @@ pub fn replay_rows<'py>(
     encoding: &str,
 ) -> PyResult<Vec<Bound<'py, PyDict>>> {
     // A task of a Dask worker: one core, so no writer thread of its own.
-    let replay = ReplayOptions { encoding: encoding_of(encoding)?, writer_thread: false };
+    let replay = ReplayOptions { encoding: encoding_of(encoding)?, writer_thread: false, ..ReplayOptions::default() };
     let options = FleetOptions { threads: Some(1), replay };
     let specs = observers.specs();
     let report =

@@ -65,7 +65,7 @@ pub struct ChannelInfo {
 #[derive(Debug)]
 enum Codec {
     Json,
-    Protobuf(Layout),
+    Protobuf(Box<Layout>),
     /// A protobuf schema that does not give our fields: the problems.
     BadSchema(String),
     /// A message encoding the reader does not take.
@@ -77,7 +77,7 @@ impl Codec {
         match Encoding::of_message_encoding(&info.message_encoding) {
             Some(Encoding::Json) => Self::Json,
             Some(Encoding::Protobuf) => match Layout::new(&info.schema_name, &info.schema_data, topic.proto_fields()) {
-                Ok(layout) => Self::Protobuf(layout),
+                Ok(layout) => Self::Protobuf(Box::new(layout)),
                 Err(problems) => Self::BadSchema(problems.join("; ")),
             },
             None => Self::Unsupported,
@@ -581,8 +581,8 @@ impl<R: Read> Reader<R> {
                         self.seen.checked_crcs += 1;
                     } else if self.strict && footer.summary_start != 0 {
                         let offset = self.walker.record_offset();
-                        let detail = "the summary section stores no CRC (0), which this writer always writes"
-                            .to_owned();
+                        let detail =
+                            "the summary section stores no CRC (0), which this writer always writes".to_owned();
                         return self.damaged(offset, detail);
                     }
                 }

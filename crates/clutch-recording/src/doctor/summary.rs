@@ -34,7 +34,8 @@ fn schemas(layout: &FileLayout, problems: &mut Vec<String>) {
                 s.id, s.name
             )),
             Some(d) if d != s => {
-                let what = [(d.name != s.name, "name"), (d.encoding != s.encoding, "encoding"), (d.data != s.data, "data")];
+                let what =
+                    [(d.name != s.name, "name"), (d.encoding != s.encoding, "encoding"), (d.data != s.data, "data")];
                 problems.push(format!(
                     "the summary's schema {} ({:?}) differs from the data section's in its {}",
                     s.id,
@@ -124,7 +125,10 @@ fn chunk_indexes(layout: &FileLayout, problems: &mut Vec<String>) {
             ("message index length", ci.message_index_length.to_string(), chunk.message_index_length.to_string()),
         ];
         for (name, index, actual) in fields.iter().filter(|(_, a, b)| a != b) {
-            problems.push(format!("the chunk index of the chunk at byte {} gives its {name} as {index}, it is {actual}", f.offset));
+            problems.push(format!(
+                "the chunk index of the chunk at byte {} gives its {name} as {index}, it is {actual}",
+                f.offset
+            ));
         }
     }
     for chunk in &layout.chunks {
