@@ -777,3 +777,39 @@ fn replay_of_a_fleet_lists_every_file_and_never_stops_at_a_bad_one() {
     assert_clean_failure(&o, 1, "--threads: threads must be at least 1");
     assert!(!d.join("z").exists());
 }
+
+#[test]
+fn fleet_summaries_never_overwrite_an_input_an_output_or_each_other() {
+    let d = empty_dir("fleet-summary");
+    let input = d.join("in.mcap");
+    simulated(&input);
+    let original = std::fs::read(&input).unwrap();
+    std::os::unix::fs::symlink("in.mcap", d.join("soft.mcap")).unwrap();
+    let o_dir = d.join("o");
+    let (i, o) = (input.to_str().unwrap(), o_dir.to_str().unwrap());
+    let out_of_input = o_dir.join("in.mcap");
+    let cases: [(&[&str], &str); 6] = [
+        (&["--out-dir", o, "--json", i], "--json"),
+        (&["--out-dir", ".", "--summary", "in.mcap"], "the input"),
+        (&["--out-dir", o, "--summary", "./soft.mcap"], "the input"),
+        (&["--out-dir", o, "--json", out_of_input.to_str().unwrap()], "the output"),
+        (&["--out-dir", o, "--summary", "x.md", "--json", "./x.md"], "the file of --summary"),
+        (&["--out-dir", "o", "--summary", "o/../o/in.mcap"], "the output"),
+    ];
+    for (args, needle) in cases {
+        let out = clutch_in(&d, &[&["replay", "in.mcap", "-q"][..], args].concat());
+        assert_clean_failure(&out, 1, needle);
+        assert_eq!(std::fs::read(&input).unwrap(), original, "{args:?} changed the input");
+        assert_eq!(names(&d), ["in.mcap", "soft.mcap"], "{args:?} wrote something");
+    }
+    // The options of a fleet without one are a usage error, not silently ignored.
+    for option in [&["--summary", "s.md"][..], &["--json", "s.json"], &["--threads", "2"]] {
+        let out = clutch_in(&d, &[&["replay", "in.mcap", "--out", "r.mcap", "-q"][..], option].concat());
+        assert_clean_failure(&out, 2, "applies to a fleet replay only");
+        assert_eq!(names(&d), ["in.mcap", "soft.mcap"], "{option:?} wrote something");
+    }
+    // Names of their own are fine.
+    let out = clutch_in(&d, &["replay", "in.mcap", "--out-dir", "o", "--summary", "s.md", "--json", "s.json", "-q"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert_eq!(names(&d), ["in.mcap", "o", "s.json", "s.md", "soft.mcap"]);
+}

@@ -14,6 +14,9 @@ use super::error::Error;
 /// (status 0 would claim the whole output was delivered).
 const BROKEN_PIPE_STATUS: u8 = 141;
 
+/// Exit status of a usage error, as clap gives for the ones it finds.
+const USAGE_STATUS: u8 = 2;
+
 /// A failed write to stdout: quiet for a closed pipe, an error otherwise (a full disk).
 pub fn stdout_failure(e: io::Error) -> Error {
     if e.kind() == io::ErrorKind::BrokenPipe {
@@ -66,6 +69,10 @@ pub fn exit(result: Result<(), Error>) -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(Error::BrokenPipe) => ExitCode::from(BROKEN_PIPE_STATUS),
+        Err(e @ Error::Usage(_)) => {
+            note(format_args!("clutch: error: {e}\n"));
+            ExitCode::from(USAGE_STATUS)
+        }
         Err(e) => {
             note(format_args!("clutch: error: {e}\n"));
             ExitCode::FAILURE

@@ -66,6 +66,9 @@ pub enum Error {
         /// The file.
         path: PathBuf,
     },
+    /// Options that do not go together, found after parsing: exit status 2, as clap's.
+    #[error("{0}")]
+    Usage(String),
     /// `--threads 0`.
     #[error("--threads 0: at least one thread")]
     NoThreads,

@@ -31,10 +31,12 @@ pub struct ReplayArgs {
     /// Worker threads with `--out-dir` [default: every core].
     #[arg(long, requires = "out_dir")]
     threads: Option<usize>,
-    /// With `--out-dir`: write the summary table (Markdown) to this file too.
+    /// With `--out-dir`: write the summary table (Markdown) to this file too; not an input,
+    /// an output or the `--json` file (refused before anything runs).
     #[arg(long, requires = "out_dir")]
     summary: Option<PathBuf>,
-    /// With `--out-dir`: write the summary as JSON to this file.
+    /// With `--out-dir`: write the summary as JSON to this file; not an input, an output or
+    /// the `--summary` file.
     #[arg(long, requires = "out_dir")]
     json: Option<PathBuf>,
     #[command(flatten)]
@@ -45,6 +47,14 @@ pub struct ReplayArgs {
 }
 
 pub fn run(quiet: bool, a: &ReplayArgs) -> Result<(), Error> {
+    // The options of a fleet do not apply to one file: refused, never ignored.
+    if a.out_dir.is_none() {
+        let fleet_only =
+            [("--summary", a.summary.is_some()), ("--json", a.json.is_some()), ("--threads", a.threads.is_some())];
+        if let Some((option, _)) = fleet_only.iter().find(|(_, given)| *given) {
+            return Err(Error::Usage(format!("{option} applies to a fleet replay only: give --out-dir")));
+        }
+    }
     match (&a.out, &a.out_dir, &a.inputs[..]) {
         (Some(out), _, [input]) => replay_one(quiet, input, out, a),
         (Some(_), _, _) => Err(Error::OneOutput),
@@ -103,6 +113,12 @@ fn replay_fleet(quiet: bool, dir: &Path, a: &ReplayArgs) -> Result<(), Error> {
         FleetOptions { threads: a.threads, replay: ReplayOptions { encoding: a.encoding, ..ReplayOptions::default() } };
     options.validate().map_err(Error::Threads)?;
     let plan = FleetPlan::new(&a.inputs, dir, &specs)?;
+    // The summary files may be no input, no output and not each other.
+    let reports: Vec<(&str, &Path)> = [("--summary", &a.summary), ("--json", &a.json)]
+        .into_iter()
+        .filter_map(|(option, path)| path.as_deref().map(|p| (option, p)))
+        .collect();
+    plan.check_reports(&reports)?;
     plan.create_out_dir().map_err(|e| match e {
         FleetError::OutDir { path, source } => Error::Folder { option: "--out-dir", path, source },
         e => e.into(),

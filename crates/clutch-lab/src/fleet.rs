@@ -16,6 +16,7 @@ use serde::Serialize;
 
 use crate::observers::ObserverSpec;
 use crate::replay::{replay_file_with, ReplayError, ReplayOptions, ReplayReport};
+use clutch_recording::output::{resolved_target, same_file};
 
 /// Errors that stop a fleet replay before it starts.
 #[derive(Debug, thiserror::Error)]
@@ -57,6 +58,17 @@ pub enum FleetError {
         second: PathBuf,
         /// The output both would write.
         output: PathBuf,
+    },
+    /// A report file (the summary table, its JSON) names an input, an output or another
+    /// report, under any spelling or link.
+    #[error("{option} {}: that is {clash}; give it a name of its own", path.display())]
+    ReportPath {
+        /// The option or argument that names the report (`--summary`, `--json`).
+        option: String,
+        /// The report's path.
+        path: PathBuf,
+        /// What else the path names, as text: "the input ...", "the output of ...".
+        clash: String,
     },
     /// `threads` is 0.
     #[error("threads must be at least 1")]
@@ -141,6 +153,13 @@ pub fn output_paths(inputs: &[PathBuf], out_dir: &Path) -> Result<Vec<PathBuf>, 
     Ok(outputs)
 }
 
+/// Whether `a` and `b` name one file, existing or not: the same resolved target
+/// ([`resolved_target`]: spellings, `.`, `..`, symbolic links) or, for existing files, the
+/// same file ([`same_file`]: hard links too).
+pub fn names_one_file(a: &Path, b: &Path) -> bool {
+    resolved_target(a) == resolved_target(b) || same_file(a, b)
+}
+
 /// What a fleet replay will do, checked before anything is written: the inputs the
 /// arguments name ([`resolve_inputs`]), the output of each in the folder
 /// ([`output_paths`]), and the observers.
@@ -164,6 +183,36 @@ impl FleetPlan {
         let inputs = resolve_inputs(args)?;
         let outputs = output_paths(&inputs, out_dir)?;
         Ok(Self { inputs, outputs, out_dir: out_dir.to_owned() })
+    }
+
+    /// Checks the report files `reports` (an option name and a path each) before anything
+    /// runs: none may be an input, the output of an input or another report, under any
+    /// spelling or link ([`names_one_file`]).
+    ///
+    /// # Errors
+    /// [`FleetError::ReportPath`] naming the first clash.
+    pub fn check_reports(&self, reports: &[(&str, &Path)]) -> Result<(), FleetError> {
+        for (k, &(option, path)) in reports.iter().enumerate() {
+            let input =
+                self.inputs.iter().find(|i| names_one_file(i, path)).map(|i| format!("the input {}", i.display()));
+            let output = || {
+                self.inputs
+                    .iter()
+                    .zip(&self.outputs)
+                    .find(|(_, o)| names_one_file(o, path))
+                    .map(|(i, o)| format!("the output {} of {}", o.display(), i.display()))
+            };
+            let report = || {
+                reports[..k]
+                    .iter()
+                    .find(|(_, p)| names_one_file(p, path))
+                    .map(|(other, p)| format!("the file of {other} {}", p.display()))
+            };
+            if let Some(clash) = input.or_else(output).or_else(report) {
+                return Err(FleetError::ReportPath { option: option.to_owned(), path: path.to_owned(), clash });
+            }
+        }
+        Ok(())
     }
 
     /// Creates the output folder (and its parents) if it is missing.

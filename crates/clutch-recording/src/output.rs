@@ -9,7 +9,7 @@
 
 use std::fs::{self, File, OpenOptions};
 use std::io::{self, BufWriter, Seek, SeekFrom, Write};
-use std::path::{Path, PathBuf};
+use std::path::{Component, Path, PathBuf};
 
 /// Whether `a` and `b` name the same file: the same device and inode on Unix (so a second
 /// spelling, a symbolic link or a hard link is noticed), the same canonical path elsewhere.
@@ -66,10 +66,15 @@ fn resolve(path: &Path, links: u32) -> PathBuf {
     if let Some(link) = dangling_link_target(path).filter(|_| links > 0) {
         return resolve(&link, links - 1);
     }
-    match (path.parent(), path.file_name()) {
-        (Some(dir), Some(name)) => {
-            let dir = if dir.as_os_str().is_empty() { Path::new(".") } else { dir };
-            resolve(dir, links).join(name)
+    // A name that does not exist: its folder resolved, then the name; a folder that does
+    // not exist is no link, so `..` after it is its parent.
+    let dir = path.parent().map(|d| if d.as_os_str().is_empty() { Path::new(".") } else { d });
+    match (dir, path.components().next_back()) {
+        (Some(dir), Some(Component::Normal(name))) => resolve(dir, links).join(name),
+        (Some(dir), Some(Component::ParentDir)) => {
+            let mut p = resolve(dir, links);
+            p.pop();
+            p
         }
         _ => std::path::absolute(path).unwrap_or_else(|_| path.to_owned()),
     }
@@ -507,6 +512,8 @@ mod tests {
         assert_eq!(resolved_target(&d.join("new.txt")), canonical.join("new.txt"));
         assert_eq!(resolved_target(&d.join("dangling.txt")), canonical.join("later.txt"));
         assert_eq!(resolved_target(&d.join("missing").join("new.txt")), canonical.join("missing").join("new.txt"));
+        let round = d.join("missing").join("..").join("missing").join("new.txt");
+        assert_eq!(resolved_target(&round), canonical.join("missing").join("new.txt"));
         // A loop of links ends.
         assert!(resolved_target(&d.join("loop-a")).starts_with(&canonical));
         assert_eq!(file_id(&d.join("link.txt")), file_id(&d.join("real.txt")));
