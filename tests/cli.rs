@@ -468,10 +468,14 @@ fn a_replay_of_damaged_metadata_carries_none_of_it_and_says_so() {
         std::fs::write(&i, &damaged).unwrap();
         let r = clutch(&["replay", i.to_str().unwrap(), "--out", o.to_str().unwrap(), "-q"]);
         assert_clean_failure(&r, 1, "input damaged");
-        let doc = clutch(&["doctor", o.to_str().unwrap()]);
+        // Beside --out, which was never written.
+        let kept = d.join("out.damaged.mcap");
+        assert!(stderr(&r).contains(kept.to_str().unwrap()) && !o.exists(), "{}", stderr(&r));
+        let doc = clutch(&["doctor", kept.to_str().unwrap()]);
         assert_clean_failure(&doc, 1, "is not healthy");
         assert!(stdout(&doc).contains("made by replaying a damaged input"), "{what}: {}", stdout(&doc));
-        let cols = clutch_recording::read_columns(&o).unwrap();
+        let cols = clutch_recording::read_columns(&kept).unwrap();
+        std::fs::remove_file(&kept).unwrap();
         assert!(!cols.metadata.contains_key("truth_params") && !cols.metadata.contains_key("scenario"), "{what}");
         assert_eq!(cols.metadata["clutch"]["epoch_ns"], "1767225600000000000", "{what}");
         assert_eq!(cols.measurements.t.len(), 1001, "{what}");
@@ -812,4 +816,58 @@ fn fleet_summaries_never_overwrite_an_input_an_output_or_each_other() {
     let out = clutch_in(&d, &["replay", "in.mcap", "--out-dir", "o", "--summary", "s.md", "--json", "s.json", "-q"]);
     assert!(out.status.success(), "{}", stderr(&out));
     assert_eq!(names(&d), ["in.mcap", "o", "s.json", "s.md", "soft.mcap"]);
+}
+
+#[test]
+fn failed_commands_never_replace_an_existing_output() {
+    let d = empty_dir("replaced-on-success");
+    let input = d.join("in.mcap");
+    simulated(&input);
+    let old = d.join("old.mcap");
+    std::fs::write(&old, "an older output").unwrap();
+    let (i, p) = (input.to_str().unwrap(), old.to_str().unwrap());
+    let unchanged = |what: &str, extra: &[&str]| {
+        assert_eq!(std::fs::read(&old).unwrap(), b"an older output", "{what} replaced --out");
+        let mut want: Vec<String> = ["in.mcap", "old.mcap"].iter().chain(extra).map(|s| s.to_string()).collect();
+        want.sort();
+        assert_eq!(names(&d), want, "{what}");
+    };
+    // A full stdout and a closed one, for a replay and a simulation.
+    let replay = ["replay", i, "--out", p, "-q"];
+    let simulate = ["simulate", "--duration", "1", "--scenario", "clean", "--out", p, "-q"];
+    for args in [&replay[..], &simulate] {
+        let full = std::fs::OpenOptions::new().write(true).open("/dev/full").unwrap();
+        let o = Command::new(env!("CARGO_BIN_EXE_clutch")).args(args).stdout(full).output().unwrap();
+        assert_clean_failure(&o, 1, "cannot write to stdout");
+        unchanged(&format!("{args:?} into /dev/full"), &[]);
+        let (reader, writer) = std::io::pipe().unwrap();
+        drop(reader);
+        let o = Command::new(env!("CARGO_BIN_EXE_clutch")).args(args).stdout(writer).output().unwrap();
+        assert_eq!(o.status.code(), Some(141), "{args:?}: {}", stderr(&o));
+        unchanged(&format!("{args:?} into a closed pipe"), &[]);
+    }
+    // An unstable loop (the position estimate fed back from far off, 3 s): its recording is
+    // kept beside --out, under a name of its own.
+    let unstable = ["--observers", "full", "--feedback", "full:y_hat", "--theta0", "4,5", "--d0", "2000"];
+    let o = clutch(&[&["simulate", "--duration", "3", "--out", p, "-q"][..], &unstable].concat());
+    assert_clean_failure(&o, 1, "went unstable");
+    assert!(stderr(&o).contains("old.unstable.mcap") && stderr(&o).contains("--out was left as it was"));
+    unchanged("an unstable simulation", &["old.unstable.mcap"]);
+    assert!(clutch(&["doctor", d.join("old.unstable.mcap").to_str().unwrap()]).status.success());
+    // A damaged input: what could be read goes beside --out, never over a file there.
+    let bytes = std::fs::read(&input).unwrap();
+    let cut = d.join("cut.mcap");
+    std::fs::write(&cut, &bytes[..bytes.len() * 2 / 3]).unwrap();
+    std::fs::write(d.join("old.damaged.mcap"), "someone else's").unwrap();
+    let o = clutch(&["replay", cut.to_str().unwrap(), "--out", p, "-q"]);
+    assert_clean_failure(&o, 1, "input damaged: --out was left as it was");
+    assert!(stderr(&o).contains("old.damaged-2.mcap"), "{}", stderr(&o));
+    assert!(stdout(&o).contains("into a file beside"), "{}", stdout(&o));
+    unchanged("a damaged input", &["cut.mcap", "old.damaged-2.mcap", "old.damaged.mcap", "old.unstable.mcap"]);
+    assert_eq!(std::fs::read(d.join("old.damaged.mcap")).unwrap(), b"someone else's");
+    let doc = clutch(&["doctor", d.join("old.damaged-2.mcap").to_str().unwrap()]);
+    assert!(stdout(&doc).contains("made by replaying a damaged input"), "{}", stdout(&doc));
+    // Success replaces it.
+    assert!(clutch(&replay).status.success());
+    assert_ne!(std::fs::read(&old).unwrap(), b"an older output");
 }

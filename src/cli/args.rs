@@ -50,7 +50,9 @@ pub enum Command {
     Study(StudyArgs),
     /// Run observers over the measurements of recordings and write new recordings. A
     /// damaged input is replayed up to the damage, its metadata copied only if verified; the
-    /// output records the damage (`doctor` reports it) and the exit status is 1. With
+    /// output records the damage (`doctor` reports it), goes beside `--out` as
+    /// `<stem>.damaged.mcap` (never over a file; `--out` stays as it was) and the exit
+    /// status is 1. With
     /// `--out-dir`, every input (files, folders of `*.mcap`, glob patterns) is replayed on
     /// all cores into that folder, and a summary table lists each file and observer (Table
     /// V over its last 10 s, final parameters, status); a damaged or unreadable file is

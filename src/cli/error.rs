@@ -92,19 +92,20 @@ pub enum Error {
         /// Where the recording of the run was kept.
         kept: Option<PathBuf>,
     },
-    /// A replay of a damaged input: the output holds what was read before the damage.
+    /// A replay of a damaged input: what was read before the damage went beside `--out`,
+    /// which stays as it was.
     #[error(
-        "input damaged: {} holds the {samples} samples read before the damage and records the damage (`clutch \
-         doctor` reports it): {damage}",
+        "input damaged: --out was left as it was; {} holds the {samples} samples read before the damage and \
+         records the damage (`clutch doctor` reports it): {damage}",
         output.display()
     )]
     InputDamaged {
-        /// The output written.
+        /// The file written beside `--out`.
         output: PathBuf,
         /// The samples replayed.
         samples: u64,
-        /// The damage (boxed: it is large beside the other variants).
-        damage: Box<RecordingError>,
+        /// The damage, where it stopped the replay or in the metadata.
+        damage: String,
     },
     /// Files of a fleet that were damaged or not replayed.
     #[error("{bad} of {files} files were damaged or could not be replayed (listed above)")]

@@ -7,7 +7,7 @@ use std::time::Instant;
 
 use clap::Args;
 use clutch_lab::fleet::{replay_many, FleetError, FleetOptions, FleetPlan};
-use clutch_lab::replay::{replay_file_with, ReplayOptions};
+use clutch_lab::replay::{replay_file_pending, DamagedOutput, ReplayOptions};
 use clutch_recording::output::write;
 use clutch_recording::Encoding;
 
@@ -22,7 +22,8 @@ pub struct ReplayArgs {
     #[arg(required = true)]
     inputs: Vec<PathBuf>,
     /// Output recording of a single input: not the input (under any spelling or link);
-    /// replaced only when the replay succeeds.
+    /// replaced only when the replay succeeds. The replay of a damaged input goes beside
+    /// it instead, to `<stem>.damaged.mcap` (`.damaged-2.mcap`, ...: never over a file).
     #[arg(long, conflicts_with = "out_dir", required_unless_present = "out_dir")]
     out: Option<PathBuf>,
     /// Folder for the outputs of many inputs, each named as its input.
@@ -68,24 +69,21 @@ fn replay_one(quiet: bool, input: &Path, out: &Path, a: &ReplayArgs) -> Result<(
     let specs = a.observers.selection().specs()?;
     let label = "replay";
     let mut last = Instant::now();
-    // `replay_file` refuses an output that is the input and replaces the output only on
-    // success.
+    // `replay_file_pending` refuses an output that is the input and leaves the output
+    // complete under a temporary name: it replaces `--out` only once the command has
+    // succeeded (an intact input, the summary printed).
     let options = ReplayOptions { encoding: a.encoding, ..ReplayOptions::default() };
-    let report = replay_file_with(input, out, &specs, options, |n| {
+    let (pending, report) = replay_file_pending(input, out, &specs, options, |n| {
         if !quiet && start.elapsed().as_secs_f64() > 1.0 && last.elapsed().as_secs_f64() > 0.5 {
             last = Instant::now();
             note(format_args!("\r{label}: {n} samples"));
         }
     })?;
     done(quiet, label, start);
+    let damaged = report.damage().is_some();
     let mut text = String::new();
-    let _ = writeln!(
-        text,
-        "replayed {} samples into {} ({} messages)",
-        report.samples,
-        out.display(),
-        report.output.messages
-    );
+    let place = if damaged { format!("a file beside {}", out.display()) } else { out.display().to_string() };
+    let _ = writeln!(text, "replayed {} samples into {place} ({} messages)", report.samples, report.output.messages);
     for (name, e) in &report.last {
         let _ = writeln!(
             text,
@@ -93,16 +91,20 @@ fn replay_one(quiet: bool, input: &Path, out: &Path, a: &ReplayArgs) -> Result<(
             e.theta_hat[0], e.theta_hat[1], e.d_hat
         );
     }
+    // A failed write drops `pending`: the temporary file goes, `--out` stays as it was.
     emit(&text)?;
-    if !report.input_metadata.is_verified() && report.input_damage.is_none() {
-        warn(&format!("the metadata of {} could not be verified and was not copied", input.display()));
-    }
-    match report.input_damage {
-        Some(damage) => {
-            Err(Error::InputDamaged { output: out.to_owned(), samples: report.samples, damage: Box::new(damage) })
+    let output_error = |source| Error::Output { path: out.to_owned(), source };
+    let Some(damage) = report.damage() else {
+        if report.input_has_metadata && !report.input_metadata.is_verified() {
+            warn(&format!("the metadata of {} could not be verified and was not copied", input.display()));
         }
-        None => Ok(()),
-    }
+        pending.commit().map_err(output_error)?;
+        return Ok(());
+    };
+    // What could be read before the damage is worth keeping, but it is not the replay asked
+    // for: it goes beside `--out`, under a name no file has.
+    let kept = pending.keep_beside(DamagedOutput::TAG).map_err(output_error)?;
+    Err(Error::InputDamaged { output: kept, samples: report.samples, damage })
 }
 
 /// `replay --out-dir`: every input into the folder, on all cores, and the summary.

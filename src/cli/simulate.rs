@@ -26,7 +26,8 @@ pub struct SimulateArgs {
     /// estimate). The summary then compares the tracking with that of true feedback.
     #[arg(long)]
     feedback: Option<String>,
-    /// Recording to write (MCAP).
+    /// Recording to write (MCAP), replaced only when the command succeeds; the recording of
+    /// a loop that went unstable goes beside it, to `<stem>.unstable.mcap` (never over a file).
     #[arg(long)]
     out: Option<PathBuf>,
     /// Message encoding of the recording: `protobuf` (compact, the default) or `json`.
