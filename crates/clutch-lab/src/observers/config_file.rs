@@ -196,4 +196,132 @@ mod tests {
             .unwrap_err();
         assert!(e.contains("gainz") && e.contains("observer \"x\""), "{e}");
     }
+
+    /// A configuration with every optional part given, so that every struct of `Config`
+    /// (and every struct variant of its enums) appears in its JSON.
+    fn filled() -> serde_json::Value {
+        let mut v = serde_json::to_value(Config::<f64>::default()).unwrap();
+        let law = serde_json::json!({"gain": 1.0, "min": 0.0, "max": 2.0});
+        v["extra_adaptation"] = serde_json::json!({"coulomb": law, "conductances": law});
+        v["schedule"] = serde_json::json!({"lo": 1e-3, "hi": 2e-3, "factor": 0.5});
+        v["friction"]["speed"] = serde_json::json!({"Filtered": {"tau": 0.005, "dead_band": 0.01}});
+        v
+    }
+
+    /// The paths of every object in `v`, `v` itself first.
+    fn objects(v: &serde_json::Value, at: &mut Vec<String>, out: &mut Vec<Vec<String>>) {
+        match v {
+            serde_json::Value::Object(m) => {
+                out.push(at.clone());
+                for (k, x) in m {
+                    at.push(k.clone());
+                    objects(x, at, out);
+                    at.pop();
+                }
+            }
+            serde_json::Value::Array(a) => {
+                for (i, x) in a.iter().enumerate() {
+                    at.push(i.to_string());
+                    objects(x, at, out);
+                    at.pop();
+                }
+            }
+            _ => {}
+        }
+    }
+
+    fn node<'a>(v: &'a mut serde_json::Value, path: &[String]) -> &'a mut serde_json::Value {
+        path.iter().fold(v, |v, k| match v {
+            serde_json::Value::Array(a) => &mut a[k.parse::<usize>().unwrap()],
+            v => &mut v[k.as_str()],
+        })
+    }
+
+    /// `v` as JSON text, the first key of the object at `twice` written a second time.
+    fn text_with_key_twice(v: &serde_json::Value, twice: &[String], at: &mut Vec<String>) -> String {
+        match v {
+            serde_json::Value::Object(m) => {
+                let mut parts: Vec<String> = Vec::new();
+                for (k, x) in m {
+                    at.push(k.clone());
+                    parts.push(format!("{}: {}", serde_json::to_string(k).unwrap(), text_with_key_twice(x, twice, at)));
+                    at.pop();
+                }
+                if at == twice {
+                    parts.push(parts[0].clone());
+                }
+                format!("{{{}}}", parts.join(", "))
+            }
+            serde_json::Value::Array(a) => {
+                let parts: Vec<String> = a
+                    .iter()
+                    .enumerate()
+                    .map(|(i, x)| {
+                        at.push(i.to_string());
+                        let t = text_with_key_twice(x, twice, at);
+                        at.pop();
+                        t
+                    })
+                    .collect();
+                format!("[{}]", parts.join(", "))
+            }
+            x => serde_json::to_string(x).unwrap(),
+        }
+    }
+
+    /// Every struct at every level of both forms of a configuration file refuses an unknown
+    /// key, a key given twice and an array in its place.
+    #[test]
+    fn every_level_of_every_config_form_is_strict() {
+        let read = |config: &str| -> [Result<(), String>; 3] {
+            [
+                crate::metadata::config_from_json(config).map(|_| ()),
+                ConfigFile::from_json(config).map(|_| ()),
+                ConfigFile::from_json(&format!(r#"{{"observers": [{{"name": "x", "config": {config}}}]}}"#))
+                    .map(|_| ()),
+            ]
+        };
+        let seeds = [
+            serde_json::to_value(Config::<f64>::default()).unwrap(),
+            serde_json::to_value(Config::<f64>::paper()).unwrap(),
+            filled(),
+        ];
+        let mut checked = 0;
+        for seed in &seeds {
+            for r in read(&seed.to_string()) {
+                r.unwrap();
+            }
+            let mut paths = Vec::new();
+            objects(seed, &mut Vec::new(), &mut paths);
+            for path in paths {
+                let mut unknown = seed.clone();
+                node(&mut unknown, &path).as_object_mut().unwrap().insert("no_such_key".into(), 0.into());
+                let twice = text_with_key_twice(seed, &path, &mut Vec::new());
+                let mut array = seed.clone();
+                let values: Vec<serde_json::Value> =
+                    node(&mut array, &path).as_object().unwrap().values().cloned().collect();
+                *node(&mut array, &path) = serde_json::Value::Array(values);
+                // An enum's variant `{"Variant": ..}` with a second key is refused as not one
+                // variant, a struct's unknown key by name.
+                let variant = node(&mut seed.clone(), &path)
+                    .as_object()
+                    .is_some_and(|m| m.len() == 1 && m.keys().all(|k| k.starts_with(char::is_uppercase)));
+                let unknown_needle = if variant { "" } else { "unknown field `no_such_key`" };
+                for (what, text, needle) in [
+                    ("an unknown key", unknown.to_string(), unknown_needle),
+                    ("a key given twice", twice, "is given twice"),
+                    // Refused, in the words of whichever reading notices first.
+                    ("an array", array.to_string(), ""),
+                ] {
+                    for r in read(&text) {
+                        let e = r.expect_err(&format!("{what} at {path:?} was accepted"));
+                        assert!(e.contains(needle), "{what} at {path:?}: {e}");
+                    }
+                    checked += 1;
+                }
+            }
+        }
+        // Objects of the three seeds, three changes each: every struct is reached.
+        assert!(checked > 3 * 3 * 12, "{checked}");
+    }
 }
