@@ -125,7 +125,8 @@ pub struct ObserverArgs {
     #[arg(long)]
     d0: Option<f64>,
     /// Observer configuration as JSON: one configuration (fields of the Rust `Config`,
-    /// missing ones default, unknown ones an error) for every observer of `--observers`, or
+    /// missing ones default; at every level an unknown key, a key given twice or an array
+    /// for an object is an error) for every observer of `--observers`, or
     /// `{"observers": [{"name": .., "config": {..}}, ..]}` (then without `--observers`,
     /// `--theta0`, `--d0`).
     #[arg(long)]
