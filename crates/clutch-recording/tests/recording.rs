@@ -1083,3 +1083,81 @@ fn a_writer_thread_writes_the_same_bytes_and_reports_a_full_disk() {
     let failure = first_write_error(rec.in_background().unwrap());
     assert!(failure.to_string().contains("no space left on device"), "{failure}");
 }
+
+/// A `/measurements` file of the official mcap writer in another writer's protobuf schema
+/// `acme.Sample` (`syntax`: "proto2" or "proto3"; its own field numbers, `p_a_meas` declared
+/// `optional`), each message written as a proto3 writer writes it: fields equal to 0 left out.
+fn foreign_protobuf(path: &std::path::Path, syntax: &str, samples: &[[f64; 4]]) {
+    use prost::Message as _;
+    use prost_types::field_descriptor_proto::{Label, Type};
+    use prost_types::{DescriptorProto, FieldDescriptorProto, FileDescriptorProto, FileDescriptorSet};
+    let names = ["position", "u_ex", "t", "u_supp", "p_a_meas"];
+    let field = names
+        .iter()
+        .zip([7, 3, 1, 12, 5])
+        .map(|(name, number)| FieldDescriptorProto {
+            name: Some((*name).to_owned()),
+            number: Some(number),
+            label: Some(Label::Optional as i32),
+            r#type: Some(Type::Double as i32),
+            proto3_optional: (syntax == "proto3" && *name == "p_a_meas").then_some(true),
+            oneof_index: (syntax == "proto3" && *name == "p_a_meas").then_some(0),
+            ..FieldDescriptorProto::default()
+        })
+        .collect();
+    let oneof_decl = if syntax == "proto3" {
+        vec![prost_types::OneofDescriptorProto { name: Some("_p_a_meas".to_owned()), ..Default::default() }]
+    } else {
+        Vec::new()
+    };
+    let message = DescriptorProto { name: Some("Sample".to_owned()), field, oneof_decl, ..DescriptorProto::default() };
+    let file = FileDescriptorProto {
+        name: Some("acme/sample.proto".to_owned()),
+        package: Some("acme".to_owned()),
+        message_type: vec![message],
+        syntax: Some(syntax.to_owned()),
+        ..FileDescriptorProto::default()
+    };
+    let schema = FileDescriptorSet { file: vec![file] }.encode_to_vec();
+    let mut w = mcap::Writer::new(std::io::BufWriter::new(std::fs::File::create(path).unwrap())).unwrap();
+    let schema = w.add_schema("acme.Sample", "protobuf", &schema).unwrap();
+    let channel = w.add_channel(schema, "/measurements", "protobuf", &Default::default()).unwrap();
+    for (i, [t, position, u_supp, u_ex]) in samples.iter().enumerate() {
+        let mut m = Vec::new();
+        for (number, x) in [(1, t), (7, position), (12, u_supp), (3, u_ex)] {
+            if *x != 0.0 {
+                prost::encoding::double::encode(number, x, &mut m);
+            }
+        }
+        let log_time = (t * 1e9) as u64;
+        let header =
+            mcap::records::MessageHeader { channel_id: channel, sequence: i as u32, log_time, publish_time: 0 };
+        w.write_to_known_channel(&header, &m).unwrap();
+    }
+    w.finish().unwrap();
+}
+
+#[test]
+fn proto3_fields_left_out_are_zero_and_proto2_fields_left_out_are_missing() {
+    let d = std::env::temp_dir().join(format!("clutch-recording-proto3-{}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    // Duty 0 in most samples, the first at t = 0: a proto3 writer leaves all of that out.
+    let samples: Vec<[f64; 4]> =
+        (0..100).map(|k| [k as f64 * 1e-3, 1e-3, if k % 10 == 0 { 0.5 } else { 0.0 }, 0.0]).collect();
+    let proto3 = d.join("proto3.mcap");
+    foreign_protobuf(&proto3, "proto3", &samples);
+    let cols = clutch_recording::read_columns(&proto3).unwrap();
+    let m = &cols.measurements;
+    assert_eq!(m.t.len(), samples.len());
+    for (k, s) in samples.iter().enumerate() {
+        assert_eq!([m.t[k], m.position[k], m.u_supp[k], m.u_ex[k]], *s, "sample {k}");
+        // Declared `optional`: left out is not measured, not 0 Pa.
+        assert!(m.p_a_meas[k].is_nan(), "sample {k}");
+    }
+    assert!(clutch_recording::doctor(&proto3).problems.is_empty(), "{}", clutch_recording::doctor(&proto3));
+    // The same bytes under a proto2 schema: a field left out is not set, and t is required.
+    let proto2 = d.join("proto2.mcap");
+    foreign_protobuf(&proto2, "proto2", &samples);
+    let e = clutch_recording::read_columns(&proto2).unwrap_err().to_string();
+    assert!(e.contains("field t is missing"), "{e}");
+}
