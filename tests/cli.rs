@@ -871,3 +871,76 @@ fn failed_commands_never_replace_an_existing_output() {
     assert!(clutch(&replay).status.success());
     assert_ne!(std::fs::read(&old).unwrap(), b"an older output");
 }
+
+/// CRC-32 (IEEE), as MCAP stores it.
+fn crc32(bytes: &[u8]) -> u32 {
+    let mut crc = !0u32;
+    for &b in bytes {
+        crc ^= u32::from(b);
+        for _ in 0..8 {
+            crc = if crc & 1 == 1 { (crc >> 1) ^ 0xEDB8_8320 } else { crc >> 1 };
+        }
+    }
+    !crc
+}
+
+/// The offset of the first record with `opcode` after the leading magic.
+fn record_at(bytes: &[u8], opcode: u8) -> usize {
+    let mut at = 8;
+    while bytes[at] != opcode {
+        at += 9 + u64::from_le_bytes(bytes[at + 1..at + 9].try_into().unwrap()) as usize;
+    }
+    at
+}
+
+#[test]
+fn files_without_crcs_are_said_to_be_unchecked_and_metadata_damage_fails_every_command() {
+    let d = empty_dir("crcs");
+    // Another writer's file without any CRC: read, and said on stderr.
+    let path = d.join("no-crcs.mcap");
+    let options = mcap::WriteOptions::new()
+        .calculate_chunk_crcs(false)
+        .calculate_data_section_crc(false)
+        .calculate_summary_section_crc(false);
+    let mut w = options.create(std::io::BufWriter::new(std::fs::File::create(&path).unwrap())).unwrap();
+    let channel = w.add_channel(0, "/measurements", "json", &Default::default()).unwrap();
+    for i in 0..500u32 {
+        let header =
+            mcap::records::MessageHeader { channel_id: channel, sequence: i, log_time: i.into(), publish_time: 0 };
+        let m = format!(r#"{{"t": {}, "position": 0.001, "u_supp": 0.5, "u_ex": 0}}"#, f64::from(i) * 1e-3);
+        w.write_to_known_channel(&header, m.as_bytes()).unwrap();
+    }
+    w.finish().unwrap();
+    let p = path.to_str().unwrap();
+    let out = d.join("out.mcap");
+    for args in [&["report", p][..], &["replay", p, "--out", out.to_str().unwrap(), "-q"]] {
+        let o = clutch(args);
+        assert!(o.status.success(), "{args:?}: {}", stderr(&o));
+        assert!(stderr(&o).contains("stores no CRC (0 everywhere)"), "{args:?}: {}", stderr(&o));
+    }
+    // Ours are checked: no such warning.
+    let input = d.join("in.mcap");
+    simulated(&input);
+    let o = clutch(&["report", input.to_str().unwrap()]);
+    assert!(o.status.success() && !stderr(&o).contains("CRC"), "{}", stderr(&o));
+    // One flip in the metadata, the data section CRC recomputed: only the metadata's own
+    // CRC notices, and every command fails on it alike.
+    let mut bytes = std::fs::read(&input).unwrap();
+    let at = bytes.windows(12).position(|w| w == b"truth_params").unwrap() + 40;
+    bytes[at] ^= 0x01;
+    let data_end = record_at(&bytes, 0x0f);
+    let crc = crc32(&bytes[..data_end]);
+    bytes[data_end + 9..data_end + 13].copy_from_slice(&crc.to_le_bytes());
+    let damaged = d.join("metadata.mcap");
+    std::fs::write(&damaged, &bytes).unwrap();
+    let m = damaged.to_str().unwrap();
+    let replayed = d.join("replayed.mcap");
+    for (args, needle) in [
+        (&["doctor", m][..], "is not healthy"),
+        (&["report", m], "damaged file, reported up to the damage: metadata:"),
+        (&["replay", m, "--out", replayed.to_str().unwrap(), "-q"], "input damaged"),
+    ] {
+        assert_clean_failure(&clutch(args), 1, needle);
+    }
+    assert!(!replayed.exists() && d.join("replayed.damaged.mcap").exists());
+}

@@ -60,8 +60,10 @@ pub enum Command {
     Replay(ReplayArgs),
     /// Table V, parameter values and load curves of a recording.
     Report(ReportArgs),
-    /// Check a recording: CRCs (the metadata's too), counts against the summary, that our
-    /// channels have what the reader needs, and the damage a replay recorded.
+    /// Check a recording: CRCs (the metadata's too; which could be checked), counts against
+    /// the statistics if the file has them, the summary's schemas, channels and indexes
+    /// against the data section, that our channels have what the reader needs, and the
+    /// damage a replay recorded.
     Doctor(DoctorArgs),
 }
 

@@ -94,6 +94,9 @@ fn replay_one(quiet: bool, input: &Path, out: &Path, a: &ReplayArgs) -> Result<(
     // A failed write drops `pending`: the temporary file goes, `--out` stays as it was.
     emit(&text)?;
     let output_error = |source| Error::Output { path: out.to_owned(), source };
+    if !report.input_crc_checked && report.damage().is_none() {
+        warn(&format!("{} stores no CRC (0 everywhere): damage to it could not be noticed", input.display()));
+    }
     let Some(damage) = report.damage() else {
         if report.input_has_metadata && !report.input_metadata.is_verified() {
             warn(&format!("the metadata of {} could not be verified and was not copied", input.display()));

@@ -76,6 +76,9 @@ pub fn run(a: &ReportArgs) -> Result<(), Error> {
             }
         }
     }
+    if !r.crc_checked && r.damage.is_none() {
+        warn(&format!("{} stores no CRC (0 everywhere): damage to it could not be noticed", a.file.display()));
+    }
     if a.json {
         emit(&format!("{}\n", r.to_json()))?;
     } else {

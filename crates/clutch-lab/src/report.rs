@@ -81,8 +81,13 @@ pub struct FileReport {
     pub channels: Vec<ChannelReport>,
     /// Final load curves.
     pub load_curve: Vec<LoadPoint>,
-    /// Damage found while reading (everything before it was used), if any.
+    /// Damage found while reading (everything before it was used), or in the metadata (which
+    /// then was not used), if any.
     pub damage: Option<String>,
+    /// Whether any CRC of the file was checked ([`Reader::crc_checked`]): without one,
+    /// damage could not have been noticed.
+    #[serde(skip)]
+    pub crc_checked: bool,
 }
 
 /// Sample key: time in microseconds.
@@ -163,8 +168,14 @@ pub fn report_file(path: &Path, opts: &ReportOptions) -> Result<FileReport, Reco
             }
         }
     }
-    // Metadata is used only when it is known to be as written.
+    // Metadata is used only when it is known to be as written; damaged metadata is damage
+    // of the file, as `doctor` and `replay` take it.
     let metadata_verified = reader.metadata_status().is_verified();
+    if let clutch_recording::MetadataStatus::Damaged(why) = reader.metadata_status() {
+        let metadata = format!("metadata: {why}");
+        damage = Some(damage.map_or(metadata.clone(), |d| format!("{d}; {metadata}")));
+    }
+    let crc_checked = reader.crc_checked();
     let md = if metadata_verified { reader.metadata().clone() } else { Default::default() };
     let true_theta = metadata::true_theta(&md);
     let params = metadata::recorded_params(&md).unwrap_or_default();
@@ -220,6 +231,7 @@ pub fn report_file(path: &Path, opts: &ReportOptions) -> Result<FileReport, Reco
         channels,
         load_curve,
         damage,
+        crc_checked,
     })
 }
 

@@ -1161,3 +1161,88 @@ fn proto3_fields_left_out_are_zero_and_proto2_fields_left_out_are_missing() {
     let e = clutch_recording::read_columns(&proto2).unwrap_err().to_string();
     assert!(e.contains("field t is missing"), "{e}");
 }
+
+/// A `/measurements` file (JSON) of the official mcap writer with `options`.
+fn foreign_json(path: &std::path::Path, options: mcap::WriteOptions) {
+    let file = std::io::BufWriter::new(std::fs::File::create(path).unwrap());
+    let mut w = options.chunk_size(Some(2000)).create(file).unwrap();
+    let channel = w.add_channel(0, "/measurements", "json", &Default::default()).unwrap();
+    for i in 0..200u32 {
+        let header =
+            mcap::records::MessageHeader { channel_id: channel, sequence: i, log_time: i.into(), publish_time: 0 };
+        let m = format!(r#"{{"t": {}, "position": 0.001, "u_supp": 0.5, "u_ex": 0}}"#, f64::from(i) * 1e-3);
+        w.write_to_known_channel(&header, m.as_bytes()).unwrap();
+    }
+    w.finish().unwrap();
+}
+
+/// The start of every record of an MCAP file after the leading magic, with its opcode.
+fn records(bytes: &[u8]) -> Vec<(usize, u8)> {
+    let mut out = Vec::new();
+    let mut at = 8;
+    while at + 9 <= bytes.len() - 8 {
+        out.push((at, bytes[at]));
+        at += 9 + u64::from_le_bytes(bytes[at + 1..at + 9].try_into().unwrap()) as usize;
+    }
+    out
+}
+
+/// The footer's summary CRC recomputed over the (edited) summary section.
+fn reseal_summary(bytes: &mut [u8]) {
+    let footer = bytes.len() - 8 - 29;
+    let start = u64::from_le_bytes(bytes[footer + 9..footer + 17].try_into().unwrap()) as usize;
+    let crc = crc32fast::hash(&bytes[start..footer + 25]);
+    bytes[footer + 25..footer + 29].copy_from_slice(&crc.to_le_bytes());
+}
+
+#[test]
+fn doctor_takes_files_without_statistics_or_crcs_and_compares_the_summary_with_the_data() {
+    // Statistics are optional in MCAP: a note, not a problem.
+    let path = temp_path("no-statistics.mcap");
+    foreign_json(&path, mcap::WriteOptions::new().emit_statistics(false));
+    let r = doctor(&path);
+    assert!(r.problems.is_empty(), "{r}");
+    assert!(r.notes.iter().any(|n| n.contains("no statistics record")), "{r}");
+    // Without any CRC: checked is not claimed, and said.
+    let path = temp_path("no-crcs.mcap");
+    let options = mcap::WriteOptions::new()
+        .calculate_chunk_crcs(false)
+        .calculate_data_section_crc(false)
+        .calculate_summary_section_crc(false);
+    foreign_json(&path, options);
+    let r = doctor(&path);
+    assert!(r.problems.is_empty(), "{r}");
+    assert!(r.notes.iter().any(|n| n.contains("no CRC of this file was checked")), "{r}");
+    assert!(
+        r.chunks > 1
+            && r.to_string().contains(&format!("CRCs: 0 of {} chunks checked; data section not checked", r.chunks)),
+        "{r}"
+    );
+    let mut reader = Reader::open(&path).unwrap();
+    assert_eq!(reader.by_ref().filter(Result::is_ok).count(), 200);
+    assert!(!reader.crc_checked());
+    // A chunk index edited and the summary CRC recomputed: every CRC holds, the comparison
+    // with the data section does not.
+    let path = temp_path("edited-summary.mcap");
+    foreign_json(&path, mcap::WriteOptions::new());
+    assert!(doctor(&path).problems.is_empty(), "{}", doctor(&path));
+    let mut bytes = std::fs::read(&path).unwrap();
+    let (index, _) = *records(&bytes).iter().find(|(_, op)| *op == 0x08).unwrap();
+    // Its message end time, a u64 after the start time.
+    bytes[index + 17] ^= 0x40;
+    reseal_summary(&mut bytes);
+    std::fs::write(&path, &bytes).unwrap();
+    let r = doctor(&path);
+    assert!(r.problems.iter().any(|p| p.contains("gives its message end time as")), "{r}");
+    // Our own file with a chunk CRC and the data section CRC zeroed: damage, not "checked".
+    let (mut bytes, _) = record(3, 3000, RecorderOptions::default());
+    let all = records(&bytes);
+    let (chunk, _) = *all.iter().find(|(_, op)| *op == 0x06).unwrap();
+    bytes[chunk + 33..chunk + 37].fill(0);
+    let (data_end, _) = *all.iter().find(|(_, op)| *op == 0x0f).unwrap();
+    bytes[data_end + 9..data_end + 13].fill(0);
+    let path = temp_path("zeroed-crcs.mcap");
+    std::fs::write(&path, &bytes).unwrap();
+    let r = doctor(&path);
+    assert!(r.problems.iter().any(|p| p.contains("the chunk stores no CRC (0)")), "{r}");
+}
