@@ -313,13 +313,18 @@ mod tests {
             (r#"{"a": 1, "b": [2, 3], "c": {"Box": {"side": 1, "side": 2}}}"#, "key `side` is given twice"),
             (r#"[1, [2, 3], null]"#, "invalid type: sequence, expected struct Pair"),
             (r#"{"a": 1, "b": [2, 3], "c": {"Box": [1]}}"#, "invalid type: sequence"),
-            (r#"{"a": 1, "b": [2, 3], "c": {"Box": {"side": 1}, "Dot": null}}"#, "not the keys `Box`, `Dot`"),
+            // serde_json's own reading stops first (at the second variant), with the place.
+            (r#"{"a": 1, "b": [2, 3], "c": {"Box": {"side": 1}, "Dot": null}}"#, "at line 1 column 46"),
             (r#"{"a": 1, "b": [2, 3], "c": {"Box": {"side": 1, "sides": 2}}}"#, "unknown field `sides`"),
             (r#"{"a": 1, "b": [2, 3], "c": null, "d": 0}"#, "unknown field `d`"),
         ] {
             let e = from_str::<Pair>(text).unwrap_err();
             assert!(e.contains(needle), "{text}: {e}");
         }
+        // A part of a file read by itself: two variants named.
+        let v = parse(r#"{"a": 1, "b": [2, 3], "c": {"Box": {"side": 1}, "Dot": null}}"#).unwrap();
+        let e = from_value::<Pair>(&v).unwrap_err().to_string();
+        assert!(e.contains("not the keys `Box`, `Dot`"), "{e}");
         // An element the visitor leaves is refused (serde_json says "trailing characters").
         let v = parse(r#"{"a": 1, "b": [2, 3, 4], "c": null}"#).unwrap();
         let e = from_value::<Pair>(&v).unwrap_err().to_string();
