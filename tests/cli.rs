@@ -944,3 +944,16 @@ fn files_without_crcs_are_said_to_be_unchecked_and_metadata_damage_fails_every_c
     }
     assert!(!replayed.exists() && d.join("replayed.damaged.mcap").exists());
 }
+
+#[test]
+fn report_names_a_folder_and_a_cut_file_as_what_they_are() {
+    let d = empty_dir("report-messages");
+    let input = d.join("in.mcap");
+    simulated(&input);
+    assert_clean_failure(&clutch(&["report", d.to_str().unwrap()]), 1, "is a directory");
+    let cut = d.join("cut.mcap");
+    std::fs::write(&cut, &std::fs::read(&input).unwrap()[..100]).unwrap();
+    let o = clutch(&["report", cut.to_str().unwrap()]);
+    assert_clean_failure(&o, 1, "truncated at byte 100");
+    assert!(!stderr(&o).contains("no clutch channels"), "{}", stderr(&o));
+}

@@ -43,7 +43,11 @@ pub fn run(a: &ReportArgs) -> Result<(), Error> {
     let times = a.times.clone().unwrap_or_else(|| REPORT_TIMES.to_vec());
     let r = report_file(&a.file, &ReportOptions { window: a.window, times: times.clone() })?;
     if r.measurements == 0 && r.channels.is_empty() {
-        return Err(Error::NoChannels { file: a.file.clone() });
+        // A file cut before its channels is damaged, not a file of other channels.
+        return Err(match r.damage {
+            Some(d) => Error::ReportedDamage(d),
+            None => Error::NoChannels { file: a.file.clone() },
+        });
     }
     let (first, last) = (r.t_start, r.t_end);
     if let (Some((start, end)), true) = (a.window, r.measurements > 0) {
