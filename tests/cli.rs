@@ -741,7 +741,7 @@ fn replay_of_a_fleet_lists_every_file_and_never_stops_at_a_bad_one() {
     let o = Command::new(env!("CARGO_BIN_EXE_clutch")).args(args("2", &out)).output().unwrap();
     // Exit 1 (two bad files), after replaying the rest and writing the summary.
     assert_clean_failure(&o, 1, "2 of 5 files were damaged or could not be replayed");
-    assert_eq!(names(&out), ["a.mcap", "b.mcap", "c.mcap", "d-cut.mcap"]);
+    assert_eq!(names(&out), ["a.mcap", "b.mcap", "c.mcap", "d-cut.damaged.mcap"]);
     let text = stdout(&o);
     assert_eq!(std::fs::read_to_string(&md).unwrap(), text);
     assert!(text.contains("Replayed 5 files on 2 threads") && text.contains("3 ok, 1 damaged"), "{text}");
@@ -756,9 +756,15 @@ fn replay_of_a_fleet_lists_every_file_and_never_stops_at_a_bad_one() {
     let one = d.join("one");
     let o = Command::new(env!("CARGO_BIN_EXE_clutch")).args(args("1", &one)).output().unwrap();
     assert_eq!(o.status.code(), Some(1));
-    for name in ["a.mcap", "b.mcap", "c.mcap", "d-cut.mcap"] {
+    for name in ["a.mcap", "b.mcap", "c.mcap", "d-cut.damaged.mcap"] {
         assert_eq!(std::fs::read(out.join(name)).unwrap(), std::fs::read(one.join(name)).unwrap(), "{name}");
     }
+    // Again over an existing output of the damaged input: it stays as it was.
+    std::fs::write(out.join("d-cut.mcap"), "older").unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_clutch")).args(args("2", &out)).output().unwrap();
+    assert_eq!(o.status.code(), Some(1));
+    assert_eq!(std::fs::read(out.join("d-cut.mcap")).unwrap(), b"older");
+    assert!(out.join("d-cut.damaged-2.mcap").exists(), "{:?}", names(&out));
     // Refused before anything runs: two inputs of one name, --out with many inputs.
     let o = clutch(&[
         "replay",

@@ -26,7 +26,8 @@ pub struct ReplayArgs {
     /// it instead, to `<stem>.damaged.mcap` (`.damaged-2.mcap`, ...: never over a file).
     #[arg(long, conflicts_with = "out_dir", required_unless_present = "out_dir")]
     out: Option<PathBuf>,
-    /// Folder for the outputs of many inputs, each named as its input.
+    /// Folder for the outputs of many inputs, each named as its input (a damaged input's
+    /// as `<stem>.damaged.mcap`, never over a file).
     #[arg(long)]
     out_dir: Option<PathBuf>,
     /// Worker threads with `--out-dir` [default: every core].
@@ -114,8 +115,9 @@ fn replay_one(quiet: bool, input: &Path, out: &Path, a: &ReplayArgs) -> Result<(
 fn replay_fleet(quiet: bool, dir: &Path, a: &ReplayArgs) -> Result<(), Error> {
     // Everything is checked before a file is opened.
     let specs = a.observers.selection().specs()?;
-    let options =
-        FleetOptions { threads: a.threads, replay: ReplayOptions { encoding: a.encoding, ..ReplayOptions::default() } };
+    // A damaged input's output goes beside its planned name, never over a file there.
+    let replay = ReplayOptions { encoding: a.encoding, damaged: DamagedOutput::Beside, ..ReplayOptions::default() };
+    let options = FleetOptions { threads: a.threads, replay };
     options.validate().map_err(Error::Threads)?;
     let plan = FleetPlan::new(&a.inputs, dir, &specs)?;
     // The summary files may be no input, no output and not each other.

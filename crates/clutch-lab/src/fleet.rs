@@ -276,7 +276,8 @@ pub enum Outcome {
 pub struct FileResult {
     /// The input.
     pub input: PathBuf,
-    /// Its output.
+    /// Its output: where it was written (beside the planned one for a damaged input replayed
+    /// with [`DamagedOutput::Beside`](crate::replay::DamagedOutput::Beside)).
     pub output: PathBuf,
     /// What happened.
     pub outcome: Outcome,
@@ -285,10 +286,11 @@ pub struct FileResult {
 }
 
 impl FileResult {
-    /// `ok`, `damaged` (replayed up to the damage) or `failed`.
+    /// `ok`, `damaged` (replayed up to the damage, or with damaged metadata not copied) or
+    /// `failed`.
     pub fn status(&self) -> &'static str {
         match &self.outcome {
-            Outcome::Replayed(r) if r.input_damage.is_some() => "damaged",
+            Outcome::Replayed(r) if r.damage().is_some() => "damaged",
             Outcome::Replayed(_) => "ok",
             Outcome::Failed(_) => "failed",
         }
@@ -297,7 +299,7 @@ impl FileResult {
     /// The damage or the failure, as text.
     pub fn error(&self) -> Option<String> {
         match &self.outcome {
-            Outcome::Replayed(r) => r.input_damage.as_ref().map(ToString::to_string),
+            Outcome::Replayed(r) => r.damage(),
             Outcome::Failed(e) => Some(e.to_string()),
         }
     }
@@ -514,16 +516,16 @@ pub fn replay_many(
                 let i = next.fetch_add(1, Ordering::Relaxed);
                 let (Some(input), Some(output)) = (inputs.get(i), outputs.get(i)) else { break };
                 let t0 = Instant::now();
-                let outcome = match replay_file_with(input, output, specs, replay, |_| {}) {
-                    Ok(report) => Outcome::Replayed(Box::new(report)),
-                    Err(e) => Outcome::Failed(e),
+                let (outcome, written) = match replay_file_with(input, output, specs, replay, |_| {}) {
+                    Ok(report) => {
+                        // Beside the output for a damaged input (`DamagedOutput::Beside`).
+                        let written = report.written.clone().unwrap_or_else(|| output.clone());
+                        (Outcome::Replayed(Box::new(report)), written)
+                    }
+                    Err(e) => (Outcome::Failed(e), output.clone()),
                 };
-                let result = FileResult {
-                    input: input.clone(),
-                    output: output.clone(),
-                    outcome,
-                    wall_s: t0.elapsed().as_secs_f64(),
-                };
+                let result =
+                    FileResult { input: input.clone(), output: written, outcome, wall_s: t0.elapsed().as_secs_f64() };
                 if let Ok(mut r) = results.lock() {
                     if let Some(slot) = r.get_mut(i) {
                         *slot = Some(result);
