@@ -923,6 +923,8 @@ fn files_without_crcs_are_said_to_be_unchecked_and_metadata_damage_fails_every_c
         let o = clutch(args);
         assert!(o.status.success(), "{args:?}: {}", stderr(&o));
         assert!(stderr(&o).contains("stores no CRC (0 everywhere)"), "{args:?}: {}", stderr(&o));
+        // It has no metadata at all: nothing to warn about.
+        assert!(!stderr(&o).contains("could not be verified"), "{args:?}: {}", stderr(&o));
     }
     // Ours are checked: no such warning.
     let input = d.join("in.mcap");
