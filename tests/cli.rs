@@ -468,10 +468,14 @@ fn a_replay_of_damaged_metadata_carries_none_of_it_and_says_so() {
         std::fs::write(&i, &damaged).unwrap();
         let r = clutch(&["replay", i.to_str().unwrap(), "--out", o.to_str().unwrap(), "-q"]);
         assert_clean_failure(&r, 1, "input damaged");
-        let doc = clutch(&["doctor", o.to_str().unwrap()]);
+        // Beside --out, which was never written.
+        let kept = d.join("out.damaged.mcap");
+        assert!(stderr(&r).contains(kept.to_str().unwrap()) && !o.exists(), "{}", stderr(&r));
+        let doc = clutch(&["doctor", kept.to_str().unwrap()]);
         assert_clean_failure(&doc, 1, "is not healthy");
         assert!(stdout(&doc).contains("made by replaying a damaged input"), "{what}: {}", stdout(&doc));
-        let cols = clutch_recording::read_columns(&o).unwrap();
+        let cols = clutch_recording::read_columns(&kept).unwrap();
+        std::fs::remove_file(&kept).unwrap();
         assert!(!cols.metadata.contains_key("truth_params") && !cols.metadata.contains_key("scenario"), "{what}");
         assert_eq!(cols.metadata["clutch"]["epoch_ns"], "1767225600000000000", "{what}");
         assert_eq!(cols.measurements.t.len(), 1001, "{what}");
@@ -749,7 +753,7 @@ fn replay_of_a_fleet_lists_every_file_and_never_stops_at_a_bad_one() {
     let o = Command::new(env!("CARGO_BIN_EXE_clutch")).args(args("2", &out)).output().unwrap();
     // Exit 1 (two bad files), after replaying the rest and writing the summary.
     assert_clean_failure(&o, 1, "2 of 5 files were damaged or could not be replayed");
-    assert_eq!(names(&out), ["a.mcap", "b.mcap", "c.mcap", "d-cut.mcap"]);
+    assert_eq!(names(&out), ["a.mcap", "b.mcap", "c.mcap", "d-cut.damaged.mcap"]);
     let text = stdout(&o);
     assert_eq!(std::fs::read_to_string(&md).unwrap(), text);
     assert!(text.contains("Replayed 5 files on 2 threads") && text.contains("3 ok, 1 damaged"), "{text}");
@@ -764,9 +768,15 @@ fn replay_of_a_fleet_lists_every_file_and_never_stops_at_a_bad_one() {
     let one = d.join("one");
     let o = Command::new(env!("CARGO_BIN_EXE_clutch")).args(args("1", &one)).output().unwrap();
     assert_eq!(o.status.code(), Some(1));
-    for name in ["a.mcap", "b.mcap", "c.mcap", "d-cut.mcap"] {
+    for name in ["a.mcap", "b.mcap", "c.mcap", "d-cut.damaged.mcap"] {
         assert_eq!(std::fs::read(out.join(name)).unwrap(), std::fs::read(one.join(name)).unwrap(), "{name}");
     }
+    // Again over an existing output of the damaged input: it stays as it was.
+    std::fs::write(out.join("d-cut.mcap"), "older").unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_clutch")).args(args("2", &out)).output().unwrap();
+    assert_eq!(o.status.code(), Some(1));
+    assert_eq!(std::fs::read(out.join("d-cut.mcap")).unwrap(), b"older");
+    assert!(out.join("d-cut.damaged-2.mcap").exists(), "{:?}", names(&out));
     // Refused before anything runs: two inputs of one name, --out with many inputs.
     let o = clutch(&[
         "replay",
@@ -788,4 +798,182 @@ fn replay_of_a_fleet_lists_every_file_and_never_stops_at_a_bad_one() {
     let o = clutch(&["replay", runs.to_str().unwrap(), "--out-dir", d.join("z").to_str().unwrap(), "--threads", "0"]);
     assert_clean_failure(&o, 1, "--threads: threads must be at least 1");
     assert!(!d.join("z").exists());
+}
+
+#[test]
+fn fleet_summaries_never_overwrite_an_input_an_output_or_each_other() {
+    let d = empty_dir("fleet-summary");
+    let input = d.join("in.mcap");
+    simulated(&input);
+    let original = std::fs::read(&input).unwrap();
+    std::os::unix::fs::symlink("in.mcap", d.join("soft.mcap")).unwrap();
+    let o_dir = d.join("o");
+    let (i, o) = (input.to_str().unwrap(), o_dir.to_str().unwrap());
+    let out_of_input = o_dir.join("in.mcap");
+    let cases: [(&[&str], &str); 6] = [
+        (&["--out-dir", o, "--json", i], "--json"),
+        (&["--out-dir", ".", "--summary", "in.mcap"], "the input"),
+        (&["--out-dir", o, "--summary", "./soft.mcap"], "the input"),
+        (&["--out-dir", o, "--json", out_of_input.to_str().unwrap()], "the output"),
+        (&["--out-dir", o, "--summary", "x.md", "--json", "./x.md"], "the file of --summary"),
+        (&["--out-dir", "o", "--summary", "o/../o/in.mcap"], "the output"),
+    ];
+    for (args, needle) in cases {
+        let out = clutch_in(&d, &[&["replay", "in.mcap", "-q"][..], args].concat());
+        assert_clean_failure(&out, 1, needle);
+        assert_eq!(std::fs::read(&input).unwrap(), original, "{args:?} changed the input");
+        assert_eq!(names(&d), ["in.mcap", "soft.mcap"], "{args:?} wrote something");
+    }
+    // The options of a fleet without one are a usage error, not silently ignored.
+    for option in [&["--summary", "s.md"][..], &["--json", "s.json"], &["--threads", "2"]] {
+        let out = clutch_in(&d, &[&["replay", "in.mcap", "--out", "r.mcap", "-q"][..], option].concat());
+        assert_clean_failure(&out, 2, "applies to a fleet replay only");
+        assert_eq!(names(&d), ["in.mcap", "soft.mcap"], "{option:?} wrote something");
+    }
+    // Names of their own are fine.
+    let out = clutch_in(&d, &["replay", "in.mcap", "--out-dir", "o", "--summary", "s.md", "--json", "s.json", "-q"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert_eq!(names(&d), ["in.mcap", "o", "s.json", "s.md", "soft.mcap"]);
+}
+
+#[test]
+fn failed_commands_never_replace_an_existing_output() {
+    let d = empty_dir("replaced-on-success");
+    let input = d.join("in.mcap");
+    simulated(&input);
+    let old = d.join("old.mcap");
+    std::fs::write(&old, "an older output").unwrap();
+    let (i, p) = (input.to_str().unwrap(), old.to_str().unwrap());
+    let unchanged = |what: &str, extra: &[&str]| {
+        assert_eq!(std::fs::read(&old).unwrap(), b"an older output", "{what} replaced --out");
+        let mut want: Vec<String> = ["in.mcap", "old.mcap"].iter().chain(extra).map(|s| s.to_string()).collect();
+        want.sort();
+        assert_eq!(names(&d), want, "{what}");
+    };
+    // A full stdout and a closed one, for a replay and a simulation.
+    let replay = ["replay", i, "--out", p, "-q"];
+    let simulate = ["simulate", "--duration", "1", "--scenario", "clean", "--out", p, "-q"];
+    for args in [&replay[..], &simulate] {
+        let full = std::fs::OpenOptions::new().write(true).open("/dev/full").unwrap();
+        let o = Command::new(env!("CARGO_BIN_EXE_clutch")).args(args).stdout(full).output().unwrap();
+        assert_clean_failure(&o, 1, "cannot write to stdout");
+        unchanged(&format!("{args:?} into /dev/full"), &[]);
+        let (reader, writer) = std::io::pipe().unwrap();
+        drop(reader);
+        let o = Command::new(env!("CARGO_BIN_EXE_clutch")).args(args).stdout(writer).output().unwrap();
+        assert_eq!(o.status.code(), Some(141), "{args:?}: {}", stderr(&o));
+        unchanged(&format!("{args:?} into a closed pipe"), &[]);
+    }
+    // An unstable loop (the position estimate fed back from far off, 3 s): its recording is
+    // kept beside --out, under a name of its own.
+    let unstable = ["--observers", "full", "--feedback", "full:y_hat", "--theta0", "4,5", "--d0", "2000"];
+    let o = clutch(&[&["simulate", "--duration", "3", "--out", p, "-q"][..], &unstable].concat());
+    assert_clean_failure(&o, 1, "went unstable");
+    assert!(stderr(&o).contains("old.unstable.mcap") && stderr(&o).contains("--out was left as it was"));
+    unchanged("an unstable simulation", &["old.unstable.mcap"]);
+    assert!(clutch(&["doctor", d.join("old.unstable.mcap").to_str().unwrap()]).status.success());
+    // A damaged input: what could be read goes beside --out, never over a file there.
+    let bytes = std::fs::read(&input).unwrap();
+    let cut = d.join("cut.mcap");
+    std::fs::write(&cut, &bytes[..bytes.len() * 2 / 3]).unwrap();
+    std::fs::write(d.join("old.damaged.mcap"), "someone else's").unwrap();
+    let o = clutch(&["replay", cut.to_str().unwrap(), "--out", p, "-q"]);
+    assert_clean_failure(&o, 1, "input damaged: --out was left as it was");
+    assert!(stderr(&o).contains("old.damaged-2.mcap"), "{}", stderr(&o));
+    assert!(stdout(&o).contains("into a file beside"), "{}", stdout(&o));
+    unchanged("a damaged input", &["cut.mcap", "old.damaged-2.mcap", "old.damaged.mcap", "old.unstable.mcap"]);
+    assert_eq!(std::fs::read(d.join("old.damaged.mcap")).unwrap(), b"someone else's");
+    let doc = clutch(&["doctor", d.join("old.damaged-2.mcap").to_str().unwrap()]);
+    assert!(stdout(&doc).contains("made by replaying a damaged input"), "{}", stdout(&doc));
+    // Success replaces it.
+    assert!(clutch(&replay).status.success());
+    assert_ne!(std::fs::read(&old).unwrap(), b"an older output");
+}
+
+/// CRC-32 (IEEE), as MCAP stores it.
+fn crc32(bytes: &[u8]) -> u32 {
+    let mut crc = !0u32;
+    for &b in bytes {
+        crc ^= u32::from(b);
+        for _ in 0..8 {
+            crc = if crc & 1 == 1 { (crc >> 1) ^ 0xEDB8_8320 } else { crc >> 1 };
+        }
+    }
+    !crc
+}
+
+/// The offset of the first record with `opcode` after the leading magic.
+fn record_at(bytes: &[u8], opcode: u8) -> usize {
+    let mut at = 8;
+    while bytes[at] != opcode {
+        at += 9 + u64::from_le_bytes(bytes[at + 1..at + 9].try_into().unwrap()) as usize;
+    }
+    at
+}
+
+#[test]
+fn files_without_crcs_are_said_to_be_unchecked_and_metadata_damage_fails_every_command() {
+    let d = empty_dir("crcs");
+    // Another writer's file without any CRC: read, and said on stderr.
+    let path = d.join("no-crcs.mcap");
+    let options = mcap::WriteOptions::new()
+        .calculate_chunk_crcs(false)
+        .calculate_data_section_crc(false)
+        .calculate_summary_section_crc(false);
+    let mut w = options.create(std::io::BufWriter::new(std::fs::File::create(&path).unwrap())).unwrap();
+    let channel = w.add_channel(0, "/measurements", "json", &Default::default()).unwrap();
+    for i in 0..500u32 {
+        let header =
+            mcap::records::MessageHeader { channel_id: channel, sequence: i, log_time: i.into(), publish_time: 0 };
+        let m = format!(r#"{{"t": {}, "position": 0.001, "u_supp": 0.5, "u_ex": 0}}"#, f64::from(i) * 1e-3);
+        w.write_to_known_channel(&header, m.as_bytes()).unwrap();
+    }
+    w.finish().unwrap();
+    let p = path.to_str().unwrap();
+    let out = d.join("out.mcap");
+    for args in [&["report", p][..], &["replay", p, "--out", out.to_str().unwrap(), "-q"]] {
+        let o = clutch(args);
+        assert!(o.status.success(), "{args:?}: {}", stderr(&o));
+        assert!(stderr(&o).contains("stores no CRC (0 everywhere)"), "{args:?}: {}", stderr(&o));
+        // It has no metadata at all: nothing to warn about.
+        assert!(!stderr(&o).contains("could not be verified"), "{args:?}: {}", stderr(&o));
+    }
+    // Ours are checked: no such warning.
+    let input = d.join("in.mcap");
+    simulated(&input);
+    let o = clutch(&["report", input.to_str().unwrap()]);
+    assert!(o.status.success() && !stderr(&o).contains("CRC"), "{}", stderr(&o));
+    // One flip in the metadata, the data section CRC recomputed: only the metadata's own
+    // CRC notices, and every command fails on it alike.
+    let mut bytes = std::fs::read(&input).unwrap();
+    let at = bytes.windows(12).position(|w| w == b"truth_params").unwrap() + 40;
+    bytes[at] ^= 0x01;
+    let data_end = record_at(&bytes, 0x0f);
+    let crc = crc32(&bytes[..data_end]);
+    bytes[data_end + 9..data_end + 13].copy_from_slice(&crc.to_le_bytes());
+    let damaged = d.join("metadata.mcap");
+    std::fs::write(&damaged, &bytes).unwrap();
+    let m = damaged.to_str().unwrap();
+    let replayed = d.join("replayed.mcap");
+    for (args, needle) in [
+        (&["doctor", m][..], "is not healthy"),
+        (&["report", m], "damaged file, reported up to the damage: metadata:"),
+        (&["replay", m, "--out", replayed.to_str().unwrap(), "-q"], "input damaged"),
+    ] {
+        assert_clean_failure(&clutch(args), 1, needle);
+    }
+    assert!(!replayed.exists() && d.join("replayed.damaged.mcap").exists());
+}
+
+#[test]
+fn report_names_a_folder_and_a_cut_file_as_what_they_are() {
+    let d = empty_dir("report-messages");
+    let input = d.join("in.mcap");
+    simulated(&input);
+    assert_clean_failure(&clutch(&["report", d.to_str().unwrap()]), 1, "is a directory");
+    let cut = d.join("cut.mcap");
+    std::fs::write(&cut, &std::fs::read(&input).unwrap()[..100]).unwrap();
+    let o = clutch(&["report", cut.to_str().unwrap()]);
+    assert_clean_failure(&o, 1, "truncated at byte 100");
+    assert!(!stderr(&o).contains("no clutch channels"), "{}", stderr(&o));
 }

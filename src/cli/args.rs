@@ -50,7 +50,9 @@ pub enum Command {
     Study(StudyArgs),
     /// Run observers over the measurements of recordings and write new recordings. A
     /// damaged input is replayed up to the damage, its metadata copied only if verified; the
-    /// output records the damage (`doctor` reports it) and the exit status is 1. With
+    /// output records the damage (`doctor` reports it), goes beside `--out` as
+    /// `<stem>.damaged.mcap` (never over a file; `--out` stays as it was) and the exit
+    /// status is 1. With
     /// `--out-dir`, every input (files, folders of `*.mcap`, glob patterns) is replayed on
     /// all cores into that folder, and a summary table lists each file and observer (Table
     /// V over its last 10 s, final parameters, status); a damaged or unreadable file is
@@ -58,8 +60,10 @@ pub enum Command {
     Replay(ReplayArgs),
     /// Table V, parameter values and load curves of a recording.
     Report(ReportArgs),
-    /// Check a recording: CRCs (the metadata's too), counts against the summary, that our
-    /// channels have what the reader needs, and the damage a replay recorded.
+    /// Check a recording: CRCs (the metadata's too; which could be checked), counts against
+    /// the statistics if the file has them, the summary's schemas, channels and indexes
+    /// against the data section, that our channels have what the reader needs, and the
+    /// damage a replay recorded.
     Doctor(DoctorArgs),
 }
 
@@ -123,7 +127,8 @@ pub struct ObserverArgs {
     #[arg(long)]
     d0: Option<f64>,
     /// Observer configuration as JSON: one configuration (fields of the Rust `Config`,
-    /// missing ones default, unknown ones an error) for every observer of `--observers`, or
+    /// missing ones default; at every level an unknown key, a key given twice or an array
+    /// for an object is an error) for every observer of `--observers`, or
     /// `{"observers": [{"name": .., "config": {..}}, ..]}` (then without `--observers`,
     /// `--theta0`, `--d0`).
     #[arg(long)]

@@ -66,6 +66,9 @@ pub enum Error {
         /// The file.
         path: PathBuf,
     },
+    /// Options that do not go together, found after parsing: exit status 2, as clap's.
+    #[error("{0}")]
+    Usage(String),
     /// `--threads 0`.
     #[error("--threads 0: at least one thread")]
     NoThreads,
@@ -78,22 +81,31 @@ pub enum Error {
     /// `replay` with neither `--out` nor `--out-dir`.
     #[error("give --out or --out-dir")]
     NoOutput,
-    /// The loop closed on an observer's estimates did not settle.
-    #[error("the tracking loop went unstable (error beyond {} mm in the last 10 s)", UNSTABLE_ERROR * 1e3)]
-    Unstable,
-    /// A replay of a damaged input: the output holds what was read before the damage.
+    /// The loop closed on an observer's estimates did not settle; its recording, if one
+    /// was asked for, is kept beside `--out` (which stays as it was).
     #[error(
-        "input damaged: {} holds the {samples} samples read before the damage and records the damage (`clutch \
-         doctor` reports it): {damage}",
+        "the tracking loop went unstable (error beyond {} mm in the last 10 s){}",
+        UNSTABLE_ERROR * 1e3,
+        kept.as_ref().map(|p| format!("; its recording is {}, --out was left as it was", p.display())).unwrap_or_default()
+    )]
+    Unstable {
+        /// Where the recording of the run was kept.
+        kept: Option<PathBuf>,
+    },
+    /// A replay of a damaged input: what was read before the damage went beside `--out`,
+    /// which stays as it was.
+    #[error(
+        "input damaged: --out was left as it was; {} holds the {samples} samples read before the damage and \
+         records the damage (`clutch doctor` reports it): {damage}",
         output.display()
     )]
     InputDamaged {
-        /// The output written.
+        /// The file written beside `--out`.
         output: PathBuf,
         /// The samples replayed.
         samples: u64,
-        /// The damage (boxed: it is large beside the other variants).
-        damage: Box<RecordingError>,
+        /// The damage, where it stopped the replay or in the metadata.
+        damage: String,
     },
     /// Files of a fleet that were damaged or not replayed.
     #[error("{bad} of {files} files were damaged or could not be replayed (listed above)")]
