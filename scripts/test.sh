@@ -3,6 +3,7 @@
 # the thumbv7em target here; scripts/embedded.sh installs QEMU and the Arm C compiler,
 # scripts/python.sh creates
 # .venv with its tools), then runs formatting, lints, every Rust test, the no_std builds,
+# an out-of-tree firmware made with `cargo add` (scripts/firmware_by_cargo_add.sh),
 # the no-panic proof, the Rust and C firmware under QEMU, the C interface on the host
 # (scripts/ffi.sh), the Python suite and a recording read by
 # Foxglove's reader (scripts/foxglove.sh, Node.js). CI (.ci/run) calls
@@ -28,6 +29,9 @@ cargo test --workspace
 step "no_std builds for thumbv7em-none-eabihf"
 cargo build -p clutch-model --no-default-features --target thumbv7em-none-eabihf
 cargo build -p clutch-observer --target thumbv7em-none-eabihf
+
+step "firmware by cargo add: an out-of-tree no_std crate with clutch-observer as its only dependency"
+./scripts/firmware_by_cargo_add.sh
 
 step "no reachable panic in Observer::update (link-time proof, f32 and f64)"
 cargo build --profile nopanic -p clutch-observer --features panic-proof --example no_panic

@@ -42,3 +42,10 @@ pub use projection::Projection;
 pub use regression::LeastSquares;
 pub use schedule::GammaSchedule;
 pub use valve_timing::ValveTiming;
+
+// The types of clutch-model that this crate's public API names (`Sample::duties`,
+// `Config::params`, the `Real` bound, `ValidConfig::model`, `ConfigError::Params`,
+// `RhsInput::opening`, the Lyapunov forms), so that a firmware depends on this crate
+// alone; the whole model crate is there as `clutch_observer::model`.
+pub use clutch_model as model;
+pub use clutch_model::{Duties, Model, Opening, ParamError, Params, PlantState, Real};

@@ -35,8 +35,7 @@ use state::Integrated;
 /// The adaptive observer, full or reduced order, generic over `f32`/`f64`.
 ///
 /// ```
-/// use clutch_observer::{Config, Observer, Sample};
-/// use clutch_model::Duties;
+/// use clutch_observer::{Config, Duties, Observer, Sample};
 ///
 /// let mut obs = Observer::new(Config::<f32>::default(), Sample { position: 0.0, duties: Duties::CLOSED })?;
 /// let est = obs.update(&Sample { position: 1e-5, duties: Duties { supp: 0.5, ex: 0.0 } });
