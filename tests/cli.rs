@@ -583,6 +583,72 @@ fn study_arguments_are_checked_before_anything_runs() {
 }
 
 #[test]
+fn study_without_observers_records_a_fleet() {
+    // `--observers none --record-dir`: a folder of recordings (measurements and truth) to
+    // replay later, as a fleet is made; nothing is scored, and the output says so.
+    let d = empty_dir("study-none");
+    let rec = d.join("fleet");
+    let json = d.join("study.json");
+    let o = clutch(&[
+        "study",
+        "--scenarios",
+        "clean,realistic",
+        "--seeds",
+        "1-2",
+        "--duration",
+        "2",
+        "--observers",
+        "none",
+        "--record-dir",
+        rec.to_str().unwrap(),
+        "--json",
+        json.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = stdout(&o);
+    assert!(text.contains("No observer was scored") && !text.contains("Table V"), "{text}");
+    assert!(stderr(&o).contains("4 recordings"), "{}", stderr(&o));
+    assert_eq!(names(&rec), ["clean-seed1.mcap", "clean-seed2.mcap", "realistic-seed1.mcap", "realistic-seed2.mcap"]);
+    for name in names(&rec) {
+        let path = rec.join(&name);
+        let o = clutch(&["doctor", path.to_str().unwrap()]);
+        let report = stdout(&o);
+        assert!(o.status.success(), "{name}: {report}{}", stderr(&o));
+        assert!(report.contains("/measurements") && report.contains("/truth"), "{name}: {report}");
+        assert!(!report.contains("/estimate/"), "{name}: {report}");
+        let columns = clutch_recording::read_columns(&path).unwrap();
+        assert_eq!(columns.measurements.t.len(), 2001, "{name}");
+        assert_eq!(columns.truth.t.len(), 2001, "{name}");
+        assert!(columns.estimates.is_empty(), "{name}");
+    }
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(v["runs"].as_array().unwrap().len(), 4);
+    assert!(v["summary"].as_array().unwrap().is_empty());
+    // The seeds are the seeds of a study with observers: the same measurements.
+    let with = d.join("with");
+    let o = clutch(&[
+        "study",
+        "--scenarios",
+        "clean",
+        "--seeds",
+        "2",
+        "--duration",
+        "2",
+        "--observers",
+        "full",
+        "--record-dir",
+        with.to_str().unwrap(),
+        "-q",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let measurements = |p: PathBuf| clutch_recording::read_columns(p).unwrap().measurements;
+    assert_eq!(measurements(rec.join("clean-seed2.mcap")), measurements(with.join("clean-seed2.mcap")));
+    // Without a folder there is nothing to do.
+    let o = clutch(&["study", "--scenarios", "clean", "--seeds", "1", "--duration", "1", "--observers", "none"]);
+    assert_clean_failure(&o, 1, "--record-dir");
+}
+
+#[test]
 fn simulate_with_observer_feedback_reports_both_trackings() {
     let d = empty_dir("feedback");
     let out = d.join("fed.mcap");

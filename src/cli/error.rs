@@ -66,6 +66,9 @@ pub enum Error {
         /// The file.
         path: PathBuf,
     },
+    /// `study --observers none` without `--record-dir`: nothing to score or write.
+    #[error("study --observers none scores nothing: give --record-dir to write the runs' recordings")]
+    NothingToDo,
     /// `--threads 0`.
     #[error("--threads 0: at least one thread")]
     NoThreads,

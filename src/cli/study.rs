@@ -54,6 +54,9 @@ pub fn run(quiet: bool, a: &StudyArgs) -> Result<(), Error> {
         return Err(Error::NoThreads);
     }
     let observers = a.observers.selection().specs_or(comparison_set)?;
+    if observers.is_empty() && a.record_dir.is_none() {
+        return Err(Error::NothingToDo);
+    }
     let scenarios =
         a.scenarios.iter().map(|name| StudyScenario::parse(name, duration)).collect::<Result<Vec<_>, _>>()?;
     if let (Some(o), Some(j)) = (&a.out, &a.json) {
@@ -82,6 +85,10 @@ pub fn run(quiet: bool, a: &StudyArgs) -> Result<(), Error> {
             e => e.into(),
         })?;
     done(quiet, "study", start);
+    if let (Some(dir), false) = (&a.record_dir, quiet) {
+        let n = result.runs.len();
+        note(format_args!("study: {n} recording{} in {}\n", if n == 1 { "" } else { "s" }, dir.display()));
+    }
     let markdown = result.to_markdown();
     if let Some(path) = &a.out {
         write(path, &markdown).map_err(output_error(path))?;

@@ -360,7 +360,8 @@ fn check_unique<'a>(kind: &'static str, names: impl Iterator<Item = &'a str>) ->
 
 impl Study {
     /// Check everything before anything runs: a non-empty grid, unique names, scenarios
-    /// that simulate and observers that start.
+    /// that simulate and observers that start. No observer is a valid study (it only
+    /// simulates and records); [`Study::run`] refuses it without a record folder.
     ///
     /// # Errors
     /// The first problem found.
@@ -370,9 +371,6 @@ impl Study {
         }
         if self.seeds.is_empty() {
             return Err(StudyError::Empty("no seed"));
-        }
-        if self.observers.is_empty() {
-            return Err(StudyError::Empty("no observer"));
         }
         crate::observers::validate(&self.observers)?;
         check_unique("scenario", self.scenarios.iter().map(|s| s.name.as_str()))?;
@@ -395,15 +393,21 @@ impl Study {
         (0..self.scenarios.len()).flat_map(|i| self.seeds.iter().map(move |&s| (i, s))).collect()
     }
 
-    /// Run the study; `progress` sees `(runs done, runs in all)` after every run.
+    /// Run the study; `progress` sees `(runs done, runs in all)` after every run. Without
+    /// observers each run is only simulated and recorded (measurements and truth), and the
+    /// result has the tracking and no scores.
     ///
     /// # Errors
-    /// An invalid study (nothing runs then), or the first run that fails.
+    /// An invalid study (nothing runs then): also no observer and no record folder, as
+    /// there is then nothing to do; or the first run that fails.
     pub fn run(
         &self,
         options: &StudyOptions,
         progress: &(dyn Fn(usize, usize) + Sync),
     ) -> Result<StudyResult, StudyError> {
+        if self.observers.is_empty() && options.record_dir.is_none() {
+            return Err(StudyError::Empty("no observer to score and no record folder to write"));
+        }
         self.validate()?;
         if let Some(dir) = &options.record_dir {
             std::fs::create_dir_all(dir).map_err(|source| StudyError::RecordDir { path: dir.clone(), source })?;
@@ -673,6 +677,27 @@ impl StudyResult {
     pub fn to_markdown(&self) -> String {
         let mut s = String::new();
         let seeds = self.seeds.iter().map(u64::to_string).collect::<Vec<_>>().join(", ");
+        if self.summary.is_empty() {
+            let _ = writeln!(
+                s,
+                "### No observer was scored\n\n{} runs over {} seed{} ({seeds}) simulated without an observer.",
+                self.runs.len(),
+                self.seeds.len(),
+                if self.seeds.len() == 1 { "" } else { "s" }
+            );
+        } else {
+            self.scores_markdown(&mut s, &seeds);
+        }
+        self.tracking_markdown(&mut s);
+        if !self.summary.is_empty() {
+            self.runs_markdown(&mut s);
+        }
+        let _ = writeln!(s, "\n{} runs on {} threads in {:.1} s.", self.runs.len(), self.threads, self.wall_s);
+        s
+    }
+
+    /// Table V and the parameter errors of the summary.
+    fn scores_markdown(&self, s: &mut String, seeds: &str) {
         let _ = writeln!(
             s,
             "### Table V over {} seed{} ({seeds}): mean ± sd, kPa\n",
@@ -727,6 +752,10 @@ impl StudyResult {
                 pct(&r.theta_error_late)
             );
         }
+    }
+
+    /// The tracking tables.
+    fn tracking_markdown(&self, s: &mut String) {
         let _ = writeln!(s, "\n### Tracking of the reference, mm (mean ± sd over the seeds)\n");
         let _ = write!(s, "| scenario | controller fed | RMS | max | max, last 10 s | overshoot |");
         let names: Vec<String> =
@@ -767,6 +796,10 @@ impl StudyResult {
             }
             let _ = writeln!(s);
         }
+    }
+
+    /// The table of every run and observer.
+    fn runs_markdown(&self, s: &mut String) {
         let _ = writeln!(s, "\n### Runs\n");
         let _ = writeln!(
             s,
@@ -798,8 +831,6 @@ impl StudyResult {
                 );
             }
         }
-        let _ = writeln!(s, "\n{} runs on {} threads in {:.1} s.", self.runs.len(), self.threads, self.wall_s);
-        s
     }
 
     /// Everything as JSON.
