@@ -69,6 +69,9 @@ pub enum Error {
     /// Options that do not go together, found after parsing: exit status 2, as clap's.
     #[error("{0}")]
     Usage(String),
+    /// `study --observers none` without `--record-dir`: nothing to score or write.
+    #[error("study --observers none scores nothing: give --record-dir to write the runs' recordings")]
+    NothingToDo,
     /// `--threads 0`.
     #[error("--threads 0: at least one thread")]
     NoThreads,
