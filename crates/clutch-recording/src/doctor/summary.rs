@@ -212,6 +212,11 @@ fn summary_offsets(layout: &FileLayout, problems: &mut Vec<String>) {
             .collect();
         let length: u64 = group.iter().map(|(_, _, len)| len).sum();
         let all = layout.summary_records.iter().filter(|(opcode, _, _)| *opcode == so.group_opcode).count();
+        // An empty group (the official writer's offsets of index kinds it wrote none of):
+        // no bytes, no records.
+        if so.group_length == 0 && all == 0 {
+            continue;
+        }
         if group.is_empty() || length != so.group_length || group.len() != all {
             problems.push(format!(
                 "the summary offset of opcode {:#04x} gives bytes {} to {}, which do not hold exactly its {all} \
