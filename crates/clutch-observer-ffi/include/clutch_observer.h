@@ -75,9 +75,9 @@
 #define CLUTCH_DUTIES_NON_FINITE 2
 
 /*
- Bytes of a `clutch_observer_t` (the `float` observer). It holds the observer (1752
- bytes today, the least-squares adaptation's delay lines and filters among them) and
- some 300 bytes to spare, so that options added to clutch-observer later do not change
+ Bytes of a `clutch_observer_t` (the `float` observer). It holds the observer (1728
+ bytes on a 32-bit target, 1752 on a 64-bit host, the least-squares adaptation's delay
+ lines and filters among them) and some 300 bytes to spare, so that options added to clutch-observer later do not change
  this interface; a compile-time check fails if the observer outgrows it.
  */
 #define CLUTCH_OBSERVER_SIZE 2048
