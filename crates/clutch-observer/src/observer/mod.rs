@@ -181,7 +181,7 @@ impl<T: Real> Observer<T> {
         let least_squares = self.scheme.regression.is_some();
         let regression_before = least_squares.then_some(self.state.regression);
         let x = &mut self.state.integrated;
-        let reg = self.scheme.regression.is_some().then_some(&mut self.state.regression);
+        let reg = least_squares.then_some(&mut self.state.regression);
 
         // Classify.
         let (duties, duty_check) = check_duties(sample.duties);
