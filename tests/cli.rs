@@ -582,7 +582,7 @@ fn study_arguments_are_checked_before_anything_runs() {
     assert_clean_failure(&with(&["--scenarios", "clean,clean"]), 1, "used twice");
     assert_clean_failure(&with(&["--scenarios", "clean@kalman"]), 1, "kalman");
     assert_clean_failure(&with(&["--threads", "0"]), 1, "at least one thread");
-    assert_clean_failure(&with(&["--out", md.to_str().unwrap(), "--json", md.to_str().unwrap()]), 1, "same file");
+    assert_clean_failure(&with(&["--out", md.to_str().unwrap(), "--json", md.to_str().unwrap()]), 1, "is also --out");
     assert!(names(&d).is_empty(), "{:?}", names(&d));
 }
 
@@ -954,6 +954,63 @@ fn failed_commands_never_replace_an_existing_output() {
     // Success replaces it.
     assert!(clutch(&replay).status.success());
     assert_ne!(std::fs::read(&old).unwrap(), b"an older output");
+}
+
+#[test]
+fn every_output_of_study_and_reproduce_is_planned_and_replaced_only_on_success() {
+    let d = empty_dir("output-plan");
+    let run = |args: &[&str]| clutch_in(&d, args);
+    let study = ["study", "--seeds", "1", "--duration", "1", "--observers", "full", "-q"];
+    let with = |extra: &[&str]| run(&[&study[..], extra].concat());
+    // No output may be another, however it is spelt; nothing is created on a refusal.
+    let clashes = [
+        (["--record-dir", "rec", "--out", "rec/realistic-seed1.mcap"], "is also the recording of realistic seed 1"),
+        (["--record-dir", "rec", "--json", "./rec/../rec/realistic-seed1.mcap"], "is the file of the recording"),
+        (["--out", "t.md", "--json", "./t.md"], "is the file of --out t.md"),
+    ];
+    for (extra, said) in clashes {
+        assert_clean_failure(&with(&extra), 1, said);
+        assert!(names(&d).is_empty(), "{extra:?}: {:?}", names(&d));
+    }
+    // Options of a mode the command is not in are usage errors.
+    assert_clean_failure(&with(&["--encoding", "json"]), 2, "--record-dir");
+    assert_clean_failure(&run(&["simulate", "--duration", "1", "--encoding", "json"]), 2, "--out");
+    // A study or a reproduction whose tables cannot be printed replaces none of its files.
+    std::fs::create_dir(d.join("rec")).unwrap();
+    std::fs::create_dir(d.join("repro")).unwrap();
+    let old = [("rec/realistic-seed1.mcap", "old recording"), ("t.md", "old tables"), ("t.json", "old json")];
+    let old_repro = [("repro/realistic.mcap", "old"), ("repro/report.md", "old"), ("repro/report.json", "old")];
+    for (name, text) in old.iter().chain(&old_repro) {
+        std::fs::write(d.join(name), text).unwrap();
+    }
+    let unchanged = |what: &str| {
+        for (name, text) in old.iter().chain(&old_repro) {
+            assert_eq!(std::fs::read_to_string(d.join(name)).unwrap(), *text, "{what} replaced {name}");
+        }
+        assert_eq!(names(&d.join("rec")), ["realistic-seed1.mcap"], "{what}");
+        assert_eq!(names(&d.join("repro")), ["realistic.mcap", "report.json", "report.md"], "{what}");
+    };
+    let full_study: Vec<&str> = [&study[..], &["--record-dir", "rec", "--out", "t.md", "--json", "t.json"]].concat();
+    let repro = ["reproduce", "--duration", "1", "--out-dir", "repro", "-q"];
+    for args in [&full_study[..], &repro] {
+        let full = std::fs::OpenOptions::new().write(true).open("/dev/full").unwrap();
+        let o = Command::new(env!("CARGO_BIN_EXE_clutch")).current_dir(&d).args(args).stdout(full).output().unwrap();
+        assert_clean_failure(&o, 1, "cannot write to stdout");
+        unchanged(&format!("{args:?} into /dev/full"));
+        let (reader, writer) = std::io::pipe().unwrap();
+        drop(reader);
+        let o = Command::new(env!("CARGO_BIN_EXE_clutch")).current_dir(&d).args(args).stdout(writer).output().unwrap();
+        assert_eq!(o.status.code(), Some(141), "{args:?}: {}", stderr(&o));
+        unchanged(&format!("{args:?} into a closed pipe"));
+    }
+    // Success replaces them all.
+    assert!(run(&full_study).status.success());
+    assert!(run(&repro).status.success());
+    for (name, text) in old.iter().chain(&old_repro) {
+        assert_ne!(std::fs::read_to_string(d.join(name)).unwrap_or_default(), *text, "{name} was not replaced");
+    }
+    assert!(clutch_in(&d, &["doctor", "rec/realistic-seed1.mcap"]).status.success());
+    assert!(clutch_in(&d, &["doctor", "repro/realistic.mcap"]).status.success());
 }
 
 /// CRC-32 (IEEE), as MCAP stores it.

@@ -12,7 +12,9 @@ storage):
     client = Client("tcp://scheduler:8786")      # or Client(LocalCluster(n_workers=2))
     df = clutch.replay_many(paths, configs, out_dir="/shared/replayed", client=client)
 
-Either way a damaged input is replayed up to its damage (status ``damaged``) and a missing
+Either way a damaged input is replayed up to its damage (status ``damaged``) into a new
+file beside its planned output (``<stem>.damaged.mcap``, the ``output`` column; never over a
+file), and a missing
 or unreadable one is a row with status ``failed`` and its error; neither stops the others.
 """
 

@@ -193,9 +193,11 @@ def replay(
     in Rust (``clutch_lab::replay``).
 
     Any file whose ``/measurements`` channel follows the documented schema replays,
-    whoever wrote it. Returns ``samples``, ``messages``, ``chunks``, ``topic_messages``,
-    ``input_damage`` (text, or ``None``; a damaged input is replayed up to the damage and
-    the output records it, which ``clutch doctor`` reports), ``input_metadata``
+    whoever wrote it. Returns ``output`` (the file written), ``samples``, ``messages``,
+    ``chunks``, ``topic_messages``, ``input_damage`` (text, or ``None``; a damaged input is
+    replayed up to the damage into a new file beside ``output``, ``<stem>.damaged.mcap``
+    (``.damaged-2.mcap``, ...: never over a file), which records the damage for ``clutch
+    doctor``, and ``output`` stays as it was), ``input_metadata``
     (``"verified"``, ``"unverified"`` or ``"damaged: ..."``: the input's metadata records
     are copied only when verified) and ``last`` (name -> last ``Estimate``).
 

@@ -54,6 +54,9 @@ def check_rows(df: Any, fleet: Path) -> None:
                 assert abs(got - want) < 1e-4, (name, row["observer"], got, want)
     cut = by_file["truck9-cut.mcap"]
     assert list(cut["status"]) == ["damaged", "damaged"] and 0 < cut["samples"].iloc[0] < 12001
+    # Replayed beside its planned output, which is not written.
+    assert {Path(o).name for o in cut["output"]} == {"truck9-cut.damaged.mcap"}
+    assert not (Path(cut["output"].iloc[0]).parent / "truck9-cut.mcap").exists()
     assert "truncated" in cut["error"].iloc[0] or "damaged" in cut["error"].iloc[0]
     missing = by_file["missing.mcap"]
     assert list(missing["status"]) == ["failed"] and missing["observer"].isna().all()

@@ -11,6 +11,7 @@ use clutch_lab::reproduce::ReproduceError;
 use clutch_lab::simulate::SimulateError;
 use clutch_lab::study::StudyError;
 use clutch_model::{Shortest, UNSTABLE_ERROR};
+use clutch_recording::output::PlanClash;
 use clutch_recording::RecordingError;
 
 /// Why a command stopped early: exit status 1 with its message on stderr, or 141 quietly
@@ -60,12 +61,10 @@ pub enum Error {
         /// The operating system's reason.
         source: std::io::Error,
     },
-    /// Two outputs name one file.
-    #[error("--out and --json name the same file {}", path.display())]
-    SameOutput {
-        /// The file.
-        path: PathBuf,
-    },
+    /// An output that names an input or another output of the command (any spelling or
+    /// link), refused before anything ran.
+    #[error(transparent)]
+    Plan(#[from] PlanClash),
     /// Options that do not go together, found after parsing: exit status 2, as clap's.
     #[error("{0}")]
     Usage(String),

@@ -28,6 +28,8 @@ pub struct ReproduceArgs {
 }
 
 pub fn run(quiet: bool, a: &ReproduceArgs) -> Result<(), Error> {
-    let text = reproduce(&a.out_dir, a.duration, a.seed, a.encoding, quiet)?;
-    emit(&text)
+    let made = reproduce(&a.out_dir, a.duration, a.seed, a.encoding, quiet)?;
+    // A failed print (a full or closed stdout) leaves the folder's files as they were.
+    emit(&made.text)?;
+    Ok(made.commit()?)
 }

@@ -30,9 +30,10 @@ pub struct SimulateArgs {
     /// a loop that went unstable goes beside it, to `<stem>.unstable.mcap` (never over a file).
     #[arg(long)]
     out: Option<PathBuf>,
-    /// Message encoding of the recording: `protobuf` (compact, the default) or `json`.
-    #[arg(long, default_value = "protobuf", value_parser = encoding)]
-    encoding: Encoding,
+    /// With `--out`: message encoding of the recording, `protobuf` (compact) or `json`
+    /// [default: protobuf].
+    #[arg(long, value_parser = encoding, requires = "out")]
+    encoding: Option<Encoding>,
 }
 
 /// Tracking errors in mm.
@@ -56,7 +57,7 @@ pub fn run(quiet: bool, a: &SimulateArgs) -> Result<(), Error> {
     if let Some(arg) = &a.feedback {
         sc.feedback = feedback_of(arg, &specs)?;
     }
-    let record = a.out.as_deref().map(|path| RecordTo { path, encoding: a.encoding });
+    let record = a.out.as_deref().map(|path| RecordTo { path, encoding: a.encoding.unwrap_or_default() });
     // The recording comes back complete but not in place: an existing `--out` is replaced
     // only once the run has succeeded (a stable loop, the summary printed).
     let (run, pending) = simulate(&choice.name, &sc, &specs, record, progress(quiet, "simulate"))?;

@@ -8,7 +8,7 @@ use clap::Args;
 use clutch_lab::observers::comparison_set;
 use clutch_lab::simulate::check_duration;
 use clutch_lab::study::{Study, StudyError, StudyOptions, StudyScenario};
-use clutch_recording::output::{same_file, write};
+use clutch_recording::output::{write_pending, OutputPlan};
 use clutch_recording::Encoding;
 
 use super::args::{encoding, seed_list, ObserverArgs, SeedList};
@@ -34,13 +34,16 @@ pub struct StudyArgs {
     /// Worker threads [default: every core].
     #[arg(long)]
     threads: Option<usize>,
-    /// Write each run's recording into this folder (`<scenario>-seed<k>.mcap`).
+    /// Write each run's recording into this folder (`<scenario>-seed<k>.mcap`); a file
+    /// there is replaced only when the whole study succeeds.
     #[arg(long)]
     record_dir: Option<PathBuf>,
-    /// Message encoding of the recordings: `protobuf` (compact, the default) or `json`.
-    #[arg(long, default_value = "protobuf", value_parser = encoding)]
-    encoding: Encoding,
-    /// Write the Markdown tables to this file too.
+    /// With `--record-dir`: message encoding of the recordings, `protobuf` (compact) or
+    /// `json` [default: protobuf].
+    #[arg(long, value_parser = encoding, requires = "record_dir")]
+    encoding: Option<Encoding>,
+    /// Write the Markdown tables to this file too (not a recording of `--record-dir` or
+    /// the `--json` file; replaced only when the study succeeds).
     #[arg(long)]
     out: Option<PathBuf>,
     /// Write every result (per run and summary) as JSON to this file.
@@ -59,17 +62,26 @@ pub fn run(quiet: bool, a: &StudyArgs) -> Result<(), Error> {
     }
     let scenarios =
         a.scenarios.iter().map(|name| StudyScenario::parse(name, duration)).collect::<Result<Vec<_>, _>>()?;
-    if let (Some(o), Some(j)) = (&a.out, &a.json) {
-        if o == j || same_file(o, j) {
-            return Err(Error::SameOutput { path: o.clone() });
+    let study = Study { scenarios, seeds: a.seeds.0.clone(), observers };
+    study.validate()?;
+    // Every file the study writes, checked against the others before anything runs.
+    let mut plan = OutputPlan::new();
+    if let Some(dir) = &a.record_dir {
+        for (scenario, seed, path) in study.record_paths(dir)? {
+            plan.output(format!("the recording of {scenario} seed {seed}"), path)?;
         }
     }
-    let study = Study { scenarios, seeds: a.seeds.0.clone(), observers };
-    let options = StudyOptions { threads: a.threads, record_dir: a.record_dir.clone(), encoding: a.encoding };
+    for (option, path) in [("--out", &a.out), ("--json", &a.json)] {
+        if let Some(path) = path {
+            plan.output(option, path)?;
+        }
+    }
+    let encoding = a.encoding.unwrap_or_default();
+    let options = StudyOptions { threads: a.threads, record_dir: a.record_dir.clone(), encoding };
     let start = Instant::now();
     let last = Mutex::new(Instant::now());
-    let result = study
-        .run(&options, &|done, all| {
+    let (result, recordings) = study
+        .run_pending(&options, &|done, all| {
             if quiet {
                 return;
             }
@@ -85,16 +97,24 @@ pub fn run(quiet: bool, a: &StudyArgs) -> Result<(), Error> {
             e => e.into(),
         })?;
     done(quiet, "study", start);
-    if let (Some(dir), false) = (&a.record_dir, quiet) {
-        let n = result.runs.len();
-        note(format_args!("study: {n} recording{} in {}\n", if n == 1 { "" } else { "s" }, dir.display()));
-    }
+    // The tables and recordings replace existing files only once the tables are printed.
     let markdown = result.to_markdown();
+    let mut reports = Vec::new();
     if let Some(path) = &a.out {
-        write(path, &markdown).map_err(output_error(path))?;
+        reports.push(write_pending(path, &markdown).map_err(output_error(path))?);
     }
     if let Some(path) = &a.json {
-        write(path, format!("{}\n", result.to_json())).map_err(output_error(path))?;
+        reports.push(write_pending(path, format!("{}\n", result.to_json())).map_err(output_error(path))?);
     }
-    emit(&markdown)
+    emit(&markdown)?;
+    let n = recordings.len();
+    recordings.commit()?;
+    for file in reports {
+        let target = file.target().to_owned();
+        file.commit().map_err(output_error(&target))?;
+    }
+    if let (Some(dir), false) = (&a.record_dir, quiet) {
+        note(format_args!("study: {n} recording{} in {}\n", if n == 1 { "" } else { "s" }, dir.display()));
+    }
+    Ok(())
 }

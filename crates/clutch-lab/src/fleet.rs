@@ -16,7 +16,6 @@ use serde::Serialize;
 
 use crate::observers::ObserverSpec;
 use crate::replay::{replay_file_with, ReplayError, ReplayOptions, ReplayReport};
-use clutch_recording::output::{resolved_target, same_file};
 
 /// Errors that stop a fleet replay before it starts.
 #[derive(Debug, thiserror::Error)]
@@ -153,12 +152,7 @@ pub fn output_paths(inputs: &[PathBuf], out_dir: &Path) -> Result<Vec<PathBuf>, 
     Ok(outputs)
 }
 
-/// Whether `a` and `b` name one file, existing or not: the same resolved target
-/// ([`resolved_target`]: spellings, `.`, `..`, symbolic links) or, for existing files, the
-/// same file ([`same_file`]: hard links too).
-pub fn names_one_file(a: &Path, b: &Path) -> bool {
-    resolved_target(a) == resolved_target(b) || same_file(a, b)
-}
+pub use clutch_recording::output::names_one_file;
 
 /// What a fleet replay will do, checked before anything is written: the inputs the
 /// arguments name ([`resolve_inputs`]), the output of each in the folder

@@ -13,6 +13,7 @@ use crate::metadata;
 use crate::metrics::PAPER_TABLE_V;
 use crate::observers::{comparison_set, ObserverSpec};
 use crate::report::{kpa, report_file, ReportOptions};
+use clutch_recording::output::{write_pending, PendingFile};
 use clutch_recording::{Encoding, Recorder, RecorderOptions, RecordingError};
 
 /// Errors of `reproduce`.
@@ -125,7 +126,8 @@ fn tracking_table(truth: &TrackingMetrics, fed: &TrackingMetrics, observer: &str
 
 /// Run the experiment: the realistic scenario for `duration` s with `seed`, the four
 /// observers of the paper's comparison; write `realistic.mcap`, `report.md` and
-/// `report.json` into `out_dir`. Returns the text printed on stdout.
+/// `report.json` into `out_dir`. Returns the text printed on stdout and the files, which
+/// replace those of the folder only when committed (after the text was printed).
 ///
 /// # Errors
 /// Unwritable output, or an invalid setting.
@@ -135,7 +137,7 @@ pub fn reproduce(
     seed: u64,
     encoding: Encoding,
     quiet: bool,
-) -> Result<String, ReproduceError> {
+) -> Result<Reproduced, ReproduceError> {
     if !(duration.is_finite() && duration > 0.0) {
         return Err(ReproduceError::Argument(format!("duration {} s must be positive", Shortest(duration))));
     }
@@ -175,7 +177,8 @@ pub fn reproduce(
     if let Some(e) = write_err {
         return Err(e.into());
     }
-    let summary = rec.finish()?;
+    // Nothing replaces a file of the folder until the whole command has succeeded.
+    let (recording, summary) = rec.finish_pending()?;
     // The same run with the controller fed the default observer's estimates, as an ECU
     // would run it: not recorded, only its tracking.
     let fed_spec: Vec<ObserverSpec> = specs.iter().filter(|o| o.name == FEEDBACK_OBSERVER).cloned().collect();
@@ -190,8 +193,9 @@ pub fn reproduce(
     if !quiet {
         let _ = writeln!(std::io::stderr(), "\rreproduce: done in {wall:.1} s");
     }
-    let size = std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0);
-    let file_report = report_file(&path, &ReportOptions { window: Some(window), times: scoring.times.clone() })?;
+    let size = std::fs::metadata(recording.path()).map(|m| m.len()).unwrap_or(0);
+    let file_report =
+        report_file(recording.path(), &ReportOptions { window: Some(window), times: scoring.times.clone() })?;
 
     let mut md_text = String::new();
     let _ = writeln!(md_text, "# The paper's experiment in simulation\n");
@@ -221,10 +225,10 @@ pub fn reproduce(
         size as f64 / 1e6
     );
     let report_md = out_dir.join("report.md");
-    clutch_recording::output::write(&report_md, &md_text)
+    let report_md = write_pending(&report_md, &md_text)
         .map_err(|source| ReproduceError::Io { path: report_md.display().to_string(), source })?;
     let report_json = out_dir.join("report.json");
-    clutch_recording::output::write(&report_json, file_report.to_json())
+    let report_json = write_pending(&report_json, file_report.to_json())
         .map_err(|source| ReproduceError::Io { path: report_json.display().to_string(), source })?;
 
     let mut out = table_v(&results, window);
@@ -253,8 +257,33 @@ pub fn reproduce(
         "\nwrote {} ({:.1} MB), {} and {} in {wall:.1} s",
         path.display(),
         size as f64 / 1e6,
-        report_md.display(),
-        report_json.display()
+        report_md.target().display(),
+        report_json.target().display()
     );
-    Ok(out)
+    Ok(Reproduced { text: out, files: vec![recording, report_md, report_json] })
+}
+
+/// What [`reproduce`] made: the text for stdout and the files of the folder, complete but
+/// not in place until [`commit`](Self::commit).
+#[derive(Debug)]
+#[must_use = "the files are removed unless committed"]
+pub struct Reproduced {
+    /// The text printed on stdout.
+    pub text: String,
+    files: Vec<PendingFile>,
+}
+
+impl Reproduced {
+    /// Puts the recording and the reports in place, replacing the files of those names.
+    ///
+    /// # Errors
+    /// [`ReproduceError::Io`] for the first that could not be renamed (the rest are removed,
+    /// their targets untouched).
+    pub fn commit(self) -> Result<(), ReproduceError> {
+        for file in self.files {
+            let path = file.target().display().to_string();
+            file.commit().map_err(|source| ReproduceError::Io { path, source })?;
+        }
+        Ok(())
+    }
 }

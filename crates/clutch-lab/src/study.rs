@@ -19,6 +19,7 @@ use crate::experiment::{ExperimentError, ObservedRun, Threading};
 use crate::metadata;
 use crate::metrics::{table_v_window, Scores, PAPER_TABLE_V};
 use crate::observers::{ObserverError, ObserverSpec};
+use clutch_recording::output::PendingFile;
 use clutch_recording::{Encoding, Recorder, RecorderOptions, RecordingError};
 
 /// A named scenario of a study (the name is how tables and files refer to it).
@@ -89,7 +90,7 @@ pub enum StudyError {
     /// Two observers or two scenarios share a name.
     #[error("{kind} name {name:?} is used twice")]
     Duplicate {
-        /// `observer` or `scenario`.
+        /// `observer`, `scenario` or `recording file`.
         kind: &'static str,
         /// The name.
         name: String,
@@ -405,11 +406,48 @@ impl Study {
         options: &StudyOptions,
         progress: &(dyn Fn(usize, usize) + Sync),
     ) -> Result<StudyResult, StudyError> {
+        let (result, recordings) = self.run_pending(options, progress)?;
+        recordings.commit()?;
+        Ok(result)
+    }
+
+    /// The files `--record-dir` gets: `<scenario>-seed<k>.mcap` for every run (with the
+    /// run's scenario and seed), in the order of the runs (scenario by scenario, seeds in
+    /// order).
+    ///
+    /// # Errors
+    /// [`StudyError::Duplicate`] when two scenarios' names give one file name.
+    pub fn record_paths(&self, dir: &Path) -> Result<Vec<(String, u64, PathBuf)>, StudyError> {
+        let mut paths: Vec<(String, u64, PathBuf)> = Vec::new();
+        for &(scenario, seed) in &self.units() {
+            let name = self.scenarios.get(scenario).map_or("", |s| s.name.as_str());
+            let path = record_path(dir, name, seed);
+            if paths.iter().any(|(_, _, p)| *p == path) {
+                return Err(StudyError::Duplicate { kind: "recording file", name: path.display().to_string() });
+            }
+            paths.push((name.to_owned(), seed, path));
+        }
+        Ok(paths)
+    }
+
+    /// As [`run`](Self::run), with the recordings complete but not in place: an existing
+    /// file in the record folder is replaced only by [`PendingRecordings::commit`], once the
+    /// caller knows that the whole command succeeded (a failed run leaves every one of them
+    /// as it was).
+    ///
+    /// # Errors
+    /// As [`run`](Self::run).
+    pub fn run_pending(
+        &self,
+        options: &StudyOptions,
+        progress: &(dyn Fn(usize, usize) + Sync),
+    ) -> Result<(StudyResult, PendingRecordings), StudyError> {
         if self.observers.is_empty() && options.record_dir.is_none() {
             return Err(StudyError::Empty("no observer to score and no record folder to write"));
         }
         self.validate()?;
         if let Some(dir) = &options.record_dir {
+            self.record_paths(dir)?;
             std::fs::create_dir_all(dir).map_err(|source| StudyError::RecordDir { path: dir.clone(), source })?;
         }
         let start = Instant::now();
@@ -420,7 +458,7 @@ impl Study {
         let threading = if 2 * threads <= cores { Threading::Background } else { Threading::Inline };
         let next = AtomicUsize::new(0);
         let done = AtomicUsize::new(0);
-        let results: Mutex<Vec<Option<Result<RunResult, StudyError>>>> =
+        let results: Mutex<Vec<Option<Result<(RunResult, Option<PendingFile>), StudyError>>>> =
             Mutex::new((0..units.len()).map(|_| None).collect());
         std::thread::scope(|scope| {
             for _ in 0..threads {
@@ -444,22 +482,27 @@ impl Study {
             }
         });
         let mut runs = Vec::with_capacity(units.len());
+        let mut recordings = PendingRecordings::default();
         for r in results.into_inner().unwrap_or_default() {
             match r {
-                Some(r) => runs.push(r?),
+                Some(r) => {
+                    let (run, file) = r?;
+                    runs.push(run);
+                    recordings.files.extend(file);
+                }
                 None => return Err(StudyError::Empty("a run did not finish")),
             }
         }
         let summary = self.summarise(&runs);
         let tracking = self.summarise_tracking(&runs);
-        Ok(StudyResult {
+        Ok((StudyResult {
             seeds: self.seeds.clone(),
             runs,
             summary,
             tracking,
             threads,
             wall_s: start.elapsed().as_secs_f64(),
-        })
+        }, recordings))
     }
 
     fn run_one(
@@ -469,7 +512,7 @@ impl Study {
         record_dir: Option<&Path>,
         encoding: Encoding,
         threading: Threading,
-    ) -> Result<RunResult, StudyError> {
+    ) -> Result<(RunResult, Option<PendingFile>), StudyError> {
         let start = Instant::now();
         let spec = self.scenarios.get(scenario).ok_or(StudyError::Empty("no scenario"))?;
         let sc = Scenario { seed, ..spec.scenario.clone() };
@@ -486,7 +529,7 @@ impl Study {
         let late_start = 0.5 * sc.duration;
         let mut recorder = match record_dir {
             Some(dir) => {
-                let path = dir.join(format!("{}-seed{seed}.mcap", file_stem(&spec.name)));
+                let path = record_path(dir, &spec.name, seed);
                 let md = metadata::simulation_metadata(&spec.name, &sc, &observers);
                 let recorder = RecorderOptions { encoding, ..RecorderOptions::default() };
                 Some(Recorder::create_with(path, &md, recorder)?)
@@ -513,9 +556,10 @@ impl Study {
                 rec.write_simulated(&s, run.observers().named())?;
             }
         }
-        if let Some(rec) = recorder {
-            rec.finish()?;
-        }
+        let pending = match recorder {
+            Some(rec) => Some(rec.finish_pending()?.0),
+            None => None,
+        };
         let samples = run.len_total().max(1) as f64;
         let end = sc.true_params_at(sc.duration);
         let outcomes = observers
@@ -549,7 +593,7 @@ impl Study {
             })
             .collect();
         let tracking = tracking.metrics();
-        Ok(RunResult {
+        let run = RunResult {
             scenario: spec.name.clone(),
             seed,
             window,
@@ -559,7 +603,8 @@ impl Study {
             stable: tracking.stable(),
             tracking,
             wall_s: start.elapsed().as_secs_f64(),
-        })
+        };
+        Ok((run, pending))
     }
 
     fn summarise_tracking(&self, runs: &[RunResult]) -> Vec<TrackingRow> {
@@ -638,6 +683,44 @@ impl Study {
 
 /// A scenario name as a file name: `+`, `-`, `@`, `.` and `_` kept, anything else not
 /// alphanumeric as `_`.
+/// The recording of `scenario`'s run with `seed` in the record folder `dir`.
+pub fn record_path(dir: &Path, scenario: &str, seed: u64) -> PathBuf {
+    dir.join(format!("{}-seed{seed}.mcap", file_stem(scenario)))
+}
+
+/// The recordings of a study ([`Study::run_pending`]), complete under temporary names.
+#[derive(Debug, Default)]
+pub struct PendingRecordings {
+    files: Vec<PendingFile>,
+}
+
+impl PendingRecordings {
+    /// How many recordings wait.
+    pub fn len(&self) -> usize {
+        self.files.len()
+    }
+
+    /// Whether none waits.
+    pub fn is_empty(&self) -> bool {
+        self.files.is_empty()
+    }
+
+    /// Puts every recording in place (each replacing the file of its name).
+    ///
+    /// # Errors
+    /// [`StudyError::Recording`] for the first that could not be renamed; the ones not yet
+    /// placed are removed, their targets untouched.
+    pub fn commit(self) -> Result<(), StudyError> {
+        for file in self.files {
+            let target = file.target().to_owned();
+            file.commit().map_err(|source| {
+                StudyError::Recording(RecordingError::Write { file: target.display().to_string(), source })
+            })?;
+        }
+        Ok(())
+    }
+}
+
 fn file_stem(name: &str) -> String {
     name.chars()
         .map(|c| if c.is_ascii_alphanumeric() || matches!(c, '+' | '-' | '_' | '.' | '@') { c } else { '_' })

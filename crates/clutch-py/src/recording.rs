@@ -6,7 +6,7 @@ use std::path::PathBuf;
 
 use clutch_lab::fleet::{replay_many as replay_fleet, FleetOptions, FleetPlan, FleetRow};
 use clutch_lab::metadata;
-use clutch_lab::replay::ReplayOptions;
+use clutch_lab::replay::{DamagedOutput, ReplayOptions};
 use clutch_observer::ESTIMATE_FIELDS;
 use clutch_recording::{
     read_columns, write_columns, Encoding, EstimateColumns, MeasurementColumns, MetadataMap, MetadataStatus,
@@ -199,9 +199,10 @@ pub fn params_from_metadata(record: BTreeMap<String, String>) -> Option<Params> 
 /// a `Config`) and write `output`: the measurements, the truth if the input has one, and
 /// every observer's estimates (`clutch_lab::replay`, the GIL released). The observers are
 /// checked and `output` must not be `input` (by identity) before either is opened; an
-/// existing `output` is replaced only on success. Returns `samples`, `messages`, `chunks`,
-/// `topic_messages`, `input_damage` (the error text if the input was damaged: everything
-/// before the damage was replayed, and the output records it), `input_metadata`
+/// existing `output` is replaced only on success. Returns `output` (the file written),
+/// `samples`, `messages`, `chunks`, `topic_messages`, `input_damage` (the error text if the
+/// input was damaged: everything before the damage was replayed into a new file beside
+/// `output`, `<stem>.damaged.mcap`, which records it; `output` stays as it was), `input_metadata`
 /// (`verified`, `unverified` or `damaged: ...`; the input's metadata is copied only when
 /// verified) and `last` (name -> the last `Estimate`).
 #[pyfunction]
@@ -213,13 +214,18 @@ pub fn replay<'py>(
     observers: Observers,
     encoding: &str,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let options = ReplayOptions { encoding: encoding_of(encoding)?, ..ReplayOptions::default() };
+    // A damaged input's replay is not the replay asked for: it goes beside `output`, which
+    // stays as it was (as `clutch replay` does).
+    let options =
+        ReplayOptions { encoding: encoding_of(encoding)?, damaged: DamagedOutput::Beside, ..ReplayOptions::default() };
     let specs = observers.specs();
     let report = py
         .detach(|| clutch_lab::replay::replay_file_with(&input, &output, &specs, options, |_| {}))
         .map_err(|e| replay_error(&e))?;
+    let written = report.written.clone().unwrap_or(output);
     let last: BTreeMap<String, Estimate> = report.last.into_iter().map(|(n, e)| (n, Estimate(e))).collect();
     Ok(Columns::new(py)
+        .item("output", written)?
         .item("samples", report.samples)?
         .item("messages", report.output.messages)?
         .item("chunks", report.output.chunks)?
@@ -288,7 +294,12 @@ pub fn replay_rows<'py>(
     encoding: &str,
 ) -> PyResult<Vec<Bound<'py, PyDict>>> {
     // A task of a Dask worker: one core, so no writer thread of its own.
-    let replay = ReplayOptions { encoding: encoding_of(encoding)?, writer_thread: false, ..ReplayOptions::default() };
+    let replay = ReplayOptions {
+        encoding: encoding_of(encoding)?,
+        writer_thread: false,
+        damaged: DamagedOutput::Beside,
+        ..ReplayOptions::default()
+    };
     let options = FleetOptions { threads: Some(1), replay };
     let specs = observers.specs();
     let report =
@@ -312,7 +323,11 @@ pub fn replay_many<'py>(
 ) -> PyResult<(Vec<Bound<'py, PyDict>>, String)> {
     let options = FleetOptions {
         threads,
-        replay: ReplayOptions { encoding: encoding_of(encoding)?, ..ReplayOptions::default() },
+        replay: ReplayOptions {
+            encoding: encoding_of(encoding)?,
+            damaged: DamagedOutput::Beside,
+            ..ReplayOptions::default()
+        },
     };
     options.validate().map_err(|e| input_error("value", "threads", e.to_string()))?;
     let specs = observers.specs();

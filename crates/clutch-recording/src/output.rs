@@ -80,6 +80,95 @@ fn resolve(path: &Path, links: u32) -> PathBuf {
     }
 }
 
+/// Whether `a` and `b` name one file, existing or not: the same resolved target
+/// ([`resolved_target`]: spellings, `.`, `..`, symbolic links) or, for existing files, the
+/// same file ([`same_file`]: hard links too).
+pub fn names_one_file(a: &Path, b: &Path) -> bool {
+    resolved_target(a) == resolved_target(b) || same_file(a, b)
+}
+
+/// Every file a command reads and writes, checked before anything runs: no output may be
+/// an input or another output, under any spelling or link ([`names_one_file`]).
+///
+/// Each command puts its inputs and then its outputs into one plan (`--out`, `--json`,
+/// `--summary`, every recording of `--record-dir`, the files of `reproduce`'s folder), so
+/// that a clash is a usage error before a file is opened, never a file replaced.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct OutputPlan {
+    /// The inputs, with what names them (`the input`, ...).
+    inputs: Vec<(String, PathBuf)>,
+    /// The outputs, with the option or role that names them.
+    outputs: Vec<(String, PathBuf)>,
+}
+
+/// An output of an [`OutputPlan`] that names a file the plan already holds.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{what} {path} is {clash}: refused before anything ran", path = .path.display())]
+pub struct PlanClash {
+    /// The option or role of the refused output (`--json`, `the recording of realistic seed 1`).
+    pub what: String,
+    /// Its path.
+    pub path: PathBuf,
+    /// What else the path names, as text (`the input in.mcap`, `the file of --out o.md`).
+    pub clash: String,
+}
+
+impl OutputPlan {
+    /// An empty plan.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Adds a file the command reads.
+    pub fn input(&mut self, path: impl Into<PathBuf>) {
+        self.inputs.push(("the input".to_owned(), path.into()));
+    }
+
+    /// Adds a file the command writes, refused if it names an input or an output already
+    /// in the plan.
+    ///
+    /// # Errors
+    /// [`PlanClash`] naming the first file it clashes with.
+    pub fn output(&mut self, what: impl Into<String>, path: impl Into<PathBuf>) -> Result<(), PlanClash> {
+        let (what, path) = (what.into(), path.into());
+        let clash = self
+            .inputs
+            .iter()
+            .find(|(_, p)| names_one_file(p, &path))
+            .map(|(role, p)| format!("{role} {}", p.display()))
+            .or_else(|| {
+                self.outputs.iter().find(|(_, p)| names_one_file(p, &path)).map(|(other, p)| {
+                    if *p == path {
+                        format!("also {other}")
+                    } else {
+                        format!("the file of {other} {}", p.display())
+                    }
+                })
+            });
+        if let Some(clash) = clash {
+            return Err(PlanClash { what, path, clash });
+        }
+        self.outputs.push((what, path));
+        Ok(())
+    }
+
+    /// The outputs, in the order they were added.
+    pub fn outputs(&self) -> impl Iterator<Item = &Path> {
+        self.outputs.iter().map(|(_, p)| p.as_path())
+    }
+}
+
+/// Writes `contents` to a temporary file beside `path` and returns it complete but not in
+/// place ([`PendingFile`]): the caller commits it once the command has succeeded.
+///
+/// # Errors
+/// As [`OutputFile::create`] and the write.
+pub fn write_pending(path: impl AsRef<Path>, contents: impl AsRef<[u8]>) -> io::Result<PendingFile> {
+    let mut out = OutputFile::create(path)?;
+    out.write_all(contents.as_ref())?;
+    out.finish()
+}
+
 /// Buffer of the file writer, bytes.
 const BUFFER: usize = 1 << 16;
 
