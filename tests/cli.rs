@@ -1043,7 +1043,7 @@ fn files_without_crcs_are_said_to_be_unchecked_and_metadata_damage_fails_every_c
         .calculate_chunk_crcs(false)
         .calculate_data_section_crc(false)
         .calculate_summary_section_crc(false);
-    let mut w = options.create(std::io::BufWriter::new(std::fs::File::create(&path).unwrap())).unwrap();
+    let mut w = options.clone().create(std::io::BufWriter::new(std::fs::File::create(&path).unwrap())).unwrap();
     let channel = w.add_channel(0, "/measurements", "json", &Default::default()).unwrap();
     for i in 0..500u32 {
         let header =
@@ -1057,7 +1057,7 @@ fn files_without_crcs_are_said_to_be_unchecked_and_metadata_damage_fails_every_c
     for args in [&["report", p][..], &["replay", p, "--out", out.to_str().unwrap(), "-q"]] {
         let o = clutch(args);
         assert!(o.status.success(), "{args:?}: {}", stderr(&o));
-        assert!(stderr(&o).contains("stores no CRC (0 everywhere)"), "{args:?}: {}", stderr(&o));
+        assert!(stderr(&o).contains("stores no CRC over its messages (0 everywhere)"), "{args:?}: {}", stderr(&o));
         // It has no metadata at all: nothing to warn about.
         assert!(!stderr(&o).contains("could not be verified"), "{args:?}: {}", stderr(&o));
     }
@@ -1066,6 +1066,26 @@ fn files_without_crcs_are_said_to_be_unchecked_and_metadata_damage_fails_every_c
     simulated(&input);
     let o = clutch(&["report", input.to_str().unwrap()]);
     assert!(o.status.success() && !stderr(&o).contains("CRC"), "{}", stderr(&o));
+    // Our metadata (its own CRC verified) in a file whose messages no CRC covers: still said,
+    // as the metadata's CRC does not protect the messages.
+    let with_md = d.join("no-crcs-our-metadata.mcap");
+    let ours = std::fs::read(&input).unwrap();
+    let summary = mcap::Summary::read(&ours).unwrap().unwrap();
+    let mut w = options.create(std::io::BufWriter::new(std::fs::File::create(&with_md).unwrap())).unwrap();
+    for index in &summary.metadata_indexes {
+        w.write_metadata(&mcap::read::metadata(&ours, index).unwrap()).unwrap();
+    }
+    let channel = w.add_channel(0, "/measurements", "json", &Default::default()).unwrap();
+    for i in 0..500u32 {
+        let header =
+            mcap::records::MessageHeader { channel_id: channel, sequence: i, log_time: i.into(), publish_time: 0 };
+        let m = format!(r#"{{"t": {}, "position": 0.001, "u_supp": 0.5, "u_ex": 0}}"#, f64::from(i) * 1e-3);
+        w.write_to_known_channel(&header, m.as_bytes()).unwrap();
+    }
+    w.finish().unwrap();
+    let o = clutch(&["report", with_md.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("stores no CRC over its messages"), "{}", stderr(&o));
     // One flip in the metadata, the data section CRC recomputed: only the metadata's own
     // CRC notices, and every command fails on it alike.
     let mut bytes = std::fs::read(&input).unwrap();

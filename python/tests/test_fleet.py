@@ -68,7 +68,8 @@ def test_replay_many_locally(fleet: Path, tmp_path: Path) -> None:
     df = clutch.replay_many([fleet, fleet / "missing.mcap"], OBSERVERS, out_dir=out, threads=2)
     check_rows(df, fleet)
     # One output per replayed input, each the file a single replay writes.
-    assert sorted(p.name for p in out.iterdir()) == ["truck1.mcap", "truck2.mcap", "truck3.mcap", "truck9-cut.mcap"]
+    assert sorted(p.name for p in out.iterdir()) == [
+        "truck1.mcap", "truck2.mcap", "truck3.mcap", "truck9-cut.damaged.mcap"]
     single = tmp_path / "single.mcap"
     clutch.replay(fleet / "truck2.mcap", single, OBSERVERS)
     assert single.read_bytes() == (out / "truck2.mcap").read_bytes()
@@ -101,6 +102,6 @@ def test_replay_many_on_a_dask_cluster(fleet: Path, tmp_path: Path) -> None:
     # The same rows (but the wall times and output folders) and the same output bytes.
     cols = [c for c in df.columns if c not in ("wall_s", "output")]
     assert df[cols].fillna(-1).equals(local[cols].fillna(-1))
-    for name in ("truck1.mcap", "truck3.mcap", "truck9-cut.mcap"):
+    for name in ("truck1.mcap", "truck3.mcap", "truck9-cut.damaged.mcap"):
         assert (tmp_path / "dask" / name).read_bytes() == (tmp_path / "local" / name).read_bytes(), name
     assert np.isfinite(df["theta_hat_1"].dropna()).all()

@@ -201,7 +201,7 @@ def test_damaged_and_missing_files(written: Path, tmp_path: Path) -> None:
     (tmp_path / "partial.damaged.mcap").write_bytes(b"someone else's")
     report = clutch.replay(cut, target, {"full": clutch.Config()})
     assert report["input_damage"] is not None and 0 < report["samples"] < 2501
-    assert report["output"] == str(tmp_path / "partial.damaged-2.mcap")
+    assert report["output"] == tmp_path / "partial.damaged-2.mcap"
     assert target.read_bytes() == b"an older output"
     assert (tmp_path / "partial.damaged.mcap").read_bytes() == b"someone else's"
     assert len(clutch.read_recording(report["output"]).measurements) == report["samples"]
@@ -370,13 +370,13 @@ def test_a_replay_copies_only_verified_metadata(written: Path, tmp_path: Path) -
     damaged.write_bytes(bytes(data))
     report = clutch.replay(damaged, out, {"full": clutch.Config()})
     assert report["input_metadata"].startswith("damaged: ") and report["input_damage"] is not None
-    assert report["output"] == str(tmp_path / "out.damaged.mcap") and not out.exists()
+    assert report["output"] == tmp_path / "out.damaged.mcap" and not out.exists()
     back = clutch.read_recording(report["output"])
     assert "truth_params" not in back.metadata and "input_damage" in back.metadata["replay"]
     assert len(back.measurements) == len(clutch.read_recording(written).measurements)
     intact = clutch.replay(written, tmp_path / "intact.mcap", {"full": clutch.Config()})
     assert intact["input_metadata"] == "verified" and intact["input_damage"] is None
-    assert intact["output"] == str(tmp_path / "intact.mcap")
+    assert intact["output"] == tmp_path / "intact.mcap"
 
 
 @pytest.mark.skipif(rust_program() is None, reason="the Rust `clutch` program is not built")

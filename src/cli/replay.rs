@@ -96,7 +96,7 @@ fn replay_one(quiet: bool, input: &Path, out: &Path, a: &ReplayArgs) -> Result<(
     emit(&text)?;
     let output_error = |source| Error::Output { path: out.to_owned(), source };
     if !report.input_crc_checked && report.damage().is_none() {
-        warn(&format!("{} stores no CRC (0 everywhere): damage to it could not be noticed", input.display()));
+        warn(&format!("{} stores no CRC over its messages (0 everywhere): damage to them could not be noticed", input.display()));
     }
     let Some(damage) = report.damage() else {
         if report.input_has_metadata && !report.input_metadata.is_verified() {

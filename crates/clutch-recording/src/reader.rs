@@ -118,6 +118,8 @@ pub(crate) struct Seen {
     pub(crate) summary_crc: Option<bool>,
     /// CRCs checked so far: the chunks', the data and summary sections', the metadata's.
     pub(crate) checked_crcs: u64,
+    /// Of those, the CRCs that cover messages: the chunks' and the data section's.
+    pub(crate) message_crcs: u64,
     pub(crate) complete: bool,
     pub(crate) foreign_messages: u64,
     pub(crate) metadata_names: Vec<String>,
@@ -319,11 +321,12 @@ impl<R: Read> Reader<R> {
         self.seen.complete
     }
 
-    /// Whether any CRC of the file read so far was checked: a chunk's, the data or summary
-    /// section's, or the recorder's metadata CRC. A file of another writer may store none
-    /// (MCAP allows 0 for "not computed"); damage to it then cannot be noticed.
+    /// Whether a CRC that covers the messages read so far was checked: a chunk's or the
+    /// data section's (the summary's and the recorder's metadata CRC do not cover them). A
+    /// file of another writer may store none (MCAP allows 0 for "not computed"); damage to
+    /// its messages then cannot be noticed.
     pub fn crc_checked(&self) -> bool {
-        self.seen.checked_crcs > 0
+        self.seen.message_crcs > 0
     }
 
     /// Bytes read from the source so far.
@@ -516,6 +519,7 @@ impl<R: Read> Reader<R> {
                     self.seen.chunks += 1;
                     if facts.verified {
                         self.seen.checked_crcs += 1;
+                        self.seen.message_crcs += 1;
                     } else {
                         self.seen.unverified_chunks += 1;
                         if self.strict {
@@ -563,6 +567,7 @@ impl<R: Read> Reader<R> {
                     self.seen.data_crc = Some(crc_checked);
                     if crc_checked {
                         self.seen.checked_crcs += 1;
+                        self.seen.message_crcs += 1;
                     } else if self.strict {
                         let offset = self.walker.record_offset();
                         let detail = "the data section stores no CRC (0), which this writer always writes: the \
