@@ -86,17 +86,19 @@ def is_prefix(got: clutch.Recording, want: clutch.Recording) -> bool:
             return x.tobytes() == y[: len(x)].tobytes()
         return bool(np.array_equal(x, y[: len(x)]))
 
-    pairs = [(got.measurements, want.measurements)]
+    # The estimates are written with each measurement; the truth is copied from the input,
+    # where another writer's chunk may end between a sample's measurement and its truth.
+    pairs = [(got.measurements, want.measurements, (n,))]
     if want.truth is not None:
         if got.truth is None:
-            return n == 0
-        pairs.append((got.truth, want.truth))
+            return n <= 1
+        pairs.append((got.truth, want.truth, (n - 1, n)))
     if sorted(got.estimates) != sorted(want.estimates):
         return False
-    pairs += [(got.estimates[k], want.estimates[k]) for k in want.estimates]
-    for g, w in pairs:
+    pairs += [(got.estimates[k], want.estimates[k], (n,)) for k in want.estimates]
+    for g, w, lengths in pairs:
         for field, column in g.as_dict().items():
-            if len(column) != n or not same(column, w.as_dict()[field]):
+            if len(column) not in lengths or not same(column, w.as_dict()[field]):
                 return False
     return True
 
@@ -261,11 +263,13 @@ def main() -> int:
         got = clutch.read_recording(written)
         if is_prefix(got, want) and (rep.returncode != 0 or len(got.measurements) == len(want.measurements)):
             count(f"{label}: output identical to the intact replay's (a prefix where damaged)")
-        elif rep.returncode == 0 and no_crc and "stores no CRC" in rep.stderr:
-            count(f"{label}: damage unnoticeable without CRCs, said on stderr")
+        elif no_crc and "stores no CRC" in rep.stderr:
+            # Without a CRC a change can decode into other valid messages, and replay says
+            # that it could not check them (exit 0, or 1 where the damage shows later).
+            count(f"{label}: exit {rep.returncode}, changed messages unnoticeable without CRCs, said on stderr")
         else:
             failures.append(f"{what}: the output differs from the intact replay's (exit {rep.returncode})")
-            count(f"{label}: SILENT CHANGE")
+            count(f"{label}: SILENT CHANGE" if rep.returncode == 0 else f"{label}: output not a prefix of the intact one")
         for name, record in got.metadata.items():
             if name not in ("clutch", "replay") and record != want.metadata.get(name):
                 failures.append(f"{what}: metadata record {name} differs from the intact one")

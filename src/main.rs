@@ -9,7 +9,7 @@ use clap::Parser;
 
 use cli::args::{Cli, Command};
 use cli::console::{exit, stdout_failure};
-use cli::{doctor, replay, report, reproduce, simulate, study};
+use cli::{doctor, import, replay, report, reproduce, simulate, study};
 
 fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
@@ -30,5 +30,6 @@ fn main() -> ExitCode {
         Command::Replay(a) => replay::run(quiet, a),
         Command::Report(a) => report::run(a),
         Command::Doctor(a) => doctor::run(a),
+        Command::Import(a) => import::run(a),
     })
 }

@@ -1120,3 +1120,91 @@ fn report_names_a_folder_and_a_cut_file_as_what_they_are() {
     assert_clean_failure(&o, 1, "truncated at byte 100");
     assert!(!stderr(&o).contains("no clutch channels"), "{}", stderr(&o));
 }
+
+#[test]
+fn import_turns_a_csv_log_into_a_recording_that_replays_and_names_bad_rows_by_line() {
+    let d = empty_dir("import");
+    let run = |args: &[&str]| clutch_in(&d, args);
+    // A log as a bench writes it: its own column names, mm, percent, kPa, a pressure
+    // missing in some rows, times not starting at 0, `;` separated.
+    let sim = d.join("sim.mcap");
+    simulated(&sim);
+    let m = clutch_recording::read_columns(&sim).unwrap().measurements;
+    let mut csv = String::from("# bench 3, run 7\ntime_s;pos_mm;duty_a_pct;duty_b_pct;p_kpa\n");
+    for i in 0..m.t.len() {
+        let p = if i % 10 == 3 { String::new() } else { format!("{}", m.p_a_meas[i] / 1e3) };
+        csv.push_str(&format!(
+            "{};{};{};{};{p}\n",
+            100.0 + m.t[i],
+            m.position[i] * 1e3,
+            m.u_supp[i] * 100.0,
+            m.u_ex[i] * 100.0
+        ));
+    }
+    std::fs::write(d.join("log.csv"), &csv).unwrap();
+    let columns = "t=time_s,position=pos_mm:mm,u_supp=duty_a_pct:%,u_ex=duty_b_pct:%,p_a_meas=p_kpa:kPa";
+    let import =
+        ["import", "log.csv", "--out", "run.mcap", "--delimiter", ";", "--columns", columns, "--start-at-zero"];
+    let o = run(&import);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout(&o).contains(&format!("imported {} rows", m.t.len())), "{}", stdout(&o));
+    let back = clutch_recording::read_columns(d.join("run.mcap")).unwrap().measurements;
+    assert_eq!(back.t.len(), m.t.len());
+    for i in 0..m.t.len() {
+        assert!((back.t[i] - m.t[i]).abs() < 1e-9, "t at {i}");
+        assert!((back.position[i] - m.position[i]).abs() < 1e-15, "position at {i}");
+        assert!((back.u_supp[i] - m.u_supp[i]).abs() < 1e-15 && (back.u_ex[i] - m.u_ex[i]).abs() < 1e-15);
+        if i % 10 == 3 {
+            assert!(back.p_a_meas[i].is_nan(), "p_a_meas at {i}");
+        } else {
+            assert!((back.p_a_meas[i] - m.p_a_meas[i]).abs() < 1e-9, "p_a_meas at {i}");
+        }
+    }
+    let doctor = run(&["doctor", "run.mcap"]);
+    assert!(doctor.status.success() && stdout(&doctor).contains("import"), "{}", stdout(&doctor));
+    let o = run(&["replay", "run.mcap", "--out", "replayed.mcap", "-q"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    // Bad rows are named by their line (the comment is line 1, the header line 2); a failed
+    // import leaves an existing output as it was.
+    let good = std::fs::read(d.join("run.mcap")).unwrap();
+    let mut lines: Vec<String> = csv.lines().map(str::to_owned).collect();
+    let bad_with = |lines: &[String], columns: &str, extra: &[&str]| {
+        std::fs::write(d.join("bad.csv"), lines.join("\n")).unwrap();
+        let mut args = vec!["import", "bad.csv", "--out", "run.mcap", "--delimiter", ";", "--columns", columns];
+        args.extend_from_slice(extra);
+        let o = run(&args);
+        assert_eq!(std::fs::read(d.join("run.mcap")).unwrap(), good, "a failed import replaced --out");
+        o
+    };
+    let bad = |lines: &[String], extra: &[&str]| bad_with(lines, columns, extra);
+    lines.swap(10, 11);
+    assert_clean_failure(&bad(&lines, &[]), 1, "line 12: t = ");
+    lines.swap(10, 11);
+    lines.remove(500);
+    let o = bad(&lines, &[]);
+    assert_clean_failure(&o, 1, "1 gap in the times");
+    assert!(stderr(&o).contains("line 501 (2 ms after"), "{}", stderr(&o));
+    let o =
+        run(&["import", "bad.csv", "--out", "gappy.mcap", "--delimiter", ";", "--columns", columns, "--allow-gaps"]);
+    assert!(o.status.success() && stderr(&o).contains("gap before line 501"), "{}", stderr(&o));
+    lines[20] = lines[20].replacen(';', ";x", 1);
+    assert_clean_failure(&bad(&lines, &["--allow-gaps"]), 1, "line 21, column \"pos_mm\"");
+    let nope = columns.replace("position=pos_mm:mm", "position=nope");
+    assert_clean_failure(&bad_with(&lines, &nope, &[]), 1, "no column \"nope\" for position");
+    let inch = columns.replace("pos_mm:mm", "pos_mm:inch");
+    assert_clean_failure(&bad_with(&lines, &inch, &[]), 1, "unknown unit \"inch\"");
+    let o = run(&["import", "bad.csv", "--out", "x.mcap", "--delimiter", "ab"]);
+    assert_clean_failure(&o, 2, "one ASCII character");
+    // The output may not be the input, and the encoding applies.
+    assert_clean_failure(&run(&["import", "log.csv", "--out", "./log.csv"]), 1, "is the input log.csv");
+    assert_eq!(std::fs::read_to_string(d.join("log.csv")).unwrap(), csv);
+    let mut json = import.to_vec();
+    json[3] = "run.json.mcap";
+    json.extend(["--encoding", "json"]);
+    let o = run(&json);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let json = clutch_recording::read_columns(d.join("run.json.mcap")).unwrap().measurements;
+    let bits = |c: &[f64]| c.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    assert!(bits(&json.t) == bits(&back.t) && bits(&json.position) == bits(&back.position));
+    assert!(bits(&json.p_a_meas) == bits(&back.p_a_meas), "the JSON recording holds other pressures");
+}

@@ -15,6 +15,7 @@ wherever a ``Config`` is), :class:`Scenario` (a simulated run).
 - :func:`run_observer` runs the observer over whole arrays (the GIL released): an
   :class:`Estimates` of named arrays. :class:`Observer` steps one sample at a time;
   ``Observer.state()`` / ``restore()`` snapshot it.
+- :func:`read_csv`: a log of your own (CSV) as measurements, every row checked.
 - :func:`read_recording`, :func:`write_recording`, :func:`replay`: MCAP files through the
   Rust recording layer; :func:`run_experiment` simulates and observes in one go;
   :func:`replay_many` replays a fleet of recordings on all cores or on a Dask cluster.
@@ -71,7 +72,7 @@ from .experiment import recording_of, run_experiment
 from .fleet import replay_many
 from .lyapunov import load_curve, lyapunov
 from .observer import Estimates, run_observer
-from .recording import Measurements, Recording, Truth, read_recording, replay, write_recording
+from .recording import Measurements, Recording, Truth, read_csv, read_recording, replay, write_recording
 from .simulation import Run, simulate
 from .study import StudyResult, study
 
@@ -103,6 +104,7 @@ __all__ = [
     "Truth",
     "Recording",
     "read_recording",
+    "read_csv",
     "write_recording",
     "replay",
     "replay_many",

@@ -627,6 +627,9 @@ def time_observer(
     config: Config, position: npt.ArrayLike, u_supp: npt.ArrayLike, u_ex: npt.ArrayLike, repeat: int = 3
 ) -> float: ...
 def read_recording(path: _Path) -> Dict[str, Any]: ...
+def read_csv(
+    path: _Path, columns: str = "", delimiter: str = ",", allow_gaps: bool = False, start_at_zero: bool = False
+) -> Tuple[Dict[str, npt.NDArray[np.float64]], List[Tuple[int, float, float]]]: ...
 def write_recording(
     path: _Path,
     measurements: Dict[str, Any],

@@ -89,4 +89,6 @@ class RecordingError(ClutchError):
 
 
 class InputError(ClutchError):
-    """Arrays passed to the binding are unusable: not 1-D, wrong dtype, unequal lengths or empty."""
+    """Arrays passed to the binding are unusable (not 1-D, wrong dtype, unequal lengths or
+    empty), or a log given to :func:`clutch.read_csv` cannot be read (``field`` is then the
+    column, the message names the line)."""

@@ -19,7 +19,7 @@ from ._clutch import MEASUREMENT_FIELDS, TRUTH_FIELDS, Config, Params, Ukf
 from ._columns import Columns
 from .observer import Estimates
 
-__all__ = ["Measurements", "Truth", "Recording", "read_recording", "write_recording", "replay"]
+__all__ = ["Measurements", "Truth", "Recording", "read_recording", "write_recording", "replay", "read_csv"]
 
 F64 = npt.NDArray[np.float64]
 PathLike = Union[str, "os.PathLike[str]"]
@@ -125,6 +125,41 @@ def read_recording(path: PathLike) -> Recording:
     truth = Truth(d["truth"]) if d["truth"] is not None else None
     estimates = {name: Estimates(cols, t=cols["t"]) for name, cols in d["estimates"].items()}
     return Recording(Measurements(d["measurements"]), truth, estimates, d["metadata"])
+
+
+def read_csv(
+    path: PathLike,
+    columns: Union[str, Mapping[str, str], None] = None,
+    delimiter: str = ",",
+    allow_gaps: bool = False,
+    start_at_zero: bool = False,
+) -> Measurements:
+    """Read a log of your own (CSV with a header row; ``#`` starts a comment line) as
+    :class:`Measurements`, in SI units, as ``clutch import`` does.
+
+    ``columns`` maps the fields ``t`` (s), ``position`` (m), ``u_supp``, ``u_ex`` (duties in
+    0..1) and ``p_a_meas`` (Pa, optional; an empty cell is "not measured") to the log's
+    columns with their units: ``{"t": "time_s", "position": "pos_mm:mm", "u_supp":
+    "duty_a:%", "p_a_meas": "p:kPa"}`` or the same as ``"t=time_s,position=pos_mm:mm,..."``.
+    Units: s, ms, us, m, mm, um, Pa, kPa, MPa, bar, mbar, %, 1, or a factor to SI; a field
+    not given is read from the column of its own name. Every row is checked: a cell that is
+    not a number, a duty outside 0..1, a time that does not increase, or a gap (an interval
+    over 1.5 median intervals, unless ``allow_gaps``) raises :class:`~clutch.InputError`
+    naming the line and column. ``start_at_zero`` shifts the times to start at 0 s.
+
+    ``Recording(clutch.read_csv("log.csv", ...)).write("run.mcap")`` makes it a recording
+    that :func:`replay` and the ``clutch`` program read.
+    """
+    if columns is None:
+        spec = ""
+    elif isinstance(columns, str):
+        spec = columns
+    elif isinstance(columns, Mapping):
+        spec = ",".join(f"{field}={column}" for field, column in columns.items())
+    else:
+        raise TypeError(f"columns: a str or a mapping of field -> column, not {type(columns).__name__}")
+    arrays, _gaps = _clutch.read_csv(os.fspath(path), spec, delimiter, allow_gaps, start_at_zero)
+    return Measurements(arrays)
 
 
 def _as_dict(x: Union[Columns, Mapping[str, Any], None]) -> Optional[Dict[str, Any]]:

@@ -391,3 +391,37 @@ def test_the_rust_doctor_accepts_another_schema_name(run: clutch.Run, tmp_path: 
     assert r.returncode == 0, r.stdout + r.stderr
     assert 'note: /measurements has schema "acme.ClutchSample"' in r.stdout
     assert clutch.replay(src, tmp_path / "out.mcap", {"full": clutch.Config()})["samples"] == 500
+
+
+def test_read_csv_makes_a_users_log_a_recording(written: Path, tmp_path: Path) -> None:
+    rec = clutch.read_recording(written)
+    m = rec.measurements
+    log = tmp_path / "log.csv"
+    rows = ["time_ms;pos_mm;a_pct;b;p_kpa"]
+    for i in range(len(m)):
+        p = "" if i % 7 == 0 else repr(m.p_a_meas[i] / 1e3)
+        rows.append(f"{m.t[i] * 1e3!r};{m.position[i] * 1e3!r};{m.u_supp[i] * 100!r};{m.u_ex[i]!r};{p}")
+    log.write_text("\n".join(rows) + "\n")
+    columns = {"t": "time_ms:ms", "position": "pos_mm:mm", "u_supp": "a_pct:%", "u_ex": "b", "p_a_meas": "p_kpa:kPa"}
+    got = clutch.read_csv(log, columns, delimiter=";")
+    assert isinstance(got, clutch.Measurements) and len(got) == len(m)
+    np.testing.assert_allclose(got.t, m.t, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(got.position, m.position, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(got.u_supp, m.u_supp, rtol=0, atol=1e-15)
+    assert np.isnan(got.p_a_meas[::7]).all() and np.isfinite(got.p_a_meas[1::7]).all()
+    # The same as a string mapping; into a recording that replays.
+    again = clutch.read_csv(log, ",".join(f"{k}={v}" for k, v in columns.items()), delimiter=";")
+    assert np.array_equal(again.t, got.t)
+    clutch.Recording(got).write(tmp_path / "run.mcap")
+    report = clutch.replay(tmp_path / "run.mcap", tmp_path / "replayed.mcap", {"full": clutch.Config()})
+    assert report["samples"] == len(m) and report["input_damage"] is None
+    # Bad rows are named by line and column.
+    rows[5] = rows[5].replace(";", ";x", 1)
+    log.write_text("\n".join(rows) + "\n")
+    with pytest.raises(clutch.InputError, match='line 6, column "pos_mm"') as info:
+        clutch.read_csv(log, columns, delimiter=";")
+    assert info.value.field == "pos_mm"
+    with pytest.raises(clutch.InputError, match="unknown unit"):
+        clutch.read_csv(log, {"position": "pos_mm:inch"}, delimiter=";")
+    with pytest.raises(FileNotFoundError):
+        clutch.read_csv(tmp_path / "nope.csv")

@@ -10,6 +10,7 @@ use clutch_model::PlantKind;
 use clutch_recording::Encoding;
 
 use super::doctor::DoctorArgs;
+use super::import::ImportArgs;
 use super::replay::ReplayArgs;
 use super::report::ReportArgs;
 use super::reproduce::ReproduceArgs;
@@ -65,6 +66,11 @@ pub enum Command {
     /// against the data section, that our channels have what the reader needs, and the
     /// damage a replay recorded.
     Doctor(DoctorArgs),
+    /// A log of your own (CSV: time, position, the two valve duties, optionally the
+    /// chamber pressure) as a recording that `replay`, `report` and Python read: columns
+    /// mapped by name with their units, every row checked (a cell that is not a number, a
+    /// duty outside 0..1, times that do not increase, gaps: named by line).
+    Import(ImportArgs),
 }
 
 #[derive(Debug, Clone, Copy, ValueEnum)]

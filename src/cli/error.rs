@@ -12,7 +12,7 @@ use clutch_lab::simulate::SimulateError;
 use clutch_lab::study::StudyError;
 use clutch_model::{Shortest, UNSTABLE_ERROR};
 use clutch_recording::output::PlanClash;
-use clutch_recording::RecordingError;
+use clutch_recording::{CsvError, RecordingError};
 
 /// Why a command stopped early: exit status 1 with its message on stderr, or 141 quietly
 /// for [`BrokenPipe`](Self::BrokenPipe).
@@ -139,6 +139,9 @@ pub enum Error {
         /// The span of the measurements, as text.
         measured: String,
     },
+    /// `import`: a log that cannot be read, named by line and column.
+    #[error(transparent)]
+    Csv(#[from] CsvError),
     /// A file without any of our channels.
     #[error("{}: no clutch channels (/measurements, /estimate/...) in this file", file.display())]
     NoChannels {

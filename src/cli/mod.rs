@@ -6,6 +6,7 @@ pub mod args;
 pub mod console;
 pub mod doctor;
 pub mod error;
+pub mod import;
 pub mod replay;
 pub mod report;
 pub mod reproduce;

@@ -95,8 +95,13 @@ fn replay_one(quiet: bool, input: &Path, out: &Path, a: &ReplayArgs) -> Result<(
     // A failed write drops `pending`: the temporary file goes, `--out` stays as it was.
     emit(&text)?;
     let output_error = |source| Error::Output { path: out.to_owned(), source };
-    if !report.input_crc_checked && report.damage().is_none() {
-        warn(&format!("{} stores no CRC over its messages (0 everywhere): damage to them could not be noticed", input.display()));
+    // Without a CRC over the messages a change may decode into other valid messages.
+    if report.damage().is_none() && !report.input_crc_checked {
+        let what = "damage to them could not be noticed";
+        warn(&format!("{} stores no CRC over its messages (0 everywhere): {what}", input.display()));
+    } else if report.damage().is_some() && report.input_crc_absent {
+        let what = "the samples before the damage could not be checked either";
+        warn(&format!("{} stores no CRC over its messages (0 everywhere): {what}", input.display()));
     }
     let Some(damage) = report.damage() else {
         if report.input_has_metadata && !report.input_metadata.is_verified() {

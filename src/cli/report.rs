@@ -81,7 +81,10 @@ pub fn run(a: &ReportArgs) -> Result<(), Error> {
         }
     }
     if !r.crc_checked && r.damage.is_none() {
-        warn(&format!("{} stores no CRC over its messages (0 everywhere): damage to them could not be noticed", a.file.display()));
+        warn(&format!(
+            "{} stores no CRC over its messages (0 everywhere): damage to them could not be noticed",
+            a.file.display()
+        ));
     }
     if a.json {
         emit(&format!("{}\n", r.to_json()))?;

@@ -185,6 +185,9 @@ pub struct ReplayReport {
     /// Whether any CRC of the input was checked ([`Reader::crc_checked`]); without one,
     /// damage to it could not have been noticed.
     pub input_crc_checked: bool,
+    /// Whether the input stores no CRC over its messages ([`Reader::crc_absent`]): the
+    /// samples replayed before a damage could not be checked either.
+    pub input_crc_absent: bool,
     /// Where the output is: its target or, for a damaged input replayed with
     /// [`DamagedOutput::Beside`], the name beside it; `None` while it is pending
     /// ([`replay_file_pending`]).
@@ -459,6 +462,7 @@ fn replay_into<R: Read, W: Write + Seek>(
         scores,
         input_has_metadata: !reader.metadata().is_empty(),
         input_crc_checked: reader.crc_checked(),
+        input_crc_absent: reader.crc_absent(),
         written: None,
     };
     Ok((writer, report))

@@ -495,14 +495,17 @@ impl Study {
         }
         let summary = self.summarise(&runs);
         let tracking = self.summarise_tracking(&runs);
-        Ok((StudyResult {
-            seeds: self.seeds.clone(),
-            runs,
-            summary,
-            tracking,
-            threads,
-            wall_s: start.elapsed().as_secs_f64(),
-        }, recordings))
+        Ok((
+            StudyResult {
+                seeds: self.seeds.clone(),
+                runs,
+                summary,
+                tracking,
+                threads,
+                wall_s: start.elapsed().as_secs_f64(),
+            },
+            recordings,
+        ))
     }
 
     fn run_one(

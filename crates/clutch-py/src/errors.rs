@@ -62,7 +62,7 @@ fn config_error_with_message(e: &ConfigError, message: String) -> PyErr {
 
 /// An `OSError` for `e`, of the subclass Python chooses from the errno of `source` (a plain
 /// `OSError` without one), naming `file`.
-fn os_error(e: &dyn std::error::Error, source: &std::io::Error, file: String) -> PyErr {
+pub fn os_error(e: &dyn std::error::Error, source: &std::io::Error, file: String) -> PyErr {
     match source.raw_os_error() {
         Some(errno) => PyOSError::new_err((errno, e.to_string(), file)),
         None => PyOSError::new_err(e.to_string()),

@@ -351,3 +351,38 @@ pub fn fleet_plan(
     let text = |v: Vec<PathBuf>| v.into_iter().map(|p| p.to_string_lossy().into_owned()).collect();
     Ok((text(plan.inputs), text(plan.outputs)))
 }
+
+/// Read a CSV log (`clutch_recording::csv`, the GIL released): `columns` maps fields to
+/// columns with units (`"t=time_s,position=pos_mm:mm"`; empty: every field from the column
+/// of its own name). Returns the measurement arrays (SI units, `p_a_meas` NaN where the log
+/// has none) and the gaps, `(line, after, interval)`, accepted with `allow_gaps`. A log that
+/// cannot be read raises `clutch.InputError` naming the line and column, a missing file
+/// `FileNotFoundError`.
+#[pyfunction]
+#[pyo3(signature = (path, columns = "", delimiter = ",", allow_gaps = false, start_at_zero = false))]
+pub fn read_csv<'py>(
+    py: Python<'py>,
+    path: PathBuf,
+    columns: &str,
+    delimiter: &str,
+    allow_gaps: bool,
+    start_at_zero: bool,
+) -> PyResult<(Bound<'py, PyDict>, Vec<(u64, f64, f64)>)> {
+    use clutch_recording::csv::{CsvColumns, CsvError, CsvOptions};
+    let delimiter = match delimiter.as_bytes() {
+        [d] if d.is_ascii() => *d,
+        _ if delimiter == "\t" || delimiter == "tab" => b'\t',
+        _ => return Err(input_error("value", "delimiter", format!("delimiter {delimiter:?}: one ASCII character"))),
+    };
+    let columns = CsvColumns::parse(columns).map_err(|e| input_error("value", "columns", e.to_string()))?;
+    let options = CsvOptions { columns, delimiter, allow_gaps, start_at_zero };
+    let log = py.detach(|| clutch_recording::read_csv(&path, &options)).map_err(|e| match &e {
+        CsvError::Io { path, source } => crate::errors::os_error(&e, source, path.display().to_string()),
+        CsvError::Cell { column, .. } | CsvError::MissingColumn { column, .. } => {
+            input_error("value", column, e.to_string())
+        }
+        _ => input_error("value", "path", e.to_string()),
+    })?;
+    let gaps = log.gaps.iter().map(|g| (g.line, g.after, g.interval)).collect();
+    Ok((float_dict(py, log.columns.into_named())?, gaps))
+}

@@ -6,6 +6,7 @@ use std::path::Path;
 
 use crate::error::RecordingError;
 use crate::format::MetadataMap;
+use crate::output::PendingFile;
 use crate::reader::{Item, Reader};
 use crate::recorder::{Recorder, RecorderOptions, RecordingSummary};
 use crate::schema::{check_estimate_name, EstimateColumns, MeasurementColumns, TruthColumns};
@@ -64,6 +65,25 @@ pub fn write_columns(
     estimates: &[(String, EstimateColumns)],
     options: RecorderOptions,
 ) -> Result<RecordingSummary, RecordingError> {
+    let (file, summary) = write_columns_pending(path, metadata, measurements, truth, estimates, options)?;
+    let target = file.target().display().to_string();
+    file.commit().map_err(|source| RecordingError::Write { file: target, source })?;
+    Ok(summary)
+}
+
+/// As [`write_columns`], with the file complete but not in place: it replaces `path` only
+/// when the caller commits it (once the whole command has succeeded).
+///
+/// # Errors
+/// As [`write_columns`].
+pub fn write_columns_pending(
+    path: impl AsRef<Path>,
+    metadata: &MetadataMap,
+    measurements: &MeasurementColumns,
+    truth: Option<&TruthColumns>,
+    estimates: &[(String, EstimateColumns)],
+    options: RecorderOptions,
+) -> Result<(PendingFile, RecordingSummary), RecordingError> {
     let n = measurements.t.len();
     let mut lengths: Vec<(String, usize)> = Vec::new();
     let mut add = |prefix: &str, columns: Vec<(&'static str, usize)>| {
@@ -94,5 +114,5 @@ pub fn write_columns(
             }
         }
     }
-    rec.finish()
+    rec.finish_pending()
 }

@@ -228,7 +228,10 @@ pub fn doctor(path: impl AsRef<Path>) -> Report {
     if seen.checked_crcs == 0 && error.is_none() {
         report.notes.push("no CRC of this file was checked: damage to it could not be noticed".to_owned());
     } else if seen.message_crcs == 0 && error.is_none() {
-        report.notes.push("no CRC covers the messages (chunks and data section store 0): damage to them could not be noticed".to_owned());
+        report.notes.push(
+            "no CRC covers the messages (chunks and data section store 0): damage to them could not be noticed"
+                .to_owned(),
+        );
     }
     if seen.foreign_messages > 0 {
         report.notes.push(format!("{} messages on other topics were skipped", seen.foreign_messages));

@@ -2,6 +2,7 @@
 #![deny(missing_docs)]
 
 mod columns;
+pub mod csv;
 mod doctor;
 mod encoding;
 mod error;
@@ -14,7 +15,8 @@ mod reader;
 mod recorder;
 mod schema;
 
-pub use columns::{read_columns, write_columns, Columns};
+pub use columns::{read_columns, write_columns, write_columns_pending, Columns};
+pub use csv::{read_csv, CsvColumns, CsvError, CsvLog, CsvOptions};
 pub use doctor::{doctor, ChannelReport, DamagedChunk, Report};
 pub use encoding::Encoding;
 pub use error::{DecodeError, RecordingError};

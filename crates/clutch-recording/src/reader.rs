@@ -329,6 +329,12 @@ impl<R: Read> Reader<R> {
         self.seen.message_crcs > 0
     }
 
+    /// Whether the messages read so far are covered by no CRC because the file stores none
+    /// (chunks or the data section with 0), as opposed to a CRC that did not match.
+    pub fn crc_absent(&self) -> bool {
+        self.seen.message_crcs == 0 && (self.seen.unverified_chunks > 0 || self.seen.data_crc == Some(false))
+    }
+
     /// Bytes read from the source so far.
     pub fn bytes_read(&self) -> u64 {
         self.walker.bytes_read()
