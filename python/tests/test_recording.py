@@ -399,8 +399,9 @@ def test_read_csv_makes_a_users_log_a_recording(written: Path, tmp_path: Path) -
     log = tmp_path / "log.csv"
     rows = ["time_ms;pos_mm;a_pct;b;p_kpa"]
     for i in range(len(m)):
-        p = "" if i % 7 == 0 else repr(m.p_a_meas[i] / 1e3)
-        rows.append(f"{m.t[i] * 1e3!r};{m.position[i] * 1e3!r};{m.u_supp[i] * 100!r};{m.u_ex[i]!r};{p}")
+        p = "" if i % 7 == 0 else repr(float(m.p_a_meas[i]) / 1e3)
+        t, y, a, b = (float(x) for x in (m.t[i], m.position[i], m.u_supp[i], m.u_ex[i]))
+        rows.append(f"{t * 1e3!r};{y * 1e3!r};{a * 100!r};{b!r};{p}")
     log.write_text("\n".join(rows) + "\n")
     columns = {"t": "time_ms:ms", "position": "pos_mm:mm", "u_supp": "a_pct:%", "u_ex": "b", "p_a_meas": "p_kpa:kPa"}
     got = clutch.read_csv(log, columns, delimiter=";")

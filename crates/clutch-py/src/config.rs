@@ -387,6 +387,36 @@ rebuild_methods!(Config {
         Self::from_rust(RustConfig::<f64>::paper())
     }
 
+    /// This configuration as JSON text, every field spelt as the `clutch` program's
+    /// `--config` files spell it (`Config.from_json` and `clutch replay --config` read it
+    /// back to the same configuration).
+    fn to_json(&self) -> PyResult<String> {
+        serde_json::to_string_pretty(self.rust()).map_err(|e| pyo3::exceptions::PyValueError::new_err(e.to_string()))
+    }
+
+    /// A configuration from JSON text in the form of `to_json` and of the `clutch` program's
+    /// `--config` files: every field is needed (a file of the program may leave fields out
+    /// over a base; `clutch.load_observers` reads those). An unknown or repeated key at any
+    /// level, or a value that does not validate, raises `clutch.ConfigError`.
+    #[staticmethod]
+    fn from_json(text: &str) -> PyResult<Self> {
+        let config = clutch_lab::metadata::config_from_json(text)
+            .map_err(|e| crate::errors::config_text_error(format!("Config.from_json: {e}")))?;
+        Self::from_rust(config)
+    }
+
+    /// This configuration as a `dict` of plain values (`json.loads(self.to_json())`).
+    fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        py.import("json")?.call_method1("loads", (self.to_json()?,))
+    }
+
+    /// A configuration from a `dict` in the form of `to_dict`.
+    #[staticmethod]
+    fn from_dict(py: Python<'_>, d: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let text: String = py.import("json")?.call_method1("dumps", (d,))?.extract()?;
+        Self::from_json(&text)
+    }
+
     /// Nominal physical parameters: the observer's model (its `theta` and `d` only by the
     /// leakage of the gradient laws).
     #[getter] fn params(&self) -> Params { Params(self.rust().params) }
@@ -578,6 +608,46 @@ impl Observers {
             })
             .collect()
     }
+}
+
+/// The observers of a `clutch --config` file (JSON text or a path to it), as
+/// `(name, Config or Ukf)` pairs: `{"observers": [{"name": .., "base": "paper", "config":
+/// {..}}, ..]}`, each entry's fields over its base, as the program reads them (the files of
+/// docs/studies, for one). Entries given part of the truth (`"truth"`, error budgets of
+/// simulated studies) raise `clutch.ConfigError`, as does a file of one configuration for
+/// every observer (read it with `Config.from_json`).
+#[pyfunction]
+pub fn load_observers(source: &Bound<'_, PyAny>) -> PyResult<Vec<(String, EstimatorArg)>> {
+    let text: String = if let Ok(text) = source.extract::<String>() {
+        if text.trim_start().starts_with('{') {
+            text
+        } else {
+            std::fs::read_to_string(&text)
+                .map_err(|e| pyo3::exceptions::PyOSError::new_err((e.raw_os_error(), e.to_string(), text.clone())))?
+        }
+    } else {
+        let path: std::path::PathBuf = source.extract()?;
+        std::fs::read_to_string(&path).map_err(|e| {
+            pyo3::exceptions::PyOSError::new_err((e.raw_os_error(), e.to_string(), path.display().to_string()))
+        })?
+    };
+    let file = clutch_lab::observers::ConfigFile::from_json(&text).map_err(crate::errors::config_text_error)?;
+    let specs = match file {
+        clutch_lab::observers::ConfigFile::Named(specs) => specs,
+        clutch_lab::observers::ConfigFile::One { .. } => {
+            return Err(crate::errors::config_text_error(
+                "this is one configuration for every observer, not a list of named observers: read it with Config.from_json".to_owned(),
+            ));
+        }
+    };
+    if let Some(s) = specs.iter().find(|s| s.oracle.any()) {
+        return Err(crate::errors::config_text_error(format!(
+            "observer {:?} is given part of the truth (\"truth\"), which only a simulated study of the program can give",
+            s.name
+        )));
+    }
+    clutch_lab::observers::validate(&specs).map_err(|e| crate::errors::config_text_error(e.to_string()))?;
+    observer_pairs(specs)
 }
 
 /// The library's observers as `(name, Config or Ukf)` pairs.

@@ -40,6 +40,11 @@ fn param_error_with_message(e: &ParamError, message: String) -> PyErr {
     py::ParamError::new_err((message, kind, field))
 }
 
+/// `clutch.ConfigError` for configuration text that does not parse or cannot be used.
+pub fn config_text_error(message: String) -> PyErr {
+    py::ConfigError::new_err((message, "json", None::<&str>))
+}
+
 /// `clutch.ConfigError` for a configuration error (`clutch.ParamError` for its `Params`
 /// variant).
 pub fn config_error(e: &ConfigError) -> PyErr {

@@ -43,6 +43,7 @@ fn _clutch(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(recording::read_recording, m)?)?;
     m.add_function(wrap_pyfunction!(recording::write_recording, m)?)?;
     m.add_function(wrap_pyfunction!(recording::read_csv, m)?)?;
+    m.add_function(wrap_pyfunction!(config::load_observers, m)?)?;
     m.add_function(wrap_pyfunction!(recording::replay, m)?)?;
     m.add_function(wrap_pyfunction!(recording::replay_rows, m)?)?;
     m.add_function(wrap_pyfunction!(recording::replay_many, m)?)?;
