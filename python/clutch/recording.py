@@ -189,7 +189,10 @@ def write_recording(
     ``measurements`` needs ``t``, ``position``, ``u_supp``, ``u_ex`` (``p_a_meas``
     optional, NaN = not measured); ``truth`` ``y``, ``v``, ``z``, ``m_a``, ``m_b``,
     ``p_a``, ``p_b``; each estimate the fields of :class:`~clutch.Estimates`. All arrays
-    have the length of ``t``. Returns ``{"messages", "chunks", "topic_messages"}``.
+    have the length of ``t``, whose times must be finite and not decrease; a key that is
+    not a field (a misspelt ``p_a_mes``) raises :class:`~clutch.InputError` rather than
+    leave the column out, and so does a ``t`` of the truth or an estimate that differs from
+    the measurements'. Returns ``{"messages", "chunks", "topic_messages"}``.
 
     The arrays and estimate names are checked before anything is opened, and the file is
     written beside ``path`` and renamed over it only when complete: after any error an

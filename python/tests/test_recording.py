@@ -234,6 +234,19 @@ def test_write_checks_its_arrays(tmp_path: Path) -> None:
     assert summary["messages"] == 4
     back = clutch.read_recording(tmp_path / "c.mcap")
     assert back.metadata["note"] == {"a": "b"} and back.estimates["full"] == stored(est)
+    # Strict: a misspelt column is refused, not left out; times may not decrease.
+    with pytest.raises(clutch.InputError, match='no field "p_a_mes"') as info:
+        clutch.write_recording(tmp_path / "d.mcap", {**m, "p_a_mes": [1e5, 1e5]})
+    assert info.value.kind == "unknown" and info.value.field == "p_a_mes"
+    with pytest.raises(clutch.InputError, match="no field"):
+        clutch.write_recording(tmp_path / "d.mcap", m, estimates={"full": {**est.as_dict(), "p_hat": est.p_hat_a}})
+    with pytest.raises(clutch.InputError, match=r"t\[1\] = 0 follows t\[0\] = 0.001"):
+        clutch.write_recording(tmp_path / "d.mcap", {**m, "t": [0.001, 0.0]})
+    with pytest.raises(clutch.InputError, match="not finite"):
+        clutch.write_recording(tmp_path / "d.mcap", {**m, "t": [0.0, float("inf")]})
+    with pytest.raises(clutch.InputError, match="differs from the measurements"):
+        clutch.write_recording(tmp_path / "d.mcap", m, estimates={"full": {**est.as_dict(), "t": [0.0, 0.5]}})
+    assert not (tmp_path / "d.mcap").exists()
 
 
 def rust_program() -> "Path | None":

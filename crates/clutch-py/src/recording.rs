@@ -89,6 +89,32 @@ fn named_columns<T>(
     built.map_err(|name| input_error("missing", name, format!("{what} needs a column {name:?}")))
 }
 
+/// `clutch.InputError` for a key of `d` that is not one of `fields`.
+fn known_keys(d: &Bound<'_, PyDict>, what: &str, fields: &[&str]) -> PyResult<()> {
+    for key in d.keys() {
+        let key: String = key.extract()?;
+        if !fields.contains(&key.as_str()) {
+            return Err(input_error(
+                "unknown",
+                &key,
+                format!("{what} has no field {key:?} (its fields: {})", fields.join(", ")),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// `clutch.InputError` if `d` has a `t` that is not the measurements' times (it is not
+/// written: every record takes the time of its measurement).
+fn same_times(d: &Bound<'_, PyDict>, what: &str, t: &[f64]) -> PyResult<()> {
+    if let Some(c) = column(d, "t")? {
+        if c.len() != t.len() || c.iter().zip(t).any(|(a, b)| a.to_bits() != b.to_bits()) {
+            return Err(input_error("value", "t", format!("{what}: t differs from the measurements' t")));
+        }
+    }
+    Ok(())
+}
+
 /// Check that every named length equals `t`'s.
 fn check_lengths(lengths: &[(&str, usize)]) -> PyResult<usize> {
     same_length(lengths)
@@ -140,8 +166,31 @@ pub fn write_recording<'py>(
     metadata: Option<MetadataMap>,
     encoding: &str,
 ) -> PyResult<Bound<'py, PyDict>> {
+    // A misspelt column would otherwise be left out (and an optional one read as missing).
+    known_keys(measurements, "measurements", clutch_recording::Measurement::FIELDS)?;
     let m = named_columns(measurements, "measurements", |get| MeasurementColumns::from_named(get))?;
     check_lengths(&m.lengths())?;
+    if let Some(k) = m.t.iter().position(|t| !t.is_finite()) {
+        return Err(input_error("value", "t", format!("measurements: t[{k}] = {} is not finite", m.t[k])));
+    }
+    if let Some(k) = (1..m.t.len()).find(|&k| m.t[k] < m.t[k - 1]) {
+        let message =
+            format!("measurements: t[{k}] = {} follows t[{}] = {}: times must not decrease", m.t[k], k - 1, m.t[k - 1]);
+        return Err(input_error("value", "t", message));
+    }
+    if let Some(d) = truth {
+        known_keys(d, "truth", clutch_recording::TruthRecord::FIELDS)?;
+        same_times(d, "truth", &m.t)?;
+    }
+    if let Some(e) = estimates {
+        for (name, d) in e.iter() {
+            if let Ok(d) = d.cast::<PyDict>() {
+                let what = format!("estimates[{}]", name.repr()?);
+                known_keys(&d, &what, clutch_recording::EstimateRecord::FIELDS)?;
+                same_times(&d, &what, &m.t)?;
+            }
+        }
+    }
     let truth = match truth {
         None => None,
         Some(d) => {
