@@ -458,7 +458,7 @@ impl Study {
         let threading = if 2 * threads <= cores { Threading::Background } else { Threading::Inline };
         let next = AtomicUsize::new(0);
         let done = AtomicUsize::new(0);
-        let results: Mutex<Vec<Option<Result<(RunResult, Option<PendingFile>), StudyError>>>> =
+        let results: Mutex<Vec<Option<Result<RunOutput, StudyError>>>> =
             Mutex::new((0..units.len()).map(|_| None).collect());
         std::thread::scope(|scope| {
             for _ in 0..threads {
@@ -515,7 +515,7 @@ impl Study {
         record_dir: Option<&Path>,
         encoding: Encoding,
         threading: Threading,
-    ) -> Result<(RunResult, Option<PendingFile>), StudyError> {
+    ) -> Result<RunOutput, StudyError> {
         let start = Instant::now();
         let spec = self.scenarios.get(scenario).ok_or(StudyError::Empty("no scenario"))?;
         let sc = Scenario { seed, ..spec.scenario.clone() };
@@ -686,6 +686,9 @@ impl Study {
 
 /// A scenario name as a file name: `+`, `-`, `@`, `.` and `_` kept, anything else not
 /// alphanumeric as `_`.
+/// One run's result and its recording, complete but not yet in place.
+type RunOutput = (RunResult, Option<PendingFile>);
+
 /// The recording of `scenario`'s run with `seed` in the record folder `dir`.
 pub fn record_path(dir: &Path, scenario: &str, seed: u64) -> PathBuf {
     dir.join(format!("{}-seed{seed}.mcap", file_stem(scenario)))

@@ -390,6 +390,7 @@ rebuild_methods!(Config {
     /// This configuration as JSON text, every field spelt as the `clutch` program's
     /// `--config` files spell it (`Config.from_json` and `clutch replay --config` read it
     /// back to the same configuration).
+    #[allow(clippy::wrong_self_convention)] // a Python method: `self` by reference
     fn to_json(&self) -> PyResult<String> {
         serde_json::to_string_pretty(self.rust()).map_err(|e| pyo3::exceptions::PyValueError::new_err(e.to_string()))
     }
@@ -406,6 +407,7 @@ rebuild_methods!(Config {
     }
 
     /// This configuration as a `dict` of plain values (`json.loads(self.to_json())`).
+    #[allow(clippy::wrong_self_convention)] // a Python method: `self` by reference
     fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         py.import("json")?.call_method1("loads", (self.to_json()?,))
     }

@@ -186,8 +186,8 @@ pub fn write_recording<'py>(
         for (name, d) in e.iter() {
             if let Ok(d) = d.cast::<PyDict>() {
                 let what = format!("estimates[{}]", name.repr()?);
-                known_keys(&d, &what, clutch_recording::EstimateRecord::FIELDS)?;
-                same_times(&d, &what, &m.t)?;
+                known_keys(d, &what, clutch_recording::EstimateRecord::FIELDS)?;
+                same_times(d, &what, &m.t)?;
             }
         }
     }
@@ -343,12 +343,8 @@ pub fn replay_rows<'py>(
     encoding: &str,
 ) -> PyResult<Vec<Bound<'py, PyDict>>> {
     // A task of a Dask worker: one core, so no writer thread of its own.
-    let replay = ReplayOptions {
-        encoding: encoding_of(encoding)?,
-        writer_thread: false,
-        damaged: DamagedOutput::Beside,
-        ..ReplayOptions::default()
-    };
+    let replay =
+        ReplayOptions { encoding: encoding_of(encoding)?, writer_thread: false, damaged: DamagedOutput::Beside };
     let options = FleetOptions { threads: Some(1), replay };
     let specs = observers.specs();
     let report =
@@ -401,6 +397,9 @@ pub fn fleet_plan(
     Ok((text(plan.inputs), text(plan.outputs)))
 }
 
+/// The arrays of a CSV log and its gaps, `(line, after, interval)`.
+type CsvArrays<'py> = (Bound<'py, PyDict>, Vec<(u64, f64, f64)>);
+
 /// Read a CSV log (`clutch_recording::csv`, the GIL released): `columns` maps fields to
 /// columns with units (`"t=time_s,position=pos_mm:mm"`; empty: every field from the column
 /// of its own name). Returns the measurement arrays (SI units, `p_a_meas` NaN where the log
@@ -416,7 +415,7 @@ pub fn read_csv<'py>(
     delimiter: &str,
     allow_gaps: bool,
     start_at_zero: bool,
-) -> PyResult<(Bound<'py, PyDict>, Vec<(u64, f64, f64)>)> {
+) -> PyResult<CsvArrays<'py>> {
     use clutch_recording::csv::{CsvColumns, CsvError, CsvOptions};
     let delimiter = match delimiter.as_bytes() {
         [d] if d.is_ascii() => *d,
