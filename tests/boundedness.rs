@@ -8,13 +8,12 @@
 //! random sensor noise: every estimate stays finite, every adapted parameter inside its
 //! box, and the Lyapunov function (26) of the error stays bounded.
 //!
-//! The least-squares adaptation of the default is not covered: (26) is no certificate for
-//! it, and on these inputs (random duties that drive the piston into its end stops, F 20 %
-//! and the conductances 10 % below the model) it does not stay bounded. Measured: from the
-//! true parameters the estimates leave them within 3.2 s (theta_hat to its box, D_hat
-//! x3), and the observer's state runs away (y_hat -67 m after 20 s); a Huber bound of
-//! 3 sigma on the regression residual does not prevent it. Open work; the closed loop of
-//! the scenarios is covered by tests/adaptation.rs and the studies.
+//! The default (least squares, and the end stops in its model) is checked the same way,
+//! with its own measured bound: (26) is no certificate for it either. Its control is the
+//! default without the end stops: on these inputs (random duties that hold the piston on a
+//! stop against pressures its load cannot balance) `v_hat` then accelerates at the full
+//! net force, `y_hat` leaves the measurement until the jump check refuses it, and the
+//! observer runs open loop (y_hat 0.38 m on a 15 mm stroke; V 8.6e14 times its reference).
 
 use clutch_model::{Duties, Integrator, Model, Params, PlantState, Rng};
 use clutch_observer::lyapunov::{Domain, Weights};
@@ -126,6 +125,8 @@ fn config(c: &Case, free: bool) -> Config<f64> {
         extra_adaptation: ExtraAdaptation { coulomb: law(COULOMB_LAW), conductances: law(CONDUCTANCE_LAW) },
         theta0: c.theta0,
         d0: c.d0,
+        // As the gradient laws were measured: the end stops came with the least squares.
+        end_stops: None,
         ..d
     }
 }
@@ -155,6 +156,23 @@ impl Input {
 /// (1 mm, 0.1 m/s, 0.5 in z, 50 kPa in both chambers, 1 in each theta, 500 N s/m): the
 /// quantity the property bounds.
 fn run(c: &Case, free: bool) -> Result<f64, TestCaseError> {
+    run_config(c, config(c, free), !free)
+}
+
+/// The default observer (least squares, end stops) from the case's prior, with its valve
+/// timing.
+fn default_config(c: &Case) -> Config<f64> {
+    let d = Config::default();
+    Config {
+        valve_timing: if c.pulsed { d.valve_timing } else { ValveTiming::MeanValue },
+        theta0: c.theta0,
+        d0: c.d0,
+        ..d
+    }
+}
+
+/// As [`run`] for the configuration `cfg`; `bounded_z`: check `|z_hat| <= 1`.
+fn run_config(c: &Case, cfg: Config<f64>, bounded_z: bool) -> Result<f64, TestCaseError> {
     let nominal = Params::default();
     let model: Model<f64> = nominal.validate().map_err(|e| TestCaseError::fail(e.to_string()))?;
     let truth_params = Params {
@@ -164,7 +182,6 @@ fn run(c: &Case, free: bool) -> Result<f64, TestCaseError> {
         ..nominal
     };
     let plant: Model<f64> = truth_params.validate().map_err(|e| TestCaseError::fail(e.to_string()))?;
-    let cfg = config(c, free);
     let gains = cfg.gains;
     let weights = Weights::new(&model, &Domain::standard(&model), gain_condition(&model, &gains, None).best_alpha);
     let mut rng = Rng::new(c.seed, 1);
@@ -191,12 +208,16 @@ fn run(c: &Case, free: bool) -> Result<f64, TestCaseError> {
     };
     let v1 = v_of(&x, &moderate).ok_or_else(|| TestCaseError::fail("V undefined"))?;
     let reference = v0.max(v1);
-    let (Projection::Box { theta_min, theta_max, d_min, d_max }, Some(coulomb), Some(scales)) =
-        (cfg.projection, cfg.extra_adaptation.coulomb, cfg.extra_adaptation.conductances)
-    else {
-        return Err(TestCaseError::fail("the configuration has a projection box and both further laws"));
+    let Projection::Box { theta_min, theta_max, d_min, d_max } = cfg.projection else {
+        return Err(TestCaseError::fail("the configuration has a projection box"));
     };
-    let f_range = (coulomb.min, coulomb.max);
+    // The Coulomb level's interval: its gradient law's, or the least squares'.
+    let f_range = match (cfg.extra_adaptation.coulomb, cfg.adaptation.least_squares()) {
+        (Some(law), _) => (law.min, law.max),
+        (None, Some(ls)) => (ls.f_range[0], ls.f_range[1]),
+        (None, None) => (p.f, p.f),
+    };
+    let scales = cfg.extra_adaptation.conductances.map_or((1.0, 1.0), |law| (law.min, law.max));
     let h = 1e-4;
     let mut worst = 0.0f64;
     for k in 1..=20_000u32 {
@@ -215,9 +236,9 @@ fn run(c: &Case, free: bool) -> Result<f64, TestCaseError> {
         prop_assert!((d_min..=d_max).contains(&e.d_hat), "D_hat {} at {k} ms", e.d_hat);
         prop_assert!((f_range.0..=f_range.1).contains(&e.f_hat), "F_hat {} at {k} ms", e.f_hat);
         for s in e.c_scale {
-            prop_assert!((scales.min..=scales.max).contains(&s), "scale {s} at {k} ms");
+            prop_assert!((scales.0..=scales.1).contains(&s), "scale {s} at {k} ms");
         }
-        if !free {
+        if bounded_z {
             prop_assert!(e.z_hat.abs() <= 1.0, "z_hat {} at {k} ms", e.z_hat);
         }
         let v = v_of(&x, &obs.state().vector()).ok_or_else(|| TestCaseError::fail("V undefined"))?;
@@ -262,4 +283,46 @@ fn an_unbounded_friction_state_breaks_the_bound() {
     });
     println!("free friction state: largest max V / reference {:.3}", worst.get());
     assert!(result.is_err(), "the free friction state stayed within the bound: the property cannot fail");
+}
+
+/// Bound on the same ratio for the default (least squares, end stops): measured up to 228
+/// over the default 64 cases and 282 over 200, most of it the lag of `y_hat` behind a
+/// stroke before the least squares have moved a far prior (up to 8 mm against the 1 mm of
+/// the reference error); without the end stops the control exceeds it within the
+/// first cases (8.6e14). About two and a half times the largest bounded measurement.
+const DEFAULT_V_RATIO_BOUND: f64 = 700.0;
+
+#[test]
+fn the_default_least_squares_with_end_stops_stay_bounded() {
+    // The default observer (least squares, end stops) on the same inputs: random duties that
+    // hold the piston on its stops for hundreds of milliseconds against pressures its load
+    // cannot balance, from the case's random prior.
+    let mut runner = runner();
+    let worst = std::cell::Cell::new(0.0f64);
+    runner
+        .run(&case(), |c| {
+            let r = run_config(&c, default_config(&c), true)?;
+            worst.set(worst.get().max(r));
+            prop_assert!(r <= DEFAULT_V_RATIO_BOUND, "max V / reference = {r} for {c:?}");
+            Ok(())
+        })
+        .unwrap();
+    println!("default: largest max V / max(V(0), V_1) over {} runs of 20 s: {:.3}", cases(), worst.get());
+}
+
+#[test]
+fn the_default_without_end_stops_breaks_the_bound() {
+    // Control: without the stops in its model, the default's v_hat accelerates at the full
+    // net force while the stop holds the piston, y_hat leaves the measurement until the jump
+    // check refuses it, and the observer runs open loop: the property must catch it.
+    let mut runner = runner();
+    let worst = std::cell::Cell::new(0.0f64);
+    let result = runner.run(&case(), |c| {
+        let r = run_config(&c, Config { end_stops: None, ..default_config(&c) }, true)?;
+        worst.set(worst.get().max(r));
+        prop_assert!(r <= DEFAULT_V_RATIO_BOUND, "max V / reference = {r}");
+        Ok(())
+    });
+    println!("default without end stops: largest max V / reference {:.3}", worst.get());
+    assert!(result.is_err(), "the default without end stops stayed within the bound: the property cannot fail");
 }

@@ -579,7 +579,11 @@ fn dropouts_and_spikes_are_flagged_and_the_estimate_recovers() {
             assert!(out.iter().all(|e| e.is_finite()));
             let dp = |k: usize| (out[k].p_hat_a - reference[k].p_hat_a).abs();
             let dv = |k: usize| (out[k].v_hat - reference[k].v_hat).abs();
-            let r_states = recovery(end, out.len(), |k| dv(k) > 5e-3 || dp(k) > 15e3);
+            // The states differ at a sample, and the next two: a stop's release one sample
+            // apart (docs/design.md §5.10) is one sample of difference, not a state that
+            // has not recovered.
+            let apart = |k: usize| dv(k) > 5e-3 || dp(k) > 15e3;
+            let r_states = recovery(end, out.len() - 2, |k| apart(k) && apart(k + 1) && apart(k + 2));
             let r_all = recovery(end, out.len(), |k| dp(k) > 5e3);
             let what = if spike { "5 mm spike" } else { "dropout" };
             println!("{which}: {what} of {len:3} samples at {:.2} s: states back after {r_states} ms, p_hat_A within 5 kPa after {r_all} ms", start as f64 / 1e3);

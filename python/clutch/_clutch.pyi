@@ -382,6 +382,7 @@ class Config:
         extra_adaptation: ExtraAdaptation = ...,
         leakage: Leakage = ...,
         dead_zone: float = ...,
+        end_stops: Optional[float] = ...,
         sample_period: float = ...,
         theta0: Tuple[float, float] = ...,
         d0: float = ...,
@@ -426,6 +427,8 @@ class Config:
     def leakage(self) -> Leakage: ...
     @property
     def dead_zone(self) -> float: ...
+    @property
+    def end_stops(self) -> Optional[float]: ...
     @property
     def sample_period(self) -> float: ...
     @property

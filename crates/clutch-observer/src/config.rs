@@ -261,6 +261,16 @@ pub struct Config<T> {
     /// `e - dz sign(e)` where `|e| > dz` and 0 inside (0: none, the paper). The injections
     /// of (18a)-(18d) always use the whole error.
     pub dead_zone: T,
+    /// The stroke's end stops in the observer's model, with this tolerance, m: while the
+    /// position (`y_hat` in the full order, the measured `y` in the reduced one) is within
+    /// it of `0` or `y_max` and the estimated net force pushes into that stop, `v_hat`
+    /// is held at 0 as the stop holds the piston, and `y_hat` never leaves `[0, y_max]`
+    /// (docs/design.md §5.10). Without it a piston held on a stop by a pressure its load
+    /// cannot balance accelerates `v_hat` at the full net force, `y_hat` runs away from
+    /// the measurement until the jump check refuses it, and the observer goes open loop.
+    /// `None`: none (the paper's model has no stops). Default 0.05 mm, 2.5 standard
+    /// deviations of the test truck's position noise.
+    pub end_stops: Option<T>,
     /// Sampling period `Ts`, s. Default 1 ms.
     pub sample_period: T,
     /// Initial load parameters `theta_hat(0)`. Default (10, 10), the paper's first case.
@@ -304,6 +314,7 @@ impl Default for Config<f64> {
             adaptation: Adaptation::LeastSquares(LeastSquares::default()),
             gating: Gating::Always,
             schedule: None,
+            end_stops: Some(DEFAULT_END_STOP_TOLERANCE),
             ..paper
         }
     }
@@ -313,6 +324,9 @@ impl Default for Config<f64> {
 /// `truck-mismatch`, `truck`, `realistic` and `clean+pwm` among 0 to 1e-5 (docs/accuracy.md):
 /// 0 trusts the flow model entirely and loses `realistic` (13.95 kPa against 12.82 at 1e-6).
 pub const DEFAULT_L_M: f64 = 1e-6;
+
+/// The default's end-stop tolerance, m ([`Config::end_stops`]).
+pub const DEFAULT_END_STOP_TOLERANCE: f64 = 5e-5;
 
 /// The PWM period of the default's valve timing, samples: 10 ms at 1 ms sampling (100 Hz,
 /// Table III).
@@ -335,6 +349,7 @@ fn paper_f64() -> Config<f64> {
         extra_adaptation: ExtraAdaptation::default(),
         leakage: Leakage::default(),
         dead_zone: 0.0,
+        end_stops: None,
         sample_period: 1e-3,
         theta0: [10.0, 10.0],
         d0: 50.0,
@@ -380,6 +395,7 @@ impl<T: Real> Config<T> {
             extra_adaptation: self.extra_adaptation.cast(),
             leakage: self.leakage.cast(),
             dead_zone: c(self.dead_zone),
+            end_stops: self.end_stops.map(c),
             sample_period: c(self.sample_period),
             theta0: [c(self.theta0[0]), c(self.theta0[1])],
             d0: c(self.d0),
@@ -408,6 +424,9 @@ impl<T: Real> Config<T> {
         self.extra_adaptation.validate(self.params.f)?;
         self.leakage.validate()?;
         check_range("dead_zone", self.dead_zone, 0.0, 10.0)?;
+        if let Some(tol) = self.end_stops {
+            check_range("end_stops", tol, 0.0, 1e-3)?;
+        }
         check_range("sample_period", self.sample_period, 1e-6, 1.0)?;
         for (field, value) in [("theta0[0]", self.theta0[0]), ("theta0[1]", self.theta0[1]), ("d0", self.d0)] {
             check_range(field, value, -1e12, 1e12)?;

@@ -318,6 +318,7 @@ impl Rebuild for Config {
             extra_adaptation: ExtraAdaptation(c.extra_adaptation),
             leakage: Leakage(c.leakage),
             dead_zone: c.dead_zone,
+            end_stops: c.end_stops,
             sample_period: c.sample_period,
             theta0: (c.theta0[0], c.theta0[1]),
             d0: c.d0,
@@ -333,7 +334,7 @@ rebuild_methods!(Config {
         gating = gating_py(base().gating), schedule = base().schedule.map(GammaSchedule),
         projection = ProjectionBox::from_rust(base().projection), input = InputPolicy(base().input),
         friction = Friction(base().friction), extra_adaptation = ExtraAdaptation(base().extra_adaptation),
-        leakage = Leakage(base().leakage), dead_zone = base().dead_zone,
+        leakage = Leakage(base().leakage), dead_zone = base().dead_zone, end_stops = base().end_stops,
         sample_period = base().sample_period, theta0 = (base().theta0[0], base().theta0[1]), d0 = base().d0))]
     #[allow(clippy::too_many_arguments)]
     fn new(
@@ -353,6 +354,7 @@ rebuild_methods!(Config {
         extra_adaptation: ExtraAdaptation,
         leakage: Leakage,
         dead_zone: f64,
+        end_stops: Option<f64>,
         sample_period: f64,
         theta0: (f64, f64),
         d0: f64,
@@ -374,6 +376,7 @@ rebuild_methods!(Config {
             extra_adaptation: extra_adaptation.0,
             leakage: leakage.0,
             dead_zone,
+            end_stops,
             sample_period,
             theta0: [theta0.0, theta0.1],
             d0,
@@ -452,6 +455,9 @@ rebuild_methods!(Config {
     #[getter] fn leakage(&self) -> Leakage { Leakage(self.rust().leakage) }
     /// Dead zone on the error the adaptation laws see, m/s (0: none).
     #[getter] fn dead_zone(&self) -> f64 { self.rust().dead_zone }
+    /// Tolerance of the stroke's end stops in the observer's model, m (`None`: no stops,
+    /// the paper's model).
+    #[getter] fn end_stops(&self) -> Option<f64> { self.rust().end_stops }
     /// Sampling period `Ts`, s.
     #[getter] fn sample_period(&self) -> f64 { self.rust().sample_period }
     /// Initial `theta_hat`.

@@ -70,7 +70,8 @@ impl<T: Real> Scheme<T> {
                     Projection::Box { theta_min, theta_max, d_min, d_max } => (theta_min, theta_max, [d_min, d_max]),
                     Projection::None => ([wide.0; 2], [wide.1; 2], [wide.0, wide.1]),
                 };
-                RegressionConstants::new(ls, p.k_z / p.f, cfg.sample_period, bounds)
+                let stops = cfg.end_stops.map(|tol| (tol, p.y_max));
+                RegressionConstants::new(ls, p.k_z / p.f, cfg.sample_period, bounds, stops)
             }),
         }
     }
@@ -107,6 +108,26 @@ impl<T: Real> Scheme<T> {
             x.y_hat.add(h * d.y_hat);
         }
         x.v_hat = v.v_hat + h * d.v_hat;
+        if let Some(tol) = cfg.end_stops {
+            // The stops (docs/design.md §5.10): held while the net force pushes into one,
+            // the velocity into it removed, y_hat kept on the stroke.
+            let y_max = model.params().y_max;
+            // y_hat is put on the stop below, exactly: the tolerance is the measured
+            // position's, in the reduced order.
+            let tol = if cfg.order == Order::Full { T::ZERO } else { tol };
+            let low = y_phi <= tol && v.v_hat <= T::ZERO && d.v_hat <= T::ZERO;
+            let high = y_phi >= y_max - tol && v.v_hat >= T::ZERO && d.v_hat >= T::ZERO;
+            if low || high {
+                x.v_hat = T::ZERO;
+            }
+            if cfg.order == Order::Full {
+                let y_hat = x.y_hat.get();
+                if y_hat < T::ZERO || y_hat > y_max {
+                    x.y_hat.set(y_hat.limit(T::ZERO, y_max));
+                    x.v_hat = if y_hat < T::ZERO { x.v_hat.max(T::ZERO) } else { x.v_hat.min(T::ZERO) };
+                }
+            }
+        }
         // Deviation from plain Euler of (18c), see above; bounded if configured, and driven
         // by v_hat unless the configuration says otherwise.
         let drive = z_drive.unwrap_or(v.v_hat);
