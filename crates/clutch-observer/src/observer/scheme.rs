@@ -13,6 +13,10 @@ use crate::gains::Gains;
 use crate::projection::Projection;
 use crate::regression::{Regression, RegressionConstants};
 
+/// Distance from an end stop within which a sample checks the stops in its sub-steps, m:
+/// three times what the fastest stroke (0.17 m/s) covers in a 1 ms sample.
+const STOP_REACH: f64 = 5e-4;
+
 /// Constants of the discrete scheme, computed once at construction.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct Scheme<T> {
@@ -32,6 +36,14 @@ pub(crate) struct Scheme<T> {
     speed_filter: T,
     /// Constants of the least-squares adaptation, if configured.
     pub(crate) regression: Option<RegressionConstants<T>>,
+    /// The end stops: the positions at or below and at or above which the piston is on
+    /// one (`tol` and `y_max - tol` for the measured position of the reduced order, the
+    /// stops themselves for `y_hat`, which is put on them exactly), if configured.
+    stops: Option<(T, T)>,
+    /// The stroke `y_max`, m.
+    y_max: T,
+    /// Whether the order is the full one (it integrates `y_hat`).
+    full: bool,
 }
 
 /// The signals of one sub-step: measured position, `dy/dt`, the speed of (18c) and the
@@ -45,6 +57,8 @@ struct Substep<T> {
     /// The velocity that drives (18c), `None` for `v_hat`.
     z_drive: Option<T>,
     opening: Opening<T>,
+    /// Whether the sample is near enough to an end stop for the stops to be checked.
+    near_stop: bool,
 }
 
 impl<T: Real> Scheme<T> {
@@ -64,6 +78,12 @@ impl<T: Real> Scheme<T> {
                 T::ZERO
             },
             speed_filter: cfg.friction.speed.tau().map_or(T::ZERO, |&tau| T::ONE - (-(cfg.sample_period / tau)).exp()),
+            stops: cfg.end_stops.map(|tol| {
+                let tol = if cfg.order == Order::Full { T::ZERO } else { tol };
+                (tol, p.y_max - tol)
+            }),
+            y_max: p.y_max,
+            full: cfg.order == Order::Full,
             regression: cfg.adaptation.least_squares().map(|ls| {
                 let wide = (T::from_f64(1e-12), T::from_f64(1e12));
                 let bounds = match cfg.projection {
@@ -89,7 +109,7 @@ impl<T: Real> Scheme<T> {
         step: Substep<T>,
         adapt: bool,
     ) {
-        let Substep { y, dy_dt, speed, z_decay, z_drive, opening } = step;
+        let Substep { y, dy_dt, speed, z_decay, z_drive, opening, near_stop } = step;
         let h = self.h;
         let v = x.vector();
         let y_phi = match cfg.order {
@@ -108,23 +128,25 @@ impl<T: Real> Scheme<T> {
             x.y_hat.add(h * d.y_hat);
         }
         x.v_hat = v.v_hat + h * d.v_hat;
-        if let Some(tol) = cfg.end_stops {
+        if let (Some((low, high)), true) = (self.stops, near_stop) {
             // The stops (docs/design.md §5.10): held while the net force pushes into one,
-            // the velocity into it removed, y_hat kept on the stroke.
-            let y_max = model.params().y_max;
-            // y_hat is put on the stop below, exactly: the tolerance is the measured
-            // position's, in the reduced order.
-            let tol = if cfg.order == Order::Full { T::ZERO } else { tol };
-            let low = y_phi <= tol && v.v_hat <= T::ZERO && d.v_hat <= T::ZERO;
-            let high = y_phi >= y_max - tol && v.v_hat >= T::ZERO && d.v_hat >= T::ZERO;
-            if low || high {
+            // the velocity into it removed, y_hat kept on the stroke. Checked only in a
+            // sample that starts within STOP_REACH of a stop (near_stop).
+            if y_phi <= low {
+                if v.v_hat <= T::ZERO && d.v_hat <= T::ZERO {
+                    x.v_hat = T::ZERO;
+                }
+            } else if y_phi >= high && v.v_hat >= T::ZERO && d.v_hat >= T::ZERO {
                 x.v_hat = T::ZERO;
             }
             if cfg.order == Order::Full {
                 let y_hat = x.y_hat.get();
-                if y_hat < T::ZERO || y_hat > y_max {
-                    x.y_hat.set(y_hat.limit(T::ZERO, y_max));
-                    x.v_hat = if y_hat < T::ZERO { x.v_hat.max(T::ZERO) } else { x.v_hat.min(T::ZERO) };
+                if y_hat < T::ZERO {
+                    x.y_hat.set(T::ZERO);
+                    x.v_hat = x.v_hat.at_least(T::ZERO);
+                } else if y_hat > self.y_max {
+                    x.y_hat.set(self.y_max);
+                    x.v_hat = x.v_hat.at_most(T::ZERO);
                 }
             }
         }
@@ -202,10 +224,11 @@ impl<T: Real> Scheme<T> {
                         x.dy_dt_filtered + w * (x.v_hat - x.dy_dt_filtered)
                     }),
                 };
+                let near_stop = self.near_stop(y0, x);
                 for i in 0..self.substeps {
                     let frac = (T::from_u32(u32::from(i)) + T::HALF) * self.inv_n;
                     let o = x.pwm.next(cfg.valve_timing, opening, self.substeps);
-                    let step = Substep { y: y0 + frac * delta, dy_dt, speed, z_decay, z_drive, opening: o };
+                    let step = Substep { y: y0 + frac * delta, dy_dt, speed, z_decay, z_drive, opening: o, near_stop };
                     if let Some(r) = reg.as_deref_mut() {
                         r.substep(model, step.y, o, [x.c_scale[0].get(), x.c_scale[1].get()], h);
                     }
@@ -219,10 +242,12 @@ impl<T: Real> Scheme<T> {
                 // the friction options say.
                 let impulse = x.delta_prev / h;
                 let z_first = (-(self.kz_over_f * x.delta_prev.abs())).exp();
+                let near_stop = self.near_stop(y0, x);
                 for i in 0..self.substeps {
                     let (dy_dt, z_decay) = if i == 0 { (impulse, z_first) } else { (T::ZERO, T::ONE) };
                     let o = x.pwm.next(cfg.valve_timing, opening, self.substeps);
-                    let step = Substep { y: y0, dy_dt, speed: dy_dt.abs(), z_decay, z_drive: None, opening: o };
+                    let step =
+                        Substep { y: y0, dy_dt, speed: dy_dt.abs(), z_decay, z_drive: None, opening: o, near_stop };
                     if let Some(r) = reg.as_deref_mut() {
                         r.substep(model, y0, o, [x.c_scale[0].get(), x.c_scale[1].get()], h);
                     }
@@ -230,6 +255,21 @@ impl<T: Real> Scheme<T> {
                 }
             }
         }
+    }
+
+    /// Whether a sample that starts at measured position `y0` with the estimate `x` may
+    /// touch an end stop within it: `y0` or `y_hat` within [`STOP_REACH`] of one (a sample
+    /// moves either by a fraction of that). Two comparisons per sample; the sub-steps of
+    /// the others skip the stops.
+    #[inline]
+    fn near_stop(&self, y0: T, x: &Integrated<T>) -> bool {
+        if self.stops.is_none() {
+            return false;
+        }
+        let reach = T::from_f64(STOP_REACH);
+        // The reduced order has no y_hat of its own: the measured position is its position.
+        let y_hat = if self.full { x.y_hat.get() } else { y0 };
+        y0.min(y_hat) <= reach || y0.max(y_hat) >= self.y_max - reach
     }
 
     /// The exact decay of `z_hat` over one sub-step at friction speed `speed`:
@@ -281,13 +321,15 @@ impl<T: Real> Scheme<T> {
         let h = self.h;
         let mut y = y0;
         x.pwm.begin_sample(cfg.valve_timing, opening);
+        let near_stop = self.near_stop(y0, x);
         for _ in 0..self.substeps {
             let v = x.v_hat;
             let speed = v.abs();
             let z_decay = self.z_decay(speed);
             // Without a measurement the prediction is the paper's: v_hat drives (18c).
             let o = x.pwm.next(cfg.valve_timing, opening, self.substeps);
-            let step = Substep { y: y + T::HALF * h * v, dy_dt: v, speed, z_decay, z_drive: None, opening: o };
+            let step =
+                Substep { y: y + T::HALF * h * v, dy_dt: v, speed, z_decay, z_drive: None, opening: o, near_stop };
             // The open-loop mass of the least squares follows the valves whatever the position.
             if let Some(r) = reg.as_deref_mut() {
                 r.substep(model, step.y, o, [x.c_scale[0].get(), x.c_scale[1].get()], h);
