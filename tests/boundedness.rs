@@ -285,8 +285,8 @@ fn an_unbounded_friction_state_breaks_the_bound() {
     assert!(result.is_err(), "the free friction state stayed within the bound: the property cannot fail");
 }
 
-/// Bound on the same ratio for the default (least squares, end stops): measured up to 228
-/// over the default 64 cases and 282 over 200, most of it the lag of `y_hat` behind a
+/// Bound on the same ratio for the default (least squares, end stops): measured up to 229
+/// over the default 64 cases and 286 over 200, most of it the lag of `y_hat` behind a
 /// stroke before the least squares have moved a far prior (up to 8 mm against the 1 mm of
 /// the reference error); without the end stops the control exceeds it within the
 /// first cases (8.6e14). About two and a half times the largest bounded measurement.

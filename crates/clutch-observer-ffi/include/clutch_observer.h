@@ -75,15 +75,15 @@
 #define CLUTCH_DUTIES_NON_FINITE 2
 
 /*
- Bytes of a `clutch_observer_t` (the `float` observer). It holds the observer (1768
- bytes on a 32-bit target, 1784 on a 64-bit host, the least-squares adaptation's delay
+ Bytes of a `clutch_observer_t` (the `float` observer). It holds the observer (1752
+ bytes on a 32-bit target, 1776 on a 64-bit host, the least-squares adaptation's delay
  lines and filters among them) and some 300 bytes to spare, so that options added to clutch-observer later do not change
  this interface; a compile-time check fails if the observer outgrows it.
  */
 #define CLUTCH_OBSERVER_SIZE 2048
 
 /*
- Bytes of a `clutch_observer_f64_t` (the `double` observer: 3184 today).
+ Bytes of a `clutch_observer_f64_t` (the `double` observer: 3160 today).
  */
 #define CLUTCH_OBSERVER_F64_SIZE 3584
 

@@ -11,12 +11,12 @@ use crate::estimate::{clutch_estimate, clutch_estimate_f64_t, clutch_estimate_t}
 use crate::fnv::Fnv;
 use crate::ptr::{self, Plain};
 
-/// Bytes of a `clutch_observer_t` (the `float` observer). It holds the observer (1768
-/// bytes on a 32-bit target, 1784 on a 64-bit host, the least-squares adaptation's delay
+/// Bytes of a `clutch_observer_t` (the `float` observer). It holds the observer (1752
+/// bytes on a 32-bit target, 1776 on a 64-bit host, the least-squares adaptation's delay
 /// lines and filters among them) and some 300 bytes to spare, so that options added to clutch-observer later do not change
 /// this interface; a compile-time check fails if the observer outgrows it.
 pub const CLUTCH_OBSERVER_SIZE: usize = 2048;
-/// Bytes of a `clutch_observer_f64_t` (the `double` observer: 3184 today).
+/// Bytes of a `clutch_observer_f64_t` (the `double` observer: 3160 today).
 pub const CLUTCH_OBSERVER_F64_SIZE: usize = 3584;
 /// Alignment of both observers, bytes (that of `uint64_t`, which they are made of).
 pub const CLUTCH_OBSERVER_ALIGN: usize = 8;

@@ -316,23 +316,13 @@ pub(crate) struct RegressionConstants<T> {
     noise_gain: T,
     /// Samples the filters remember (three time constants of one stage).
     memory_samples: u32,
-    /// The end stops `(tolerance, y_max)`, m ([`Config::end_stops`](crate::Config)):
-    /// while the regression's instant is on a stop, the stop's unknown contact force is in
-    /// the balance.
-    stops: Option<(T, T)>,
     /// Projection interval of each parameter, SI.
     lo: [T; REGRESSION_PARAMS],
     hi: [T; REGRESSION_PARAMS],
 }
 
 impl<T: Real> RegressionConstants<T> {
-    pub(crate) fn new(
-        ls: &LeastSquares<T>,
-        kz_over_f: T,
-        ts: T,
-        bounds: ([T; 2], [T; 2], [T; 2]),
-        stops: Option<(T, T)>,
-    ) -> Self {
+    pub(crate) fn new(ls: &LeastSquares<T>, kz_over_f: T, ts: T, bounds: ([T; 2], [T; 2], [T; 2])) -> Self {
         let omega = T::from_f64(core::f64::consts::TAU) * ls.bandwidth;
         let g = T::ONE - (-(omega * ts)).exp();
         let lambda = T::ONE - ts / ls.memory;
@@ -371,7 +361,6 @@ impl<T: Real> RegressionConstants<T> {
             rest_factor: ls.rest_sigmas * T::from_f64(core::f64::consts::SQRT_2),
             noise_gain: T::ONE - (-(ts / T::from_f64(NOISE_TIME))).exp(),
             memory_samples: (ls.settle / (omega * ts)).round_i32().max(0) as u32,
-            stops,
             lo: [th_lo[0], th_lo[1], d_lo, ls.f_range[0]],
             hi: [th_hi[0], th_hi[1], d_hi, ls.f_range[1]],
         }
@@ -516,20 +505,6 @@ impl<T: Real> Regression<T> {
         let settled = self.sliding_for > c.memory_samples;
         let adapt = adapt && (settled || !c.sliding_only);
         let phi = model.basis().phi(y);
-        // On a stop the balance holds the stop's contact force, which nothing measures: the
-        // force filter is fed what the present estimates need to hold the piston there at
-        // rest, so that the filters carry no contact into the samples after it.
-        // The measured position scatters about the stop: its noise widens the tolerance.
-        let on_stop = c.stops.is_some_and(|(tol, y_max)| {
-            let tol = tol + T::from_f64(3.0) * sigma;
-            y <= tol || y >= y_max - tol
-        });
-        let force = if on_stop {
-            let [t1, t2, _, f] = self.estimates(c);
-            phi[0] * t1 + phi[1] * t2 + f * self.z
-        } else {
-            force
-        };
         let signals = [phi[0], phi[1], self.z, force];
         let mut now = [T::ZERO; SIGNALS];
         for ((f, s), o) in self.filters.iter_mut().zip(signals).zip(now.iter_mut()) {
@@ -721,7 +696,7 @@ mod tests {
 
     fn constants(ls: &LeastSquares<f64>) -> RegressionConstants<f64> {
         let p = Params::<f64>::default();
-        RegressionConstants::new(ls, p.k_z / p.f, 1e-3, ([0.01; 2], [100.0; 2], [1.0, 1e5]), None)
+        RegressionConstants::new(ls, p.k_z / p.f, 1e-3, ([0.01; 2], [100.0; 2], [1.0, 1e5]))
     }
 
     #[test]

@@ -103,7 +103,6 @@ impl<T: Real> Observer<T> {
                     T::ONE,
                     cfg.sample_period,
                     ([T::ZERO; 2], [T::ONE; 2], [T::ZERO, T::ONE]),
-                    None,
                 ),
                 [T::ZERO; 4],
                 T::ZERO,

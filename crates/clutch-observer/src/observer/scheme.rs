@@ -90,8 +90,7 @@ impl<T: Real> Scheme<T> {
                     Projection::Box { theta_min, theta_max, d_min, d_max } => (theta_min, theta_max, [d_min, d_max]),
                     Projection::None => ([wide.0; 2], [wide.1; 2], [wide.0, wide.1]),
                 };
-                let stops = cfg.end_stops.map(|tol| (tol, p.y_max));
-                RegressionConstants::new(ls, p.k_z / p.f, cfg.sample_period, bounds, stops)
+                RegressionConstants::new(ls, p.k_z / p.f, cfg.sample_period, bounds)
             }),
         }
     }
