@@ -92,8 +92,8 @@ class Params:
         d: float = ...,
         f: float = ...,
         k_z: float = ...,
-        theta: Tuple[float, float] = ...,
-        knots: Tuple[float, float, float] = ...,
+        theta: Sequence[float] = ...,
+        knots: Sequence[float] = ...,
         y_max: float = ...,
     ) -> Params: ...
     @property
@@ -200,8 +200,8 @@ class ProjectionBox:
     def __new__(
         cls,
         *,
-        theta_min: Tuple[float, float] = ...,
-        theta_max: Tuple[float, float] = ...,
+        theta_min: Sequence[float] = ...,
+        theta_max: Sequence[float] = ...,
         d_min: float = ...,
         d_max: float = ...,
     ) -> ProjectionBox: ...
@@ -384,7 +384,7 @@ class Config:
         dead_zone: float = ...,
         end_stops: Optional[float] = ...,
         sample_period: float = ...,
-        theta0: Tuple[float, float] = ...,
+        theta0: Sequence[float] = ...,
         d0: float = ...,
     ) -> Config: ...
     @staticmethod

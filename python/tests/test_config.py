@@ -40,3 +40,26 @@ def test_configs_travel_as_json_between_python_and_the_program() -> None:
         clutch.load_observers('{"observers": [{"name": "o", "truth": ["load"]}]}')
     with pytest.raises(clutch.ConfigError, match="Config.from_json"):
         clutch.load_observers('{"d0": 3000}')
+
+
+def test_pairs_take_any_sequence_and_arrays_any_real_dtype() -> None:
+    import numpy as np
+
+    assert clutch.Config(theta0=[4, 5]).theta0 == (4.0, 5.0)
+    assert clutch.Config(theta0=np.array([4.0, 5.0])).theta0 == (4.0, 5.0)
+    assert clutch.Params(theta=[3, 4], knots=[0.001, 0.004, 0.009]).theta == (3.0, 4.0)
+    assert clutch.ProjectionBox(theta_min=[0.5, 0.5]).theta_min == (0.5, 0.5)
+    with pytest.raises(TypeError, match=r"(?s)expected 2 numbers.*got \[1, 2, 3\].*theta0"):
+        clutch.Config(theta0=[1, 2, 3])
+    with pytest.raises(TypeError, match="expected 2 numbers"):
+        clutch.Config(theta0="ab")
+    # Integer arrays are converted as integer lists are; other dtypes are refused, named.
+    n = 200
+    y = np.zeros(n, dtype=np.int64)
+    u = np.zeros(n)
+    a = clutch.run_observer(clutch.Config(), y, u, u)
+    b = clutch.run_observer(clutch.Config(), [0] * n, u, u)
+    assert np.array_equal(a.p_hat_a, b.p_hat_a)
+    with pytest.raises(clutch.InputError, match="position has dtype") as info:
+        clutch.run_observer(clutch.Config(), np.zeros(n, dtype=complex), u, u)
+    assert info.value.field == "position"

@@ -82,7 +82,7 @@ def test_float32_is_accepted_and_converted(run: clutch.Run, config: Config) -> N
     "args, kind, field",
     [
         ((np.zeros((3, 2)), np.zeros(3), np.zeros(3)), "shape", "position"),
-        ((np.zeros(3), np.zeros(3, dtype=np.int64), np.zeros(3)), "dtype", "u_supp"),
+        ((np.zeros(3), np.array([None, None, None], dtype=object), np.zeros(3)), "dtype", "u_supp"),
         ((np.zeros(3), np.zeros(3), np.zeros(3, dtype=np.complex128)), "dtype", "u_ex"),
         ((np.zeros(3), np.zeros(4), np.zeros(3)), "length", "u_supp"),
         ((np.zeros(3), np.zeros(3), np.zeros(2)), "length", "u_ex"),

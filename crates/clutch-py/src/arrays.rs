@@ -1,7 +1,7 @@
 //! Numpy conversion, in one place: 1-D float arrays in (float64, or float32 converted;
 //! a plain sequence of floats also works), named arrays out as a `dict`.
 
-use numpy::{PyArray1, PyArrayMethods, PyUntypedArray, PyUntypedArrayMethods};
+use numpy::{PyArray1, PyArrayDescrMethods, PyArrayMethods, PyUntypedArray, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
@@ -11,7 +11,8 @@ use crate::errors::input_error;
 /// the argument name, for the error message.
 ///
 /// # Errors
-/// `clutch.InputError`: not 1-D, a dtype other than float64 or float32, or not numbers.
+/// `clutch.InputError`: not 1-D, a dtype that is not real numbers (complex, bool, object,
+/// strings), or not numbers.
 pub fn floats(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
     if let Ok(arr) = obj.cast::<PyUntypedArray>() {
         if arr.ndim() != 1 {
@@ -24,8 +25,18 @@ pub fn floats(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
         if let Ok(a) = arr.cast::<PyArray1<f32>>() {
             return Ok(a.readonly().as_array().iter().map(|&x| f64::from(x)).collect());
         }
+        // Integers and other real dtypes are converted, as a list of ints is.
+        let kind = arr.dtype().kind();
+        if matches!(kind, b'i' | b'u' | b'f') {
+            let converted = arr.call_method1("astype", ("float64",))?;
+            if let Ok(a) = converted.cast::<PyArray1<f64>>() {
+                return Ok(a.readonly().as_array().to_vec());
+            }
+        }
         let dtype = arr.dtype().str().map(|s| s.to_string()).unwrap_or_default();
-        let msg = format!("{name} has dtype {dtype}; expected float64 (float32 is converted)");
+        let msg = format!(
+            "{name} has dtype {dtype}; expected real numbers (float64, or an integer or float dtype, converted)"
+        );
         return Err(input_error("dtype", name, msg));
     }
     obj.extract::<Vec<f64>>().map_err(|_| {
@@ -161,4 +172,39 @@ pub fn labels(name: &str, obj: &Bound<'_, PyAny>, label_of: impl Fn(u8) -> &'sta
     obj.extract::<Vec<u8>>().map(|v| v.into_iter().map(|c| label_of(c).to_owned()).collect()).map_err(|_| {
         input_error("dtype", name, format!("{name} must be uint8 status codes or a sequence of status labels"))
     })
+}
+
+/// `N` numbers given as any sequence (a tuple, a list, a 1-D numpy array of a real dtype):
+/// the argument type of `theta`, `theta0`, the projection box's bounds and the like.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Numbers<const N: usize>(pub [f64; N]);
+
+impl<const N: usize> Numbers<N> {
+    /// From a tuple-like array (the defaults of the signatures).
+    pub const fn of(values: [f64; N]) -> Self {
+        Self(values)
+    }
+}
+
+impl<'a, 'py, const N: usize> FromPyObject<'a, 'py> for Numbers<N> {
+    type Error = PyErr;
+
+    fn extract(obj: pyo3::Borrowed<'a, 'py, PyAny>) -> PyResult<Self> {
+        let bad = || {
+            pyo3::exceptions::PyTypeError::new_err(format!(
+                "expected {N} numbers (a tuple, a list or a 1-D array), got {}",
+                obj.repr().map(|r| r.to_string()).unwrap_or_else(|_| "an object without a repr".to_owned())
+            ))
+        };
+        if obj.is_instance_of::<pyo3::types::PyString>() {
+            return Err(bad());
+        }
+        let values: Vec<f64> = if obj.cast::<PyUntypedArray>().is_ok() {
+            floats("value", &obj.to_owned()).map_err(|_| bad())?
+        } else {
+            obj.extract().map_err(|_| bad())?
+        };
+        let values: [f64; N] = values.try_into().map_err(|_| bad())?;
+        Ok(Self(values))
+    }
 }

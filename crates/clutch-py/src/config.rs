@@ -13,6 +13,7 @@ use clutch_observer::{
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
+use crate::arrays::Numbers;
 use crate::errors::{config_error, config_option_error};
 use crate::options::{ExtraAdaptation, Friction, Leakage, LeastSquares};
 use crate::params::{Gains, Params};
@@ -131,10 +132,11 @@ impl Rebuild for ProjectionBox {
 
 rebuild_methods!(ProjectionBox {
     #[new]
-    #[pyo3(signature = (*, theta_min = (DEFAULT_THETA_MIN[0], DEFAULT_THETA_MIN[1]),
-        theta_max = (DEFAULT_THETA_MAX[0], DEFAULT_THETA_MAX[1]), d_min = DEFAULT_D_MIN, d_max = DEFAULT_D_MAX))]
-    fn new(theta_min: (f64, f64), theta_max: (f64, f64), d_min: f64, d_max: f64) -> PyResult<Self> {
-        let b = Self { theta_min, theta_max, d_min, d_max };
+    #[pyo3(signature = (*, theta_min = Numbers::of(DEFAULT_THETA_MIN),
+        theta_max = Numbers::of(DEFAULT_THETA_MAX), d_min = DEFAULT_D_MIN, d_max = DEFAULT_D_MAX))]
+    fn new(theta_min: Numbers<2>, theta_max: Numbers<2>, d_min: f64, d_max: f64) -> PyResult<Self> {
+        let pair = |n: Numbers<2>| (n.0[0], n.0[1]);
+        let b = Self { theta_min: pair(theta_min), theta_max: pair(theta_max), d_min, d_max };
         check(b.rust().validate())?;
         Ok(b)
     }
@@ -335,7 +337,7 @@ rebuild_methods!(Config {
         projection = ProjectionBox::from_rust(base().projection), input = InputPolicy(base().input),
         friction = Friction(base().friction), extra_adaptation = ExtraAdaptation(base().extra_adaptation),
         leakage = Leakage(base().leakage), dead_zone = base().dead_zone, end_stops = base().end_stops,
-        sample_period = base().sample_period, theta0 = (base().theta0[0], base().theta0[1]), d0 = base().d0))]
+        sample_period = base().sample_period, theta0 = Numbers::of(base().theta0), d0 = base().d0))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         params: Params,
@@ -356,7 +358,7 @@ rebuild_methods!(Config {
         dead_zone: f64,
         end_stops: Option<f64>,
         sample_period: f64,
-        theta0: (f64, f64),
+        theta0: Numbers<2>,
         d0: f64,
     ) -> PyResult<Self> {
         let order: Order = by_name("order", order, order.parse())?;
@@ -378,7 +380,7 @@ rebuild_methods!(Config {
             dead_zone,
             end_stops,
             sample_period,
-            theta0: [theta0.0, theta0.1],
+            theta0: theta0.0,
             d0,
         })
     }

@@ -6,6 +6,7 @@ use clutch_observer::Gains as RustGains;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
+use crate::arrays::Numbers;
 use crate::errors::{config_error, param_error};
 use crate::rebuild::{kwargs, rebuild_methods, Rebuild};
 
@@ -38,18 +39,18 @@ rebuild_methods!(Params {
     #[pyo3(signature = (*, m = d().m, a_a = d().a_a, a_b = d().a_b, a_0 = d().a_0, v_a0 = d().v_a0,
         v_b0 = d().v_b0, p_0 = d().p_0, p_s = d().p_s, t_0 = d().t_0, r = d().r, rho_0 = d().rho_0,
         c_supp = d().c_supp, c_ex = d().c_ex, c_r = d().c_r, r_0 = d().r_0, r_1 = d().r_1, d = d().d,
-        f = d().f, k_z = d().k_z, theta = (d().theta[0], d().theta[1]), knots = (d().knots[0], d().knots[1], d().knots[2]),
+        f = d().f, k_z = d().k_z, theta = Numbers::of(d().theta), knots = Numbers::of(d().knots),
         y_max = d().y_max))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         m: f64, a_a: f64, a_b: f64, a_0: f64, v_a0: f64, v_b0: f64, p_0: f64, p_s: f64, t_0: f64, r: f64,
         rho_0: f64, c_supp: f64, c_ex: f64, c_r: f64, r_0: f64, r_1: f64, d: f64, f: f64, k_z: f64,
-        theta: (f64, f64), knots: (f64, f64, f64), y_max: f64,
+        theta: Numbers<2>, knots: Numbers<3>, y_max: f64,
     ) -> PyResult<Self> {
         let p = RustParams {
             m, a_a, a_b, a_0, v_a0, v_b0, p_0, p_s, t_0, r, rho_0, c_supp, c_ex, c_r, r_0, r_1, d, f, k_z,
-            theta: [theta.0, theta.1],
-            knots: [knots.0, knots.1, knots.2],
+            theta: theta.0,
+            knots: knots.0,
             y_max,
         };
         p.validate().map_err(|e| param_error(&e))?;
