@@ -17,11 +17,10 @@ exception                 raised for (Rust type)                     ``kind`` va
                                                                      ``out_of_range``,
                                                                      ``unknown_option``
 :class:`ConfigError`      ``clutch_observer::ConfigError``: gains,   ``gain``,
-                          settings or first sample the observer      ``gamma_not_positive_definite``,
-                          cannot use (its ``Params`` variant raises  ``out_of_range``,
+                          settings the observer cannot use (its      ``gamma_not_positive_definite``,
+                          ``Params`` variant raises                  ``out_of_range``,
                           :class:`ParamError`); also a repeated      ``initial_outside_box``,
                           observer name                              ``euler_unstable``,
-                                                                     ``first_sample``,
                                                                      ``unknown_option``,
                                                                      ``state_mismatch``,
                                                                      ``duplicate_name``
@@ -35,7 +34,11 @@ exception                 raised for (Rust type)                     ``kind`` va
                                                                      ``encode``, ``same_file``
                                                                      ``column_length``
 :class:`InputError`       arrays handed to the binding: wrong        ``shape``, ``dtype``,
-                          dimension, dtype, unequal lengths, empty   ``length``, ``empty``
+                          dimension, dtype, unequal lengths, empty;  ``length``, ``empty``,
+                          a first position the observer cannot       ``first_sample``,
+                          start from; a log or columns that cannot   ``value``, ``unknown``,
+                          be read (:func:`read_csv`,                 ``missing``
+                          :func:`write_recording`)
 ========================  =========================================  =====================
 
 Failures of the operating system (a missing file, no permission, a full disk) raise the

@@ -98,12 +98,15 @@ def test_bad_arrays_raise_input_error(config: Config, args: tuple, kind: str, fi
     assert field in str(info.value)
 
 
-def test_unusable_first_sample_raises_config_error(config: Config) -> None:
-    with pytest.raises(clutch.ConfigError) as info:
+def test_unusable_first_sample_raises_input_error(config: Config) -> None:
+    # The data, not the configuration, is at fault: an InputError naming the position.
+    with pytest.raises(clutch.InputError) as info:
         run_observer(config, [0.5, 0.0], [0.0, 0.0], [0.0, 0.0])
-    assert info.value.kind == "first_sample"
-    with pytest.raises(clutch.ConfigError):
+    assert info.value.kind == "first_sample" and info.value.field == "position"
+    with pytest.raises(clutch.InputError):
         Observer(config, float("nan"))
+    with pytest.raises(clutch.InputError, match="first position sample NaN"):
+        run_observer(config, [float("nan"), 0.0], [0.0, 0.0], [0.0, 0.0])
 
 
 def test_state_snapshot_restore_and_pickle(run: clutch.Run, config: Config) -> None:

@@ -58,7 +58,8 @@ fn config_error_with_message(e: &ConfigError, message: String) -> PyErr {
         ConfigError::GammaNotPositiveDefinite { .. } => ("gamma_not_positive_definite", Some("gamma")),
         ConfigError::OutOfRange { field, .. } => ("out_of_range", Some(*field)),
         ConfigError::InitialOutsideBox { field, .. } => ("initial_outside_box", Some(*field)),
-        ConfigError::FirstSample { .. } => ("first_sample", Some("position")),
+        // The data, not the configuration: the first position cannot start the observer.
+        ConfigError::FirstSample { .. } => return input_error("first_sample", "position", message),
         ConfigError::EulerUnstable { field, .. } => ("euler_unstable", Some(*field)),
         _ => ("other", None),
     };
