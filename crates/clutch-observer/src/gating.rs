@@ -330,6 +330,25 @@ mod tests {
     }
 
     #[test]
+    fn the_smallest_window_opens_with_its_second_position() {
+        // A window of 2 compares the last position with the one before: open as soon as
+        // two are held, by the running sums and by summing anew alike.
+        for window in [2u16, 0] {
+            let mut h = History::new(window);
+            h.push(0.0f64);
+            assert_eq!(h.travel_sum(2), None, "history for {window}");
+            h.push(7.0 * GATE_QUANTUM);
+            assert_eq!(h.travel_sum(2), Some(7), "history for {window}");
+            assert!(h.travelled(2, 7.0 * GATE_QUANTUM) && !h.travelled(2, 8.0 * GATE_QUANTUM));
+        }
+        // A window of 0 or 1 has no halves to compare.
+        let mut h = History::new(2);
+        h.push(0.0f64);
+        h.push(1e-3f64);
+        assert_eq!((h.travel_sum(0), h.travel_sum(1)), (None, None));
+    }
+
+    #[test]
     fn running_sums_equal_summing_anew() {
         // Brute force over random positions and every window the rule allows.
         let mut rng = clutch_model::Rng::new(5, 0);

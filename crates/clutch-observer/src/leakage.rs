@@ -67,3 +67,34 @@ impl<T: Real> Leakage<T> {
         self.theta > T::ZERO || self.d > T::ZERO || self.extra > T::ZERO
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn any_rate_alone_switches_the_leakage_on() {
+        assert!(!Leakage::<f64>::default().any());
+        for (theta, d, extra) in [(0.1, 0.0, 0.0), (0.0, 0.1, 0.0), (0.0, 0.0, 0.1)] {
+            assert!(Leakage { theta, d, extra }.any(), "{theta} {d} {extra}");
+        }
+        // The f32 form decides alike.
+        assert!(Leakage { theta: 0.0, d: 0.0, extra: 1e-3 }.cast::<f32>().any());
+    }
+
+    #[test]
+    fn validate_names_the_rate_outside_its_range() {
+        assert!(Leakage::<f64>::default().validate().is_ok());
+        assert!(Leakage { theta: 100.0, d: 0.0, extra: 50.0 }.validate().is_ok());
+        for (l, field) in [
+            (Leakage { theta: -0.1, d: 0.0, extra: 0.0 }, "leakage.theta"),
+            (Leakage { theta: 0.0, d: 100.5, extra: 0.0 }, "leakage.d"),
+            (Leakage { theta: 0.0, d: 0.0, extra: f64::NAN }, "leakage.extra"),
+        ] {
+            match l.validate() {
+                Err(ConfigError::OutOfRange { field: f, .. }) => assert_eq!(f, field),
+                other => panic!("{l:?}: {other:?}"),
+            }
+        }
+    }
+}

@@ -125,3 +125,35 @@ impl<T: Real> Projection<T> {
         Ok(())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn field_of(p: Projection<f64>) -> Option<&'static str> {
+        match p.validate() {
+            Ok(()) => None,
+            Err(ConfigError::OutOfRange { field, .. }) => Some(field),
+            Err(e) => panic!("{p:?}: {e:?}"),
+        }
+    }
+
+    #[test]
+    fn validate_refuses_a_box_upside_down_or_outside_the_ranges() {
+        let b = |theta_min: [f64; 2], theta_max: [f64; 2], d_min: f64, d_max: f64| Projection::Box {
+            theta_min,
+            theta_max,
+            d_min,
+            d_max,
+        };
+        assert_eq!(field_of(Projection::default()), None);
+        assert_eq!(field_of(Projection::None), None);
+        assert_eq!(field_of(b([1.0, 1.0], [1.0, 1.0], 5.0, 5.0)), None, "a point is a box");
+        assert_eq!(field_of(b([2.0, 1.0], [1.0, 9.0], 1.0, 9.0)), Some("projection.theta_max"));
+        assert_eq!(field_of(b([1.0, 2.0], [9.0, 1.0], 1.0, 9.0)), Some("projection.theta_max"));
+        assert_eq!(field_of(b([f64::NAN, 1.0], [9.0, 9.0], 1.0, 9.0)), Some("projection.theta_min"));
+        assert_eq!(field_of(b([1.0, 1.0], [9.0, 9.0], -1.0, 9.0)), Some("projection.d_min"));
+        assert_eq!(field_of(b([1.0, 1.0], [9.0, 9.0], 10.0, 9.0)), Some("projection.d_max"));
+        assert_eq!(field_of(b([1.0, 1.0], [9.0, 9.0], 1.0, 2e12)), Some("projection.d_max"));
+    }
+}
