@@ -775,3 +775,56 @@ fn travel_gating_is_on_in_slow_motion_and_off_at_standstill_with_noise() {
     assert!(on_slow > 0.99, "{on_slow}");
     assert!(on_still < 0.005, "{on_still}");
 }
+
+#[test]
+fn leakage_pulls_each_parameter_toward_the_nominal_at_its_own_rate() {
+    // The gradient laws with vanishing gains, so that only the leakage moves the estimates:
+    // over a sample of N Euler sub-steps of h each, x_hat - x_nominal shrinks by the factor
+    // (1 - h sigma)^N, each parameter at its own rate. The nominal F and conductance scales
+    // are where those estimates start: they must not move at all.
+    let d = Config::default();
+    let tiny = 1e-12;
+    let p = d.params;
+    let (sigma_theta, sigma_d, sigma_extra) = (0.5, 2.0, 1.0);
+    let cfg = Config {
+        adaptation: clutch_observer::Adaptation::Gradient,
+        gating: clutch_observer::Gating::Always,
+        gains: clutch_observer::Gains { gamma: [[tiny, 0.0], [0.0, tiny]], gamma_d: tiny, ..d.gains },
+        leakage: clutch_observer::Leakage { theta: sigma_theta, d: sigma_d, extra: sigma_extra },
+        extra_adaptation: clutch_observer::ExtraAdaptation {
+            coulomb: Some(clutch_observer::Law { gain: tiny, min: 150.0, max: 600.0 }),
+            conductances: Some(clutch_observer::Law { gain: tiny, min: 0.5, max: 2.0 }),
+        },
+        theta0: [p.theta[0] + 1.0, p.theta[1] - 2.0],
+        d0: p.d + 400.0,
+        ..d
+    };
+    let n = f64::from(cfg.discretisation.substeps());
+    let h = cfg.sample_period / n;
+    let rest = clutch_observer::Sample { position: 0.0, duties: Duties::CLOSED };
+    let mut obs = Observer::new(cfg, rest).unwrap();
+    let mut adapted = 0i32;
+    for _ in 0..300 {
+        let e = obs.update(&rest);
+        adapted += i32::from(e.adapting);
+    }
+    assert!(adapted > 100, "the leakage ran in {adapted} samples only");
+    let e = obs.estimate();
+    let shrink = |sigma: f64| (1.0 - h * sigma).powf(n * f64::from(adapted));
+    let want_theta = [p.theta[0] + 1.0 * shrink(sigma_theta), p.theta[1] - 2.0 * shrink(sigma_theta)];
+    let want_d = p.d + 400.0 * shrink(sigma_d);
+    for i in 0..2 {
+        assert!(
+            (e.theta_hat[i] - want_theta[i]).abs() < 1e-6,
+            "theta_hat[{i}] {} against {}",
+            e.theta_hat[i],
+            want_theta[i]
+        );
+    }
+    assert!((e.d_hat - want_d).abs() < 1e-3, "D_hat {} against {want_d}", e.d_hat);
+    assert!((e.f_hat - p.f).abs() < 1e-9, "F_hat {} left the nominal {}", e.f_hat, p.f);
+    assert!(e.c_scale.iter().all(|s| (s - 1.0).abs() < 1e-12), "scales {:?} left 1", e.c_scale);
+    // The rates differ, so the distances shrank by different factors: a rate taken from
+    // another parameter would show.
+    assert!((shrink(sigma_theta) - shrink(sigma_d)).abs() > 0.05);
+}
