@@ -42,4 +42,22 @@ if [ "$status" -eq 5 ]; then
   echo "pytest collected no tests" >&2
   exit 1
 fi
-exit "$status"
+if [ "$status" -ne 0 ]; then
+  exit "$status"
+fi
+
+step "python: one abi3 wheel (maturin build --release), installed into a clean environment"
+# What a team builds once and installs everywhere (README: pip install dist/clutch-*.whl).
+rm -rf dist .venv-wheel
+"$VENV/bin/maturin" build --release --quiet --out dist
+wheel=$(ls dist/clutch-*-abi3-*.whl)
+"$PYTHON" -m venv .venv-wheel
+.venv-wheel/bin/python -m pip install --quiet --disable-pip-version-check "$wheel"
+(cd /tmp && "$OLDPWD/.venv-wheel/bin/python" -c '
+import clutch, numpy as np
+run = clutch.simulate(clutch.Scenario.realistic(duration=2.0))
+est = clutch.run_observer(clutch.Config(), run.y_meas, run.u_supp, run.u_ex)
+assert np.isfinite(est.p_hat_a).all() and clutch.__file__.find(".venv-wheel") >= 0, clutch.__file__
+print("wheel", clutch.__version__, "imports and runs from", clutch.__file__)
+')
+rm -rf .venv-wheel
