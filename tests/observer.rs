@@ -813,13 +813,8 @@ fn leakage_pulls_each_parameter_toward_the_nominal_at_its_own_rate() {
     let shrink = |sigma: f64| (1.0 - h * sigma).powf(n * f64::from(adapted));
     let want_theta = [p.theta[0] + 1.0 * shrink(sigma_theta), p.theta[1] - 2.0 * shrink(sigma_theta)];
     let want_d = p.d + 400.0 * shrink(sigma_d);
-    for i in 0..2 {
-        assert!(
-            (e.theta_hat[i] - want_theta[i]).abs() < 1e-6,
-            "theta_hat[{i}] {} against {}",
-            e.theta_hat[i],
-            want_theta[i]
-        );
+    for (i, (got, want)) in e.theta_hat.iter().zip(want_theta).enumerate() {
+        assert!((got - want).abs() < 1e-6, "theta_hat[{i}] {got} against {want}");
     }
     assert!((e.d_hat - want_d).abs() < 1e-3, "D_hat {} against {want_d}", e.d_hat);
     assert!((e.f_hat - p.f).abs() < 1e-9, "F_hat {} left the nominal {}", e.f_hat, p.f);
