@@ -254,34 +254,33 @@ fn run_config(c: &Case, cfg: Config<f64>, bounded_z: bool) -> Result<f64, TestCa
 /// bounded measurement.
 const V_RATIO_BOUND: f64 = 150.0;
 
-#[test]
-fn the_robust_laws_keep_estimates_parameters_and_v_bounded() {
+/// Runs `ratio` on every case and checks it against `bound`: the result of the property
+/// (the first case over the bound, shrunk) and the largest ratio seen.
+fn ratios(bound: f64, ratio: impl Fn(&Case) -> Result<f64, TestCaseError>) -> (Result<(), String>, f64) {
     let mut runner = runner();
     let worst = std::cell::Cell::new(0.0f64);
-    runner
-        .run(&case(), |c| {
-            let r = run(&c, false)?;
-            worst.set(worst.get().max(r));
-            prop_assert!(r <= V_RATIO_BOUND, "max V / reference = {r} for {c:?}");
-            Ok(())
-        })
-        .unwrap();
-    println!("largest max V / max(V(0), V_1) over {} runs of 20 s: {:.3}", cases(), worst.get());
+    let result = runner.run(&case(), |c| {
+        let r = ratio(&c)?;
+        worst.set(worst.get().max(r));
+        prop_assert!(r <= bound, "max V / reference = {r} for {c:?}");
+        Ok(())
+    });
+    (result.map_err(|e| e.to_string()), worst.get())
+}
+
+#[test]
+fn the_robust_laws_keep_estimates_parameters_and_v_bounded() {
+    let (result, worst) = ratios(V_RATIO_BOUND, |c| run(c, false));
+    println!("largest max V / max(V(0), V_1) over {} runs of 20 s: {worst:.3}", cases());
+    result.unwrap();
 }
 
 #[test]
 fn an_unbounded_friction_state_breaks_the_bound() {
     // Control: the same runs with the friction state left free, which the study found to
     // diverge with the filtered speed; the property must catch it.
-    let mut runner = runner();
-    let worst = std::cell::Cell::new(0.0f64);
-    let result = runner.run(&case(), |c| {
-        let r = run(&c, true)?;
-        worst.set(worst.get().max(r));
-        prop_assert!(r <= V_RATIO_BOUND, "max V / reference = {r}");
-        Ok(())
-    });
-    println!("free friction state: largest max V / reference {:.3}", worst.get());
+    let (result, worst) = ratios(V_RATIO_BOUND, |c| run(c, true));
+    println!("free friction state: largest max V / reference {worst:.3}");
     assert!(result.is_err(), "the free friction state stayed within the bound: the property cannot fail");
 }
 
@@ -297,17 +296,9 @@ fn the_default_least_squares_with_end_stops_stay_bounded() {
     // The default observer (least squares, end stops) on the same inputs: random duties that
     // hold the piston on its stops for hundreds of milliseconds against pressures its load
     // cannot balance, from the case's random prior.
-    let mut runner = runner();
-    let worst = std::cell::Cell::new(0.0f64);
-    runner
-        .run(&case(), |c| {
-            let r = run_config(&c, default_config(&c), true)?;
-            worst.set(worst.get().max(r));
-            prop_assert!(r <= DEFAULT_V_RATIO_BOUND, "max V / reference = {r} for {c:?}");
-            Ok(())
-        })
-        .unwrap();
-    println!("default: largest max V / max(V(0), V_1) over {} runs of 20 s: {:.3}", cases(), worst.get());
+    let (result, worst) = ratios(DEFAULT_V_RATIO_BOUND, |c| run_config(c, default_config(c), true));
+    println!("default: largest max V / max(V(0), V_1) over {} runs of 20 s: {worst:.3}", cases());
+    result.unwrap();
 }
 
 #[test]
@@ -315,14 +306,8 @@ fn the_default_without_end_stops_breaks_the_bound() {
     // Control: without the stops in its model, the default's v_hat accelerates at the full
     // net force while the stop holds the piston, y_hat leaves the measurement until the jump
     // check refuses it, and the observer runs open loop: the property must catch it.
-    let mut runner = runner();
-    let worst = std::cell::Cell::new(0.0f64);
-    let result = runner.run(&case(), |c| {
-        let r = run_config(&c, Config { end_stops: None, ..default_config(&c) }, true)?;
-        worst.set(worst.get().max(r));
-        prop_assert!(r <= DEFAULT_V_RATIO_BOUND, "max V / reference = {r}");
-        Ok(())
-    });
-    println!("default without end stops: largest max V / reference {:.3}", worst.get());
+    let (result, worst) =
+        ratios(DEFAULT_V_RATIO_BOUND, |c| run_config(c, Config { end_stops: None, ..default_config(c) }, true));
+    println!("default without end stops: largest max V / reference {worst:.3}");
     assert!(result.is_err(), "the default without end stops stayed within the bound: the property cannot fail");
 }

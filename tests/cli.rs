@@ -1034,6 +1034,19 @@ fn record_at(bytes: &[u8], opcode: u8) -> usize {
     at
 }
 
+/// 500 JSON measurements on a `/measurements` channel of another writer, and the end of
+/// its file.
+fn json_measurements<W: std::io::Write + std::io::Seek>(w: &mut mcap::Writer<W>) {
+    let channel = w.add_channel(0, "/measurements", "json", &Default::default()).unwrap();
+    for i in 0..500u32 {
+        let header =
+            mcap::records::MessageHeader { channel_id: channel, sequence: i, log_time: i.into(), publish_time: 0 };
+        let m = format!(r#"{{"t": {}, "position": 0.001, "u_supp": 0.5, "u_ex": 0}}"#, f64::from(i) * 1e-3);
+        w.write_to_known_channel(&header, m.as_bytes()).unwrap();
+    }
+    w.finish().unwrap();
+}
+
 #[test]
 fn files_without_crcs_are_said_to_be_unchecked_and_metadata_damage_fails_every_command() {
     let d = empty_dir("crcs");
@@ -1044,14 +1057,7 @@ fn files_without_crcs_are_said_to_be_unchecked_and_metadata_damage_fails_every_c
         .calculate_data_section_crc(false)
         .calculate_summary_section_crc(false);
     let mut w = options.clone().create(std::io::BufWriter::new(std::fs::File::create(&path).unwrap())).unwrap();
-    let channel = w.add_channel(0, "/measurements", "json", &Default::default()).unwrap();
-    for i in 0..500u32 {
-        let header =
-            mcap::records::MessageHeader { channel_id: channel, sequence: i, log_time: i.into(), publish_time: 0 };
-        let m = format!(r#"{{"t": {}, "position": 0.001, "u_supp": 0.5, "u_ex": 0}}"#, f64::from(i) * 1e-3);
-        w.write_to_known_channel(&header, m.as_bytes()).unwrap();
-    }
-    w.finish().unwrap();
+    json_measurements(&mut w);
     let p = path.to_str().unwrap();
     let out = d.join("out.mcap");
     for args in [&["report", p][..], &["replay", p, "--out", out.to_str().unwrap(), "-q"]] {
@@ -1075,14 +1081,7 @@ fn files_without_crcs_are_said_to_be_unchecked_and_metadata_damage_fails_every_c
     for index in &summary.metadata_indexes {
         w.write_metadata(&mcap::read::metadata(&ours, index).unwrap()).unwrap();
     }
-    let channel = w.add_channel(0, "/measurements", "json", &Default::default()).unwrap();
-    for i in 0..500u32 {
-        let header =
-            mcap::records::MessageHeader { channel_id: channel, sequence: i, log_time: i.into(), publish_time: 0 };
-        let m = format!(r#"{{"t": {}, "position": 0.001, "u_supp": 0.5, "u_ex": 0}}"#, f64::from(i) * 1e-3);
-        w.write_to_known_channel(&header, m.as_bytes()).unwrap();
-    }
-    w.finish().unwrap();
+    json_measurements(&mut w);
     let o = clutch(&["report", with_md.to_str().unwrap()]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(stderr(&o).contains("stores no CRC over its messages"), "{}", stderr(&o));
