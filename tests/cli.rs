@@ -582,7 +582,11 @@ fn study_arguments_are_checked_before_anything_runs() {
     assert_clean_failure(&with(&["--scenarios", "clean,clean"]), 1, "used twice");
     assert_clean_failure(&with(&["--scenarios", "clean@kalman"]), 1, "kalman");
     assert_clean_failure(&with(&["--threads", "0"]), 1, "at least one thread");
-    assert_clean_failure(&with(&["--out", md.to_str().unwrap(), "--json", md.to_str().unwrap()]), 1, "is also --out");
+    assert_clean_failure(
+        &with(&["--out", md.to_str().unwrap(), "--json", md.to_str().unwrap()]),
+        1,
+        "is the file of --out",
+    );
     assert!(names(&d).is_empty(), "{:?}", names(&d));
 }
 
@@ -964,7 +968,10 @@ fn every_output_of_study_and_reproduce_is_planned_and_replaced_only_on_success()
     let with = |extra: &[&str]| run(&[&study[..], extra].concat());
     // No output may be another, however it is spelt; nothing is created on a refusal.
     let clashes = [
-        (["--record-dir", "rec", "--out", "rec/realistic-seed1.mcap"], "is also the recording of realistic seed 1"),
+        (
+            ["--record-dir", "rec", "--out", "rec/realistic-seed1.mcap"],
+            "is the file of the recording of realistic seed 1",
+        ),
         (["--record-dir", "rec", "--json", "./rec/../rec/realistic-seed1.mcap"], "is the file of the recording"),
         (["--out", "t.md", "--json", "./t.md"], "is the file of --out t.md"),
     ];

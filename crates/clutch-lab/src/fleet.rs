@@ -153,6 +153,7 @@ pub fn output_paths(inputs: &[PathBuf], out_dir: &Path) -> Result<Vec<PathBuf>, 
 }
 
 pub use clutch_recording::output::names_one_file;
+use clutch_recording::output::OutputPlan;
 
 /// What a fleet replay will do, checked before anything is written: the inputs the
 /// arguments name ([`resolve_inputs`]), the output of each in the folder
@@ -186,25 +187,19 @@ impl FleetPlan {
     /// # Errors
     /// [`FleetError::ReportPath`] naming the first clash.
     pub fn check_reports(&self, reports: &[(&str, &Path)]) -> Result<(), FleetError> {
-        for (k, &(option, path)) in reports.iter().enumerate() {
-            let input =
-                self.inputs.iter().find(|i| names_one_file(i, path)).map(|i| format!("the input {}", i.display()));
-            let output = || {
-                self.inputs
-                    .iter()
-                    .zip(&self.outputs)
-                    .find(|(_, o)| names_one_file(o, path))
-                    .map(|(i, o)| format!("the output {} of {}", o.display(), i.display()))
-            };
-            let report = || {
-                reports[..k]
-                    .iter()
-                    .find(|(_, p)| names_one_file(p, path))
-                    .map(|(other, p)| format!("the file of {other} {}", p.display()))
-            };
-            if let Some(clash) = input.or_else(output).or_else(report) {
-                return Err(FleetError::ReportPath { option: option.to_owned(), path: path.to_owned(), clash });
-            }
+        let mut plan = OutputPlan::new();
+        for input in &self.inputs {
+            plan.input(input);
+        }
+        for (input, output) in self.inputs.iter().zip(&self.outputs) {
+            plan.known(format!("the output {} of {}", output.display(), input.display()), output);
+        }
+        for &(option, path) in reports {
+            plan.output(option, path).map_err(|c| FleetError::ReportPath {
+                option: c.what,
+                path: c.path,
+                clash: c.clash,
+            })?;
         }
         Ok(())
     }

@@ -95,10 +95,9 @@ pub fn names_one_file(a: &Path, b: &Path) -> bool {
 /// that a clash is a usage error before a file is opened, never a file replaced.
 #[derive(Debug, Clone, Default, PartialEq, Eq)]
 pub struct OutputPlan {
-    /// The inputs, with what names them (`the input`, ...).
-    inputs: Vec<(String, PathBuf)>,
-    /// The outputs, with the option or role that names them.
-    outputs: Vec<(String, PathBuf)>,
+    /// Every file in the plan, with what it is, as a clash would name it (`the input
+    /// in.mcap`, `the file of --out t.md`).
+    files: Vec<(String, PathBuf)>,
 }
 
 /// An output of an [`OutputPlan`] that names a file the plan already holds.
@@ -121,40 +120,27 @@ impl OutputPlan {
 
     /// Adds a file the command reads.
     pub fn input(&mut self, path: impl Into<PathBuf>) {
-        self.inputs.push(("the input".to_owned(), path.into()));
+        let path = path.into();
+        self.known(format!("the input {}", path.display()), path);
     }
 
-    /// Adds a file the command writes, refused if it names an input or an output already
-    /// in the plan.
+    /// Adds a file described as `description` that is checked elsewhere (a fleet's outputs,
+    /// each against its input by the replay): later outputs may not name it.
+    pub fn known(&mut self, description: impl Into<String>, path: impl Into<PathBuf>) {
+        self.files.push((description.into(), path.into()));
+    }
+
+    /// Adds a file the command writes, refused if it names a file already in the plan.
     ///
     /// # Errors
     /// [`PlanClash`] naming the first file it clashes with.
     pub fn output(&mut self, what: impl Into<String>, path: impl Into<PathBuf>) -> Result<(), PlanClash> {
         let (what, path) = (what.into(), path.into());
-        let clash = self
-            .inputs
-            .iter()
-            .find(|(_, p)| names_one_file(p, &path))
-            .map(|(role, p)| format!("{role} {}", p.display()))
-            .or_else(|| {
-                self.outputs.iter().find(|(_, p)| names_one_file(p, &path)).map(|(other, p)| {
-                    if *p == path {
-                        format!("also {other}")
-                    } else {
-                        format!("the file of {other} {}", p.display())
-                    }
-                })
-            });
-        if let Some(clash) = clash {
-            return Err(PlanClash { what, path, clash });
+        if let Some((clash, _)) = self.files.iter().find(|(_, p)| names_one_file(p, &path)) {
+            return Err(PlanClash { what, path, clash: clash.clone() });
         }
-        self.outputs.push((what, path));
+        self.files.push((format!("the file of {what} {}", path.display()), path));
         Ok(())
-    }
-
-    /// The outputs, in the order they were added.
-    pub fn outputs(&self) -> impl Iterator<Item = &Path> {
-        self.outputs.iter().map(|(_, p)| p.as_path())
     }
 }
 
