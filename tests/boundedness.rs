@@ -229,7 +229,8 @@ fn run_config(c: &Case, cfg: Config<f64>, bounded_z: bool) -> Result<f64, TestCa
         }
         prop_assert!(x.is_finite(), "plant left its domain at {k} ms: {x:?}");
         let e = obs.update(&Sample { position: measure(&x, &mut rng), duties: u });
-        prop_assert!(e.is_finite(), "{k} ms: {e:?}");
+        // A state that left the finite numbers is rolled back and flagged: none may be.
+        prop_assert!(!e.status.fault, "{k} ms: {e:?}");
         for (i, th) in e.theta_hat.into_iter().enumerate() {
             prop_assert!((theta_min[i]..=theta_max[i]).contains(&th), "theta_hat {th} at {k} ms");
         }

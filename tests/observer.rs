@@ -328,7 +328,9 @@ fn realistic_scenario_table_v_of_the_paper_configuration() {
                 last.theta_hat[1],
                 last.d_hat
             );
-            assert!(est.iter().all(|e| e.is_finite()));
+            // No sample left the observer non-finite (a fault rolls the state back, so the
+            // estimates themselves are finite whatever happens).
+            assert!(est.iter().all(|e| !e.status.fault));
             means[i] = mean;
         }
         assert!(means[0] < bounds.0 && means[1] < bounds.1, "{means:?}");
@@ -576,7 +578,7 @@ fn dropouts_and_spikes_are_flagged_and_the_estimate_recovers() {
             let expect = if spike { PositionCheck::Jump } else { PositionCheck::NonFinite };
             assert!(out[start..end].iter().all(|e| e.status.position == expect && !e.adapting));
             assert_eq!(out[end - 1].status.stale, !spike && len >= 20);
-            assert!(out.iter().all(|e| e.is_finite()));
+            assert!(out.iter().all(|e| !e.status.fault));
             let dp = |k: usize| (out[k].p_hat_a - reference[k].p_hat_a).abs();
             let dv = |k: usize| (out[k].v_hat - reference[k].v_hat).abs();
             // The states differ at a sample, and the next two: a stop's release one sample
@@ -660,7 +662,7 @@ fn one_hour_with_adaptation_stays_bounded() {
         n += 1;
         for (i, obs) in observers.iter_mut().enumerate() {
             let e = obs.update(&sample(&s));
-            assert!(e.is_finite());
+            assert!(!e.status.fault, "fault at {} s: {e:?}", s.t);
             if s.t > 600.0 {
                 worst_p[i] = worst_p[i].max((e.p_hat_a - s.truth.p_a).abs());
                 for j in 0..2 {
@@ -715,7 +717,11 @@ fn both_orders_accept_every_duty_and_position_combination_on_a_grid() {
             let y = f64::from(i % 100) * 1.5e-4;
             let u = Duties { supp: f64::from(i % 7) / 6.0, ex: f64::from(i % 5) / 4.0 };
             let e = obs.update(&Sample { position: y, duties: u });
-            assert!(e.is_finite());
+            // No fault, and the pressures stay physical: between vacuum and twice the
+            // supply pressure whatever the positions jump to.
+            assert!(!e.status.fault, "{order:?} sample {i}: {e:?}");
+            let p_s = Params::<f64>::default().p_s;
+            assert!(e.p_hat_a > 0.0 && e.p_hat_a < 2.0 * p_s && e.p_hat_b > 0.0 && e.p_hat_b < 2.0 * p_s, "{e:?}");
         }
     }
 }
@@ -868,4 +874,227 @@ fn the_default_friction_drive_blends_the_filtered_rate_into_the_velocity_estimat
         .map(|drive| z(&step(Friction { drive, ..wide })));
     let share = (b - f) / (e - f);
     assert!((0.05..0.35).contains(&share), "{share}: {b} between {f} and {e}");
+}
+
+// ------------------------------------------------------------ hand-computed schemes and laws
+
+/// The robust modifications of the gradient laws as the reference integrates them: leakage
+/// rates `(theta, d, extra)` toward the nominal `Params` (and 1 for the conductance scales),
+/// and the gains `(gamma_F, gamma_C)` of the further laws.
+#[derive(Clone, Copy)]
+struct Laws {
+    leakage: (f64, f64, f64),
+    extra: ExtraGains,
+}
+
+/// One explicit Euler sub-step of length `h` of the full-order observer written out from
+/// docs/design.md §5.1 and the laws' formulas, independently of the crates: the rates at the
+/// sub-step's start, `z_hat` decayed by `z_decay` and driven by `v_hat`, the parameters
+/// moved only if `laws` is given (no projection: the tests keep inside the bounds).
+#[allow(clippy::too_many_arguments)]
+fn reference_substep(
+    p: &Params<f64>,
+    g: &Gains<f64>,
+    x: &ObserverVector<f64>,
+    (y, dy, z_decay): (f64, f64, f64),
+    u: Duties<f64>,
+    laws: Option<Laws>,
+    h: f64,
+) -> ObserverVector<f64> {
+    let extra = laws.map_or((0.0, 0.0), |l| l.extra);
+    let mut d = independent_rhs(p, g, x, y, dy, u, false, extra);
+    let kz = p.k_z / p.f;
+    let mut next = ObserverVector {
+        y_hat: x.y_hat + h * d.y_hat,
+        v_hat: x.v_hat + h * d.v_hat,
+        z_hat: x.z_hat * z_decay + kz * h * x.v_hat,
+        m_hat_a: x.m_hat_a + h * d.m_hat_a,
+        m_hat_b: x.m_hat_b + h * d.m_hat_b,
+        ..*x
+    };
+    if let Some(Laws { leakage: (s_theta, s_d, s_extra), extra: (gamma_f, gamma_c) }) = laws {
+        for i in 0..2 {
+            d.theta_hat[i] -= s_theta * (x.theta_hat[i] - p.theta[i]);
+            d.c_scale[i] -= s_extra * (x.c_scale[i] - 1.0);
+            next.theta_hat[i] = x.theta_hat[i] + h * d.theta_hat[i];
+            if gamma_c > 0.0 {
+                next.c_scale[i] = x.c_scale[i] + h * d.c_scale[i];
+            }
+        }
+        next.d_hat = x.d_hat + h * (d.d_hat - s_d * (x.d_hat - p.d));
+        if gamma_f > 0.0 {
+            next.f_hat = x.f_hat + h * (d.f_hat - s_extra * (x.f_hat - p.f));
+        }
+    }
+    next
+}
+
+/// The observer's vector right after construction at position `y0`, as docs/design.md §5
+/// starts it: at rest, chambers at ambient pressure, the configured initial parameters.
+fn initial_vector(p: &Params<f64>, y0: f64, theta0: [f64; 2], d0: f64) -> ObserverVector<f64> {
+    ObserverVector {
+        y_hat: y0,
+        v_hat: 0.0,
+        z_hat: 0.0,
+        m_hat_a: p.p_0 * (p.v_a0 + p.a_a * y0) / (p.r * p.t_0),
+        m_hat_b: p.p_0 * (p.v_b0 - p.a_b * y0) / (p.r * p.t_0),
+        theta_hat: theta0,
+        d_hat: d0,
+        f_hat: p.f,
+        c_scale: [1.0, 1.0],
+    }
+}
+
+/// A slow supply stroke: positions 1 ms apart that accelerate, so that every interval's
+/// displacement differs from the one before.
+fn stroke(k: u32) -> f64 {
+    2.0e-3 + 2.0e-6 * f64::from(k * k)
+}
+
+#[test]
+fn paper_impulse_steps_match_a_hand_computation() {
+    // Appendix B read literally (docs/design.md §5.2): in each interval the displacement of
+    // the previous one enters the first sub-step as the impulse delta_(k-1) / h with the
+    // exact friction decay exp(-(K_z/F) |delta_(k-1)|), the other sub-steps see dy/dt = 0,
+    // and every sub-step holds the previous position.
+    let p = Params::<f64>::default();
+    let g = Gains::default();
+    let n = 4;
+    let cfg = Config {
+        discretisation: Discretisation::PaperImpulse { substeps: n },
+        gating: Gating::Always,
+        schedule: None,
+        projection: Projection::None,
+        theta0: [3.0, 6.0],
+        d0: 1500.0,
+        ..Config::paper()
+    };
+    let h = cfg.sample_period / f64::from(n);
+    let kz = p.k_z / p.f;
+    let u = Duties { supp: 0.55, ex: 0.0 };
+    let mut obs = Observer::new(cfg, Sample { position: stroke(0), duties: Duties::CLOSED }).unwrap();
+    // The first interval holds the start position, where chamber B is at ambient pressure
+    // exactly: its restriction flow sqrt(1 - (p_0 / p_B)^2) is at the point of infinite
+    // slope, where rounding alone decides the flow. The reference starts from the state
+    // after it; the intervals with an impulse follow.
+    obs.update(&Sample { position: stroke(1), duties: u });
+    let mut x = obs.state().vector();
+    let laws = Some(Laws { leakage: (0.0, 0.0, 0.0), extra: (0.0, 0.0) });
+    let mut delta_prev = stroke(1) - stroke(0);
+    for k in 2..=7 {
+        let (y_prev, y) = (stroke(k - 1), stroke(k));
+        obs.update(&Sample { position: y, duties: u });
+        for i in 0..n {
+            let (dy, z_decay) = if i == 0 { (delta_prev / h, (-kz * f64::abs(delta_prev)).exp()) } else { (0.0, 1.0) };
+            x = reference_substep(&p, &g, &x, (y_prev, dy, z_decay), u, laws, h);
+        }
+        delta_prev = y - y_prev;
+        let got = obs.state().vector();
+        assert!(vec_close(&got, &x), "interval {k}\n{got:?}\n{x:?}");
+    }
+    // The impulse did its work: the friction state and D_hat moved away from their starts.
+    assert!(x.z_hat.abs() > 1e-3 && (x.d_hat - 1500.0).abs() > 1e-3, "{x:?}");
+}
+
+#[test]
+fn gradient_laws_with_leakage_and_the_further_laws_match_a_hand_computation() {
+    // The gradient laws (19)-(20) with the adapted Coulomb level and conductance scales of
+    // extra.rs, each leaking toward a nominal that is not where it starts (theta, D) or
+    // that it soon leaves (F, the scales), over the default Interval scheme: every
+    // parameter's rate is its law's less sigma (x_hat - x_nominal), Euler-integrated.
+    let p = Params::default();
+    let g = Gains::default();
+    let n = 4;
+    let (gamma_f, gamma_c) = (2e6, 300.0);
+    let leakage = (3.0, 5.0, 20.0);
+    let law = |gain, min, max| Some(clutch_observer::Law { gain, min, max });
+    let cfg = Config {
+        discretisation: Discretisation::Interval { substeps: n },
+        gating: Gating::Always,
+        schedule: None,
+        projection: Projection::None,
+        theta0: [3.0, 6.0],
+        d0: 1500.0,
+        leakage: clutch_observer::Leakage { theta: leakage.0, d: leakage.1, extra: leakage.2 },
+        extra_adaptation: clutch_observer::ExtraAdaptation {
+            coulomb: law(gamma_f, 1.0, 1e4),
+            conductances: law(gamma_c, 1e-2, 1e2),
+        },
+        ..Config::paper()
+    };
+    let h = cfg.sample_period / f64::from(n);
+    let kz = p.k_z / p.f;
+    // Both valves open, so that both scales have a flow to adapt on.
+    let u = Duties { supp: 0.7, ex: 0.5 };
+    let mut obs = Observer::new(cfg, Sample { position: stroke(0), duties: Duties::CLOSED }).unwrap();
+    let mut x = initial_vector(&p, stroke(0), [3.0, 6.0], 1500.0);
+    let laws = Some(Laws { leakage, extra: (gamma_f, gamma_c) });
+    for k in 1..=8 {
+        let (y_prev, y) = (stroke(k - 1), stroke(k));
+        let dy = (y - y_prev) / cfg.sample_period;
+        let z_decay = (-kz * dy.abs() * h).exp();
+        obs.update(&Sample { position: y, duties: u });
+        for i in 0..n {
+            let frac = (f64::from(i) + 0.5) / f64::from(n);
+            x = reference_substep(&p, &g, &x, (y_prev + frac * (y - y_prev), dy, z_decay), u, laws, h);
+        }
+        let got = obs.state().vector();
+        assert!(vec_close(&got, &x), "interval {k}\n{got:?}\n{x:?}");
+    }
+    // Every further parameter moved, by more than the tolerance a wrong coefficient hides in.
+    assert!((x.f_hat - p.f).abs() > 1e-2 && x.c_scale.iter().all(|s| (s - 1.0).abs() > 1e-4), "{x:?}");
+    // The same run without the leakage ends elsewhere: the leakage terms are in the check.
+    let mut free = Observer::new(
+        Config { leakage: clutch_observer::Leakage::default(), ..cfg },
+        Sample { position: stroke(0), duties: Duties::CLOSED },
+    )
+    .unwrap();
+    for k in 1..=8 {
+        free.update(&Sample { position: stroke(k), duties: u });
+    }
+    let f = free.state().vector();
+    assert!(!vec_close(&f, &x) && (f.c_scale[0] - x.c_scale[0]).abs() > 1e-6, "{f:?}");
+}
+
+#[test]
+fn the_open_loop_prediction_matches_a_hand_computation() {
+    // A sample without a usable position (docs/design.md §5.8): the interval is predicted
+    // without injection (l_y = 0 and dy/dt = v_hat, so every l (dy/dt - v_hat) vanishes),
+    // without adaptation, the volumes at the position extrapolated with v_hat to each
+    // sub-step's middle, and the extrapolated position is the start of the next interval.
+    let p = Params::default();
+    let n = 4;
+    let cfg = Config {
+        discretisation: Discretisation::Interval { substeps: n },
+        gating: Gating::Always,
+        schedule: None,
+        projection: Projection::None,
+        ..Config::paper()
+    };
+    let h = cfg.sample_period / f64::from(n);
+    let kz = p.k_z / p.f;
+    let u = Duties { supp: 0.6, ex: 0.0 };
+    let mut obs = Observer::new(cfg, Sample { position: stroke(0), duties: Duties::CLOSED }).unwrap();
+    for k in 1..=20 {
+        obs.update(&Sample { position: stroke(k), duties: u });
+    }
+    let mut x = obs.state().vector();
+    // The state moves and y_hat is off the measured position: a kept l_y would show.
+    assert!(x.v_hat.abs() > 1e-3 && (x.y_hat - stroke(20)).abs() > 1e-7, "{x:?}");
+    let no_injection = Gains { l_y: 0.0, ..cfg.gains };
+    let mut y = stroke(20);
+    for _ in 0..2 {
+        let est = obs.update(&Sample { position: f64::NAN, duties: u });
+        assert_eq!(est.status.position, PositionCheck::NonFinite);
+        assert!(!est.adapting && !est.status.fault);
+        for _ in 0..n {
+            let v = x.v_hat;
+            x = reference_substep(&p, &no_injection, &x, (y + 0.5 * h * v, v, (-kz * v.abs() * h).exp()), u, None, h);
+            y += h * v;
+        }
+        let got = obs.state().vector();
+        assert!(vec_close(&got, &x), "\n{got:?}\n{x:?}");
+        // The next interval starts at the extrapolated position.
+        assert!(close(est.p_hat_a, obs.model().pressure_a(x.m_hat_a, y), 1e-12, 0.0), "{} {y}", est.p_hat_a);
+    }
 }

@@ -179,7 +179,7 @@ fn a_loop_closed_on_the_default_observer_stays_stable_and_tracks() {
         let mut n = 0;
         while let Some((s, est)) = run.next_sample() {
             tr.add_sample(&s);
-            assert!(est[0].is_finite());
+            assert!(!est[0].status.fault, "{est:?}");
             n += 1;
         }
         let fed = tr.metrics();

@@ -489,3 +489,59 @@ impl<T: Real> ValidConfig<T> {
         &self.model
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::friction::{FrictionDrive, FrictionSpeed, FrictionState};
+
+    /// `from(name)` for each of `names` gives a choice whose `name()` is that name, each a
+    /// different choice; any other name is refused with the list of `names`.
+    fn round_trip<C: PartialEq + core::fmt::Debug>(
+        names: &[&str],
+        from: impl Fn(&str) -> Result<C, ConfigError>,
+        name: impl Fn(&C) -> &'static str,
+    ) {
+        for (i, n) in names.iter().enumerate() {
+            let c = from(n).unwrap();
+            assert_eq!(name(&c), *n);
+            for other in &names[i + 1..] {
+                assert_ne!(from(other).unwrap(), c, "{n} and {other} name the same choice");
+            }
+        }
+        for bad in ["", "Full", "always ", "paper"] {
+            match from(bad) {
+                Err(ConfigError::UnknownName { expected, .. }) => assert_eq!(expected, names.join(", ")),
+                other => panic!("{bad:?} gave {other:?}"),
+            }
+        }
+    }
+
+    #[test]
+    fn every_named_choice_round_trips_through_its_name() {
+        round_trip(&Order::NAMES, str::parse::<Order>, Order::name);
+        round_trip(&Discretisation::NAMES, str::parse::<Discretisation>, Discretisation::name);
+        round_trip(&Gating::<f64>::NAMES, str::parse::<Gating<f64>>, Gating::name);
+        round_trip(&FrictionDrive::NAMES, str::parse::<FrictionDrive>, FrictionDrive::name);
+        round_trip(&FrictionState::NAMES, str::parse::<FrictionState>, FrictionState::name);
+        round_trip(&FrictionSpeed::<f64>::NAMES, |n| FrictionSpeed::from_name(n, 0.002, 0.01), FrictionSpeed::name);
+        // The parameters given by name land where they belong.
+        assert_eq!(Discretisation::from_name("paper_impulse", 7), Ok(Discretisation::PaperImpulse { substeps: 7 }));
+        assert_eq!(str::parse::<Discretisation>("interval"), Ok(Discretisation::default()));
+        assert_eq!(str::parse::<Gating<f64>>("travel"), Ok(Gating::default()));
+        assert_eq!(
+            FrictionSpeed::from_name("filtered", 0.002, 0.01),
+            Ok(FrictionSpeed::Filtered { tau: 0.01, dead_band: 0.002 })
+        );
+        assert_eq!(FrictionSpeed::from_name("agreed", 0.003, 0.01), Ok(FrictionSpeed::Agreed { dead_band: 0.003 }));
+        assert_eq!(
+            FrictionSpeed::from_name("estimated", 0.004, 0.01),
+            Ok(FrictionSpeed::Estimated { dead_band: 0.004 })
+        );
+        // The choices named without a parser have their names in the same lists.
+        assert_eq!(Adaptation::<f64>::Gradient.name(), Adaptation::<f64>::NAMES[0]);
+        assert_eq!(Adaptation::LeastSquares(LeastSquares::<f64>::default()).name(), Adaptation::<f64>::NAMES[1]);
+        assert_eq!(ValveTiming::MeanValue.name(), ValveTiming::NAMES[0]);
+        assert_eq!(ValveTiming::Pulsed { period: 10 }.name(), ValveTiming::NAMES[1]);
+    }
+}
