@@ -149,3 +149,19 @@ fn the_pressure_choices_read_by_name() {
     let e = PressureUse::from_name("always").unwrap_err();
     assert!(e.contains("\"always\"") && e.contains("where_recorded, required, ignored"), "{e}");
 }
+
+#[test]
+fn a_fit_whose_first_step_would_leave_the_model_converges() {
+    // Truck seed 25: from the datasheet the presliding stiffness K_z is so weakly
+    // determined that the optimiser's first undamped step multiplied it by 14, where the
+    // plant's friction state cannot be integrated, and the fit stopped there (Diverged).
+    // Steps are now at most a factor of 1.65 per parameter.
+    let (columns, truth) = truck(25, 150.0);
+    let rec = CalibrationRecording::from_columns("truck-25", &columns).unwrap();
+    let c = calibrate(vec![rec], &options(PressureUse::Required, 2), &mut |_| {}).unwrap();
+    c.require_identifiable().unwrap();
+    for e in &c.estimates {
+        let err = (e.value / e.parameter.get(&truth) - 1.0).abs();
+        assert!(err < tolerance(e.parameter), "{}: {:.3} %", e.parameter, 100.0 * err);
+    }
+}

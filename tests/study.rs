@@ -79,3 +79,40 @@ fn stat_is_mean_and_sample_standard_deviation() {
     assert!(Stat::of(&[]).is_none());
     assert_eq!(s.text(1.0, 1), "2.5 ± 1.3");
 }
+
+#[test]
+fn observers_calibrated_per_run_start_from_the_calibration_or_from_their_own_initial_values() {
+    use clutch_lab::calibration::{PressureUse, DEFAULT_PARAMETERS};
+    use clutch_lab::observers::{Calibrated, CalibratedStart};
+    let calibrated = |name: &str, pressure, initial| ObserverSpec {
+        calibrated: Some(Calibrated { pressure, parameters: DEFAULT_PARAMETERS.to_vec(), initial }),
+        ..ObserverSpec::new(name, Config::default())
+    };
+    // Seed 5 of the family: its conductances, friction and stiffness are off the datasheet.
+    let s = Study {
+        scenarios: vec![StudyScenario::parse("truck", 30.0).unwrap()],
+        seeds: vec![5],
+        observers: vec![
+            ObserverSpec::new("default", Config::default()),
+            calibrated("from_calibration", PressureUse::Required, CalibratedStart::Calibrated),
+            calibrated("from_ic1", PressureUse::Required, CalibratedStart::Configured),
+            calibrated("position_only", PressureUse::Ignored, CalibratedStart::Configured),
+        ],
+    };
+    let r = s.run(&StudyOptions { threads: Some(2), ..Default::default() }, &|_, _| {}).unwrap();
+    let run = &r.runs[0];
+    let by = |name: &str| run.observers.iter().find(|o| o.observer == name).unwrap();
+    let mean = |name: &str| by(name).mean_true.unwrap();
+    for name in ["from_calibration", "from_ic1", "position_only"] {
+        println!("{name}: {:.2} kPa against the datasheet's {:.2}", mean(name) / 1e3, mean("default") / 1e3);
+        // The calibrated valves remove most of the datasheet's pressure error.
+        assert!(mean(name) < 0.5 * mean("default"), "{name}: {} against {}", mean(name), mean("default"));
+    }
+    // Started elsewhere, the two with the pressure share the model but not the estimates.
+    assert_ne!(by("from_calibration").theta_hat, by("from_ic1").theta_hat);
+    // An unknown start is named.
+    let text = r#"{"observers": [{"name": "c", "calibrated": {"initial": "prior"}}]}"#;
+    let e = clutch_lab::observers::ConfigFile::from_json(text).unwrap_err();
+    assert!(e.contains("\"prior\"") && e.contains("calibrated, configured"), "{e}");
+    assert_eq!(CalibratedStart::from_name("configured"), Ok(CalibratedStart::Configured));
+}

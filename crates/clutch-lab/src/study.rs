@@ -575,7 +575,7 @@ impl Study {
         let mut calibrations: Vec<(crate::observers::Calibrated, Params<f64>)> = Vec::new();
         for o in observers.iter_mut() {
             let Some(plan) = o.calibrated.clone() else { continue };
-            let params = match calibrations.iter().find(|(p, _)| *p == plan) {
+            let params = match calibrations.iter().find(|(p, _)| p.same_fit(&plan)) {
                 Some((_, params)) => *params,
                 None => {
                     let params = calibration_of(&sc, &plan).map_err(|source| StudyError::Calibration {
@@ -584,11 +584,11 @@ impl Study {
                         observer: o.name.clone(),
                         source,
                     })?;
-                    calibrations.push((plan, params));
+                    calibrations.push((plan.clone(), params));
                     params
                 }
             };
-            o.config = crate::observers::Calibrated::apply(&o.config, &params);
+            o.config = plan.apply(&o.config, &params);
         }
         let mut run = ObservedRun::start_with(&sc, &observers, threading).map_err(fail)?;
         let window = table_v_window(sc.duration);

@@ -2,6 +2,15 @@
 //! minimised by Levenberg-Marquardt from the starting model, and what the optimum says
 //! ([`Calibration`]: the estimates, their standard errors and correlations, which are
 //! identifiable, how well the model fits).
+//!
+//! Two stages where `K_z` is among the parameters: first every other parameter, with the
+//! presliding stiffness held at its starting value, then all of them from that optimum.
+//! `K_z` moves the position by a few noise standard deviations; while the load, damping and
+//! valves are still far off, the fit can lower the cost by raising `K_z` tenfold (a
+//! friction that acts at once hides part of the misfit), into stiffnesses at which the
+//! integration of the friction state is no longer accurate, and end there without a
+//! minimum (truck seed 25 and the calibration run of seed 34 did). Released once the motion
+//! is fitted, it goes to its own minimum.
 
 use std::path::Path;
 
@@ -243,6 +252,14 @@ pub fn calibrate(
         )));
     }
     let start = starting_model(&recordings, options)?;
+    // The presliding stiffness is released only once the others have found the motion
+    // (module docs): its first stage is the fit without it, from the start.
+    let first_stage = if options.parameters.len() > 1 && options.parameters.contains(&Parameter::KZ) {
+        let without: Vec<Parameter> = options.parameters.iter().copied().filter(|&q| q != Parameter::KZ).collect();
+        Some(OutputError::new(recordings.clone(), start, without, options.pressure, options.noise, options.substeps)?)
+    } else {
+        None
+    };
     let problem = OutputError::new(
         recordings,
         start,
@@ -259,7 +276,21 @@ pub fn calibrate(
     let settings = Settings { threads, ..options.optimiser };
     let x0 = vec![0.0; p];
     let before = problem.simulated(&start).map_err(|_| simulation_failure(&problem))?;
-    let minimum = minimise(&problem, &x0, &settings, progress).map_err(|e| match e {
+    // The first stage's optimum, where it converges, is where the whole fit starts; where it
+    // does not, the whole fit starts from the starting model.
+    let (from, earlier) = match &first_stage {
+        Some(stage) => match minimise(stage, &vec![0.0; p - 1], &settings, progress) {
+            Ok(m) => {
+                let reached = stage.params_at(&m.x);
+                let x: Vec<f64> =
+                    options.parameters.iter().map(|q| q.coordinate(q.get(&start), q.get(&reached))).collect();
+                (x, (m.iterations, m.evaluations))
+            }
+            Err(_) => (x0.clone(), (0, 0)),
+        },
+        None => (x0.clone(), (0, 0)),
+    };
+    let minimum = minimise(&problem, &from, &settings, progress).map_err(|e| match e {
         Failure::Start => simulation_failure(&problem),
         Failure::Jacobian { index, iterations } => CalibrationError::Diverged {
             parameter: problem.parameters().get(index).map_or_else(String::new, |q| q.name().to_owned()),
@@ -317,8 +348,8 @@ pub fn calibrate(
         noise: options.noise,
         substeps: options.substeps,
         max_relative_error: options.max_relative_error,
-        iterations: minimum.iterations,
-        evaluations: minimum.evaluations,
+        iterations: earlier.0 + minimum.iterations,
+        evaluations: earlier.1 + minimum.evaluations,
         stop: minimum.stop,
         cost: (start_cost, minimum.cost),
         simulated: after,

@@ -16,7 +16,12 @@
 //! decrease `-g^T delta - 1/2 delta^T J^T J delta` sets the next `lambda` (Nielsen's rule:
 //! `lambda max(1/3, 1 - (2 rho - 1)^3)` after a step, `lambda nu` with `nu` doubling after
 //! each refusal), Madsen, Nielsen and Tingleff, "Methods for non-linear least squares
-//! problems", 2004, section 3.2.
+//! problems", 2004, section 3.2. A step longer than `max_step` in any coordinate is
+//! shortened along its direction to that length (the predicted decrease is the shortened
+//! step's): Moré's scaling of a direction the data hardly determine (the presliding
+//! stiffness `K_z`, whose effect on the position is a few noise standard deviations) is so
+//! small that its first undamped step would multiply it by ten or more, into parameters at
+//! which the truth plant's friction state cannot be integrated.
 //!
 //! # When it stops
 //!
@@ -25,7 +30,9 @@
 //! has converged when the quadratic model of the cost says that no step can decrease
 //! `|r|^2` by more than `tolerance` times the residual variance `s^2 = |r|^2 / (N - p)`
 //! (`g^T (J^T J)^-1 g`, the Gauss-Newton step's gain: what is left to the minimum is far
-//! below a standard error), or when an accepted step is below `step_tolerance` in every
+//! below a standard error), or when three accepted steps in a row each decreased `|r|^2` by
+//! less than `s^2` (the model, along a direction the difference Jacobian hardly resolves,
+//! can go on promising more than the steps deliver), or when an accepted step is below `step_tolerance` in every
 //! coordinate while the damping is at most the curvature (so that the step is small because
 //! the minimum is near, not because the damping holds it back), or when the gradient is
 //! orthogonal to the residual to `1e-12`, or when no step decreases the cost while the
@@ -70,20 +77,35 @@ pub struct Settings {
     pub step_tolerance: f64,
     /// Forward-difference step of the Jacobian, in the coordinates of `x`.
     pub difference_step: f64,
+    /// The largest change of any coordinate in one step: a longer step is shortened along
+    /// its direction to this (in the calibration's logarithmic coordinates 0.5, a factor
+    /// of 1.65). A direction the data hardly determine has a tiny scaling, and its
+    /// undamped step can be long enough to leave the region where the model can be
+    /// simulated at all.
+    pub max_step: f64,
     /// Threads for the Jacobian columns (at least 1).
     pub threads: usize,
 }
 
 impl Default for Settings {
     fn default() -> Self {
-        Self { max_iterations: 50, tolerance: 1e-2, step_tolerance: 1e-9, difference_step: 1e-6, threads: 1 }
+        Self {
+            max_iterations: 50,
+            tolerance: 1e-2,
+            step_tolerance: 1e-9,
+            difference_step: 1e-6,
+            max_step: 0.5,
+            threads: 1,
+        }
     }
 }
 
 /// Why the iteration stopped, having converged.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Stop {
-    /// The cost no longer changes on the scale of its noise.
+    /// The cost no longer changes on the scale of its noise: the quadratic model promises
+    /// less than `tolerance` times the residual variance, or three steps in a row each
+    /// decreased `|r|^2` by less than the residual variance.
     Cost,
     /// The step is below the step tolerance.
     Step,
@@ -168,6 +190,10 @@ const START_LAMBDA: f64 = 1e-3;
 /// predicts.
 const MIN_GAIN: f64 = 1e-4;
 
+/// Accepted steps in a row, each decreasing `|r|^2` by less than the residual variance
+/// `s^2`, after which the cost is taken as converged ([`Stop::Cost`]).
+const STALLED_STEPS: usize = 3;
+
 /// Minimise `1/2 |r(x)|^2` from `x0`; `progress` sees every accepted step.
 ///
 /// # Errors
@@ -195,6 +221,8 @@ pub fn minimise(
     let mut last_change = f64::NAN;
     let dof = (n.saturating_sub(p)).max(1) as f64;
     let mut trial = vec![0.0; n];
+    // Accepted steps in a row that each gained less than the residual variance in |r|^2.
+    let mut stalled = 0;
     for iteration in 1..=settings.max_iterations {
         let rv = DVector::from_column_slice(&r);
         let a = jac.tr_mul(&jac);
@@ -240,7 +268,15 @@ pub fn minimise(
             for (j, d) in scaling.iter().enumerate() {
                 m[(j, j)] += lambda * d;
             }
-            let step = Cholesky::new(m).map(|c| -c.solve(&g));
+            let step = Cholesky::new(m).map(|c| {
+                let delta = -c.solve(&g);
+                let longest = delta.amax();
+                if longest > settings.max_step {
+                    delta * (settings.max_step / longest)
+                } else {
+                    delta
+                }
+            });
             let accepted = match step {
                 None => None,
                 Some(delta) => {
@@ -256,6 +292,8 @@ pub fn minimise(
             match accepted {
                 Some((delta, x_new, new_cost, gain)) => {
                     last_change = (cost - new_cost) / cost.max(1e-300);
+                    // (Only where the residual variance is estimated at all, as below.)
+                    stalled = if n > 2 * p && 2.0 * (cost - new_cost) < noise { stalled + 1 } else { 0 };
                     x = x_new;
                     std::mem::swap(&mut r, &mut trial);
                     cost = new_cost;
@@ -267,6 +305,21 @@ pub fn minimise(
                     // A small step says nothing while the damping is what keeps it small
                     // (a border of the region where the residual exists): it must be
                     // close to the Gauss-Newton step.
+                    // Steps that go on being accepted while each gains less than one
+                    // standard error's worth: the cost no longer changes on its noise's
+                    // scale, though the quadratic model, along a direction the difference
+                    // Jacobian hardly resolves, still promises more.
+                    if stalled >= STALLED_STEPS {
+                        return Ok(Minimum {
+                            x,
+                            cost,
+                            residual: r,
+                            jacobian: jac,
+                            iterations: iteration,
+                            evaluations,
+                            stop: Stop::Cost,
+                        });
+                    }
                     if lambda <= MAX_CONVERGED_LAMBDA && delta.iter().all(|d| d.abs() <= settings.step_tolerance) {
                         return Ok(Minimum {
                             x,
@@ -418,6 +471,33 @@ mod tests {
         let m = run(&p, &[-1.2, 1.0], Settings { max_iterations: 200, ..Settings::default() }).unwrap();
         assert!((m.x[0] - 1.0).abs() < 1e-5 && (m.x[1] - 1.0).abs() < 1e-5, "{:?}", m.x);
         assert!(m.cost < 1e-10);
+    }
+
+    #[test]
+    fn a_long_step_is_shortened_to_the_largest_step() {
+        // r = (x1 - 2.5, 1e-3 (x2 - 0.3)): linear, so the Gauss-Newton step reaches the
+        // minimum at once; shortened to 0.5 it takes at least five, and no point is tried
+        // further than 0.5 (plus the difference step) from a point tried before it.
+        let seen = Mutex::new(Vec::new());
+        let p = Closure(2, |x: &[f64], r: &mut [f64]| {
+            if let Ok(mut s) = seen.lock() {
+                s.push(x.to_vec());
+            }
+            r[0] = x[0] - 2.5;
+            r[1] = 1e-3 * (x[1] - 0.3);
+            true
+        });
+        let m = run(&p, &[0.0, 0.0], Settings::default()).unwrap();
+        assert!((m.x[0] - 2.5).abs() < 1e-6 && (m.x[1] - 0.3).abs() < 1e-4, "{:?}", m.x);
+        assert!(m.iterations >= 5, "{}", m.iterations);
+        let points = seen.lock().unwrap().clone();
+        for (k, x) in points.iter().enumerate().skip(1) {
+            let near = points[..k].iter().any(|y| x.iter().zip(y).all(|(a, b)| (a - b).abs() <= 0.5 + 1e-5));
+            assert!(near, "point {k} {x:?} is a step of more than 0.5 from every earlier one");
+        }
+        // Without the bound the first step reaches the minimum (the others confirm it).
+        let free = run(&p, &[0.0, 0.0], Settings { max_step: f64::INFINITY, ..Settings::default() }).unwrap();
+        assert!(free.iterations < m.iterations && (free.x[0] - 2.5).abs() < 1e-6, "{free:?}");
     }
 
     #[test]

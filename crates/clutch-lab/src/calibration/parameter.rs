@@ -175,6 +175,16 @@ impl Parameter {
         }
     }
 
+    /// The coordinate of `value` for the starting value `start` (the inverse of
+    /// [`value`](Self::value)).
+    pub fn coordinate(self, start: f64, value: f64) -> f64 {
+        if self.logarithmic() {
+            (value / start).ln()
+        } else {
+            (value - start) / scale(start)
+        }
+    }
+
     /// `d value / d x` at `value` (the Jacobian of the coordinates, for standard errors in
     /// the parameter's unit).
     pub fn slope(self, start: f64, value: f64) -> f64 {

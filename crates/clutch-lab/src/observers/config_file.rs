@@ -72,6 +72,10 @@ struct CalibratedEntry {
     /// The parameters (names as `clutch calibrate --params`); default its default.
     #[serde(default)]
     params: Option<Vec<String>>,
+    /// Where the load weights and damping start: `"calibrated"` (default) or
+    /// `"configured"` (the entry's `theta0`, `d0`).
+    #[serde(default)]
+    initial: Option<String>,
 }
 
 impl CalibratedEntry {
@@ -85,7 +89,11 @@ impl CalibratedEntry {
             None => DEFAULT_PARAMETERS.to_vec(),
             Some(names) => Parameter::parse_list(&names).map_err(|e| format!("calibrated.params: {e}"))?,
         };
-        Ok(super::Calibrated { pressure, parameters })
+        let initial = match self.initial.as_deref() {
+            None => super::CalibratedStart::default(),
+            Some(name) => super::CalibratedStart::from_name(name).map_err(|e| format!("calibrated.{e}"))?,
+        };
+        Ok(super::Calibrated { pressure, parameters, initial })
     }
 }
 

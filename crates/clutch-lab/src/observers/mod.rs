@@ -39,23 +39,61 @@ pub struct ObserverSpec {
 /// run of the same truck (the run's own truth; another seed, so another sensor noise and
 /// reference jitter: seed + [`CALIBRATION_SEED_OFFSET`]; no wear), calibrates `parameters`
 /// on its recording ([`crate::calibration`]) and starts the observer from the calibrated
-/// model (`params`, with `theta0`, `d0` the calibrated `theta`, `D`). An honest estimator:
-/// it sees measurements only, of another run.
+/// model (`params`, and unless `initial` says otherwise with `theta0`, `d0` the calibrated
+/// `theta`, `D`). An honest estimator: it sees measurements only, of another run.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Calibrated {
     /// Which outputs the calibration compares.
     pub pressure: crate::calibration::PressureUse,
     /// The parameters it estimates.
     pub parameters: Vec<crate::calibration::Parameter>,
+    /// Where the observer's load weights and damping start.
+    pub initial: CalibratedStart,
+}
+
+/// Where an observer calibrated per run starts its load weights and damping.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum CalibratedStart {
+    /// At the calibrated `theta`, `D` (an ECU starts from its stored calibration).
+    #[default]
+    Calibrated,
+    /// At the configuration's `theta0`, `d0`: only the calibrated model is taken, so that
+    /// the adaptation must find the load from the initial conditions of the paper.
+    Configured,
+}
+
+impl CalibratedStart {
+    /// The names of the choices, as an observers file spells them.
+    pub const NAMES: [&'static str; 2] = ["calibrated", "configured"];
+
+    /// The choice called `name` (one of [`NAMES`](Self::NAMES)).
+    ///
+    /// # Errors
+    /// Any other name, with the list.
+    pub fn from_name(name: &str) -> Result<Self, String> {
+        match name {
+            "calibrated" => Ok(Self::Calibrated),
+            "configured" => Ok(Self::Configured),
+            other => Err(format!("initial {other:?}: expected {}", Self::NAMES.join(", "))),
+        }
+    }
 }
 
 /// The seed of a study's calibration run is the scored run's seed plus this.
 pub const CALIBRATION_SEED_OFFSET: u64 = 1_000_000;
 
 impl Calibrated {
-    /// `config` started from the calibrated model `params`.
-    pub fn apply(config: &Config<f64>, params: &Params<f64>) -> Config<f64> {
-        Config { params: *params, theta0: params.theta, d0: params.d, ..*config }
+    /// `config` with the calibrated model `params`, started as `initial` says.
+    pub fn apply(&self, config: &Config<f64>, params: &Params<f64>) -> Config<f64> {
+        match self.initial {
+            CalibratedStart::Calibrated => Config { params: *params, theta0: params.theta, d0: params.d, ..*config },
+            CalibratedStart::Configured => Config { params: *params, ..*config },
+        }
+    }
+
+    /// True if `other` calibrates the same way (the same fit serves both).
+    pub fn same_fit(&self, other: &Self) -> bool {
+        self.pressure == other.pressure && self.parameters == other.parameters
     }
 }
 
