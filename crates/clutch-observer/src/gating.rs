@@ -353,6 +353,75 @@ mod tests {
     }
 
     #[test]
+    fn each_rule_allows_what_it_says_and_keeps_its_window() {
+        let mut h = History::new(4);
+        for y in [0.0, 0.0, 1e-3, 1e-3] {
+            h.push(y);
+        }
+        // Half means 1 mm apart: a travel of 1 mm, over a 0.5 mm threshold, under 2 mm.
+        let travel = |min_travel: f64| Gating::Travel { window: 4, min_travel };
+        assert!(Gating::<f64>::Always.allows(&h) && !Gating::<f64>::Never.allows(&h));
+        assert!(travel(0.5e-3).allows(&h) && !travel(2e-3).allows(&h));
+        assert!(!travel(0.0).allows(&History::new(4)), "nothing held: no travel to judge");
+        assert_eq!((travel(0.0).window(), Gating::<f64>::Always.window(), Gating::<f64>::Never.window()), (4, 0, 0));
+        assert_eq!(Gating::<f64>::default().window(), DEFAULT_TRAVEL_WINDOW);
+    }
+
+    #[test]
+    fn the_travel_rule_needs_an_even_window_in_range_and_a_threshold_in_range() {
+        let travel = |window, min_travel: f64| Gating::Travel { window, min_travel };
+        assert_eq!(travel(2, 0.0).validate(), Ok(()));
+        assert_eq!(travel(MAX_WINDOW as u16, 1.0).validate(), Ok(()));
+        assert_eq!(Gating::<f64>::default().validate(), Ok(()));
+        for (g, field) in [
+            (travel(0, 1e-4), "gating.window"),
+            (travel(MAX_WINDOW as u16 + 2, 1e-4), "gating.window"),
+            (travel(7, 1e-4), "gating.window (must be even)"),
+            (travel(61, 1e-4), "gating.window (must be even)"),
+            (travel(60, -1e-4), "gating.min_travel"),
+            (travel(60, 1.5), "gating.min_travel"),
+        ] {
+            match g.validate() {
+                Err(ConfigError::OutOfRange { field: f, .. }) => assert_eq!(f, field, "{g:?}"),
+                other => panic!("{g:?}: {other:?}"),
+            }
+        }
+        assert_eq!(Gating::<f64>::Always.validate(), Ok(()));
+        assert_eq!(Gating::<f64>::Never.validate(), Ok(()));
+    }
+
+    #[test]
+    fn the_ring_stays_in_its_buffer_and_a_cleared_history_is_a_new_one() {
+        let mut h = History::new(60);
+        assert!(h.is_empty());
+        h.push(1e-3f64);
+        assert!(!h.is_empty() && h.len() == 1);
+        for k in 0..1000 {
+            h.push(f64::from(k) * 1e-6);
+            assert!(usize::from(h.head) < MAX_WINDOW, "head {} after {k}", h.head);
+        }
+        assert_eq!(usize::from(h.head), 1001 % MAX_WINDOW);
+        assert_eq!(h.len(), MAX_WINDOW);
+        h.clear();
+        assert_eq!(h, History::new(60));
+    }
+
+    #[test]
+    fn the_running_sums_never_read_a_slot_not_yet_written() {
+        // A history restored from foreign data may hold anything in the slots beyond its
+        // length: the sums must come from the pushed positions alone.
+        let mut junk = History::new(6);
+        junk.buf = [7_000; MAX_WINDOW];
+        let mut plain = History::new(0);
+        for k in 0..10 {
+            let y = 1e-4 * f64::from(k * k);
+            junk.push(y);
+            plain.push(y);
+            assert_eq!(junk.travel_sum(6), plain.travel_sum(6), "sample {k}");
+        }
+    }
+
+    #[test]
     fn running_sums_equal_summing_anew() {
         // Brute force over random positions and every window the rule allows.
         let mut rng = clutch_model::Rng::new(5, 0);
