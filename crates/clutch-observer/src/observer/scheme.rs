@@ -341,3 +341,109 @@ impl<T: Real> Scheme<T> {
         x.delta_prev = T::ZERO;
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::estimate::Sample;
+    use crate::observer::Observer;
+    use clutch_model::{Duties, Params};
+
+    fn observer_at(cfg: Config<f64>, y: f64) -> Observer<f64> {
+        Observer::new(cfg, Sample { position: y, duties: Duties::CLOSED }).unwrap()
+    }
+
+    #[test]
+    fn a_sample_checks_the_stops_only_within_reach_of_one() {
+        let cfg = Config::<f64>::default();
+        let (y_max, reach) = (cfg.params.y_max, STOP_REACH);
+        let obs = observer_at(cfg, 5e-3);
+        let (s, x) = (&obs.scheme, &obs.state.integrated);
+        // y_hat (5 mm) far from both stops: the measured position decides.
+        for (y0, near) in [
+            (0.0, true),
+            (reach, true),
+            (1.01 * reach, false),
+            (5e-3, false),
+            (y_max - 1.01 * reach, false),
+            (y_max - reach, true),
+            (y_max, true),
+        ] {
+            assert_eq!(s.near_stop(y0, x), near, "y0 = {y0}");
+        }
+        // The full order's own position near a stop, the measured one far: near.
+        for y_hat in [0.2e-3, y_max - 0.2e-3] {
+            let mut moved = *x;
+            moved.y_hat.set(y_hat);
+            assert!(s.near_stop(5e-3, &moved), "y_hat = {y_hat}");
+        }
+        // The reduced order has no position of its own; without stops nothing is near.
+        let reduced = observer_at(Config { order: Order::Reduced, ..cfg }, 5e-3);
+        let mut r = reduced.state.integrated;
+        r.y_hat.set(0.0);
+        assert!(!reduced.scheme.near_stop(5e-3, &r));
+        let none = observer_at(Config { end_stops: None, ..cfg }, 0.0);
+        assert!(!none.scheme.near_stop(0.0, &none.state.integrated));
+    }
+
+    /// An observer started on `stop` and fed `samples` samples of the piston resting there
+    /// with the valves at `duties`; whether no estimate raised a fault.
+    fn on_a_stop(order: Order, stop: f64, duties: Duties<f64>, samples: usize) -> (Observer<f64>, bool) {
+        let cfg = Config { order, ..Config::default() };
+        let mut obs = observer_at(cfg, stop);
+        let mut ok = true;
+        for _ in 0..samples {
+            ok &= !obs.update(&Sample { position: stop, duties }).status.fault;
+        }
+        (obs, ok)
+    }
+
+    #[test]
+    fn the_stops_hold_the_piston_while_the_force_pushes_into_them_and_release_it() {
+        let y_max = Params::default().y_max;
+        let exhaust = Duties { supp: 0.0, ex: 1.0 };
+        let supply = Duties { supp: 1.0, ex: 0.0 };
+        for order in [Order::Full, Order::Reduced] {
+            // Vented on the lower stop (the ambient pressure on the rod side pushes down)
+            // and pressurised on the upper one: held, the velocity exactly 0.
+            for (stop, duties) in [(0.0, exhaust), (y_max, supply)] {
+                let (obs, ok) = on_a_stop(order, stop, duties, 300);
+                let x = obs.state.integrated;
+                assert!(ok, "{order:?} at {stop}: a fault");
+                assert_eq!(x.v_hat, 0.0, "{order:?} at {stop}");
+                if order == Order::Full {
+                    assert_eq!(x.y_hat.get(), stop, "{order:?}");
+                }
+            }
+            // On the lower stop with the supply open the pressure lifts the piston off: the
+            // velocity estimate leaves 0 upward while the sensor still reads the stop.
+            let (mut obs, _) = on_a_stop(order, 0.0, exhaust, 100);
+            let lifted = (0..300).any(|_| {
+                obs.update(&Sample { position: 0.0, duties: supply });
+                obs.state.integrated.v_hat > 0.0
+            });
+            assert!(lifted, "{order:?}: held on the lower stop against the pressure");
+        }
+    }
+
+    #[test]
+    fn the_friction_speeds_are_the_low_passes_of_the_displacement_rate() {
+        // The default: the speed of (18c) low-passed over 5 ms, the drive's rate over 0.3 s,
+        // each `s_k = s_(k-1) + (1 - exp(-Ts / tau)) (dy/dt - s_(k-1))` from 0, so after n
+        // samples of a constant rate r, `r (1 - exp(-n Ts / tau))`.
+        let cfg = Config::<f64>::default();
+        let FrictionSpeed::Filtered { tau, dead_band } = cfg.friction.speed else { panic!("{:?}", cfg.friction.speed) };
+        let obs = observer_at(cfg, 2e-3);
+        let mut x = obs.state.integrated;
+        let (rate, n) = (0.05, 25);
+        let mut last = (0.0, 0.0);
+        for _ in 0..n {
+            last = obs.scheme.friction_speed(&cfg, &mut x, rate);
+        }
+        let after = |tau: f64| rate * (1.0 - Real::exp(-(f64::from(n) * cfg.sample_period / tau)));
+        assert!((x.speed_filtered - after(tau)).abs() < 1e-12, "{} {}", x.speed_filtered, after(tau));
+        assert!((x.dy_dt_filtered - after(cfg.friction.filter_tau)).abs() < 1e-12, "{}", x.dy_dt_filtered);
+        // The speed returned is the filtered one beyond the dead band, with the raw speed.
+        assert_eq!(last, (x.speed_filtered - dead_band, x.speed_filtered));
+    }
+}
