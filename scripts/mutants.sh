@@ -26,11 +26,14 @@ case "$group" in
   observer)
     package=clutch-observer
     default=(observer/shared.rs observer/scheme.rs projection.rs gating.rs dead_zone.rs leakage.rs)
+    # The saved state's serialised form (gating.rs) is compiled only with serde.
+    features=(--features serde)
     # The integration tests that drive the observer core.
     integration=(--test observer --test lyapunov --test boundedness --test adaptation --test bad_input)
     ;;
   model)
     package=clutch-model
+    features=()
     default=(valve.rs load.rs friction.rs truth.rs)
     integration=(--test model --test summation --test tracking)
     ;;
@@ -51,7 +54,7 @@ out="target/mutants/$group-crate"
 start=$(date +%s)
 echo "== stage 1: $package's own tests over ${files[*]}"
 # cargo-mutants exits non-zero when mutants are missed; that is the result, not a failure.
-cargo mutants --package "$package" "${args[@]}" --test-workspace=false --output "$out" --jobs 1 || true
+cargo mutants --package "$package" "${args[@]}" "${features[@]}" --test-workspace=false --output "$out" --jobs 1 || true
 # Stage 2: each survivor's diff applied to a copy of the tree, the crate's tests and the
 # integration tests run on it (cargo-mutants 27.1 runs only the mutated package's tests
 # whatever --test-package says, so this stage applies its diffs itself).

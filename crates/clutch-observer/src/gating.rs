@@ -441,3 +441,64 @@ mod tests {
         }
     }
 }
+
+#[cfg(all(test, feature = "serde"))]
+mod serde_tests {
+    extern crate std;
+    use super::*;
+    use serde_json::{json, Value};
+    use std::format;
+    use std::string::ToString;
+    use std::vec::Vec;
+
+    /// A history for `window` with `n` positions pushed, each different.
+    fn filled(window: u16, n: u32) -> History {
+        let mut h = History::new(window);
+        for k in 0..n {
+            h.push(1e-6 * f64::from(k * k % 997));
+        }
+        h
+    }
+
+    #[test]
+    fn a_history_round_trips_through_its_tuple_with_its_sums() {
+        for (window, n) in [(0, 0), (0, 5), (2, 1), (60, 0), (60, 17), (60, 59), (60, 60), (60, 1000), (64, 200)] {
+            let h = filled(window, n);
+            let v = serde_json::to_value(h).unwrap();
+            let t = v.as_array().expect("a tuple");
+            assert_eq!(t.len(), 3 + MAX_WINDOW);
+            assert_eq!((&t[0], &t[1], &t[2]), (&json!(h.len), &json!(h.head), &json!(h.half)));
+            // The running sums are not stored: they are recomputed from the positions.
+            let back: History = serde_json::from_value(v).unwrap();
+            assert_eq!(back, h, "window {window}, {n} positions");
+        }
+    }
+
+    #[test]
+    fn a_foreign_history_is_read_into_range() {
+        // A half beyond the buffer's, a head beyond it, a length beyond it: each brought
+        // into range, and the sums are those of the positions read.
+        let mut t: Vec<Value> = [200, 1000, 500].iter().map(|v| json!(v)).collect();
+        t.extend((0..MAX_WINDOW).map(|i| json!(i * i)));
+        let h: History = serde_json::from_value(Value::Array(t)).unwrap();
+        assert_eq!(
+            (h.len(), usize::from(h.head), usize::from(h.half)),
+            (MAX_WINDOW, 1000 % MAX_WINDOW, MAX_WINDOW / 2)
+        );
+        let mut plain = h;
+        plain.half = 0;
+        assert_eq!(h.travel_sum(MAX_WINDOW as u16), plain.travel_sum(MAX_WINDOW as u16));
+        assert!(h.travel_sum(MAX_WINDOW as u16).is_some_and(|d| d > 0));
+    }
+
+    #[test]
+    fn a_short_history_names_its_length() {
+        let good = serde_json::to_value(filled(60, 100)).unwrap();
+        let t = good.as_array().unwrap().clone();
+        for cut in [0, 1, 2, 3, 10, 3 + MAX_WINDOW - 1] {
+            let e = serde_json::from_value::<History>(Value::Array(t[..cut].to_vec())).unwrap_err().to_string();
+            assert!(e.contains(&format!("invalid length {cut}")), "cut at {cut}: {e}");
+            assert!(e.contains(&format!("a tuple of {} values", 3 + MAX_WINDOW)), "{e}");
+        }
+    }
+}
