@@ -523,3 +523,35 @@ fn the_open_loop_prediction_matches_a_hand_computation() {
         assert!(close(est.p_hat_a, obs.model().pressure_a(x.m_hat_a, y), 1e-12, 0.0), "{} {y}", est.p_hat_a);
     }
 }
+
+#[test]
+fn the_gradient_laws_adapt_only_where_the_gating_allows_and_the_least_squares_do_not_run() {
+    let u = Duties { supp: 0.6, ex: 0.0 };
+    // The paper's laws with the gate shut: nothing moves, no sample is reported adapting.
+    let cfg = Config { gating: Gating::Never, ..Config::paper() };
+    let mut obs = Observer::new(cfg, Sample { position: stroke(0), duties: Duties::CLOSED }).unwrap();
+    for k in 1..=200 {
+        let e = obs.update(&Sample { position: stroke(k), duties: u });
+        assert!(!e.adapting && e.theta_hat == cfg.theta0 && e.d_hat == cfg.d0, "{k}: {e:?}");
+    }
+    // The default's least squares replace the gradient laws: the laws' gains (a thousandth
+    // of them, the least the validation allows being 0) change nothing.
+    let run = |gains: Gains<f64>| {
+        let cfg = Config { gains, ..Config::default() };
+        let mut obs = Observer::new(cfg, Sample { position: stroke(0), duties: Duties::CLOSED }).unwrap();
+        // Strokes of ±5 mm at 1 Hz, each sample's duties pushing the way it moves.
+        (1..=4000)
+            .map(|k| {
+                let phase = 2.0 * core::f64::consts::PI * f64::from(k) / 1000.0;
+                let duties = if phase.cos() > 0.0 { u } else { Duties { supp: 0.0, ex: 0.6 } };
+                obs.update(&Sample { position: 7.5e-3 + 5e-3 * phase.sin(), duties })
+            })
+            .last()
+            .unwrap()
+    };
+    let g = Config::<f64>::default().gains;
+    let (with, without) =
+        (run(g), run(Gains { gamma: g.gamma.map(|r| r.map(|x| 1e-3 * x)), gamma_d: 1e-3 * g.gamma_d, ..g }));
+    assert!(with.theta_hat != Config::<f64>::default().theta0, "the least squares never moved: {with:?}");
+    assert_eq!(with, without);
+}
