@@ -442,7 +442,9 @@ mod tests {
     }
 }
 
-#[cfg(all(test, feature = "serde"))]
+// Two attributes: cargo-mutants recognises `#[cfg(test)]` alone as test code.
+#[cfg(test)]
+#[cfg(feature = "serde")]
 mod serde_tests {
     extern crate std;
     use super::*;
