@@ -1,5 +1,5 @@
-//! The observer's equations and discrete scheme against hand computations (docs/design.md §4
-//! and §5): the right-hand side against an independent evaluation, one interval of the
+//! The observer's equations and discrete scheme against hand computations
+//! (docs/design.md §4 and §5): the right-hand side against an independent evaluation, one interval of the
 //! default scheme, the literal Appendix B reading, the gradient laws with leakage and the
 //! further laws, the open-loop prediction, the default friction drive. None needs a
 //! simulation, so they run with the crate's own tests (and catch its mutants there:
