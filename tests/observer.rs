@@ -92,7 +92,20 @@ fn converges_from_both_paper_initial_conditions() {
                 last.theta_hat[0], last.theta_hat[1], last.d_hat, max / 1e3, mean / 1e3
             );
             assert!(((last.theta_hat[0] - 4.0) / 4.0).abs() < 0.10 && ((last.theta_hat[1] - 5.0) / 5.0).abs() < 0.10);
-            assert!((last.d_hat - 2000.0).abs() < (d0 - 2000.0f64).abs(), "D_hat {} not closer than {d0}", last.d_hat);
+            // D_hat: the default's within 2 % of the truth (measured 0.15 % from both starts);
+            // the paper's laws move it slowly, measured 39 % of the way from D0 = 50 and 12.5 %
+            // from 5000 in 150 s: at least 25 % and 6 % of the way, never past the truth by
+            // more than a tenth of the distance.
+            let way = (d0 - last.d_hat) / (d0 - 2000.0);
+            let least = match (name, d0 < 2000.0) {
+                ("paper", true) => 0.25,
+                ("paper", false) => 0.06,
+                _ => 0.98,
+            };
+            assert!((least..=1.1).contains(&way), "{name}: D_hat {} moved {way:.3} of the way from {d0}", last.d_hat);
+            if name == "default" {
+                assert!((last.d_hat / 2000.0 - 1.0).abs() < 0.02, "D_hat {}", last.d_hat);
+            }
             assert!(max < bound.0 && mean < bound.1, "{max} {mean}");
             if name == "paper" {
                 paper = (max, mean);
