@@ -165,3 +165,23 @@ fn a_fit_whose_first_step_would_leave_the_model_converges() {
         assert!(err < tolerance(e.parameter), "{}: {:.3} %", e.parameter, 100.0 * err);
     }
 }
+
+#[test]
+fn a_fit_that_creeps_at_its_noise_floor_stops_there() {
+    // Truck seed 27 from the position alone: at its minimum the quadratic model, along the
+    // supply-conductance/load direction the difference Jacobian hardly resolves, went on
+    // promising more than the steps gave, and the fit ran to its 50-step limit with the
+    // cost constant to seven digits (NotConverged). Three steps in a row that each gain
+    // less than the residual variance now end it.
+    let (columns, truth) = truck(27, 150.0);
+    let rec = CalibrationRecording::from_columns("truck-27", &columns).unwrap();
+    let c = calibrate(vec![rec], &options(PressureUse::Ignored, 2), &mut |_| {}).unwrap();
+    c.require_identifiable().unwrap();
+    assert!(c.iterations < 50, "{} steps", c.iterations);
+    // From the position alone the load and the supply trade off (docs/calibration.md):
+    // within 3 %, every parameter (measured at most 2.4 % on this seed, D).
+    for e in &c.estimates {
+        let err = (e.value / e.parameter.get(&truth) - 1.0).abs();
+        assert!(err < 0.03, "{}: {:.3} %", e.parameter, 100.0 * err);
+    }
+}

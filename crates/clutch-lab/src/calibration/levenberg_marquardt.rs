@@ -32,8 +32,8 @@
 //! (`g^T (J^T J)^-1 g`, the Gauss-Newton step's gain: what is left to the minimum is far
 //! below a standard error), or when three accepted steps in a row each decreased `|r|^2` by
 //! less than `s^2` (the model, along a direction the difference Jacobian hardly resolves,
-//! can go on promising more than the steps deliver), or when an accepted step is below `step_tolerance` in every
-//! coordinate while the damping is at most the curvature (so that the step is small because
+//! can go on promising more than the steps deliver), or when an accepted step is below
+//! `step_tolerance` in every coordinate while the damping is at most the curvature (so that the step is small because
 //! the minimum is near, not because the damping holds it back), or when the gradient is
 //! orthogonal to the residual to `1e-12`, or when no step decreases the cost while the
 //! model promises less than `p s^2` (less than one standard error in all: the resolution of
@@ -302,9 +302,6 @@ pub fn minimise(
                     jac = jacobian(problem, &x, &r, settings, iteration)?;
                     evaluations += p;
                     progress(&Iteration { iteration, cost, lambda, evaluations });
-                    // A small step says nothing while the damping is what keeps it small
-                    // (a border of the region where the residual exists): it must be
-                    // close to the Gauss-Newton step.
                     // Steps that go on being accepted while each gains less than one
                     // standard error's worth: the cost no longer changes on its noise's
                     // scale, though the quadratic model, along a direction the difference
@@ -320,6 +317,9 @@ pub fn minimise(
                             stop: Stop::Cost,
                         });
                     }
+                    // A small step says nothing while the damping is what keeps it small
+                    // (a border of the region where the residual exists): it must be
+                    // close to the Gauss-Newton step.
                     if lambda <= MAX_CONVERGED_LAMBDA && delta.iter().all(|d| d.abs() <= settings.step_tolerance) {
                         return Ok(Minimum {
                             x,
