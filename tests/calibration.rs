@@ -156,14 +156,25 @@ fn a_fit_whose_first_step_would_leave_the_model_converges() {
     // determined that the optimiser's first undamped step multiplied it by 14, where the
     // plant's friction state cannot be integrated, and the fit stopped there (Diverged).
     // Steps are now at most a factor of 1.65 per parameter.
-    let (columns, truth) = truck(25, 150.0);
-    let rec = CalibrationRecording::from_columns("truck-25", &columns).unwrap();
-    let c = calibrate(vec![rec], &options(PressureUse::Required, 2), &mut |_| {}).unwrap();
+    calibrated_within(25, PressureUse::Required, tolerance);
+}
+
+/// Calibrate the 150 s `truck` run of `seed` comparing `pressure`: it converges, every
+/// parameter identifiable and within `within` of the seed's truth.
+fn calibrated_within(
+    seed: u64,
+    pressure: PressureUse,
+    within: fn(Parameter) -> f64,
+) -> clutch_lab::calibration::Calibration {
+    let (columns, truth) = truck(seed, 150.0);
+    let rec = CalibrationRecording::from_columns(&format!("truck-{seed}"), &columns).unwrap();
+    let c = calibrate(vec![rec], &options(pressure, 2), &mut |_| {}).unwrap();
     c.require_identifiable().unwrap();
     for e in &c.estimates {
         let err = (e.value / e.parameter.get(&truth) - 1.0).abs();
-        assert!(err < tolerance(e.parameter), "{}: {:.3} %", e.parameter, 100.0 * err);
+        assert!(err < within(e.parameter), "seed {seed}, {}: {:.3} %", e.parameter, 100.0 * err);
     }
+    c
 }
 
 #[test]
@@ -173,15 +184,8 @@ fn a_fit_that_creeps_at_its_noise_floor_stops_there() {
     // promising more than the steps gave, and the fit ran to its 50-step limit with the
     // cost constant to seven digits (NotConverged). Three steps in a row that each gain
     // less than the residual variance now end it.
-    let (columns, truth) = truck(27, 150.0);
-    let rec = CalibrationRecording::from_columns("truck-27", &columns).unwrap();
-    let c = calibrate(vec![rec], &options(PressureUse::Ignored, 2), &mut |_| {}).unwrap();
-    c.require_identifiable().unwrap();
-    assert!(c.iterations < 50, "{} steps", c.iterations);
     // From the position alone the load and the supply trade off (docs/calibration.md):
     // within 3 %, every parameter (measured at most 2.4 % on this seed, D).
-    for e in &c.estimates {
-        let err = (e.value / e.parameter.get(&truth) - 1.0).abs();
-        assert!(err < 0.03, "{}: {:.3} %", e.parameter, 100.0 * err);
-    }
+    let c = calibrated_within(27, PressureUse::Ignored, |_| 0.03);
+    assert!(c.iterations < 50, "{} steps", c.iterations);
 }

@@ -84,6 +84,12 @@ fn independent_rhs(
     }
 }
 
+/// The paper's observer as the hand computations integrate it: the discretisation
+/// `discretisation`, adapting at every sample, without the Gamma schedule or the projection.
+fn hand_config(discretisation: Discretisation) -> Config<f64> {
+    Config { discretisation, gating: Gating::Always, schedule: None, projection: Projection::None, ..Config::paper() }
+}
+
 fn close(a: f64, b: f64, rel: f64, abs: f64) -> bool {
     (a - b).abs() <= rel * a.abs().max(b.abs()) + abs
 }
@@ -157,15 +163,7 @@ fn one_interval_step_matches_a_hand_computation() {
     // z updated exactly, adaptation always on, no schedule, no projection.
     let p = Params::default();
     let g = Gains::default();
-    let cfg = Config {
-        discretisation: Discretisation::Interval { substeps: 2 },
-        gating: Gating::Always,
-        schedule: None,
-        projection: Projection::None,
-        theta0: [3.0, 6.0],
-        d0: 1500.0,
-        ..Config::paper()
-    };
+    let cfg = Config { theta0: [3.0, 6.0], d0: 1500.0, ..hand_config(Discretisation::Interval { substeps: 2 }) };
     let model = p.validate().unwrap();
     let (y0, y1) = (2.0e-3, 2.03e-3);
     let u = Duties { supp: 0.55, ex: 0.0 };
@@ -385,15 +383,7 @@ fn paper_impulse_steps_match_a_hand_computation() {
     let p = Params::<f64>::default();
     let g = Gains::default();
     let n = 4;
-    let cfg = Config {
-        discretisation: Discretisation::PaperImpulse { substeps: n },
-        gating: Gating::Always,
-        schedule: None,
-        projection: Projection::None,
-        theta0: [3.0, 6.0],
-        d0: 1500.0,
-        ..Config::paper()
-    };
+    let cfg = Config { theta0: [3.0, 6.0], d0: 1500.0, ..hand_config(Discretisation::PaperImpulse { substeps: n }) };
     let h = cfg.sample_period / f64::from(n);
     let kz = p.k_z / p.f;
     let u = Duties { supp: 0.55, ex: 0.0 };
@@ -434,10 +424,6 @@ fn gradient_laws_with_leakage_and_the_further_laws_match_a_hand_computation() {
     let leakage = (3.0, 5.0, 20.0);
     let law = |gain, min, max| Some(clutch_observer::Law { gain, min, max });
     let cfg = Config {
-        discretisation: Discretisation::Interval { substeps: n },
-        gating: Gating::Always,
-        schedule: None,
-        projection: Projection::None,
         theta0: [3.0, 6.0],
         d0: 1500.0,
         leakage: clutch_observer::Leakage { theta: leakage.0, d: leakage.1, extra: leakage.2 },
@@ -445,7 +431,7 @@ fn gradient_laws_with_leakage_and_the_further_laws_match_a_hand_computation() {
             coulomb: law(gamma_f, 1.0, 1e4),
             conductances: law(gamma_c, 1e-2, 1e2),
         },
-        ..Config::paper()
+        ..hand_config(Discretisation::Interval { substeps: n })
     };
     let h = cfg.sample_period / f64::from(n);
     let kz = p.k_z / p.f;
@@ -489,13 +475,7 @@ fn the_open_loop_prediction_matches_a_hand_computation() {
     // sub-step's middle, and the extrapolated position is the start of the next interval.
     let p = Params::default();
     let n = 4;
-    let cfg = Config {
-        discretisation: Discretisation::Interval { substeps: n },
-        gating: Gating::Always,
-        schedule: None,
-        projection: Projection::None,
-        ..Config::paper()
-    };
+    let cfg = hand_config(Discretisation::Interval { substeps: n });
     let h = cfg.sample_period / f64::from(n);
     let kz = p.k_z / p.f;
     let u = Duties { supp: 0.6, ex: 0.0 };

@@ -306,21 +306,19 @@ pub fn minimise(
                     // standard error's worth: the cost no longer changes on its noise's
                     // scale, though the quadratic model, along a direction the difference
                     // Jacobian hardly resolves, still promises more.
-                    if stalled >= STALLED_STEPS {
-                        return Ok(Minimum {
-                            x,
-                            cost,
-                            residual: r,
-                            jacobian: jac,
-                            iterations: iteration,
-                            evaluations,
-                            stop: Stop::Cost,
-                        });
-                    }
                     // A small step says nothing while the damping is what keeps it small
                     // (a border of the region where the residual exists): it must be
                     // close to the Gauss-Newton step.
-                    if lambda <= MAX_CONVERGED_LAMBDA && delta.iter().all(|d| d.abs() <= settings.step_tolerance) {
+                    let small =
+                        lambda <= MAX_CONVERGED_LAMBDA && delta.iter().all(|d| d.abs() <= settings.step_tolerance);
+                    let stop = if stalled >= STALLED_STEPS {
+                        Some(Stop::Cost)
+                    } else if small {
+                        Some(Stop::Step)
+                    } else {
+                        None
+                    };
+                    if let Some(stop) = stop {
                         return Ok(Minimum {
                             x,
                             cost,
@@ -328,7 +326,7 @@ pub fn minimise(
                             jacobian: jac,
                             iterations: iteration,
                             evaluations,
-                            stop: Stop::Step,
+                            stop,
                         });
                     }
                     break;
