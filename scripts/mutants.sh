@@ -35,7 +35,9 @@ case "$group" in
     package=clutch-model
     features=()
     default=(valve.rs load.rs friction.rs truth.rs)
-    integration=(--test model --test summation --test tracking)
+    # The physics checks (crates/clutch-model/tests/model.rs) are the crate's own and run
+    # in stage one; these are the workspace's closed loops over the plant.
+    integration=(--test summation --test tracking)
     ;;
   *)
     echo "usage: scripts/mutants.sh observer|model [FILE...] (files relative to the crate's src/)" >&2

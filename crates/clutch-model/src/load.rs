@@ -178,9 +178,105 @@ mod tests {
     #[test]
     fn rejects_unordered_knots() {
         assert!(LoadBasis::<f64>::from_knots([0.0, 8e-3, 0.5e-3]).is_err());
+        // k2 below k1 with k3 above both: only the first gap is wrong.
+        assert!(LoadBasis::<f64>::from_knots([2e-3, 1e-3, 8e-3]).is_err());
         assert!(LoadBasis::<f64>::from_knots([1e-3, 1e-3, 8e-3]).is_err());
         assert!(LoadBasis::<f64>::from_knots([-1e-3, 1e-3, 8e-3]).is_err());
         assert!(LoadBasis::<f64>::from_knots([0.0, f64::NAN, 8e-3]).is_err());
+    }
+
+    #[test]
+    fn keeps_its_knots() {
+        let knots = [0.2e-3, 1.0e-3, 10e-3];
+        assert_eq!(LoadBasis::<f64>::from_knots(knots).unwrap().knots(), knots);
+    }
+
+    /// The pieces by hand from the coefficients, the upper piece including its lower knot.
+    fn pieces(b: &LoadBasis<f64>, y: f64) -> ([f64; 2], [f64; 2]) {
+        let [k1, k2, k3] = b.knots();
+        let ([a1, b1], [a2, b2, c2]) = b.coefficients();
+        let s = y - k1;
+        let top2 = (a2 * k3 + b2) * k3 + c2;
+        if y < k1 {
+            ([0.0, 0.0], [0.0, 0.0])
+        } else if y < k2 {
+            ([(a1 * s + b1) * s, PHI2_SLOPE * s], [2.0 * a1 * s + b1, PHI2_SLOPE])
+        } else if y < k3 {
+            ([b.phi1_top, (a2 * y + b2) * y + c2], [0.0, 2.0 * a2 * y + b2])
+        } else {
+            ([b.phi1_top, top2], [0.0, 0.0])
+        }
+    }
+
+    #[test]
+    fn each_knot_belongs_to_the_piece_above_it() {
+        // At k2 and k3 the two neighbouring pieces agree in value only up to rounding and
+        // the slopes differ (phi_2's from 1e5 to the quadratic's, phi_1's to 0): the doc's
+        // convention is the right-hand piece, bit for bit.
+        for knots in
+            [KNOTS, [0.2e-3, 1.0e-3, 10e-3], [0.0, 0.8e-3, 6e-3], [0.137e-3, 0.911e-3, 7.77e-3], [0.0, 0.3e-3, 9.1e-3]]
+        {
+            let b = LoadBasis::<f64>::from_knots(knots).unwrap();
+            for y in knots {
+                let (phi, dphi) = pieces(&b, y);
+                assert_eq!(b.phi(y), phi, "phi at the knot {y}");
+                assert_eq!(b.dphi(y), dphi, "dphi at the knot {y}");
+            }
+        }
+    }
+
+    #[test]
+    fn an_f32_basis_is_flat_from_k3_on() {
+        // In f32 the quadratic evaluated at k3 is not exactly the plateau (rounded from
+        // f64) and its slope there not exactly 0: k3 must take the plateau's values.
+        for knots in [[0.0f32, 0.5e-3, 8e-3], [0.137e-3, 0.911e-3, 7.77e-3], [0.0, 0.3e-3, 9.1e-3]] {
+            let b = LoadBasis::<f32>::from_knots(knots).unwrap();
+            let k3 = knots[2];
+            assert_eq!(b.phi(k3), b.phi(k3 + 1e-3), "phi at k3 = {k3}");
+            assert_eq!(b.dphi(k3), [0.0, 0.0], "dphi at k3 = {k3}");
+        }
+    }
+
+    #[test]
+    fn k_max_is_the_largest_slope_norm_for_any_knots() {
+        // ||dphi|| sampled densely on each piece, its ends included from both sides: for
+        // knots where phi_1 is steep (a short first piece) and where it is gentle and the
+        // quadratic piece of phi_2 short, so that a wrong slope of phi_2's piece would
+        // exceed the maximum (at k1, where phi_1 is steepest) instead of hiding below it.
+        for knots in [KNOTS, [0.2e-3, 1.0e-3, 10e-3], [0.0, 5e-3, 6e-3], [1e-3, 9e-3, 9.2e-3], [0.0, 2e-3, 2.5e-3]] {
+            let b = LoadBasis::<f64>::from_knots(knots).unwrap();
+            let [k1, _, k3] = knots;
+            let n = 20_000;
+            let mut worst = 0.0f64;
+            let mut points: std::vec::Vec<f64> =
+                (0..=n).map(|i| k1 - 1e-3 + (k3 - k1 + 2e-3) * f64::from(i) / f64::from(n)).collect();
+            for k in knots {
+                points.extend([k, k - 1e-12 * k3, k + 1e-12 * k3]);
+            }
+            for y in points {
+                let [d1, d2] = b.dphi(y);
+                worst = worst.max(d1.hypot(d2));
+            }
+            assert!((b.k_max() - worst).abs() <= 1e-6 * worst, "knots {knots:?}: K = {} against {worst}", b.k_max());
+        }
+    }
+
+    #[test]
+    fn dphi_is_the_derivative_of_phi_inside_each_piece() {
+        // Central differences of phi against dphi, at points away from the knots, for knots
+        // with k1 > 0 so that a shift by k1 that is missing or doubled shows.
+        let knots = [0.2e-3, 1.0e-3, 10e-3];
+        let b = LoadBasis::<f64>::from_knots(knots).unwrap();
+        let dy = 1e-9;
+        for y in [0.1e-3, 0.3e-3, 0.6e-3, 0.95e-3, 1.2e-3, 4e-3, 9.5e-3, 12e-3] {
+            let (lo, hi) = (b.phi(y - dy), b.phi(y + dy));
+            let d = b.dphi(y);
+            for i in 0..2 {
+                let fd = (hi[i] - lo[i]) / (2.0 * dy);
+                let scale = 1e-6 * b.k_max();
+                assert!((fd - d[i]).abs() < scale, "y = {y}, phi_{}: {fd} against {}", i + 1, d[i]);
+            }
+        }
     }
 
     #[test]

@@ -120,7 +120,7 @@ pub struct UnknownScenario {
 
 /// Truth integration steps per 1 ms sample by default: 10 (100 us; steps also end at
 /// every valve edge and ramp end). Halving the step changes p_A by 0.23 Pa at most for the
-/// same duties (tests/model.rs). In closed loop such a difference moves an exhaust pulse of
+/// same duties (crates/clutch-model/tests/model.rs). In closed loop such a difference moves an exhaust pulse of
 /// the controller's dead band by a PWM period, and its adaptive feedforward remembers it:
 /// the runs part sample by sample while their statistics agree (mean p_A within 3 Pa,
 /// tracking RMS to 0.2 %). At 200 us the open-loop difference was 0.4 Pa and the

@@ -268,7 +268,12 @@ impl TruthPlant {
                 supp: if saturates(t, cmd_s, s.opening.supp).is_finite() { ramp(cmd_s) } else { 0.0 },
                 ex: if saturates(t, cmd_x, s.opening.ex).is_finite() { ramp(cmd_x) } else { 0.0 },
             };
-            let next = next.max(t + MIN_SEGMENT).min(t_b);
+            // At least a sliver, and at least the next representable time: late in a long run
+            // (from about 8200 s a second's last bit is 1.8e-12 s) a valve a rounding short
+            // of its bound saturates sooner than `t` can resolve, and the pass would
+            // otherwise end where it began and leave the sample unfinished.
+            let next = next.max(t + MIN_SEGMENT);
+            let next = if next > t { next } else { t.next_up() }.min(t_b);
             s.x = self.segment(s.x, t, next, s.opening, rate);
             let dt = next - t;
             s.opening = Opening {
@@ -300,6 +305,143 @@ mod tests {
         assert_eq!(t.load(1.0), 150.0);
         assert!(LoadTable::new(vec![0.0, 0.0], vec![1.0, 2.0]).is_err());
         assert!(LoadTable::new(vec![0.0], vec![1.0]).is_err());
+    }
+
+    fn plant(kind: PlantKind, load: TrueLoad, timing: ValveTiming) -> TruthPlant {
+        let model = Params::default().validate().unwrap();
+        TruthPlant::new(model, kind, load, timing, Integrator::Rk4, 1e-4).unwrap()
+    }
+
+    #[test]
+    fn a_plant_keeps_its_kind_timing_and_load() {
+        let timing = ValveTiming { pwm_period: 0.02, t_open: 0.6e-3, t_close: 2.0e-3 };
+        let p = plant(PlantKind::Pwm, TrueLoad::Basis, timing);
+        assert_eq!(p.kind(), PlantKind::Pwm);
+        assert_eq!(*p.timing(), timing);
+        assert_eq!(plant(PlantKind::MeanValue, TrueLoad::Basis, timing).kind(), PlantKind::MeanValue);
+        // Each load variant is what the plant's load returns.
+        for y in [-1e-3, 0.3e-3, 2e-3, 7e-3, 12e-3] {
+            assert_eq!(p.load(y), p.model().load(y), "basis at {y}");
+        }
+        let table = LoadTable::new(vec![0.0, 1e-2], vec![100.0, 300.0]).unwrap();
+        let p = plant(PlantKind::MeanValue, TrueLoad::Table(table.clone()), timing);
+        assert!((p.load(5e-3) - 200.0).abs() < 1e-9);
+        assert_eq!(p.load(2e-3), table.load(2e-3));
+        let p = plant(PlantKind::MeanValue, TrueLoad::Custom(Arc::new(|y| 2.5e5 * y - 7.0)), timing);
+        assert_eq!(p.load(4e-3), 2.5e5 * 4e-3 - 7.0);
+    }
+
+    #[test]
+    fn a_true_load_prints_its_variant() {
+        assert_eq!(format!("{:?}", TrueLoad::Basis), "Basis");
+        let table = LoadTable::new(vec![0.0, 1e-3], vec![0.0, 1.0]).unwrap();
+        assert_eq!(format!("{:?}", TrueLoad::Table(table.clone())), format!("Table({table:?})"));
+        assert_eq!(format!("{:?}", TrueLoad::Custom(Arc::new(|y| y))), "Custom(..)");
+    }
+
+    #[test]
+    fn retune_changes_theta_and_d_and_ignores_what_is_not_a_load_and_a_damping() {
+        let mut p = plant(PlantKind::MeanValue, TrueLoad::Basis, ValveTiming::default());
+        p.retune([4.4, 5.5], 1500.0);
+        assert_eq!((p.model().params().theta, p.model().params().d), ([4.4, 5.5], 1500.0));
+        // The load follows the new weights.
+        assert_eq!(p.load(3e-3), p.model().basis().load(3e-3, [4.4, 5.5]));
+        let kept = *p.model().params();
+        for (theta, d) in [
+            ([f64::NAN, 5.0], 1000.0),
+            ([4.0, f64::INFINITY], 1000.0),
+            ([4.0, 5.0], f64::NAN),
+            ([4.0, 5.0], f64::INFINITY),
+            ([4.0, 5.0], 0.0),
+            ([4.0, 5.0], -10.0),
+        ] {
+            p.retune(theta, d);
+            assert_eq!(*p.model().params(), kept, "retune({theta:?}, {d}) must be ignored");
+        }
+    }
+
+    /// `x` integrated by hand through `phases` of (duration, opening of the ramped valve at
+    /// its start, its rate), each in steps of at most 0.1 ms, the other valve closed.
+    fn by_hand(model: &Model<f64>, x: PlantState<f64>, supply: bool, phases: &[(f64, f64, f64)]) -> PlantState<f64> {
+        let mut x = x;
+        for &(span, o_a, rate) in phases {
+            let n = (span / 1e-4).ceil();
+            let h = span / n;
+            let rhs = |t: f64, x: &PlantState<f64>| {
+                let o = o_a + rate * t;
+                let o = if supply { Opening { supp: o, ex: 0.0 } } else { Opening { supp: 0.0, ex: o } };
+                model.end_stop_rate(x, model.rhs_with(x, o, model.load(x.y)))
+            };
+            for i in 0..n as u32 {
+                x = model.end_stop_clamp(Integrator::Rk4.step(rhs, f64::from(i) * h, x, h));
+            }
+        }
+        x
+    }
+
+    #[test]
+    fn ramps_are_integrated_in_steps_of_at_most_h_max_and_end_where_the_valve_saturates() {
+        // Table III: a valve opens in 0.5 ms and closes in 2.5 ms. From an opening o0, a
+        // valve commanded on ramps at 1/t_open for (1 - o0) t_open and then stays open; one
+        // commanded off ramps at -1/t_close for o0 t_close and then stays closed.
+        // Integrated here piece by piece from the model's own right-hand side, over spans
+        // whose saturation falls inside a step of the whole span. A single step per piece,
+        // the opening ramping the wrong way inside a piece, or a piece that ends anywhere
+        // but where the valve saturates changes the chamber masses by far more than the
+        // rounding allowed.
+        let model = Params::default().validate().unwrap();
+        let timing = ValveTiming::default();
+        let p = TruthPlant::new(model, PlantKind::Pwm, TrueLoad::Basis, timing, Integrator::Rk4, 1e-4).unwrap();
+        let x0 = PlantState { y: 4e-3, v: 0.0, z: 0.0, m_a: model.mass_a(3e5, 4e-3), m_b: model.mass_b(1.2e5, 4e-3) };
+        let close_to = |a: f64, b: f64| (a - b).abs() <= 1e-12 * b.abs().max(1e-12);
+        for supply in [true, false] {
+            let at = if supply { "supply" } else { "exhaust" };
+            let on = if supply { Duties { supp: 0.6, ex: 0.0 } } else { Duties { supp: 0.0, ex: 0.6 } };
+            let opening = |o: f64| if supply { Opening { supp: o, ex: 0.0 } } else { Opening { supp: 0.0, ex: o } };
+            for (command, o0, span) in
+                [(true, 0.0, 0.87e-3), (true, 0.4, 0.87e-3), (false, 1.0, 2.83e-3), (false, 0.3, 2.83e-3)]
+            {
+                let (ramp, rate, end) = if command {
+                    ((1.0 - o0) * timing.t_open, 1.0 / timing.t_open, 1.0)
+                } else {
+                    (o0 * timing.t_close, -1.0 / timing.t_close, 0.0)
+                };
+                let mut s = TruthState { x: x0, opening: opening(o0) };
+                p.advance(&mut s, 0.0, span, if command { on } else { Duties::CLOSED }, 0.0);
+                let x = by_hand(&model, x0, supply, &[(ramp, o0, rate), (span - ramp, end, 0.0)]);
+                let case = format!("{at}, {} from {o0}", if command { "on" } else { "off" });
+                assert!(close_to(s.x.m_a, x.m_a) && close_to(s.x.m_b, x.m_b), "{case}: {:?} against {x:?}", s.x);
+                assert!(close_to(s.x.y, x.y) && close_to(s.x.v, x.v), "{case}: {:?} against {x:?}", s.x);
+                assert_eq!(if supply { s.opening.supp } else { s.opening.ex }, end, "{case}");
+            }
+            // The supply filled chamber A, the exhaust emptied it.
+            let mut s = TruthState { x: x0, opening: Opening::default() };
+            p.advance(&mut s, 0.0, 1e-3, on, 0.0);
+            assert_eq!(s.x.m_a > x0.m_a, supply, "{at}");
+        }
+    }
+
+    #[test]
+    fn a_sample_late_in_a_long_run_is_integrated_to_its_end() {
+        // Three hours in, a second is 2^13 times coarser than at the start: a valve a hair
+        // short of fully open (just outside the snap onto the bound) saturates sooner than
+        // the time can resolve, and the sample must still be integrated to its end, as the
+        // same sample at the start of a run is.
+        let model = Params::default().validate().unwrap();
+        let p = plant(PlantKind::Pwm, TrueLoad::Basis, ValveTiming::default());
+        let x0 = PlantState { y: 4e-3, v: 0.0, z: 0.0, m_a: model.mass_a(3e5, 4e-3), m_b: model.mass_b(1.2e5, 4e-3) };
+        let opening = Opening { supp: 1.0 - 1.0001e-9, ex: 0.0 };
+        let duties = Duties { supp: 0.6, ex: 0.0 };
+        let run = |t_a: f64| {
+            let mut s = TruthState { x: x0, opening };
+            p.advance(&mut s, t_a, t_a + 1e-3, duties, t_a);
+            s
+        };
+        let (early, late) = (run(0.0), run(1e4));
+        assert!(early.x.m_a > x0.m_a * 1.01, "{:?}", early.x);
+        assert!((late.x.m_a / early.x.m_a - 1.0).abs() < 1e-9, "{:?} against {:?}", late.x, early.x);
+        assert!((late.x.y - early.x.y).abs() < 1e-12, "{:?} against {:?}", late.x, early.x);
+        assert_eq!(late.opening.supp, 1.0);
     }
 
     #[test]
