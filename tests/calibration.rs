@@ -4,6 +4,7 @@
 
 use clutch_lab::calibration::{
     calibrate, observer_config, CalibrationError, CalibrationOptions, CalibrationRecording, Parameter, PressureUse,
+    MAX_STARTS,
 };
 use clutch_lab::metadata::simulation_metadata;
 use clutch_model::{Params, Scenario};
@@ -99,8 +100,50 @@ fn bad_recordings_and_settings_are_refused_with_their_reason() {
     // Nothing to estimate, nothing to calibrate on.
     let rec = CalibrationRecording::from_columns("r", &columns).unwrap();
     let none = CalibrationOptions { parameters: vec![], ..options(PressureUse::WhereRecorded, 1) };
-    assert!(matches!(calibrate(vec![rec], &none, &mut |_| {}), Err(CalibrationError::Settings(_))));
+    assert!(matches!(calibrate(vec![rec.clone()], &none, &mut |_| {}), Err(CalibrationError::Settings(_))));
     assert!(calibrate(vec![], &options(PressureUse::WhereRecorded, 1), &mut |_| {}).is_err());
+    // No start, or more than there are patterns for.
+    for starts in [0, MAX_STARTS + 1] {
+        let o = CalibrationOptions { starts, ..options(PressureUse::WhereRecorded, 1) };
+        let e = calibrate(vec![rec.clone()], &o, &mut |_| {}).unwrap_err();
+        assert!(matches!(e, CalibrationError::Settings(_)) && e.to_string().contains("starts"), "{e}");
+    }
+}
+
+#[test]
+fn a_start_that_ends_at_a_local_minimum_is_outdone_by_another() {
+    // Truck seed 29 from theta and D 30 % below the datasheet: the fit from there ends at a
+    // minimum with D 90 % low and F 46 % high where every parameter looks well determined;
+    // the starts 1.35 times up and down both find the truth's, at less than a third of
+    // the cost, and that one is kept.
+    let (columns, truth) = truck(29, 150.0);
+    let rec = CalibrationRecording::from_columns("truck-29", &columns).unwrap();
+    let d = Params::default();
+    let low = Params { theta: [0.7 * d.theta[0], 0.7 * d.theta[1]], d: 0.7 * d.d, ..d };
+    let o = CalibrationOptions { start: Some(low), starts: 3, ..options(PressureUse::Required, 2) };
+    let mut seen = [0usize; 3];
+    let c = calibrate(vec![rec], &o, &mut |p| {
+        assert_eq!(p.starts, 3);
+        seen[p.start - 1] += 1;
+    })
+    .unwrap();
+    assert!(seen.iter().all(|&n| n > 0), "progress of every start: {seen:?}");
+    c.require_identifiable().unwrap();
+    let cost = |k: usize| *c.starts[k].outcome.as_ref().unwrap();
+    let kept = c.starts.iter().position(|s| s.kept).unwrap();
+    assert_ne!(kept, 0);
+    assert_eq!(c.cost.1, cost(kept));
+    assert!(cost(0) > 3.0 * cost(kept), "{:?}", c.starts);
+    let d_index = c.estimates.iter().position(|e| e.parameter == Parameter::D).unwrap();
+    assert!(c.starts[0].values[d_index] < 0.5 * truth.d, "{:?}", c.starts[0]);
+    // The other two agree with each other, and with the truth within the asked accuracy.
+    assert!((cost(1) / cost(2) - 1.0).abs() < 1e-6);
+    for (j, e) in c.estimates.iter().enumerate() {
+        let err = (e.value / e.parameter.get(&truth) - 1.0).abs();
+        assert!(err < tolerance(e.parameter), "{}: {:.3} %", e.parameter, 100.0 * err);
+        assert!((c.starts[1].values[j] / c.starts[2].values[j] - 1.0).abs() < 1e-3, "{}", e.parameter);
+        assert_eq!(e.start, e.parameter.get(&low));
+    }
 }
 
 #[test]

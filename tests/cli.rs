@@ -1389,6 +1389,8 @@ fn calibrate_writes_the_trucks_model_as_an_observer_configuration_only_when_it_s
     assert!(o.status.success() && d.join("still.json").exists(), "{}", stderr(&o));
     // Usage errors and clashes, before anything is read.
     assert_clean_failure(&clutch(&["calibrate", &p("t.mcap"), "--params", "k_zz"]), 2, "unknown parameter \"k_zz\"");
+    assert_clean_failure(&clutch(&["calibrate", &p("t.mcap"), "--starts", "0"]), 2, "--starts 0: give 1 to 17");
+    assert_clean_failure(&clutch(&["calibrate", &p("t.mcap"), "--starts", "18"]), 2, "--starts 18: give 1 to 17");
     assert_clean_failure(
         &clutch(&["calibrate", &p("t.mcap"), "--with-pressure", "--position-only"]),
         2,

@@ -701,4 +701,5 @@ def calibrate(
     params: Optional[Sequence[str]] = None,
     pressure: str = "where_recorded",
     threads: Optional[int] = None,
+    starts: int = 1,
 ) -> Dict[str, Any]: ...

@@ -49,6 +49,10 @@ class CalibrationResult:
             every sample (numpy arrays).
         residual_variance, robust, blocks, iterations, evaluations, stop, cost: the fit's
             statistics and the optimiser's run.
+        starts: one ``dict`` per starting point, the starting model first: ``start`` and
+            ``values`` (the estimated parameters where it began and where its fit ended, in
+            the order of ``estimates``), ``cost`` at its minimum (``None`` if it failed,
+            ``error`` then says why) and ``kept`` (the fit of lowest cost).
     """
 
     paths: List[str]
@@ -67,6 +71,7 @@ class CalibrationResult:
     evaluations: int
     stop: str
     cost: Tuple[float, float]
+    starts: List[Dict[str, Any]]
 
     def __init__(self, data: Dict[str, Any]) -> None:
         self._markdown: str = data.pop("markdown")
@@ -126,6 +131,7 @@ def calibrate(
     *,
     with_pressure: Optional[bool] = None,
     threads: Optional[int] = None,
+    starts: int = 1,
 ) -> CalibrationResult:
     """Identify ``params`` (default ``c_supp, c_ex, f, k_z, theta, d``) of the plant model
     (17) from the recordings at ``paths`` by minimising the output error of the model driven
@@ -135,6 +141,9 @@ def calibrate(
     recording (a test bench or an instrumented truck), ``False`` the position alone (as a
     production truck records; some parameters are then not identifiable), ``None`` (default)
     the pressure where it was recorded. The result does not depend on ``threads``.
+    ``starts`` (1 to 17): fit from the starting model and from others around it (every
+    parameter 1.35 times up, down, then in balanced patterns) and keep the fit of lowest
+    cost, against a local minimum when the start may be far off; each costs a whole fit.
 
     A recording that cannot drive the model, a fit that does not converge or bad settings
     raise :class:`~clutch.CalibrationError`; a file that cannot be read
@@ -144,5 +153,7 @@ def calibrate(
     """
     many = [paths] if isinstance(paths, (str, os.PathLike)) else list(paths)
     pressure = "where_recorded" if with_pressure is None else ("required" if with_pressure else "ignored")
-    data = _clutch.calibrate([os.fspath(p) for p in many], None if params is None else list(params), pressure, threads)
+    data = _clutch.calibrate(
+        [os.fspath(p) for p in many], None if params is None else list(params), pressure, threads, starts
+    )
     return CalibrationResult(data)

@@ -64,6 +64,24 @@ def test_the_fit_figure(truck_recording: Path) -> None:
     assert model.get_label() == "calibrated model" and len(np.asarray(model.get_ydata())) > 4000
 
 
+def test_several_starts_keep_the_fit_of_lowest_cost(truck_recording: Path) -> None:
+    names = ["c_supp", "c_ex", "f"]
+    r = clutch.calibrate(truck_recording, params=names, with_pressure=True, threads=2, starts=3)
+    assert len(r.starts) == 3 and [s["kept"] for s in r.starts].count(True) == 1
+    kept = next(s for s in r.starts if s["kept"])
+    assert kept["cost"] == r.cost[1] and all(s["cost"] >= kept["cost"] for s in r.starts)
+    assert kept["values"] == [e["value"] for e in r.estimates]
+    # The starting model first, then every parameter 1.35 times up, then down.
+    first = [e["start"] for e in r.estimates]
+    assert r.starts[0]["start"] == first
+    for s, factor in zip(r.starts[1:], (np.exp(0.3), np.exp(-0.3))):
+        assert np.allclose(np.divide(s["start"], first), factor, rtol=1e-12)
+    assert "## Starts" in r.to_markdown()
+    with pytest.raises(clutch.CalibrationError, match="starts") as e:
+        clutch.calibrate(truck_recording, params=names, starts=0)
+    assert e.value.kind == "settings"
+
+
 def test_bad_recordings_and_settings_are_refused(truck_recording: Path, tmp_path: Path) -> None:
     rec = clutch.read_recording(truck_recording)
     m = rec.measurements

@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use clap::Args;
 use clutch_lab::calibration::{
     calibrate, observer_config_text, read_recordings, to_markdown, CalibrationOptions, Parameter, PressureUse,
-    DEFAULT_PARAMETERS,
+    Progress, DEFAULT_PARAMETERS, MAX_STARTS,
 };
 use clutch_recording::output::{write_pending, OutputPlan};
 
@@ -48,6 +48,11 @@ pub struct CalibrateArgs {
     /// Threads for the Jacobian [default: every core]; the result does not depend on it.
     #[arg(long)]
     threads: Option<usize>,
+    /// Fit from this many starting points (1 to 17) and keep the fit of lowest cost: the
+    /// starting model, then every parameter 1.35 times up, down, and in balanced patterns.
+    /// Against a local minimum when the start may be far off; each costs a whole fit.
+    #[arg(long, default_value_t = 1)]
+    starts: usize,
     /// No progress on stderr.
     #[arg(short, long)]
     quiet: bool,
@@ -80,12 +85,23 @@ pub fn run(a: &CalibrateArgs) -> Result<(), Error> {
     } else {
         PressureUse::WhereRecorded
     };
-    let options = CalibrationOptions { parameters, pressure, threads: a.threads, ..CalibrationOptions::default() };
+    if !(1..=MAX_STARTS).contains(&a.starts) {
+        return Err(Error::Usage(format!("--starts {}: give 1 to {MAX_STARTS}", a.starts)));
+    }
+    let options = CalibrationOptions {
+        parameters,
+        pressure,
+        threads: a.threads,
+        starts: a.starts,
+        ..CalibrationOptions::default()
+    };
     let quiet = a.quiet;
-    let mut progress = |it: &clutch_lab::calibration::levenberg_marquardt::Iteration| {
+    let mut progress = |p: &Progress| {
         if !quiet {
+            let it = p.step;
+            let of = if p.starts > 1 { format!("start {} of {}, ", p.start, p.starts) } else { String::new() };
             note(format_args!(
-                "calibrate: step {:2}, cost {:.6e}, {} simulations\n",
+                "calibrate: {of}step {:2}, cost {:.6e}, {} simulations\n",
                 it.iteration, it.cost, it.evaluations
             ));
         }

@@ -180,6 +180,12 @@ mod tests {
         assert!(LoadBasis::<f64>::from_knots([0.0, 8e-3, 0.5e-3]).is_err());
         // k2 below k1 with k3 above both: only the first gap is wrong.
         assert!(LoadBasis::<f64>::from_knots([2e-3, 1e-3, 8e-3]).is_err());
+        // A gap must exceed a nanometre: exactly 1e-9 m is refused, in either gap.
+        assert!(LoadBasis::<f64>::from_knots([0.0, 1e-9, 8e-3]).is_err());
+        let k2 = 1e-9f64.next_up().next_up();
+        assert_eq!((k2 + 1e-9) - k2, 1e-9);
+        assert!(LoadBasis::<f64>::from_knots([0.0, k2, k2 + 1e-9]).is_err());
+        assert!(LoadBasis::<f64>::from_knots([0.0, 2e-9, 4e-9]).is_ok());
         assert!(LoadBasis::<f64>::from_knots([1e-3, 1e-3, 8e-3]).is_err());
         assert!(LoadBasis::<f64>::from_knots([-1e-3, 1e-3, 8e-3]).is_err());
         assert!(LoadBasis::<f64>::from_knots([0.0, f64::NAN, 8e-3]).is_err());

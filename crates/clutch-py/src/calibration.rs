@@ -16,16 +16,18 @@ use crate::params::Params;
 /// Calibrate the plant model on the recordings at `paths` (the GIL released): `params` to
 /// estimate (names as `clutch calibrate --params`; default c_supp, c_ex, f, k_z, theta,
 /// d), `pressure` `"where_recorded"` (default), `"required"` or `"ignored"`; `threads` for
-/// the Jacobian (default every core; the result does not depend on it). Returns the
+/// the Jacobian (default every core; the result does not depend on it); `starts` starting
+/// points, the fit of lowest cost kept (`clutch calibrate --starts`). Returns the
 /// calibration's fields as a `dict` (`clutch.CalibrationResult` wraps it).
 #[pyfunction]
-#[pyo3(signature = (paths, params = None, pressure = "where_recorded", threads = None))]
+#[pyo3(signature = (paths, params = None, pressure = "where_recorded", threads = None, starts = 1))]
 pub fn calibrate<'py>(
     py: Python<'py>,
     paths: Vec<PathBuf>,
     params: Option<Vec<String>>,
     pressure: &str,
     threads: Option<usize>,
+    starts: usize,
 ) -> PyResult<Bound<'py, PyDict>> {
     let parameters = match params {
         None => DEFAULT_PARAMETERS.to_vec(),
@@ -35,7 +37,7 @@ pub fn calibrate<'py>(
     if threads == Some(0) {
         return Err(config_text_error("threads = 0: give at least one thread".to_owned()));
     }
-    let options = CalibrationOptions { parameters, pressure, threads, ..CalibrationOptions::default() };
+    let options = CalibrationOptions { parameters, pressure, threads, starts, ..CalibrationOptions::default() };
     let names: Vec<String> = paths.iter().map(|p| p.display().to_string()).collect();
     let c = py
         .detach(|| read_recordings(&paths).and_then(|recs| run_calibration(recs, &options, &mut |_| {})))
@@ -81,6 +83,23 @@ pub fn calibrate<'py>(
                 .map(Columns::finish)
         })
         .collect::<PyResult<Vec<_>>>()?;
+    let starts = c
+        .starts
+        .iter()
+        .map(|s| {
+            let (cost, error) = match &s.outcome {
+                Ok(cost) => (Some(*cost), None),
+                Err(why) => (None, Some(why.clone())),
+            };
+            Columns::new(py)
+                .item("start", s.start.clone())?
+                .item("cost", cost)?
+                .item("error", error)?
+                .item("values", s.values.clone())?
+                .item("kept", s.kept)
+                .map(Columns::finish)
+        })
+        .collect::<PyResult<Vec<_>>>()?;
     let directions: Vec<(f64, Vec<f64>)> =
         c.directions.iter().map(|d| (d.relative_singular_value, d.components.clone())).collect();
     Columns::new(py)
@@ -97,6 +116,7 @@ pub fn calibrate<'py>(
         .item("simulated", simulated)?
         .item("iterations", c.iterations)?
         .item("evaluations", c.evaluations)?
+        .item("starts", starts)?
         .item("stop", format!("{:?}", c.stop).to_lowercase())?
         .item("cost", c.cost)?
         .item("identifiable", c.identifiable())?

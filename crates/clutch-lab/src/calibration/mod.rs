@@ -21,7 +21,10 @@ pub mod recording;
 pub mod report;
 
 pub use error::CalibrationError;
-pub use fit::{calibrate, read_recordings, Calibration, CalibrationOptions, Estimate, RecordingFit};
+pub use fit::{
+    calibrate, read_recordings, Calibration, CalibrationOptions, Estimate, Progress, RecordingFit, StartFit,
+    DEFAULT_STARTS, MAX_STARTS, START_SPREAD,
+};
 pub use identifiability::{Direction, Identifiability, Verdict};
 pub use output_error::{OutputError, PressureUse, SensorNoise};
 pub use parameter::PARAMETER_NAMES;

@@ -174,5 +174,25 @@ pub fn to_markdown(c: &Calibration, recordings: &[String]) -> String {
         c.cost.0,
         c.cost.1
     );
+    if c.starts.len() > 1 {
+        let _ = writeln!(s, "\n## Starts\n");
+        let _ = writeln!(
+            s,
+            "The fit from {} starting points, the starting model first; the one of lowest cost is kept. A start \
+             that ends elsewhere at a higher cost found a local minimum.\n",
+            c.starts.len()
+        );
+        let _ = writeln!(s, "| start | {} | cost at its minimum | kept |", names.join(" | "));
+        let _ = writeln!(s, "|---:|{}---:|---|", "---:|".repeat(names.len()));
+        for (k, st) in c.starts.iter().enumerate() {
+            let from: Vec<String> = c.estimates.iter().zip(&st.start).map(|(e, v)| shown(e.parameter, *v)).collect();
+            let outcome = match &st.outcome {
+                Ok(cost) => format!("{cost:.6e}"),
+                Err(why) => format!("failed: {}", why.replace('|', "/")),
+            };
+            let _ =
+                writeln!(s, "| {} | {} | {outcome} | {} |", k + 1, from.join(" | "), if st.kept { "yes" } else { "" });
+        }
+    }
     s
 }
