@@ -84,20 +84,10 @@ impl<T: Real> LoadBasis<T> {
         let [a2, b2, c2] = xi2;
         let phi1_top = (a1 * s2 + b1) * s2;
         let phi2_top = (a2 * k3 + b2) * k3 + c2;
-        // K = max_y ||d phi/dy||. On each piece both slopes are affine in y, so ||d phi/dy||^2
-        // is a convex quadratic and its maximum lies at a piece's end: check the knots from
-        // both sides.
-        let slope1 = |s: f64| 2.0 * a1 * s + b1;
-        let slope2q = |y: f64| 2.0 * a2 * y + b2;
-        let norm = |x: f64, y: f64| (x * x + y * y).sqrt();
-        let k_max = [
-            norm(slope1(0.0), PHI2_SLOPE),
-            norm(slope1(s2), PHI2_SLOPE),
-            norm(0.0, slope2q(k2)),
-            norm(0.0, slope2q(k3)),
-        ]
-        .into_iter()
-        .fold(0.0, f64::max);
+        // K = max_y ||d phi/dy||, at k1: on [k1, k2) the slope of phi_1 falls linearly from
+        // b1 to 0 (Appendix A's zero slope at k2) beside phi_2's constant 1e5, and on
+        // [k2, k3) phi_1 is flat while the slope of phi_2 falls from 1e5 to 0.
+        let k_max = (b1 * b1 + PHI2_SLOPE * PHI2_SLOPE).sqrt();
         let c = T::from_f64;
         Ok(Self {
             k: knots,
