@@ -700,6 +700,202 @@ mod tests {
     }
 
     #[test]
+    fn settings_out_of_range_are_named() {
+        let ok = LeastSquares::<f64>::default();
+        assert_eq!(ok.validate(), Ok(()));
+        let cases: [(&str, LeastSquares<f64>); 13] = [
+            ("adaptation.bandwidth", LeastSquares { bandwidth: 0.0, ..ok }),
+            ("adaptation.memory", LeastSquares { memory: 0.01, ..ok }),
+            ("adaptation.residual", LeastSquares { residual: 0.0, ..ok }),
+            ("adaptation.speed_noise", LeastSquares { speed_noise: 2.0, ..ok }),
+            ("adaptation.rest_sigmas", LeastSquares { rest_sigmas: -1.0, ..ok }),
+            ("adaptation.settle", LeastSquares { settle: f64::NAN, ..ok }),
+            ("adaptation.smoothing", LeastSquares { smoothing: 0, ..ok }),
+            ("adaptation.smoothing", LeastSquares { smoothing: MAX_SMOOTHING + 1, ..ok }),
+            ("adaptation.prior[0]", LeastSquares { prior: [0.0, 10.0, 5000.0, 300.0], ..ok }),
+            ("adaptation.prior[3]", LeastSquares { prior: [10.0, 10.0, 5000.0, 1e10], ..ok }),
+            ("adaptation.f_range[0]", LeastSquares { f_range: [-1.0, 600.0], ..ok }),
+            ("adaptation.f_range[1]", LeastSquares { f_range: [600.0, 150.0], ..ok }),
+            ("adaptation.f_range[1]", LeastSquares { f_range: [150.0, 2e5], ..ok }),
+        ];
+        for (field, ls) in cases {
+            match ls.validate() {
+                Err(ConfigError::OutOfRange { field: f, .. }) => assert_eq!(f, field),
+                other => panic!("{field}: {other:?}"),
+            }
+        }
+    }
+
+    #[test]
+    fn a_filter_stage_pair_follows_its_step_response() {
+        // Two first-order stages of gain g from 0, the input 1 held, the second fed the
+        // first's new value: after k samples the first is 1 - q^k and the second
+        // g sum_j q^(k-j) (1 - q^j) = 1 - q^k - k g q^k (q = 1 - g), by hand.
+        let g = 0.2f64;
+        let q = 1.0 - g;
+        let mut f = LowPass::at(0.0);
+        let mut q_k = 1.0;
+        for k in 1..=30 {
+            let out = f.step(1.0, g);
+            q_k *= q;
+            let (a, b) = (1.0 - q_k, 1.0 - q_k - f64::from(k) * g * q_k);
+            assert!((f.a - a).abs() < 1e-12 && (out - b).abs() < 1e-12, "k = {k}: {f:?} against {a}, {b}");
+        }
+        // Started at a value, held there: it stays.
+        let mut f = LowPass::at(2.5);
+        assert_eq!((f.a, f.b), (2.5, 2.5));
+        assert_eq!(f.step(2.5, g), 2.5);
+    }
+
+    #[test]
+    fn a_new_regression_holds_its_start_and_its_prior() {
+        let c = constants(&LeastSquares::default());
+        let x0 = [4.0, 5.0, 2000.0, 300.0];
+        let reg = Regression::new(&c, x0, 1e-3, 2e-3);
+        assert_eq!(reg.estimates(&c), x0);
+        // In regression units: theta as they are, D in 1000 N s/m, F in 100 N.
+        assert_eq!(reg.x, [4.0, 5.0, 2.0, 3.0]);
+        for (i, row) in reg.p.iter().enumerate() {
+            for (j, v) in row.iter().enumerate() {
+                assert_eq!(*v, if i == j { c.p0[i] } else { 0.0 }, "({i}, {j})");
+            }
+        }
+        // Prior information 1 / prior^2 in those units: D's 5000 N s/m is 5 units.
+        assert!((c.p0[2] - 1.0 / 25.0).abs() < 1e-15 && (c.p0[0] - 0.01).abs() < 1e-15, "{:?}", c.p0);
+        assert!(reg.positions.iter().all(|y| y == 2e-3) && reg.m_open == 1e-3 && reg.is_finite());
+    }
+
+    #[test]
+    fn a_number_that_is_not_finite_anywhere_in_the_state_is_seen() {
+        let c = constants(&LeastSquares::default());
+        let reg = Regression::new(&c, [4.0, 5.0, 2000.0, 300.0], 1e-3, 2e-3);
+        let spoiled: [fn(&mut Regression<f64>); 8] = [
+            |r| r.x[2] = f64::NAN,
+            |r| r.y[1] = f64::INFINITY,
+            |r| r.previous[3] = f64::NAN,
+            |r| r.positions.push(f64::NAN),
+            |r| r.forces.push(f64::NEG_INFINITY),
+            |r| r.z = f64::NAN,
+            |r| r.p[1][3] = f64::INFINITY,
+            |r| r.m_open = f64::NAN,
+        ];
+        for (k, spoil) in spoiled.iter().enumerate() {
+            let mut r = reg;
+            spoil(&mut r);
+            assert!(!r.is_finite(), "case {k}");
+        }
+    }
+
+    #[test]
+    fn the_open_loop_mass_follows_the_valve_flows() {
+        // One sub-step against the model's own flows, with the valve scales folded into the
+        // openings: both valves open, one at a time, both closed, and an exhaust that would
+        // empty the chamber within the step (the mass stops at 0).
+        let model = Params::<f64>::default().validate().unwrap();
+        let c = constants(&LeastSquares::default());
+        let (y, h) = (4e-3, 1e-4);
+        let m0 = model.mass_a(4e5, y);
+        let scale = [1.1, 0.9];
+        for (supp, ex) in [(0.6, 0.3), (0.8, 0.0), (0.0, 0.5), (0.0, 0.0)] {
+            let mut reg = Regression::new(&c, [4.0, 5.0, 2000.0, 300.0], m0, y);
+            reg.substep(&model, y, Opening { supp, ex }, scale, h);
+            let p_a = model.pressure_a(m0, y);
+            let w = model.valve_flow_opening(p_a, Opening { supp: scale[0] * supp, ex: scale[1] * ex });
+            let want = m0 + h * w;
+            assert!((reg.m_open - want).abs() <= 1e-12 * m0, "({supp}, {ex}): {} against {want}", reg.m_open);
+            assert_eq!(reg.m_open == m0, supp == 0.0 && ex == 0.0);
+        }
+        let mut reg = Regression::new(&c, [4.0, 5.0, 2000.0, 300.0], m0, y);
+        reg.substep(&model, y, Opening { supp: 0.0, ex: 1.0 }, [1.0, 1.0], 1.0);
+        assert_eq!(reg.m_open, 0.0);
+    }
+
+    #[test]
+    fn a_restart_forgets_the_signals_and_keeps_the_estimates() {
+        let model = Params::<f64>::default().validate().unwrap();
+        let c = constants(&LeastSquares::default());
+        let mut reg = Regression::new(&c, [4.0, 5.0, 2000.0, 300.0], model.mass_a(2e5, 2e-3), 2e-3);
+        for k in 0..500 {
+            let y = 2e-3 + 1e-3 * (f64::from(k) * 0.01).sin();
+            reg.update(&c, &model, RegressionInput { y, p_b: 1.2e5 }, false);
+        }
+        let (x, p, noise) = (reg.x, reg.p, reg.noise);
+        reg.restart(5e-3);
+        assert_eq!((reg.x, reg.p, reg.noise, reg.warm), (x, p, noise, 0));
+        assert_eq!(reg.y, [5e-3; 3]);
+        assert_eq!((reg.y_filter.a, reg.y_filter.b), (5e-3, 5e-3));
+        assert!(reg.positions.iter().all(|y| y == 5e-3));
+    }
+
+    /// The regression fed `n` samples of a piston at `y(k)` with a fixed chamber-B pressure.
+    fn fed(c: &RegressionConstants<f64>, adapt: bool, n: u32, y: impl Fn(u32) -> f64) -> Regression<f64> {
+        let model = Params::<f64>::default().validate().unwrap();
+        let mut reg = Regression::new(c, [4.0, 5.0, 2000.0, 300.0], model.mass_a(3e5, y(0)), y(0));
+        for k in 1..=n {
+            reg.substep(&model, y(k), Opening { supp: 0.3, ex: 0.0 }, [1.0, 1.0], 1e-3);
+            reg.update(c, &model, RegressionInput { y: y(k), p_b: 1.2e5 }, adapt);
+        }
+        reg
+    }
+
+    #[test]
+    fn the_friction_state_follows_the_smoothed_displacement_by_hand() {
+        // A noise-free sine: the noise estimate, the half-width it picks, the centred
+        // displacement over that span and the friction state (6) integrated over it, sample
+        // by sample from the module's definitions, against the regression's.
+        let ls = LeastSquares::default();
+        let c = constants(&ls);
+        let y = |k: u32| 5e-3 + 2e-3 * (f64::from(k) * 1e-3 * 2.0 * core::f64::consts::PI * 0.7).sin();
+        let reg = fed(&c, false, 3000, y);
+        let kz_over_f = Params::<f64>::default().k_z / Params::<f64>::default().f;
+        let (ts, half) = (1e-3, usize::from(ls.smoothing));
+        // Position `age` samples back at sample k (the delay line starts filled with y(0)).
+        let at = |k: u32, age: usize| y(k.saturating_sub(age as u32));
+        let (mut noise, mut z, mut widths) = (0.0f64, 0.0f64, [0usize; 2]);
+        for k in 1..=3000u32 {
+            let d2 = at(k, 0) - 2.0 * at(k, 1) + at(k, 2);
+            let gain = (1.0 / f64::from(k)).max(1.0 - (-ts / 5.0f64).exp());
+            noise += gain * (d2 * d2 / 6.0 - noise);
+            let sigma = noise.sqrt();
+            // The narrowest odd span 2n + 1 that brings sigma sqrt(2) / (span Ts) to 0.5 mm/s.
+            let n =
+                ((sigma * 2f64.sqrt() / (ts * ls.speed_noise) - 1.0) / 2.0).round().clamp(1.0, half as f64) as usize;
+            widths[usize::from(n > 1)] += 1;
+            let span = (2 * n + 1) as f64;
+            let step = (at(k, half - n) - at(k, half + n + 1)) / span;
+            if step.abs() > ls.rest_sigmas * 2f64.sqrt() * sigma / span {
+                let kk = kz_over_f * step;
+                z = (z * (-kk.abs()).exp() + kk).clamp(-1.0, 1.0);
+            }
+        }
+        assert!((reg.noise - noise).abs() <= 1e-9 * noise, "{} against {noise}", reg.noise);
+        assert!((reg.z - z).abs() < 1e-9 && z.abs() > 0.5, "{} against {z}", reg.z);
+        // The sine's own second difference sets spans both at one sample and wider.
+        assert!(widths[0] > 0 && widths[1] > 0, "{widths:?}");
+    }
+
+    #[test]
+    fn the_estimates_move_only_while_the_piston_has_slid_long_enough() {
+        // A sine of 3 mm at 0.5 Hz slides most of the time; at rest (a constant position) the
+        // friction state is unknown and nothing may move, unless `sliding_only` is off; not
+        // before the filters are warm; never without `adapt`.
+        let slide = |k: u32| 5e-3 + 3e-3 * (f64::from(k) * 1e-3 * core::f64::consts::PI).sin();
+        let rest = |_: u32| 5e-3;
+        let c = constants(&LeastSquares::default());
+        let start = [4.0, 5.0, 2.0, 3.0];
+        assert_ne!(fed(&c, true, 4000, slide).x, start);
+        assert_eq!(fed(&c, false, 4000, slide).x, start);
+        assert_eq!(fed(&c, true, 4000, rest).x, start);
+        assert_eq!(fed(&c, true, c.warm_up, slide).x, start);
+        let anywhere = constants(&LeastSquares { sliding_only: false, ..LeastSquares::default() });
+        assert_ne!(fed(&anywhere, true, 4000, rest).x, start);
+        // Sliding counts only once the filters have forgotten the last transition: with a
+        // memory longer than any stroke of the sine, nothing moves.
+        let long = constants(&LeastSquares { settle: 60.0, ..LeastSquares::default() });
+        assert_eq!(fed(&long, true, 4000, slide).x, start);
+    }
+
+    #[test]
     fn the_cholesky_solve_solves() {
         // A random symmetric positive definite R = A A^T + I and a random v: R u = v.
         let mut rng = Rng::new(3, 0);
