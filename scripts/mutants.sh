@@ -10,7 +10,7 @@
 # exercise the files (a rebuild of the workspace). Results: target/mutants/<stage>/mutants.out
 # (caught.txt, missed.txt, unviable.txt, outcomes.json).
 #
-#   scripts/mutants.sh observer [FILE...]   # default: the observer core's files
+#   scripts/mutants.sh observer [FILE...]   # default: the observer core's files, its least squares too
 #   scripts/mutants.sh model [FILE...]      # default: valve.rs, load.rs, friction.rs, truth.rs
 set -euo pipefail
 repo="$(cd "$(dirname "$0")/.." && pwd)"
@@ -25,7 +25,7 @@ shift || true
 case "$group" in
   observer)
     package=clutch-observer
-    default=(observer/shared.rs observer/scheme.rs projection.rs gating.rs dead_zone.rs leakage.rs)
+    default=(observer/shared.rs observer/scheme.rs projection.rs gating.rs dead_zone.rs leakage.rs regression.rs ring.rs)
     # The saved state's serialised form (gating.rs) is compiled only with serde.
     features=(--features serde)
     # The integration tests that drive the observer core.

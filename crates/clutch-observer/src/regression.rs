@@ -840,38 +840,93 @@ mod tests {
 
     #[test]
     fn the_friction_state_follows_the_smoothed_displacement_by_hand() {
-        // A noise-free sine: the noise estimate, the half-width it picks, the centred
-        // displacement over that span and the friction state (6) integrated over it, sample
-        // by sample from the module's definitions, against the regression's.
+        // A sine, without noise and with a 15 um white noise: the noise estimate, the
+        // half-width it picks, the centred displacement over that span and the friction
+        // state (6) integrated over it, sample by sample from the module's definitions,
+        // against the regression's.
         let ls = LeastSquares::default();
         let c = constants(&ls);
-        let y = |k: u32| 5e-3 + 2e-3 * (f64::from(k) * 1e-3 * 2.0 * core::f64::consts::PI * 0.7).sin();
-        let reg = fed(&c, false, 3000, y);
         let kz_over_f = Params::<f64>::default().k_z / Params::<f64>::default().f;
         let (ts, half) = (1e-3, usize::from(ls.smoothing));
-        // Position `age` samples back at sample k (the delay line starts filled with y(0)).
-        let at = |k: u32, age: usize| y(k.saturating_sub(age as u32));
-        let (mut noise, mut z, mut widths) = (0.0f64, 0.0f64, [0usize; 2]);
-        for k in 1..=3000u32 {
-            let d2 = at(k, 0) - 2.0 * at(k, 1) + at(k, 2);
-            let gain = (1.0 / f64::from(k)).max(1.0 - (-ts / 5.0f64).exp());
-            noise += gain * (d2 * d2 / 6.0 - noise);
-            let sigma = noise.sqrt();
-            // The narrowest odd span 2n + 1 that brings sigma sqrt(2) / (span Ts) to 0.5 mm/s.
-            let n =
-                ((sigma * 2f64.sqrt() / (ts * ls.speed_noise) - 1.0) / 2.0).round().clamp(1.0, half as f64) as usize;
-            widths[usize::from(n > 1)] += 1;
-            let span = (2 * n + 1) as f64;
-            let step = (at(k, half - n) - at(k, half + n + 1)) / span;
-            if step.abs() > ls.rest_sigmas * 2f64.sqrt() * sigma / span {
-                let kk = kz_over_f * step;
-                z = (z * (-kk.abs()).exp() + kk).clamp(-1.0, 1.0);
+        let mut rng = Rng::new(13, 4);
+        for noise_level in [0.0, 15e-6] {
+            let ys: [f64; 3001] = core::array::from_fn(|k| {
+                let t = k as f64 * ts;
+                5e-3 + 2e-3 * (t * 2.0 * core::f64::consts::PI * 0.7).sin() + noise_level * rng.normal()
+            });
+            let y = |k: u32| ys[k as usize];
+            let model = Params::<f64>::default().validate().unwrap();
+            let mut reg = Regression::new(&c, [4.0, 5.0, 2000.0, 300.0], model.mass_a(3e5, y(0)), y(0));
+            // Position `age` samples back at sample k (the delay line starts filled with y(0)).
+            let at = |k: u32, age: usize| y(k.saturating_sub(age as u32));
+            let (mut noise, mut z, mut last, mut partial) = (0.0f64, 0.0f64, 0usize, 0u32);
+            for k in 1..=3000u32 {
+                reg.update(&c, &model, RegressionInput { y: y(k), p_b: 1.2e5 }, false);
+                let d2 = at(k, 0) - 2.0 * at(k, 1) + at(k, 2);
+                let gain = (1.0 / f64::from(k)).max(1.0 - (-ts / 5.0f64).exp());
+                noise += gain * (d2 * d2 / 6.0 - noise);
+                let sigma = noise.sqrt();
+                // The narrowest odd span 2n + 1 that brings sigma sqrt(2) / (span Ts) to the
+                // speed noise asked for, at least 3 samples, at most the delay line's.
+                let wanted = sigma * 2f64.sqrt() / (ts * ls.speed_noise);
+                let n = ((wanted - 1.0) / 2.0).round().clamp(1.0, half as f64) as usize;
+                last = n;
+                let span = (2 * n + 1) as f64;
+                let step = (at(k, half - n) - at(k, half + n + 1)) / span;
+                if step.abs() > ls.rest_sigmas * 2f64.sqrt() * sigma / span {
+                    let kk = kz_over_f * step;
+                    z = (z * (-kk.abs()).exp() + kk).clamp(-1.0, 1.0);
+                }
+                assert!((reg.noise - noise).abs() <= 1e-9 * noise, "{noise_level}, {k}: {} against {noise}", reg.noise);
+                assert!((reg.z - z).abs() < 1e-9, "{noise_level}, {k}: {} against {z}", reg.z);
+                partial += u32::from(z.abs() < 0.99);
+            }
+            // The state went through its transitions (at the reversals), not only +-1.
+            assert!(partial > 20, "{noise_level}: {partial}");
+            if noise_level > 0.0 {
+                // 15 um over 2n + 1 samples: n about 21, inside its limits.
+                assert!((15..=27).contains(&last), "{last}");
             }
         }
-        assert!((reg.noise - noise).abs() <= 1e-9 * noise, "{} against {noise}", reg.noise);
-        assert!((reg.z - z).abs() < 1e-9 && z.abs() > 0.5, "{} against {z}", reg.z);
-        // The sine's own second difference sets spans both at one sample and wider.
-        assert!(widths[0] > 0 && widths[1] > 0, "{widths:?}");
+    }
+
+    #[test]
+    fn the_first_sample_that_adapts_is_the_first_after_the_filters_memory() {
+        // At rest until the filters are warm, then sliding: the estimates first move at the
+        // sample at which the friction state has been saturated for more than
+        // `memory_samples` samples (three time constants of a filter stage), not one sooner.
+        let model = Params::<f64>::default().validate().unwrap();
+        let c = constants(&LeastSquares::default());
+        let y = |k: u32| 5e-3 + 3e-3 * (f64::from(k.saturating_sub(1500)) * 1e-3 * core::f64::consts::PI).sin();
+        let mut reg = Regression::new(&c, [4.0, 5.0, 2000.0, 300.0], model.mass_a(3e5, y(0)), y(0));
+        let mut first = None;
+        for k in 1..=4000 {
+            let before = reg.x;
+            reg.update(&c, &model, RegressionInput { y: y(k), p_b: 1.2e5 }, true);
+            if reg.x != before {
+                first = Some((k, reg.sliding_for, reg.warm));
+                break;
+            }
+        }
+        let (k, sliding_for, warm) = first.unwrap();
+        assert_eq!(sliding_for, c.memory_samples + 1, "sample {k}");
+        assert!(warm > c.warm_up, "sample {k}");
+    }
+
+    #[test]
+    fn a_piston_held_still_stops_the_adaptation() {
+        // Sliding (the state at -1 or 1 for long), then held still on an exact sensor: once
+        // the regression's instant, N samples back, and its span have reached the hold, the
+        // displacement is 0, below the dead band: not sliding, and the estimates stay.
+        let c = constants(&LeastSquares::default());
+        let slide = |k: u32| 5e-3 + 3e-3 * (f64::from(k.min(3000)) * 1e-3 * core::f64::consts::PI).sin();
+        let moved = fed(&c, true, 3000, slide);
+        assert_ne!(moved.x, [4.0, 5.0, 2.0, 3.0]);
+        assert!(moved.z.abs() > 0.99 && moved.sliding_for > c.memory_samples, "{} {}", moved.z, moved.sliding_for);
+        let after = 3000 + 2 * c.half as u32 + 2;
+        let held = fed(&c, true, after, slide);
+        assert_eq!(held.sliding_for, 0);
+        assert_eq!(fed(&c, true, after + 3000, slide).x, held.x);
     }
 
     #[test]
@@ -896,6 +951,80 @@ mod tests {
     }
 
     #[test]
+    fn one_least_squares_step_by_hand() {
+        // The default residual (20 N, r = 400 N^2) and a regressor on D alone: the information
+        // stays diagonal, R_DD = lambda p0 + (1 - lambda) p0 + psi^2 / r, the others keep p0,
+        // and D moves by psi (target - psi x) / (r R_DD); then a regressor on theta_1 and D
+        // together adds psi psi^T / r off the diagonal too.
+        let c = constants(&LeastSquares::default());
+        assert_eq!(c.r, 400.0);
+        let mut reg = Regression::new(&c, [4.0, 5.0, 2000.0, 300.0], 0.0, 0.0);
+        let p0 = c.p0;
+        reg.rls(&c, [0.0, 0.0, 3.0, 0.0], 9.0);
+        let r_dd = c.lambda * p0[2] + (1.0 - c.lambda) * p0[2] + 9.0 / 400.0;
+        for i in 0..4 {
+            for j in 0..4 {
+                let want = if i != j {
+                    0.0
+                } else if i == 2 {
+                    r_dd
+                } else {
+                    p0[i]
+                };
+                assert!((reg.p[i][j] - want).abs() <= 1e-15 * want.abs().max(1e-12), "R[{i}][{j}]: {}", reg.p[i][j]);
+            }
+        }
+        let d = 2.0 + 3.0 * (9.0 - 3.0 * 2.0) / (400.0 * r_dd);
+        assert!((reg.x[2] - d).abs() < 1e-14, "{} against {d}", reg.x[2]);
+        assert_eq!([reg.x[0], reg.x[1], reg.x[3]], [4.0, 5.0, 3.0]);
+        let before = reg.p;
+        reg.rls(&c, [2.0, 0.0, 1.0, 0.0], 0.0);
+        let step = |i: usize, j: usize, pi: f64, pj: f64| {
+            let floor = if i == j { p0[i] } else { 0.0 };
+            c.lambda * before[i][j] + (1.0 - c.lambda) * floor + pi * pj / 400.0
+        };
+        let psi = [2.0, 0.0, 1.0, 0.0];
+        for i in 0..4 {
+            for j in 0..4 {
+                let want = step(i, j, psi[i], psi[j]);
+                assert!((reg.p[i][j] - want).abs() <= 1e-14 * want.abs().max(1e-12), "R[{i}][{j}]");
+            }
+        }
+        assert!(reg.p[0][2] > 0.0 && reg.p[0][2] == reg.p[2][0]);
+    }
+
+    #[test]
+    fn a_step_past_a_bound_stops_there_by_hand() {
+        // The box of `constants`: theta in [0.01, 100], D in [1, 1e5] N s/m (0.001 to 100 in
+        // regression units of 1000 N s/m). One step each, from the prior information.
+        let ls = LeastSquares { residual: 1.0, ..LeastSquares::default() };
+        let c = constants(&ls);
+        let start = [4.0, 5.0, 2000.0, 300.0];
+        // D alone, carried far above its bound: it stops at 1e5 N s/m, nothing else moves.
+        let mut reg = Regression::new(&c, start, 0.0, 0.0);
+        reg.rls(&c, [0.0, 0.0, 1.0, 0.0], 1e6);
+        assert_eq!(reg.estimates(&c), [4.0, 5.0, 1e5, 300.0]);
+        // theta_2 alone, carried below its bound: it stops at 0.01.
+        let mut reg = Regression::new(&c, start, 0.0, 0.0);
+        reg.rls(&c, [0.0, 1.0, 0.0, 0.0], -1e6);
+        assert_eq!(reg.estimates(&c), [4.0, 0.01, 2000.0, 300.0]);
+        // theta_1 and theta_2 together (theta_2's prior 0.5, so that it cannot take the whole
+        // error): the full step carries theta_1 to about 200, so it stops at 100, and theta_2
+        // takes the step of the problem with theta_1 held, b e / (r R_22) with the error of
+        // the full step, about 45.
+        let c = constants(&LeastSquares { prior: [10.0, 0.5, 5000.0, 300.0], ..ls });
+        let mut reg = Regression::new(&c, start, 0.0, 0.0);
+        let (a, b, target) = (1.0, 1.0, 209.0);
+        let e = target - (a * 4.0 + b * 5.0);
+        reg.rls(&c, [a, b, 0.0, 0.0], target);
+        let r22 = c.lambda * c.p0[1] + (1.0 - c.lambda) * c.p0[1] + b * b;
+        assert_eq!(reg.x[0], 100.0);
+        let want = 5.0 + b * e / r22;
+        assert!((reg.x[1] - want).abs() < 1e-9 * want, "{} against {want}", reg.x[1]);
+        assert_eq!([reg.x[2], reg.x[3]], [2.0, 3.0]);
+    }
+
+    #[test]
     fn the_cholesky_solve_solves() {
         // A random symmetric positive definite R = A A^T + I and a random v: R u = v.
         let mut rng = Rng::new(3, 0);
@@ -913,9 +1042,14 @@ mod tests {
                 assert!((back - v[i]).abs() < 1e-10, "{back} {}", v[i]);
             }
         }
-        // Not positive definite: refused, not a wrong answer.
+        // Not positive definite: refused, not a wrong answer; a pivot of exactly 0 too.
         let mut r = [[0.0; 4]; 4];
         r[0][0] = -1.0;
+        assert!(solve_spd(&r, [1.0; 4]).is_none());
+        let mut r = [[0.0; 4]; 4];
+        for (i, row) in r.iter_mut().enumerate().skip(1) {
+            row[i] = 1.0;
+        }
         assert!(solve_spd(&r, [1.0; 4]).is_none());
     }
 

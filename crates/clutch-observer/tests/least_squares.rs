@@ -5,7 +5,7 @@
 //! every scenario; this one is here so that a fault in the regression fails the crate.
 
 use clutch_model::{Scenario, SimSample};
-use clutch_observer::{Config, Estimate, Observer, Sample, ValveTiming};
+use clutch_observer::{Adaptation, Config, Estimate, LeastSquares, Observer, Sample, ValveTiming};
 
 fn run(samples: &[SimSample], cfg: Config<f64>) -> Estimate<f64> {
     let at = |s: &SimSample| Sample { position: s.y_meas, duties: s.duties };
@@ -41,4 +41,14 @@ fn on_the_exact_model_the_least_squares_find_the_truth() {
     // The nominal theta and D do not enter the least squares: the same estimates to the bit.
     let high = run(&samples, config(1.3));
     assert_eq!((low.theta_hat, low.d_hat, low.f_hat), (high.theta_hat, high.d_hat, high.f_hat));
+    // With the Coulomb level not estimated its term, at the nominal (here the true) level,
+    // moves to the target: theta and D as before, F where it is.
+    let ls = LeastSquares { coulomb: false, ..LeastSquares::default() };
+    let fixed = run(&samples, Config { adaptation: Adaptation::LeastSquares(ls), ..config(0.7) });
+    assert!(
+        err(fixed.theta_hat[0], truth.theta[0]) < 2e-3 && err(fixed.theta_hat[1], truth.theta[1]) < 2e-3,
+        "{fixed:?}"
+    );
+    assert!(err(fixed.d_hat, truth.d) < 1e-2, "D {}", fixed.d_hat);
+    assert_eq!(fixed.f_hat, truth.f);
 }
