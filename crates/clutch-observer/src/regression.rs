@@ -962,16 +962,16 @@ mod tests {
         let p0 = c.p0;
         reg.rls(&c, [0.0, 0.0, 3.0, 0.0], 9.0);
         let r_dd = c.lambda * p0[2] + (1.0 - c.lambda) * p0[2] + 9.0 / 400.0;
-        for i in 0..4 {
-            for j in 0..4 {
+        for (i, (row, p0_i)) in reg.p.iter().zip(p0).enumerate() {
+            for (j, v) in row.iter().enumerate() {
                 let want = if i != j {
                     0.0
                 } else if i == 2 {
                     r_dd
                 } else {
-                    p0[i]
+                    p0_i
                 };
-                assert!((reg.p[i][j] - want).abs() <= 1e-15 * want.abs().max(1e-12), "R[{i}][{j}]: {}", reg.p[i][j]);
+                assert!((v - want).abs() <= 1e-15 * want.abs().max(1e-12), "R[{i}][{j}]: {v}");
             }
         }
         let d = 2.0 + 3.0 * (9.0 - 3.0 * 2.0) / (400.0 * r_dd);
@@ -984,10 +984,10 @@ mod tests {
             c.lambda * before[i][j] + (1.0 - c.lambda) * floor + pi * pj / 400.0
         };
         let psi = [2.0, 0.0, 1.0, 0.0];
-        for i in 0..4 {
-            for j in 0..4 {
-                let want = step(i, j, psi[i], psi[j]);
-                assert!((reg.p[i][j] - want).abs() <= 1e-14 * want.abs().max(1e-12), "R[{i}][{j}]");
+        for (i, (row, psi_i)) in reg.p.iter().zip(psi).enumerate() {
+            for (j, (v, psi_j)) in row.iter().zip(psi).enumerate() {
+                let want = step(i, j, psi_i, psi_j);
+                assert!((v - want).abs() <= 1e-14 * want.abs().max(1e-12), "R[{i}][{j}]");
             }
         }
         assert!(reg.p[0][2] > 0.0 && reg.p[0][2] == reg.p[2][0]);
