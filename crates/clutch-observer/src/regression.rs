@@ -1047,7 +1047,7 @@ mod tests {
         r[0][0] = -1.0;
         assert!(solve_spd(&r, [1.0; 4]).is_none());
         let mut r = [[0.0; 4]; 4];
-        for (i, row) in r.iter_mut().enumerate().skip(1) {
+        for (i, row) in r.iter_mut().enumerate().take(3) {
             row[i] = 1.0;
         }
         assert!(solve_spd(&r, [1.0; 4]).is_none());

@@ -117,6 +117,24 @@ mod tests {
         assert_ne!(a, c);
     }
 
+    #[cfg(feature = "serde")]
+    #[test]
+    fn the_serialised_form_is_newest_first_and_a_wrong_one_is_named() {
+        extern crate std;
+        use std::string::ToString;
+        let mut r = Ring::<f64, 3>::filled(0.0);
+        for x in [1.0, 2.0, 3.0] {
+            r.push(x);
+        }
+        let text = serde_json::to_string(&r).unwrap();
+        assert_eq!(text, "[3.0,2.0,1.0]");
+        assert_eq!(serde_json::from_str::<Ring<f64, 3>>(&text).unwrap(), r);
+        let e = serde_json::from_str::<Ring<f64, 3>>("{}").unwrap_err().to_string();
+        assert!(e.contains("a sequence of 3 numbers"), "{e}");
+        let e = serde_json::from_str::<Ring<f64, 3>>("[1.0, 2.0]").unwrap_err().to_string();
+        assert!(e.contains("invalid length 2") && e.contains("a sequence of 3 numbers"), "{e}");
+    }
+
     mod heapless_vec {
         #[derive(Debug, PartialEq)]
         pub struct Vec3(pub [f64; 3]);
