@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Mutation testing (cargo-mutants) of the observer core and the model's physics: every
 # mutant of the listed files must be caught by the tests, or be listed as equivalent with
-# its reason in docs/testing.md. Not part of ./scripts/test.sh: a full campaign takes hours
+# its reason in docs/testing.md. Not part of ./scripts/test.sh: a full campaign takes about 1.5 h
 # on 2 cores (each mutant rebuilds and tests); run it before the note of any change to
 # these files.
 #
