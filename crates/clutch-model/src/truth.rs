@@ -272,8 +272,7 @@ impl TruthPlant {
             // (from about 8200 s a second's last bit is 1.8e-12 s) a valve a rounding short
             // of its bound saturates sooner than `t` can resolve, and the pass would
             // otherwise end where it began and leave the sample unfinished.
-            let next = next.max(t + MIN_SEGMENT);
-            let next = if next > t { next } else { t.next_up() }.min(t_b);
+            let next = next.max(t + MIN_SEGMENT).max(t.next_up()).min(t_b);
             s.x = self.segment(s.x, t, next, s.opening, rate);
             let dt = next - t;
             s.opening = Opening {

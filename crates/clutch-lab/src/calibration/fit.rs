@@ -303,12 +303,14 @@ pub fn calibrate(
     let threads = options.threads.unwrap_or_else(crate::experiment::cores).max(1);
     let settings = Settings { threads, ..options.optimiser };
     let from_start = Stages::new(&recordings, start, options)?;
-    let problem0 = &from_start.whole.clone();
+    let problem0 = &from_start.whole;
     if problem0.is_empty() {
         return Err(CalibrationError::Settings("no sample left to compare".to_owned()));
     }
     let before = problem0.simulated(&start).map_err(|_| simulation_failure(problem0))?;
     let start_cost = cost_at(problem0, &vec![0.0; p]);
+    // The first start's fit always runs: its failure is the calibration's if none succeeds.
+    let no_fit = simulation_failure(problem0);
     // Every start's fit; the first start's failure is the calibration's if none succeeds.
     let origins = start_points(&start, &options.parameters, options.starts);
     let mut starts = Vec::with_capacity(origins.len());
@@ -348,7 +350,7 @@ pub fn calibrate(
         }
     }
     let Some((chosen, stages, fitted)) = kept else {
-        return Err(first_failure.unwrap_or_else(|| simulation_failure(problem0)));
+        return Err(first_failure.unwrap_or(no_fit));
     };
     if let Some(s) = starts.get_mut(chosen) {
         s.kept = true;
