@@ -18,12 +18,14 @@ fn run(samples: &[SimSample], cfg: Config<f64>) -> Estimate<f64> {
     last
 }
 
-/// The default with its nominal theta, D scaled by `k` and started from the paper's first
-/// initial condition, its valve timing the exact plant's.
-fn config(k: f64) -> Config<f64> {
+/// The default with its nominal theta, D scaled by `k` and its nominal F (where F_hat starts,
+/// and the K_z / F of the regression's friction state) by `k_f`, started from the paper's
+/// first initial condition, its valve timing the exact plant's.
+fn config(k: f64, k_f: f64) -> Config<f64> {
     let mut c = Config::default();
     c.params.theta = [c.params.theta[0] * k, c.params.theta[1] * k];
     c.params.d *= k;
+    c.params.f *= k_f;
     Config { theta0: [10.0, 10.0], d0: 50.0, valve_timing: ValveTiming::MeanValue, ..c }
 }
 
@@ -32,19 +34,25 @@ fn on_the_exact_model_the_least_squares_find_the_truth() {
     let sc = Scenario { duration: 90.0, ..Scenario::clean() };
     let samples: Vec<SimSample> = sc.simulate().unwrap().collect();
     let truth = sc.true_params();
-    // Measured over 90 s: theta within 0.03 %, D 0.2 %, F 0.05 %.
+    // Every nominal 30 % off the truth, both ways. Measured over 90 s: theta within 0.05 %,
+    // D 1.9 %, F 0.17 % (with the nominal F at the truth D came within 0.2 %: the nominal
+    // K_z / F shapes the regression's friction state).
     let err = |x: f64, t: f64| (x / t - 1.0).abs();
-    let low = run(&samples, config(0.7));
-    assert!(err(low.theta_hat[0], truth.theta[0]) < 2e-3 && err(low.theta_hat[1], truth.theta[1]) < 2e-3, "{low:?}");
-    assert!(err(low.d_hat, truth.d) < 1e-2, "D {}", low.d_hat);
-    assert!(err(low.f_hat, truth.f) < 5e-3, "F {}", low.f_hat);
+    for k in [0.7, 1.3] {
+        let e = run(&samples, config(k, k));
+        println!("nominal x{k}: theta {:?}, D {:.1}, F {:.2}", e.theta_hat, e.d_hat, e.f_hat);
+        assert!(err(e.theta_hat[0], truth.theta[0]) < 2e-3 && err(e.theta_hat[1], truth.theta[1]) < 2e-3, "{e:?}");
+        assert!(err(e.d_hat, truth.d) < 3e-2, "D {}", e.d_hat);
+        assert!(err(e.f_hat, truth.f) < 5e-3, "F {}", e.f_hat);
+    }
     // The nominal theta and D do not enter the least squares: the same estimates to the bit.
-    let high = run(&samples, config(1.3));
+    let (low, high) = (run(&samples, config(0.7, 0.7)), run(&samples, config(1.3, 0.7)));
     assert_eq!((low.theta_hat, low.d_hat, low.f_hat), (high.theta_hat, high.d_hat, high.f_hat));
-    // With the Coulomb level not estimated its term, at the nominal (here the true) level,
-    // moves to the target: theta and D as before, F where it is.
+    // With the Coulomb level not estimated its term, at the nominal level, moves to the
+    // target. The nominal F is the truth here on purpose: this checks that path exactly (a
+    // wrong F would pass its error on to theta and D), it scores nothing.
     let ls = LeastSquares { coulomb: false, ..LeastSquares::default() };
-    let fixed = run(&samples, Config { adaptation: Adaptation::LeastSquares(ls), ..config(0.7) });
+    let fixed = run(&samples, Config { adaptation: Adaptation::LeastSquares(ls), ..config(0.7, 1.0) });
     assert!(
         err(fixed.theta_hat[0], truth.theta[0]) < 2e-3 && err(fixed.theta_hat[1], truth.theta[1]) < 2e-3,
         "{fixed:?}"
