@@ -65,7 +65,7 @@
 use clutch_model::{Model, Opening, Real};
 
 use crate::error::{check_range, ConfigError};
-use crate::ring::Ring;
+use crate::ring::{Mark, Ring};
 
 /// Number of parameters the regression estimates: `theta_1`, `theta_2`, `D`, `F`.
 pub const REGRESSION_PARAMS: usize = 4;
@@ -280,6 +280,35 @@ pub(crate) struct Regression<T> {
     p: [[T; REGRESSION_PARAMS]; REGRESSION_PARAMS],
 }
 
+/// The sum of `v * 0` over `values`: a zero if every value is finite, NaN otherwise.
+#[inline(always)]
+fn zero_sum<T: Real>(values: &[T]) -> T {
+    let mut zero = T::ZERO;
+    for &v in values {
+        zero += v * T::ZERO;
+    }
+    zero
+}
+
+/// A rollback point of the regression ([`Regression::undo_point`]).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Undo<T> {
+    m_open: T,
+    z: T,
+    observed: u32,
+    sliding_for: u32,
+    noise: T,
+    positions: Mark<T>,
+    forces: Mark<T>,
+    y: [T; 3],
+    y_filter: LowPass<T>,
+    filters: [LowPass<T>; SIGNALS],
+    previous: [T; SIGNALS],
+    warm: u32,
+    x: [T; REGRESSION_PARAMS],
+    p: [[T; REGRESSION_PARAMS]; REGRESSION_PARAMS],
+}
+
 /// Constants of the regression, computed once.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct RegressionConstants<T> {
@@ -408,26 +437,17 @@ impl<T: Real> Regression<T> {
     }
 
     /// True if every number of the state is finite (a product with zero per number, as
-    /// `Integrated::is_finite`).
+    /// `Integrated::is_finite`). One plain loop per array: the chained iterator this
+    /// replaces spent some 18 instructions per number on a Cortex-M4F, most of the check's
+    /// cost (the decision is the same: a sum of zeros is a zero in any order, and a NaN
+    /// stays a NaN).
     pub(crate) fn is_finite(&self) -> bool {
-        let mut zero = self.m_open * T::ZERO;
-        for v in self
-            .x
-            .iter()
-            .chain(self.y.iter())
-            .chain(self.previous.iter())
-            .chain(self.positions.stored().iter())
-            .chain(self.forces.stored().iter())
-            .copied()
-        {
-            zero += v * T::ZERO;
-        }
-        zero += self.z * T::ZERO;
-        for row in &self.p {
-            for v in row {
-                zero += *v * T::ZERO;
-            }
-        }
+        let zero = zero_sum(&self.x)
+            + zero_sum(&self.y)
+            + zero_sum(&self.previous)
+            + zero_sum(self.positions.stored())
+            + zero_sum(self.forces.stored())
+            + self.p.iter().fold(self.z * T::ZERO + self.m_open * T::ZERO, |acc, row| acc + zero_sum(row));
         zero == T::ZERO
     }
 
@@ -452,6 +472,66 @@ impl<T: Real> Regression<T> {
             w -= (c_scale[1] * c_ex * opening.ex) * model.exhaust_root(p_a);
         }
         self.m_open = (self.m_open + h * w).at_least(T::ZERO);
+    }
+
+    /// What an update ([`Regression::update`], one push into each delay line) and the
+    /// sub-steps before it change, to take them back with [`Regression::undo`] after a fault:
+    /// every number but the delay lines, whose pushes are taken back from their marks. A
+    /// third of the state's size: the copy of the whole state cost some 330 instructions per
+    /// sample on a Cortex-M4F. Not for a sample that restarts the filters (which refills a
+    /// delay line): that rollback needs the whole state.
+    pub(crate) fn undo_point(&self) -> Undo<T> {
+        // Every field named: one added to the state must be added here too.
+        let Self {
+            m_open,
+            z,
+            observed,
+            sliding_for,
+            noise,
+            positions,
+            forces,
+            y,
+            y_filter,
+            filters,
+            previous,
+            warm,
+            x,
+            p,
+        } = self;
+        Undo {
+            m_open: *m_open,
+            z: *z,
+            observed: *observed,
+            sliding_for: *sliding_for,
+            noise: *noise,
+            positions: positions.mark(),
+            forces: forces.mark(),
+            y: *y,
+            y_filter: *y_filter,
+            filters: *filters,
+            previous: *previous,
+            warm: *warm,
+            x: *x,
+            p: *p,
+        }
+    }
+
+    /// The state at `point`, provided at most one update and its sub-steps came after it.
+    pub(crate) fn undo(&mut self, point: &Undo<T>) {
+        self.m_open = point.m_open;
+        self.z = point.z;
+        self.observed = point.observed;
+        self.sliding_for = point.sliding_for;
+        self.noise = point.noise;
+        self.positions.rewind(point.positions);
+        self.forces.rewind(point.forces);
+        self.y = point.y;
+        self.y_filter = point.y_filter;
+        self.filters = point.filters;
+        self.previous = point.previous;
+        self.warm = point.warm;
+        self.x = point.x;
+        self.p = point.p;
     }
 
     /// Restart the filters at the present signals (after a dropout: the samples missed

@@ -22,7 +22,7 @@ impl<T: Real, const N: usize> Ring<T, N> {
     /// Push `x`, dropping the oldest value.
     #[inline]
     pub(crate) fn push(&mut self, x: T) {
-        self.head = if self.head == 0 { N.saturating_sub(1) } else { self.head - 1 };
+        self.head = self.next_head();
         if let Some(slot) = self.values.get_mut(self.head) {
             *slot = x;
         }
@@ -36,6 +36,34 @@ impl<T: Real, const N: usize> Ring<T, N> {
         self.values.get(i).copied().unwrap_or(T::ZERO)
     }
 
+    /// What the next push overwrites: with [`Ring::rewind`], a push taken back without a
+    /// copy of the whole ring (the rollback of a faulty update).
+    #[inline]
+    pub(crate) fn mark(&self) -> Mark<T> {
+        let next = self.next_head();
+        Mark { head: self.head, slot: self.values.get(next).copied().unwrap_or(T::ZERO) }
+    }
+
+    /// The ring as it was at `mark`, provided at most one push came after it.
+    #[inline]
+    pub(crate) fn rewind(&mut self, mark: Mark<T>) {
+        self.head = mark.head;
+        let next = self.next_head();
+        if let Some(slot) = self.values.get_mut(next) {
+            *slot = mark.slot;
+        }
+    }
+
+    /// The index the next push writes.
+    #[inline]
+    fn next_head(&self) -> usize {
+        if self.head == 0 {
+            N.saturating_sub(1)
+        } else {
+            self.head - 1
+        }
+    }
+
     /// The values in storage order (for checks that do not depend on the order: cheaper
     /// than `iter`, which computes each index).
     pub(crate) fn stored(&self) -> &[T; N] {
@@ -47,6 +75,13 @@ impl<T: Real, const N: usize> Ring<T, N> {
     pub(crate) fn iter(&self) -> impl Iterator<Item = T> + '_ {
         (0..N).map(move |age| self.get(age))
     }
+}
+
+/// A ring's head and the value its next push overwrites ([`Ring::mark`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Mark<T> {
+    head: usize,
+    slot: T,
 }
 
 impl<T: PartialEq, const N: usize> PartialEq for Ring<T, N> {
@@ -115,6 +150,35 @@ mod tests {
         assert_eq!(a, b);
         let c = Ring::<f64, 3> { values: [4.0, 2.0, 3.0], head: 0 };
         assert_ne!(a, c);
+    }
+
+    #[test]
+    fn a_push_after_a_mark_is_taken_back_to_the_storage() {
+        let mut r = Ring::<f64, 3>::filled(0.0);
+        for x in [1.0, 2.0, 3.0, 4.0, 5.0] {
+            let before = r;
+            let mark = r.mark();
+            r.push(x);
+            r.push(x + 0.5);
+            let mut back = r;
+            back.rewind(mark);
+            // Two pushes are more than a mark covers: not the ring of before.
+            assert!(back != before);
+            r.rewind(r.mark());
+            let mark = r.mark();
+            let kept = r;
+            r.push(-x);
+            assert!(r != kept);
+            r.rewind(mark);
+            // Storage and head, not only the order of the values.
+            assert_eq!((r.values, r.head), (kept.values, kept.head));
+        }
+        // A ring of one value.
+        let mut one = Ring::<f64, 1>::filled(7.0);
+        let mark = one.mark();
+        one.push(8.0);
+        one.rewind(mark);
+        assert_eq!((one.values, one.head), ([7.0], 0));
     }
 
     #[cfg(feature = "serde")]

@@ -27,7 +27,7 @@ use crate::error::ConfigError;
 use crate::estimate::{Estimate, Sample, Status};
 use crate::gating::History;
 use crate::input::{check_duties, Expectation, PositionCheck};
-use crate::regression::{LeastSquares, Regression, RegressionConstants, RegressionInput};
+use crate::regression::{LeastSquares, Regression, RegressionConstants, RegressionInput, Undo};
 use crate::valve_timing::PwmPhase;
 use scheme::Scheme;
 use state::Integrated;
@@ -176,23 +176,32 @@ impl<T: Real> Observer<T> {
         // The integrated quantities are updated in place; this copy is what a fault rolls
         // back to (one copy per sample: on the Cortex-M4F each is a call of memcpy).
         let before = self.state.integrated;
-        // The least squares' state only where they run (the gradient laws leave it as it
-        // was set up: copying and checking it would cost them for nothing).
         let least_squares = self.scheme.regression.is_some();
-        let regression_before = least_squares.then_some(self.state.regression);
-        let x = &mut self.state.integrated;
-        let reg = least_squares.then_some(&mut self.state.regression);
 
         // Classify.
         let (duties, duty_check) = check_duties(sample.duties);
         let opening = self.model.mean_opening(duties);
         let y = sample.position;
         let expect = Expectation {
-            predicted: x.y_prev + x.v_hat * self.cfg.sample_period,
+            predicted: before.y_prev + before.v_hat * self.cfg.sample_period,
             misses: last.misses,
             stale: last.stale,
         };
         let check = policy.check_position(y, self.range, expect);
+
+        // The least squares' rollback point, only where they run (the gradient laws leave
+        // their state as it was set up: keeping and checking it would cost them for
+        // nothing): a sample that pushes into the delay lines keeps what the push
+        // overwrites, one that restarts the filters the whole state.
+        let regression_before = match (least_squares, check) {
+            (false, _) => Rollback::Nothing,
+            (true, PositionCheck::Accepted | PositionCheck::Jump) => {
+                Rollback::Pushes(self.state.regression.undo_point())
+            }
+            (true, _) => Rollback::Whole(self.state.regression),
+        };
+        let x = &mut self.state.integrated;
+        let reg = least_squares.then_some(&mut self.state.regression);
 
         // Integrate.
         let (adapting, y_report) = match check {
@@ -263,8 +272,10 @@ impl<T: Real> Observer<T> {
             y_report
         } else {
             *x = before;
-            if let Some(r) = regression_before {
-                self.state.regression = r;
+            match regression_before {
+                Rollback::Nothing => {}
+                Rollback::Pushes(point) => self.state.regression.undo(&point),
+                Rollback::Whole(r) => self.state.regression = r,
             }
             status.fault = true;
             before.y_prev
@@ -273,5 +284,69 @@ impl<T: Real> Observer<T> {
         let est = self.make_estimate(&self.state.integrated, y_report, adapting && !status.fault, status);
         self.state.last = est;
         est
+    }
+}
+
+/// What a fault rolls the least squares back to (`Observer::update`).
+enum Rollback<T> {
+    /// No least squares.
+    Nothing,
+    /// A sample that pushes into the delay lines.
+    Pushes(Undo<T>),
+    /// A sample that restarts the filters.
+    Whole(Regression<T>),
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clutch_model::Duties;
+
+    fn sample(position: f64) -> Sample<f64> {
+        Sample { position, duties: Duties { supp: 0.3, ex: 0.0 } }
+    }
+
+    /// The default observer after a second of a slow stroke (its delay lines hold different
+    /// positions, the least squares adapt), and the last position.
+    fn stroking() -> (Observer<f64>, f64) {
+        let mut y = 2e-3;
+        let mut obs = Observer::new(Config::default(), sample(y)).unwrap();
+        for _ in 0..1000 {
+            y += 1e-6;
+            let e = obs.update(&sample(y));
+            assert!(!e.status.fault);
+        }
+        (obs, y)
+    }
+
+    /// A sample whose update leaves a number non-finite is rolled back: the least squares'
+    /// state, delay lines included, is what it was before the sample, whether the sample
+    /// pushed into the delay lines (accepted, or a jump the regression filters in) or
+    /// restarted the filters (no position).
+    #[test]
+    fn a_fault_rolls_the_least_squares_back_whatever_the_sample() {
+        for (case, next) in [("accepted", 1e-6), ("jump", 5e-3), ("no position", f64::NAN)] {
+            let (mut obs, y) = stroking();
+            // The observer's chamber mass at the largest number: its interval goes
+            // non-finite, while the least squares take the sample as they would otherwise.
+            obs.state.integrated.m_hat_a.set(f64::MAX);
+            let before = obs.state;
+            let e = obs.update(&sample(y + next));
+            let expected = match case {
+                "accepted" => PositionCheck::Accepted,
+                "jump" => PositionCheck::Jump,
+                _ => PositionCheck::NonFinite,
+            };
+            assert_eq!(e.status.position, expected, "{case}");
+            assert!(e.status.fault, "{case}: {e:?}");
+            assert!(obs.state.regression == before.regression, "{case}");
+            assert!(obs.state.integrated == before.integrated, "{case}");
+            // Without the fault the same sample changes the regression (the rollback is
+            // not a state that never moved).
+            let (mut clean, _) = stroking();
+            let kept = clean.state.regression;
+            let e = clean.update(&sample(y + next));
+            assert!(!e.status.fault && clean.state.regression != kept, "{case}");
+        }
     }
 }
