@@ -325,17 +325,30 @@ mod tests {
     /// restarted the filters (no position).
     #[test]
     fn a_fault_rolls_the_least_squares_back_whatever_the_sample() {
-        for (case, next) in [("accepted", 1e-6), ("jump", 5e-3), ("no position", f64::NAN)] {
+        let cases = [
+            ("accepted", 1e-6, false),
+            ("jump", 5e-3, false),
+            ("no position", f64::NAN, false),
+            ("accepted, the least squares alone non-finite", 1e-6, true),
+        ];
+        for (case, next, regression_alone) in cases {
             let (mut obs, y) = stroking();
-            // The observer's chamber mass at the largest number: its interval goes
-            // non-finite, while the least squares take the sample as they would otherwise.
-            obs.state.integrated.m_hat_a.set(f64::MAX);
+            if regression_alone {
+                // The least squares' open-loop chamber mass at the largest number: their
+                // pressure force is infinite, the observer's own state stays finite.
+                obs.state.regression.m_open = f64::MAX;
+            } else {
+                // The observer's chamber mass at the largest number: its interval goes
+                // non-finite, while the least squares take the sample as they would
+                // otherwise.
+                obs.state.integrated.m_hat_a.set(f64::MAX);
+            }
             let before = obs.state;
             let e = obs.update(&sample(y + next));
             let expected = match case {
-                "accepted" => PositionCheck::Accepted,
                 "jump" => PositionCheck::Jump,
-                _ => PositionCheck::NonFinite,
+                "no position" => PositionCheck::NonFinite,
+                _ => PositionCheck::Accepted,
             };
             assert_eq!(e.status.position, expected, "{case}");
             assert!(e.status.fault, "{case}: {e:?}");
