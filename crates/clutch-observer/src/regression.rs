@@ -230,6 +230,12 @@ impl<T: Real> LowPass<T> {
         Self { a: x, b: x }
     }
 
+    /// `a · 0 + b · 0`: a zero if both stages are finite, NaN otherwise.
+    #[inline(always)]
+    fn zero(&self) -> T {
+        self.a * T::ZERO + self.b * T::ZERO
+    }
+
     /// One sample with input `u` held, stage gain `g = 1 - exp(-omega Ts)`; the output.
     #[inline]
     fn step(&mut self, u: T, g: T) -> T {
@@ -447,7 +453,8 @@ impl<T: Real> Regression<T> {
             + zero_sum(&self.previous)
             + zero_sum(self.positions.stored())
             + zero_sum(self.forces.stored())
-            + self.p.iter().fold(self.z * T::ZERO + self.m_open * T::ZERO, |acc, row| acc + zero_sum(row));
+            + self.p.iter().fold(self.z * T::ZERO + self.m_open * T::ZERO, |acc, row| acc + zero_sum(row))
+            + self.filters.iter().fold(self.y_filter.zero() + self.noise * T::ZERO, |acc, f| acc + f.zero());
         zero == T::ZERO
     }
 
@@ -849,7 +856,11 @@ mod tests {
     fn a_number_that_is_not_finite_anywhere_in_the_state_is_seen() {
         let c = constants(&LeastSquares::default());
         let reg = Regression::new(&c, [4.0, 5.0, 2000.0, 300.0], 1e-3, 2e-3);
-        let spoiled: [fn(&mut Regression<f64>); 8] = [
+        let spoiled: [fn(&mut Regression<f64>); 12] = [
+            |r| r.noise = f64::INFINITY,
+            |r| r.y_filter.a = f64::NAN,
+            |r| r.filters[3].a = f64::NAN,
+            |r| r.filters[0].b = f64::INFINITY,
             |r| r.x[2] = f64::NAN,
             |r| r.y[1] = f64::INFINITY,
             |r| r.previous[3] = f64::NAN,
