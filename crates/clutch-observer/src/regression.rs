@@ -525,20 +525,37 @@ impl<T: Real> Regression<T> {
 
     /// The state at `point`, provided at most one update and its sub-steps came after it.
     pub(crate) fn undo(&mut self, point: &Undo<T>) {
-        self.m_open = point.m_open;
-        self.z = point.z;
-        self.observed = point.observed;
-        self.sliding_for = point.sliding_for;
-        self.noise = point.noise;
-        self.positions.rewind(point.positions);
-        self.forces.rewind(point.forces);
-        self.y = point.y;
-        self.y_filter = point.y_filter;
-        self.filters = point.filters;
-        self.previous = point.previous;
-        self.warm = point.warm;
-        self.x = point.x;
-        self.p = point.p;
+        // Every field named, as in `undo_point`: one left out is an unused variable.
+        let Undo {
+            m_open,
+            z,
+            observed,
+            sliding_for,
+            noise,
+            positions,
+            forces,
+            y,
+            y_filter,
+            filters,
+            previous,
+            warm,
+            x,
+            p,
+        } = *point;
+        self.m_open = m_open;
+        self.z = z;
+        self.observed = observed;
+        self.sliding_for = sliding_for;
+        self.noise = noise;
+        self.positions.rewind(positions);
+        self.forces.rewind(forces);
+        self.y = y;
+        self.y_filter = y_filter;
+        self.filters = filters;
+        self.previous = previous;
+        self.warm = warm;
+        self.x = x;
+        self.p = p;
     }
 
     /// Restart the filters at the present signals (after a dropout: the samples missed

@@ -309,9 +309,9 @@ pub fn calibrate(
     }
     let before = problem0.simulated(&start).map_err(|_| simulation_failure(problem0))?;
     let start_cost = cost_at(problem0, &vec![0.0; p]);
-    // The first start's fit always runs: its failure is the calibration's if none succeeds.
+    // Every start's fit; the first failure is the calibration's if none succeeds (`no_fit`
+    // if none even reported one).
     let no_fit = simulation_failure(problem0);
-    // Every start's fit; the first start's failure is the calibration's if none succeeds.
     let origins = start_points(&start, &options.parameters, options.starts);
     let mut starts = Vec::with_capacity(origins.len());
     let mut kept: Option<(usize, Stages, Fitted)> = None;

@@ -331,8 +331,9 @@ mod tests {
             ("no position", f64::NAN, false),
             ("accepted, the least squares alone non-finite", 1e-6, true),
         ];
+        let (start, y) = stroking();
         for (case, next, regression_alone) in cases {
-            let (mut obs, y) = stroking();
+            let mut obs = start;
             if regression_alone {
                 // The least squares' open-loop chamber mass at the largest number: their
                 // pressure force is infinite, the observer's own state stays finite.
@@ -356,7 +357,7 @@ mod tests {
             assert!(obs.state.integrated == before.integrated, "{case}");
             // Without the fault the same sample changes the regression (the rollback is
             // not a state that never moved).
-            let (mut clean, _) = stroking();
+            let mut clean = start;
             let kept = clean.state.regression;
             let e = clean.update(&sample(y + next));
             assert!(!e.status.fault && clean.state.regression != kept, "{case}");
