@@ -453,7 +453,7 @@ fn nonsense_in_the_observer_arguments_is_an_error_naming_it() {
         (r#"{"gains": {"l_y": 1e300}}"#, "l_y = 1e300 must be finite and in [0, 1e6]"),
         (r#"{"gains": {"gamma_d": 1e13}}"#, "gamma_d = 1e13"),
         (r#"{"gains": {"gamma": [[1e7, 0], [0, 1]]}}"#, "gamma = 1e7"),
-        (r#"{"gains": {"l_v": 3e5}}"#, "l_v = 300000 is too large for the sub-step h = 0.0001 s"),
+        (r#"{"gains": {"l_v": 3e5}}"#, "l_v = 300000 is too large for the sub-step h = 0.0002 s"),
         (r#"{"params": {"m": 1e6}}"#, "m = 1e6 outside [0.001, 1000]"),
         (r#"{"params": {"p_0": 1e300}}"#, "p_0 = 1e300"),
     ] {
@@ -461,9 +461,14 @@ fn nonsense_in_the_observer_arguments_is_an_error_naming_it() {
         assert_clean_failure(&o, 1, needle);
         assert!(!out.exists(), "{config}");
     }
-    // The paper's gains and the Lyapunov proof's pass.
-    let o = replay(r#"{"gains": {"l_y": 15000, "gamma": [[0.1, 0.03], [0.03, 0.2]]}}"#);
+    // The Lyapunov proof's gains pass at the paper's ten sub-steps; at the default's five,
+    // l_y h = 3 is refused, naming the way out.
+    let proof = r#""gains": {"l_y": 15000, "gamma": [[0.1, 0.03], [0.03, 0.2]]}"#;
+    let o = replay(&format!(r#"{{{proof}, "discretisation": {{"interval": {{"substeps": 10}}}}}}"#));
     assert!(o.status.success(), "{}", stderr(&o));
+    let o = replay(&format!("{{{proof}}}"));
+    assert_clean_failure(&o, 1, "l_y = 15000 is too large for the sub-step h = 0.0002 s");
+    assert!(o.status.code() == Some(1) && stderr(&o).contains("raise discretisation.substeps"));
     let (i, o) = (input.to_str().unwrap(), out.to_str().unwrap());
     // A whole configuration as Python's Config.to_json() writes it, its order included:
     // `config` is that configuration, alone by default.

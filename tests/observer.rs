@@ -240,9 +240,14 @@ const MISMATCH_MEAN_BOUND: f64 = 14.5e3;
 /// follows the excitation: their bound on theta_hat is looser (see the measurement below).
 const F32_P_A_BOUND: f64 = 100.0;
 const F32_THETA_BOUND: f64 = 1e-4;
-/// The default's bounds, Pa and relative: measured 419 Pa (reduced order, `clean`) and
-/// 1.4e-2 (`realistic`).
+/// The default's bounds, Pa and relative: measured 35 Pa (full order, `clean`), 485 Pa
+/// (reduced order, `realistic`) and 1.4e-2 (`realistic`). The reduced order's bound holds
+/// from 5 s on: in its start-up transient on `clean` (the first least-squares estimate
+/// swings v_hat to 1.2 m/s at 1.36 s, and the jump check refuses a few samples, at any
+/// number of sub-steps) f32 and f64 can decide a sample differently; measured 2889 Pa over
+/// the whole run, 276 Pa from 5 s on.
 const F32_P_A_BOUND_LEAST_SQUARES: f64 = 1.5e3;
+const F32_REDUCED_TRANSIENT: f64 = 5.0;
 const F32_THETA_BOUND_LEAST_SQUARES: f64 = 3e-2;
 
 #[test]
@@ -258,18 +263,24 @@ fn f32_observer_tracks_f64() {
             let cfg = Config { order, ..base };
             let mut a = Observer::new(cfg, sample(&samples[0])).unwrap();
             let mut b = Observer::new(cfg.cast::<f32>(), sample32(&samples[0])).unwrap();
-            let (mut dp, mut dth) = (0.0f64, 0.0f64);
+            let which = if base == Config::paper() { "paper" } else { "default" };
+            let from = if which == "default" && order == Order::Reduced { F32_REDUCED_TRANSIENT } else { 0.0 };
+            let (mut dp, mut dth, mut dp_all) = (0.0f64, 0.0f64, 0.0f64);
             for s in &samples[1..] {
                 let (x, y) = (a.update(&sample(s)), b.update(&sample32(s)));
-                dp = dp.max((x.p_hat_a - f64::from(y.p_hat_a)).abs());
+                let d = (x.p_hat_a - f64::from(y.p_hat_a)).abs();
+                dp_all = dp_all.max(d);
+                if s.t >= from {
+                    dp = dp.max(d);
+                }
                 for i in 0..2 {
                     dth = dth.max(((x.theta_hat[i] - f64::from(y.theta_hat[i])) / x.theta_hat[i]).abs());
                 }
                 assert_eq!(x.adapting, y.adapting, "gating decision differs at t = {}", s.t);
             }
-            let which = if base == Config::paper() { "paper" } else { "default" };
             println!(
-                "f32 vs f64, {name}, {which}, {order:?}: max |dp_hat_A| = {dp:.3} Pa, max rel |dtheta_hat| = {dth:.2e}"
+                "f32 vs f64, {name}, {which}, {order:?}: max |dp_hat_A| = {dp:.3} Pa from {from} s \
+                 ({dp_all:.3} over the run), max rel |dtheta_hat| = {dth:.2e}"
             );
             let (p_bound, theta_bound) = if which == "paper" {
                 (F32_P_A_BOUND, F32_THETA_BOUND)

@@ -32,7 +32,7 @@ def test_paper_defaults() -> None:
     assert (g.l_y, g.l_v, g.l_m, g.gamma, g.gamma_d) == (10.0, 2000.0, 1e-5, ((0.1, 0.0), (0.0, 0.1)), 4e5)
     c = Config()
     assert (c.order, c.discretisation, c.substeps, c.theta0, c.d0, c.sample_period) == (
-        "full", "interval", 10, (10.0, 10.0), 50.0, 1e-3)
+        "full", "interval", 5, (10.0, 10.0), 50.0, 1e-3)
     # The default's least squares gate themselves; the paper's gradient laws by travel.
     assert c.gating == "always"
     assert Config.paper().gating == TravelGating(window=60, min_travel=0.05e-3)

@@ -240,7 +240,8 @@ typedef struct {
      */
     uint32_t order;
     /*
-     Euler sub-steps per sample, 1 to 1000 (default 10).
+     Euler sub-steps per sample, 1 to 1000 (5 in `clutch_config_default`, 10 in
+     `clutch_config_paper`).
      */
     uint32_t substeps;
     /*
@@ -267,7 +268,8 @@ typedef struct {
      */
     float l_v;
     /*
-     `l_m`, chamber-A mass injection (18d), kg m^2: 0 to 1. Default 1e-5.
+     `l_m`, chamber-A mass injection (18d), kg m^2: 0 to 1. 1e-6 in `clutch_config_default`,
+     1e-5 (Table IV) in `clutch_config_paper`.
      */
     float l_m;
     /*
@@ -303,7 +305,8 @@ typedef struct {
      */
     uint32_t order;
     /*
-     Euler sub-steps per sample, 1 to 1000 (default 10).
+     Euler sub-steps per sample, 1 to 1000 (5 in `clutch_config_default`, 10 in
+     `clutch_config_paper`).
      */
     uint32_t substeps;
     /*
@@ -330,7 +333,8 @@ typedef struct {
      */
     double l_v;
     /*
-     `l_m`, chamber-A mass injection (18d), kg m^2: 0 to 1. Default 1e-5.
+     `l_m`, chamber-A mass injection (18d), kg m^2: 0 to 1. 1e-6 in `clutch_config_default`,
+     1e-5 (Table IV) in `clutch_config_paper`.
      */
     double l_m;
     /*

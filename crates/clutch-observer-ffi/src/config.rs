@@ -32,7 +32,8 @@ pub struct clutch_config<T> {
     pub base: u32,
     /// `CLUTCH_ORDER_FULL` or `CLUTCH_ORDER_REDUCED`.
     pub order: u32,
-    /// Euler sub-steps per sample, 1 to 1000 (default 10).
+    /// Euler sub-steps per sample, 1 to 1000 (5 in `clutch_config_default`, 10 in
+    /// `clutch_config_paper`).
     pub substeps: u32,
     /// Sampling period `Ts`, s: 1e-6 to 1 (default 1e-3).
     pub sample_period: T,
@@ -47,7 +48,8 @@ pub struct clutch_config<T> {
     /// `l_v`, velocity injection (18b), N s/m: 0 to 1e8, and `l_v Ts / (substeps M) < 2`
     /// with the piston mass `M` of the base. Default 2000.
     pub l_v: T,
-    /// `l_m`, chamber-A mass injection (18d), kg m^2: 0 to 1. Default 1e-5.
+    /// `l_m`, chamber-A mass injection (18d), kg m^2: 0 to 1. 1e-6 in `clutch_config_default`,
+    /// 1e-5 (Table IV) in `clutch_config_paper`.
     pub l_m: T,
     /// `Gamma`, load adaptation gain (19), 1/(N m), row by row: symmetric positive
     /// definite, entries of magnitude up to 1e6. Default 0.1 I.

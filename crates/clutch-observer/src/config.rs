@@ -136,8 +136,9 @@ impl FromStr for Discretisation {
 }
 
 impl Default for Discretisation {
-    /// [`Interval`](Self::Interval) with [`DEFAULT_SUBSTEPS`]: used by both `Config::paper()`
-    /// and `Config::default()`, the project's reading of Appendix B at the paper's 0.1 ms step
+    /// [`Interval`](Self::Interval) with [`DEFAULT_SUBSTEPS`]: `Config::paper()`'s, the
+    /// project's reading of Appendix B at the paper's 0.1 ms step (`Config::default()` uses
+    /// the same scheme at [`DEFAULT_CONFIG_SUBSTEPS`])
     /// ([`PaperImpulse`](Self::PaperImpulse) is the literal reading, kept for comparison).
     fn default() -> Self {
         Self::Interval { substeps: DEFAULT_SUBSTEPS }
@@ -205,15 +206,29 @@ impl<T> Default for Adaptation<T> {
     }
 }
 
-/// Default Euler sub-steps per sample: ten sub-steps of 0.1 ms, as on the paper's target.
+/// Euler sub-steps per sample of [`Discretisation::default`] and of
+/// [`Config::paper()`](Config::paper): ten sub-steps of 0.1 ms, as on the paper's target.
 ///
-/// The choice is deliberate. On the clean 150 s recording with the observer started at the
-/// truth (tests/observer.rs), the largest drift of (theta_hat, D_hat) is 1.3 % / 7.6 % with
+/// The choice is deliberate for the paper's gradient laws, which integrate (19)-(20) in the
+/// sub-steps. On the clean 150 s recording with the observer started at the truth
+/// (tests/observer.rs), the largest drift of (theta_hat, D_hat) is 1.3 % / 7.6 % with
 /// 10 sub-steps, 0.6 % / 3.8 % with 20 and 0.3 % / 1.9 % with 40: the first-order error of
 /// Euler, halving with the step, while the cost grows linearly with the count. Ten keeps
 /// inside the 2 % / 10 % consistency bound at the paper's cost; the literal Appendix B
 /// reading drifts 13.6 % / 93 % at the same cost. Raise it where the budget allows.
+/// `Config::default()` uses [`DEFAULT_CONFIG_SUBSTEPS`].
 pub const DEFAULT_SUBSTEPS: u16 = 10;
+
+/// Euler sub-steps per sample of `Config::default()`: five of 0.2 ms.
+///
+/// Its least squares adapt once per sample from the filtered force balance, not in the
+/// sub-steps, so the Euler drift that sets [`DEFAULT_SUBSTEPS`] for the gradient laws does
+/// not arise; what the sub-steps still integrate (the velocity, the friction state, the
+/// masses) loses nothing measurable at 0.2 ms. Chosen on seeds 1-16 (docs/accuracy.md):
+/// against ten sub-steps, every full-order Table V mean of `truck`, `truck-mismatch`,
+/// `realistic`, `realistic-pwm`, `clean+pwm` and `clean` within 0.02 kPa (the reduced
+/// order's within 0.07) and every maximum within 0.3 kPa, at half the cost.
+pub const DEFAULT_CONFIG_SUBSTEPS: u16 = 5;
 
 /// Everything the observer needs besides the samples.
 ///
@@ -305,6 +320,8 @@ impl Default for Config<f64> {
     /// - a mass injection `l_m` of 1e-6, a tenth of Table IV's: with the valve timing and
     ///   the found parameters the flow model is good, and the injection mostly carries the
     ///   sensor's noise into the pressure;
+    /// - [`DEFAULT_CONFIG_SUBSTEPS`] Euler sub-steps per sample (five of 0.2 ms, where the
+    ///   paper's ten cost twice as much for the same estimates);
     /// - friction (18c): [`Friction::robust`] (speed `|dy/dt|` low-passed over 5 ms less
     ///   0.01 m/s, the deflection at rest driven by `dy/dt` low-passed over 0.3 s, `z_hat`
     ///   bounded).
@@ -324,6 +341,7 @@ impl Default for Config<f64> {
             gating: Gating::Always,
             schedule: None,
             end_stops: Some(DEFAULT_END_STOP_TOLERANCE),
+            discretisation: Discretisation::Interval { substeps: DEFAULT_CONFIG_SUBSTEPS },
             ..paper
         }
     }
@@ -452,7 +470,8 @@ impl<T: Real> Config<T> {
     /// `M dv_hat/dt = ... - l_v (v_hat - dy/dt)` each decay by the factor `1 - rate h` per
     /// sub-step, which diverges once `rate h >= 2` (`rate = l_y`, resp. `l_v / M`). The
     /// reduced order has no `y_hat` and is not limited by `l_y`. Table IV at 10 sub-steps of
-    /// 0.1 ms: `l_y h = 1e-3`, `(l_v / M) h = 0.02`; the Lyapunov proof's `l_y = 1.5e4`: 1.5.
+    /// 0.1 ms: `l_y h = 1e-3`, `(l_v / M) h = 0.02`; the Lyapunov proof's `l_y = 1.5e4`: 1.5
+    /// (at the default's five sub-steps of 0.2 ms: 3, refused; that gain needs eight or more).
     fn check_euler_step(&self) -> Result<(), ConfigError> {
         let h = self.sample_period.to_f64() / f64::from(self.discretisation.substeps());
         let m = self.params.m.to_f64();

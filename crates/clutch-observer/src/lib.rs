@@ -25,7 +25,7 @@ mod ring;
 pub mod schedule;
 pub mod valve_timing;
 
-pub use config::{Adaptation, Config, Discretisation, Order, ValidConfig, DEFAULT_SUBSTEPS};
+pub use config::{Adaptation, Config, Discretisation, Order, ValidConfig, DEFAULT_CONFIG_SUBSTEPS, DEFAULT_SUBSTEPS};
 pub use error::ConfigError;
 pub use estimate::{Estimate, EstimateField, Sample, Status, ESTIMATE_FIELDS, ESTIMATE_FIELD_COUNT};
 pub use extra::{ExtraAdaptation, Law};

@@ -260,8 +260,12 @@ fn leakage_pulls_each_parameter_toward_the_nominal_at_its_own_rate() {
 /// (`v_hat` of each sub-step) and far from `v_f`; with a dead band no speed reaches, `v_f`.
 #[test]
 fn the_default_friction_drive_blends_the_filtered_rate_into_the_velocity_estimate() {
-    use clutch_observer::{Friction, FrictionDrive, FrictionSpeed};
-    let base = Config::<f64>::default();
+    use clutch_observer::{Discretisation, Friction, FrictionDrive, FrictionSpeed};
+    // At ten sub-steps, where the shares below were measured: the blend is formed once per
+    // interval whatever the count, but how far the paper's drive saturates z_hat depends on
+    // the step (at the default's five the share of the wide dead band below is 0.38).
+    let discretisation = Discretisation::Interval { substeps: 10 };
+    let base = Config::<f64> { discretisation, ..Config::default() };
     assert_eq!(base.friction.drive, FrictionDrive::FilteredAtRest);
     // 40 ms of a steady stroke at 0.1 m/s (ten times the dead band), then one more sample:
     // the observer, started far off, has v_hat and v_f of opposite signs there.

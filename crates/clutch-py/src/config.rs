@@ -337,7 +337,7 @@ rebuild_methods!(Config {
         projection = ProjectionBox::from_rust(base().projection), input = InputPolicy(base().input),
         friction = Friction(base().friction), extra_adaptation = ExtraAdaptation(base().extra_adaptation),
         leakage = Leakage(base().leakage), dead_zone = base().dead_zone, end_stops = base().end_stops,
-        sample_period = base().sample_period, theta0 = Numbers::of(base().theta0), d0 = base().d0), text_signature = "(*, params=..., gains=..., order='full', valve_timing='pulsed', pwm_period=10, adaptation=..., discretisation='interval', substeps=10, gating='always', schedule=None, projection=..., input=..., friction=..., extra_adaptation=..., leakage=..., dead_zone=0.0, end_stops=5e-05, sample_period=0.001, theta0=(10.0, 10.0), d0=50.0)")]
+        sample_period = base().sample_period, theta0 = Numbers::of(base().theta0), d0 = base().d0), text_signature = "(*, params=..., gains=..., order='full', valve_timing='pulsed', pwm_period=10, adaptation=..., discretisation='interval', substeps=5, gating='always', schedule=None, projection=..., input=..., friction=..., extra_adaptation=..., leakage=..., dead_zone=0.0, end_stops=5e-05, sample_period=0.001, theta0=(10.0, 10.0), d0=50.0)")]
     #[allow(clippy::too_many_arguments)]
     fn new(
         params: Params,

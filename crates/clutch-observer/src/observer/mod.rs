@@ -268,7 +268,11 @@ impl<T: Real> Observer<T> {
         };
         let mut status =
             Status { position: check, duties: duty_check, misses, stale: misses >= policy.stale_after, fault: false };
-        let y_report = if x.is_finite() && (!least_squares || self.state.regression.is_finite()) {
+        // The pressures too: a mass near the largest number is finite, its pressure not.
+        let pressures = self.model.pressure_a(x.m_hat_a.get(), x.y_prev) * T::ZERO
+            + self.model.pressure_b(x.m_hat_b.get(), x.y_prev) * T::ZERO;
+        let finite = x.is_finite() && pressures == T::ZERO;
+        let y_report = if finite && (!least_squares || self.state.regression.is_finite()) {
             y_report
         } else {
             *x = before;
@@ -339,9 +343,9 @@ mod tests {
                 // pressure force is infinite, the observer's own state stays finite.
                 obs.state.regression.m_open = f64::MAX;
             } else {
-                // The observer's chamber mass at the largest number: its interval goes
-                // non-finite, while the least squares take the sample as they would
-                // otherwise.
+                // The observer's chamber mass at the largest number: its pressure is
+                // infinite (and, depending on the path, its interval goes non-finite),
+                // while the least squares take the sample as they would otherwise.
                 obs.state.integrated.m_hat_a.set(f64::MAX);
             }
             let before = obs.state;
