@@ -1,11 +1,13 @@
-//! Observer update per 1 ms sample (10 sub-steps of 0.1 ms), f64 and f32, full and reduced
-//! order, for the paper's configuration (`Config::paper()`: travel gating, Gamma schedule,
+//! Observer update per 1 ms sample, f64 and f32, full and reduced order, each configuration
+//! at its own sub-steps (the paper's ten of 0.1 ms, the default's five of 0.2 ms; the
+//! default at ten too, for a like-for-like comparison), for the paper's configuration (`Config::paper()`: travel gating, Gamma schedule,
 //! projection), the project's default (`Config::default()`: least-squares adaptation,
 //! pulsed valve timing, robust friction) and the default of before it (`previous_default`:
 //! the gradient laws with a further adapted Coulomb level, leakage and a dead zone), on the
 //! samples of a simulated realistic run: the same run compares their costs (the default
 //! must stay within 1.5x the previous one). `ukf_update` is the unscented Kalman filter
-//! peer on the same samples (the default must cost at most a tenth of it). The per-sub-step cost is the per-sample time over 10;
+//! peer on the same samples, on the default's model and sub-steps (the default must cost at
+//! most a tenth of it). The per-sub-step cost is the per-sample time over the count;
 //! `substeps = 1` isolates one sub-step plus the per-sample work.
 //! `observer_update_f64_compensated` is the same in `f64` with compensated (Kahan) sums, as
 //! `f64` had them before `Real::COMPENSATED_SUMS`: the ratio to `observer_update_f64` in one
@@ -20,6 +22,7 @@ use clutch_lab::ukf::{Ukf, UkfConfig};
 use clutch_model::{Duties, Real, Scenario, SimSample};
 use clutch_observer::{
     Adaptation, Config, Discretisation, ExtraAdaptation, Gating, Law, Leakage, Observer, Order, Sample, ValveTiming,
+    DEFAULT_CONFIG_SUBSTEPS,
 };
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 
@@ -59,8 +62,9 @@ fn bench_update<T: Real>(c: &mut Criterion, name: &str, samples: &[Sample<T>]) {
         ("paper", Config::paper(), Order::Full, 10),
         ("paper", Config::paper(), Order::Reduced, 10),
         ("paper", Config::paper(), Order::Full, 1),
+        ("default", Config::default(), Order::Full, DEFAULT_CONFIG_SUBSTEPS),
+        ("default", Config::default(), Order::Reduced, DEFAULT_CONFIG_SUBSTEPS),
         ("default", Config::default(), Order::Full, 10),
-        ("default", Config::default(), Order::Reduced, 10),
         ("default", Config::default(), Order::Full, 1),
         ("previous_default", previous_default(), Order::Full, 10),
     ];

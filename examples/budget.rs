@@ -1,7 +1,7 @@
-//! Timing of the observer update against the 0.1 ms sub-step budget of the ECU.
+//! Timing of the observer update against the time its sub-steps stand for.
 //!
-//! `cargo run --release --example budget` prints ns per 1 ms sample and per 0.1 ms
-//! sub-step for f32 and f64, full and reduced order, with the paper's configuration and
+//! `cargo run --release --example budget` prints ns per 1 ms sample and per sub-step (the
+//! paper's ten of 0.1 ms, the default's five of 0.2 ms) for f32 and f64, full and reduced order, with the paper's configuration and
 //! the project's default, on samples of a simulated realistic run. The criterion benches
 //! (`cargo bench --bench observer`) measure the same with statistics.
 
@@ -38,10 +38,11 @@ fn main() {
             duties: Duties { supp: s.duties.supp as f32, ex: s.duties.ex as f32 },
         })
         .collect();
-    let n = f64::from(clutch_observer::DEFAULT_SUBSTEPS);
     println!("observer update on {} samples of the realistic scenario (best of 5)", run.len() - 1);
-    println!("{:<24} {:>12} {:>14} {:>22}", "", "ns/sample", "ns/sub-step", "of the 0.1 ms budget");
+    println!("{:<24} {:>12} {:>14} {:>22}", "", "ns/sample", "ns/sub-step", "of the sub-step's time");
     for (which, base) in [("paper", Config::paper()), ("default", Config::default())] {
+        let n = f64::from(base.discretisation.substeps());
+        let h_ns = base.sample_period * 1e9 / n;
         for order in [Order::Full, Order::Reduced] {
             for (name, ns) in [("f64", measure(base, order, &s64, 5)), ("f32", measure(base, order, &s32, 5))] {
                 let per_step = ns / n;
@@ -50,7 +51,7 @@ fn main() {
                     format!("{which} {order:?} {name}"),
                     ns,
                     per_step,
-                    per_step / 1e5 * 100.0
+                    per_step / h_ns * 100.0
                 );
             }
         }

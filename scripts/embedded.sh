@@ -133,8 +133,8 @@ elif [[ $bless -eq 1 && ${#failures[@]} -eq 0 ]]; then
   {
     echo "# Instructions per Observer::update on a Cortex-M4F: QEMU 'mps2-an386' with -icount, counted"
     echo "# with SysTick (embedded/firmware/src/counter.rs), mean and max over the $(field full updates)"
-    echo "# samples of embedded/data/samples.bin (Scenario::realistic() with injected faults, 10 Euler"
-    echo "# sub-steps per sample, Config::default()); f32 (hardware FPU) and f64 (software floating point)."
+    echo "# samples of embedded/data/samples.bin (Scenario::realistic() with injected faults, Config::default():"
+    echo "# 5 Euler sub-steps per sample); f32 (hardware FPU) and f64 (software floating point)."
     echo "# scripts/embedded.sh fails if a measured value exceeds its recorded one by more than"
     echo "# $tolerance %; 'scripts/embedded.sh --bless' rewrites this file."
     for k in "${keys[@]}"; do echo "$k ${measured[$k]}"; done
@@ -271,7 +271,7 @@ awk -v mean="${measured[full_mean]}" -v max="${measured[full_max]}" -v n="$n" \
   -v rmean="${measured[reduced_mean]}" -v dmean="${measured[full_f64_mean]}" 'BEGIN {
   us = mean / 168; usmax = max / 168
   printf "\nM4F: %d instructions per update (mean), max %d; %.1f us at 168 MHz (max %.1f us, 1 instruction per cycle): " \
-    "%.1f %% of the 1 ms sample, %.2f us per 0.1 ms sub-step; reduced order %d; f64 (soft-float) %d = %.0f us; " \
+    "%.1f %% of the 1 ms sample; reduced order %d; f64 (soft-float) %d = %.0f us; " \
     "bit-identical over %d samples (full and reduced, f32 and f64)\n",
-    mean, max, us, usmax, us / 10, us / 10, rmean, dmean, dmean / 168, n
+    mean, max, us, usmax, us / 10, rmean, dmean, dmean / 168, n
 }'
