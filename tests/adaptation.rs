@@ -127,7 +127,7 @@ fn on_the_exact_model_the_estimates_converge_to_the_truth() {
 
 /// A clutch wearing over an hour (`wear`: theta 20 % up and D 30 % down): theta_hat within
 /// 5 % of the moving truth over the last 1800 s and a Table V mean over the last 10 s of at
-/// most 6.01 kPa. Measured on seed 1: 0.7 % and 1.8 kPa.
+/// most 6.01 kPa. Measured on seed 1: 0.6 % and 0.65 kPa.
 const WEAR_THETA_GOAL: f64 = 0.05;
 const WEAR_MEAN_GOAL: f64 = 6.01e3;
 

@@ -10,9 +10,10 @@
 //! applied since the previous sample.
 //!
 //! - **Prediction**: each of the `2n + 1` sigma points is integrated over the sample
-//!   interval in the observer's explicit Euler sub-steps (10 of 0.1 ms by default), the
-//!   friction state with the exact decay of its `|v| z` term, the valves at the mean
-//!   opening of the interval's duties; then the process noise of the interval is added.
+//!   interval in the observer's explicit Euler sub-steps (the configuration's: five of
+//!   0.2 ms on `Config::default()`), the friction state with the exact decay of its
+//!   `|v| z` term, the valves at the mean opening of the interval's duties; then the
+//!   process noise of the interval is added.
 //! - **Update**: the position is linear in the state, so the measurement update is the
 //!   Kalman filter's own, with the sensor's noise variance.
 //! - **Parameters**: `theta_i`, `D` and `F` are estimated as logarithms (they stay
