@@ -110,11 +110,11 @@ static void configurations(void) {
     clutch_config_t d, c;
     expect(clutch_config_default(&d), CLUTCH_OK, "default configuration");
     expect(clutch_config_check(&d), CLUTCH_OK, "the default passes its check");
-    check(d.base == CLUTCH_BASE_DEFAULT && d.order == CLUTCH_ORDER_FULL && d.substeps == 10 &&
+    check(d.base == CLUTCH_BASE_DEFAULT && d.order == CLUTCH_ORDER_FULL && d.substeps == 5 &&
               d.sample_period == 1e-3f && d.theta0[0] == 10.0f && d.d0 == 50.0f && d.l_v == 2000.0f,
           "the default's C settings");
     expect(clutch_config_paper(&c), CLUTCH_OK, "paper configuration");
-    check(c.base == CLUTCH_BASE_PAPER, "the paper's base");
+    check(c.base == CLUTCH_BASE_PAPER && c.substeps == 10, "the paper's base and its ten sub-steps");
     expect(clutch_config_check(&c), CLUTCH_OK, "the paper's passes its check");
 
     c = d, c.base = 2;
@@ -136,7 +136,7 @@ static void configurations(void) {
     c = d, c.gamma[0][1] = 0.05f;
     expect(clutch_config_check(&c), CLUTCH_ERR_GAMMA_NOT_POSITIVE_DEFINITE, "an asymmetric gamma");
     c = d, c.l_y = 1e5f;
-    expect(clutch_config_check(&c), CLUTCH_ERR_EULER_UNSTABLE, "l_y 1e5 at 0.1 ms sub-steps");
+    expect(clutch_config_check(&c), CLUTCH_ERR_EULER_UNSTABLE, "l_y 1e5 at 0.2 ms sub-steps");
     c = d, c.theta0[1] = 1e9f;
     expect(clutch_config_check(&c), CLUTCH_ERR_INITIAL_OUTSIDE_BOX, "theta0 outside the projection box");
     expect(clutch_config_check(NULL), CLUTCH_ERR_NULL, "check(NULL)");
