@@ -13,7 +13,8 @@
 //! default without the end stops: on these inputs (random duties that hold the piston on a
 //! stop against pressures its load cannot balance) `v_hat` then accelerates at the full
 //! net force, `y_hat` leaves the measurement until the jump check refuses it, and the
-//! observer runs open loop (y_hat 0.38 m on a 15 mm stroke; V 8.6e14 times its reference).
+//! observer runs open loop (at ten sub-steps y_hat 0.38 m on a 15 mm stroke; V 8.6e14 times
+//! its reference; 1.8e14 at five).
 
 use clutch_model::{Duties, Integrator, Model, Params, PlantState, Rng};
 use clutch_observer::lyapunov::{Domain, Weights};
@@ -285,11 +286,12 @@ fn an_unbounded_friction_state_breaks_the_bound() {
     assert!(result.is_err(), "the free friction state stayed within the bound: the property cannot fail");
 }
 
-/// Bound on the same ratio for the default (least squares, end stops): measured up to 229
-/// over the default 64 cases and 286 over 200, most of it the lag of `y_hat` behind a
-/// stroke before the least squares have moved a far prior (up to 8 mm against the 1 mm of
-/// the reference error); without the end stops the control exceeds it within the
-/// first cases (8.6e14). About two and a half times the largest bounded measurement.
+/// Bound on the same ratio for the default (least squares, end stops): measured up to 171
+/// over the default 64 cases and 285 over 200 (229 and 286 at ten sub-steps), most of it
+/// the lag of `y_hat` behind a stroke before the least squares have moved a far prior (up
+/// to 8 mm against the 1 mm of the reference error); without the end stops the control
+/// exceeds it within the first cases (1.8e14; 8.6e14 at ten sub-steps). About two and a
+/// half times the largest bounded measurement.
 const DEFAULT_V_RATIO_BOUND: f64 = 700.0;
 
 #[test]
