@@ -279,7 +279,8 @@ fn gating_py(g: Gating<f64>) -> GatingArg {
 /// The defaults are the project's observer (`Config.paper()` is the paper's): see the
 /// Rust `clutch_observer::Config::default`. `order` is `"full"` or `"reduced"`; `discretisation` is `"interval"` (default) or
 /// `"paper_impulse"` (the literal Appendix B reading), with `substeps` Euler sub-steps per
-/// sample (5 by default, the paper's 10 in `Config.paper()`); `gating` is `"always"`, `"never"` or a `TravelGating`; `schedule` and
+/// sample (5 by default, the paper's 10 in `Config.paper()`); `gating` is `"always"`,
+/// `"never"` or a `TravelGating`; `schedule` and
 /// `projection` may be `None`.
 #[pyclass(module = "clutch", frozen, eq, from_py_object)]
 #[derive(Debug, Clone, Copy, PartialEq)]
