@@ -227,7 +227,8 @@ pub const DEFAULT_SUBSTEPS: u16 = 10;
 /// masses) loses nothing measurable at 0.2 ms. Chosen on seeds 1-16 (docs/accuracy.md):
 /// against ten sub-steps, every full-order Table V mean of `truck`, `truck-mismatch`,
 /// `realistic`, `realistic-pwm`, `clean+pwm` and `clean` within 0.02 kPa (the reduced
-/// order's within 0.07) and every maximum within 0.3 kPa, at half the cost.
+/// order's within 0.07) and every maximum within 0.3 kPa, for half the sub-steps' cost (an
+/// update on a Cortex-M4F 30 % cheaper: 3226 instructions against 4592).
 pub const DEFAULT_CONFIG_SUBSTEPS: u16 = 5;
 
 /// Everything the observer needs besides the samples.
@@ -321,7 +322,7 @@ impl Default for Config<f64> {
     ///   the found parameters the flow model is good, and the injection mostly carries the
     ///   sensor's noise into the pressure;
     /// - [`DEFAULT_CONFIG_SUBSTEPS`] Euler sub-steps per sample (five of 0.2 ms, where the
-    ///   paper's ten cost twice as much for the same estimates);
+    ///   paper's ten cost 1.4 times as much per update for the same estimates);
     /// - friction (18c): [`Friction::robust`] (speed `|dy/dt|` low-passed over 5 ms less
     ///   0.01 m/s, the deflection at rest driven by `dy/dt` low-passed over 0.3 s, `z_hat`
     ///   bounded).
