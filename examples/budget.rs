@@ -2,8 +2,9 @@
 //!
 //! `cargo run --release --example budget` prints ns per 1 ms sample and per sub-step (the
 //! paper's ten of 0.1 ms, the default's five of 0.2 ms) for f32 and f64, full and reduced
-//! order, with the paper's configuration and the project's default, on samples of a simulated realistic run. The criterion benches
-//! (`cargo bench --bench observer`) measure the same with statistics.
+//! order, with the paper's configuration and the project's default, on samples of a
+//! simulated realistic run. The criterion benches (`cargo bench --bench observer`) measure
+//! the same with statistics.
 
 use std::hint::black_box;
 use std::time::Instant;
