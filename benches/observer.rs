@@ -2,9 +2,9 @@
 //! at its own sub-steps (the paper's ten of 0.1 ms, the default's five of 0.2 ms; the
 //! default at ten too, for a like-for-like comparison), for the paper's configuration
 //! (`Config::paper()`: travel gating, Gamma schedule, projection), the project's default
-//! (`Config::default()`: least-squares adaptation, pulsed valve timing, robust friction) and the default of before it (`previous_default`:
-//! the gradient laws with a further adapted Coulomb level, leakage and a dead zone), on the
-//! samples of a simulated realistic run: the same run compares their costs (the default
+//! (`Config::default()`: least-squares adaptation, pulsed valve timing, robust friction) and
+//! the default of before it (`previous_default`: the gradient laws with a further adapted
+//! Coulomb level, leakage and a dead zone), on the samples of a simulated realistic run: the same run compares their costs (the default
 //! must stay within 1.5x the previous one). `ukf_update` is the unscented Kalman filter
 //! peer on the same samples, on the default's model and sub-steps (the default must cost at
 //! most a tenth of it). The per-sub-step cost is the per-sample time over the count;
