@@ -4,10 +4,11 @@
 //! (`Config::paper()`: travel gating, Gamma schedule, projection), the project's default
 //! (`Config::default()`: least-squares adaptation, pulsed valve timing, robust friction) and
 //! the default of before it (`previous_default`: the gradient laws with a further adapted
-//! Coulomb level, leakage and a dead zone), on the samples of a simulated realistic run: the same run compares their costs (the default
-//! must stay within 1.5x the previous one). `ukf_update` is the unscented Kalman filter
-//! peer on the same samples, on the default's model and sub-steps (the default must cost at
-//! most a tenth of it). The per-sub-step cost is the per-sample time over the count;
+//! Coulomb level, leakage and a dead zone), on the samples of a simulated realistic run:
+//! the same run compares their costs (the default must stay within 1.5x the previous one).
+//! `ukf_update` is the unscented Kalman filter peer on the same samples, on the default's
+//! model and sub-steps (the default must cost at most a tenth of it). The per-sub-step cost
+//! is the per-sample time over the count;
 //! `substeps = 1` isolates one sub-step plus the per-sample work.
 //! `observer_update_f64_compensated` is the same in `f64` with compensated (Kahan) sums, as
 //! `f64` had them before `Real::COMPENSATED_SUMS`: the ratio to `observer_update_f64` in one
