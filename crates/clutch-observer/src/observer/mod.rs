@@ -112,7 +112,8 @@ impl<T: Real> Observer<T> {
         let mut state =
             ObserverState { integrated, history, regression, settle_left: 0, last: Estimate::default(), samples: 1 };
         let mut obs = Self { cfg, model, scheme, range, state };
-        state.last = obs.make_estimate(&state.integrated, y0, false, Status::default());
+        let pressures = obs.pressures(&state.integrated, y0);
+        state.last = obs.make_estimate(&state.integrated, y0, pressures, false, Status::default());
         obs.state = state;
         Ok(obs)
     }
@@ -142,8 +143,15 @@ impl<T: Real> Observer<T> {
         self.state.last
     }
 
-    fn make_estimate(&self, x: &Integrated<T>, y: T, adapting: bool, status: Status) -> Estimate<T> {
+    /// The chamber pressures `(p_hat_A, p_hat_B)` of `x` at the position `y`.
+    fn pressures(&self, x: &Integrated<T>, y: T) -> (T, T) {
+        (self.model.pressure_a(x.m_hat_a.get(), y), self.model.pressure_b(x.m_hat_b.get(), y))
+    }
+
+    /// The estimate of `x` at the position `y`, with its `pressures` ([`Self::pressures`]).
+    fn make_estimate(&self, x: &Integrated<T>, y: T, pressures: (T, T), adapting: bool, status: Status) -> Estimate<T> {
         let v = x.vector();
+        let (p_hat_a, p_hat_b) = pressures;
         Estimate {
             y_hat: match self.cfg.order {
                 Order::Full => v.y_hat,
@@ -153,8 +161,8 @@ impl<T: Real> Observer<T> {
             z_hat: v.z_hat,
             m_hat_a: v.m_hat_a,
             m_hat_b: v.m_hat_b,
-            p_hat_a: self.model.pressure_a(v.m_hat_a, y),
-            p_hat_b: self.model.pressure_b(v.m_hat_b, y),
+            p_hat_a,
+            p_hat_b,
             theta_hat: v.theta_hat,
             d_hat: v.d_hat,
             f_hat: v.f_hat,
@@ -268,24 +276,25 @@ impl<T: Real> Observer<T> {
         };
         let mut status =
             Status { position: check, duties: duty_check, misses, stale: misses >= policy.stale_after, fault: false };
-        // The pressures too: a mass near the largest number is finite, its pressure not.
-        let pressures = self.model.pressure_a(x.m_hat_a.get(), x.y_prev) * T::ZERO
-            + self.model.pressure_b(x.m_hat_b.get(), x.y_prev) * T::ZERO;
-        let finite = x.is_finite() && pressures == T::ZERO;
+        self.state.samples = self.state.samples.saturating_add(1);
+        // The fault check: every number of the state, and the pressures the estimate reports
+        // (a mass near the largest number is finite, its pressure is not).
+        let mut pressures = self.pressures(&self.state.integrated, y_report);
+        let finite = self.state.integrated.is_finite() && pressures.0 * T::ZERO + pressures.1 * T::ZERO == T::ZERO;
         let y_report = if finite && (!least_squares || self.state.regression.is_finite()) {
             y_report
         } else {
-            *x = before;
+            self.state.integrated = before;
             match regression_before {
                 Rollback::Nothing => {}
                 Rollback::Pushes(point) => self.state.regression.undo(&point),
                 Rollback::Whole(r) => self.state.regression = r,
             }
             status.fault = true;
+            pressures = self.pressures(&before, before.y_prev);
             before.y_prev
         };
-        self.state.samples = self.state.samples.saturating_add(1);
-        let est = self.make_estimate(&self.state.integrated, y_report, adapting && !status.fault, status);
+        let est = self.make_estimate(&self.state.integrated, y_report, pressures, adapting && !status.fault, status);
         self.state.last = est;
         est
     }
