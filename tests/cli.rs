@@ -468,7 +468,7 @@ fn nonsense_in_the_observer_arguments_is_an_error_naming_it() {
     assert!(o.status.success(), "{}", stderr(&o));
     let o = replay(&format!("{{{proof}}}"));
     assert_clean_failure(&o, 1, "l_y = 15000 is too large for the sub-step h = 0.0002 s");
-    assert!(o.status.code() == Some(1) && stderr(&o).contains("raise discretisation.substeps"));
+    assert!(stderr(&o).contains("raise discretisation.substeps"), "{}", stderr(&o));
     let (i, o) = (input.to_str().unwrap(), out.to_str().unwrap());
     // A whole configuration as Python's Config.to_json() writes it, its order included:
     // `config` is that configuration, alone by default.

@@ -241,13 +241,16 @@ const MISMATCH_MEAN_BOUND: f64 = 14.5e3;
 const F32_P_A_BOUND: f64 = 100.0;
 const F32_THETA_BOUND: f64 = 1e-4;
 /// The default's bounds, Pa and relative: measured 35 Pa (full order, `clean`), 485 Pa
-/// (reduced order, `realistic`) and 1.4e-2 (`realistic`). The reduced order's bound holds
-/// from 5 s on: in its start-up transient on `clean` (the first least-squares estimate
-/// swings v_hat to 1.2 m/s at 1.36 s, and the jump check refuses a few samples, at any
-/// number of sub-steps) f32 and f64 can decide a sample differently; measured 2889 Pa over
-/// the whole run, 276 Pa from 5 s on.
+/// (reduced order, `realistic`) and 1.4e-2 (`realistic`). In the reduced order the pressure
+/// bound holds from the end of the least squares' start-up (`F32_LS_START_UP` s) on, the
+/// theta_hat bound and every other bound over the whole run. In the start-up the 4x4 system
+/// has little information and f32 rounding moves its solution by up to 1.2 % relative (on
+/// `clean`, from 1.43 s, every sample decided the same in both), and the reduced order's
+/// p_hat_A follows theta_hat through the force balance: 2889 Pa at 1.6 s with five
+/// sub-steps (419 Pa with ten), 276 Pa from 5 s on. The full order's y_hat does not pass it
+/// on: 35 Pa over the whole run.
 const F32_P_A_BOUND_LEAST_SQUARES: f64 = 1.5e3;
-const F32_REDUCED_TRANSIENT: f64 = 5.0;
+const F32_LS_START_UP: f64 = 5.0;
 const F32_THETA_BOUND_LEAST_SQUARES: f64 = 3e-2;
 
 #[test]
@@ -264,7 +267,7 @@ fn f32_observer_tracks_f64() {
             let mut a = Observer::new(cfg, sample(&samples[0])).unwrap();
             let mut b = Observer::new(cfg.cast::<f32>(), sample32(&samples[0])).unwrap();
             let which = if base == Config::paper() { "paper" } else { "default" };
-            let from = if which == "default" && order == Order::Reduced { F32_REDUCED_TRANSIENT } else { 0.0 };
+            let from = if which == "default" && order == Order::Reduced { F32_LS_START_UP } else { 0.0 };
             let (mut dp, mut dth, mut dp_all) = (0.0f64, 0.0f64, 0.0f64);
             for s in &samples[1..] {
                 let (x, y) = (a.update(&sample(s)), b.update(&sample32(s)));
@@ -277,6 +280,7 @@ fn f32_observer_tracks_f64() {
                     dth = dth.max(((x.theta_hat[i] - f64::from(y.theta_hat[i])) / x.theta_hat[i]).abs());
                 }
                 assert_eq!(x.adapting, y.adapting, "gating decision differs at t = {}", s.t);
+                assert_eq!(x.status, y.status, "sample decided differently at t = {}", s.t);
             }
             println!(
                 "f32 vs f64, {name}, {which}, {order:?}: max |dp_hat_A| = {dp:.3} Pa from {from} s \
