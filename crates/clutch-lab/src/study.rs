@@ -239,8 +239,11 @@ fn oracle_label(o: &crate::observers::Oracle) -> String {
     if o.load {
         parts.push("load");
     }
-    if o.calibration {
-        parts.push("calibration");
+    match (o.conductances, o.friction) {
+        (true, true) => parts.push("calibration"),
+        (true, false) => parts.push("conductances"),
+        (false, true) => parts.push("friction"),
+        (false, false) => {}
     }
     parts.join(", ")
 }

@@ -50,7 +50,7 @@ struct NamedEntry {
     #[serde(default)]
     config: Option<serde_json::Value>,
     /// An oracle for error budgets: the parts of each simulated run's truth it is given
-    /// (`"load"`, `"calibration"`).
+    /// (`"load"`, `"calibration"`, or of the calibration `"conductances"` or `"friction"`).
     #[serde(default)]
     truth: Vec<String>,
     /// The noise model of a `"ukf"` entry, its fields over [`UkfConfig::default`].
@@ -255,7 +255,7 @@ impl NamedEntry {
             None => None,
             Some(c) => Some(c.plan().map_err(|e| format!("observer {name:?}: {e}"))?),
         };
-        if calibrated.is_some() && oracle.calibration {
+        if calibrated.is_some() && oracle.calibration() {
             return Err(format!(
                 "observer {name:?}: is given the true calibration and is calibrated: one or the other"
             ));
@@ -298,6 +298,7 @@ impl ConfigFile {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use clutch_model::Params;
     use clutch_observer::{Discretisation, FrictionSpeed, Gating, Order};
 
     fn named(text: &str) -> Vec<ObserverSpec> {
@@ -368,6 +369,41 @@ mod tests {
         let e = ConfigFile::from_json(r#"{"observers": [{"name": "x", "base": "paper", "config": {"gainz": {}}}]}"#)
             .unwrap_err();
         assert!(e.contains("gainz") && e.contains("observer \"x\""), "{e}");
+    }
+
+    /// Each part of the truth an oracle names sets exactly its parameters, the rest stay
+    /// the observer's own; an unknown part is refused with the four it could be.
+    #[test]
+    fn an_oracle_is_given_exactly_the_parts_it_names() {
+        let v = named(
+            r#"{"observers": [
+                {"name": "c", "truth": ["conductances"]},
+                {"name": "f", "truth": ["friction"]},
+                {"name": "k", "truth": ["calibration"]},
+                {"name": "l", "truth": ["load", "friction"]}
+            ]}"#,
+        );
+        let base = Config::<f64>::default();
+        let truth = Params {
+            c_supp: base.params.c_supp * 1.04,
+            c_ex: base.params.c_ex * 0.97,
+            f: base.params.f * 1.1,
+            k_z: base.params.k_z * 0.9,
+            theta: [3.0, 6.0],
+            d: 1500.0,
+            ..base.params
+        };
+        let given: Vec<Params<f64>> = v.iter().map(|s| s.for_truth(&truth).config.params).collect();
+        let [c, f, k, l] = [given[0], given[1], given[2], given[3]];
+        let n = base.params;
+        assert_eq!((c.c_supp, c.c_ex, c.f, c.k_z, c.theta), (truth.c_supp, truth.c_ex, n.f, n.k_z, n.theta));
+        assert_eq!((f.c_supp, f.c_ex, f.f, f.k_z, f.d), (n.c_supp, n.c_ex, truth.f, truth.k_z, n.d));
+        assert_eq!((k.c_supp, k.c_ex, k.f, k.k_z, k.theta), (truth.c_supp, truth.c_ex, truth.f, truth.k_z, n.theta));
+        assert_eq!((l.c_supp, l.f, l.theta, l.d), (n.c_supp, truth.f, truth.theta, truth.d));
+        assert_eq!(v[3].for_truth(&truth).config.theta0, truth.theta);
+        assert!(v.iter().all(|s| s.oracle.any()) && v[0].oracle.calibration() && !v[3].oracle.conductances);
+        let e = ConfigFile::from_json(r#"{"observers": [{"name": "x", "truth": ["valves"]}]}"#).unwrap_err();
+        assert!(e.contains("valves") && e.contains("conductances, friction"), "{e}");
     }
 
     /// A configuration with every optional part given, so that every struct of `Config`

@@ -105,15 +105,21 @@ pub struct Oracle {
     /// The load weights and damping: `params.theta`, `params.d`, `theta0`, `d0` set to the
     /// truth's (at the start of a wearing run).
     pub load: bool,
-    /// The calibration: `params.c_supp`, `params.c_ex`, `params.f` and `params.k_z` set to
-    /// the truth's.
-    pub calibration: bool,
+    /// The valve calibration: `params.c_supp` and `params.c_ex` set to the truth's.
+    pub conductances: bool,
+    /// The friction calibration: `params.f` and `params.k_z` set to the truth's.
+    pub friction: bool,
 }
 
 impl Oracle {
     /// True if the observer is given anything of the truth.
     pub fn any(&self) -> bool {
-        self.load || self.calibration
+        self.load || self.calibration()
+    }
+
+    /// True if the observer is given any of the calibration (conductances or friction).
+    pub fn calibration(&self) -> bool {
+        self.conductances || self.friction
     }
 
     /// `config` given the parts of the truth `truth` this oracle names.
@@ -125,9 +131,11 @@ impl Oracle {
             c.theta0 = truth.theta;
             c.d0 = truth.d;
         }
-        if self.calibration {
+        if self.conductances {
             c.params.c_supp = truth.c_supp;
             c.params.c_ex = truth.c_ex;
+        }
+        if self.friction {
             c.params.f = truth.f;
             c.params.k_z = truth.k_z;
         }
@@ -140,8 +148,14 @@ impl Oracle {
         for n in names {
             match n.as_str() {
                 "load" => o.load = true,
-                "calibration" => o.calibration = true,
-                other => return Err(format!("unknown part of the truth {other:?}: expected load, calibration")),
+                "calibration" => (o.conductances, o.friction) = (true, true),
+                "conductances" => o.conductances = true,
+                "friction" => o.friction = true,
+                other => {
+                    return Err(format!(
+                        "unknown part of the truth {other:?}: expected load, calibration, conductances, friction"
+                    ))
+                }
             }
         }
         Ok(o)
