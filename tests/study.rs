@@ -116,3 +116,27 @@ fn observers_calibrated_per_run_start_from_the_calibration_or_from_their_own_ini
     assert!(e.contains("\"prior\"") && e.contains("calibrated, configured"), "{e}");
     assert_eq!(CalibratedStart::from_name("configured"), Ok(CalibratedStart::Configured));
 }
+
+/// Each run's table row shows the conductance scales of its own drawn truck beside the
+/// observer's (1 where they are not adapted), the draw of the truck family for its seed.
+#[test]
+fn the_runs_table_shows_each_trucks_drawn_conductances() {
+    let s = Study {
+        scenarios: vec![StudyScenario::parse("truck", 1.0).unwrap()],
+        seeds: vec![5, 6],
+        observers: vec![ObserverSpec::new("default", Config::default())],
+    };
+    let r = s.run(&StudyOptions { threads: Some(1), ..Default::default() }, &|_, _| {}).unwrap();
+    let text = r.to_markdown();
+    assert!(text.contains("| conductance scales (truth) |"), "{text}");
+    for (run, seed) in r.runs.iter().zip([5, 6]) {
+        let k = clutch_model::family::TruthSpread::trucks().factors(seed).conductances;
+        for (got, want) in run.truth.c_scale.iter().zip(k) {
+            assert!((got - want).abs() < 1e-12, "seed {seed}: {got} against {want}");
+        }
+        let cell = format!("| 1.000, 1.000 ({:.3}, {:.3}) |", k[0], k[1]);
+        let row = format!("| truck | {seed} | default |");
+        let line = text.lines().find(|l| l.starts_with(&row)).unwrap_or_else(|| panic!("no row {row}: {text}"));
+        assert!(line.contains(&cell), "{line} should hold {cell}");
+    }
+}

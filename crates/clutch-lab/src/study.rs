@@ -961,16 +961,16 @@ impl StudyResult {
         let _ = writeln!(s, "\n### Runs\n");
         let _ = writeln!(
             s,
-            "| scenario | seed | observer | max vs true | mean vs true | θ̂_1 (θ_1) | θ̂_2 (θ_2) | D̂ (D) | F̂ (F) | adapting | wall (s) |"
+            "| scenario | seed | observer | max vs true | mean vs true | θ̂_1 (θ_1) | θ̂_2 (θ_2) | D̂ (D) | F̂ (F) | conductance scales (truth) | adapting | wall (s) |"
         );
-        let _ = writeln!(s, "|---|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|");
+        let _ = writeln!(s, "|---|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
         for run in &self.runs {
             let t = &run.truth;
             for o in &run.observers {
                 let k = |x: Option<f64>| x.map_or_else(|| "-".to_owned(), |v| format!("{:.2}", v / 1e3));
                 let _ = writeln!(
                     s,
-                    "| {} | {} | {} | {} | {} | {:.3} ({:.3}) | {:.3} ({:.3}) | {:.0} ({:.0}) | {:.0} ({:.0}) | {:.0} % | {:.2} |",
+                    "| {} | {} | {} | {} | {} | {:.3} ({:.3}) | {:.3} ({:.3}) | {:.0} ({:.0}) | {:.0} ({:.0}) | {:.3}, {:.3} ({:.3}, {:.3}) | {:.0} % | {:.2} |",
                     run.scenario,
                     run.seed,
                     observer_label(&o.observer, &o.oracle),
@@ -984,6 +984,10 @@ impl StudyResult {
                     t.d,
                     o.f_hat,
                     t.f,
+                    o.c_scale[0],
+                    o.c_scale[1],
+                    t.c_scale[0],
+                    t.c_scale[1],
                     100.0 * o.adapting,
                     run.wall_s
                 );
