@@ -12,8 +12,11 @@
 //! - **Prediction**: each of the `2n + 1` sigma points is integrated over the sample
 //!   interval in the observer's explicit Euler sub-steps (the configuration's: five of
 //!   0.2 ms on `Config::default()`), the friction state with the exact decay of its
-//!   `|v| z` term, the valves at the mean opening of the interval's duties; then the
-//!   process noise of the interval is added.
+//!   `|v| z` term, the valve flows delivered over the sub-steps by the configuration's
+//!   valve timing exactly as the observer delivers them (`PwmPhase`: pulsed from each PWM
+//!   period's start on the default, at the mean opening with the paper's timing), and the
+//!   piston held by the end stops where the configuration has them; then the process noise
+//!   of the interval is added.
 //! - **Update**: the position is linear in the state, so the measurement update is the
 //!   Kalman filter's own, with the sensor's noise variance.
 //! - **Parameters**: `theta_i`, `D` and `F` are estimated as logarithms (they stay
@@ -29,7 +32,9 @@
 //! that fail, the filter keeps its last state and reports a fault.
 
 use clutch_model::{friction, Duties, Model, Opening};
-use clutch_observer::{Config, ConfigError, DutyCheck, Estimate, InputPolicy, PositionCheck, Sample, Status};
+use clutch_observer::{
+    Config, ConfigError, DutyCheck, Estimate, InputPolicy, PositionCheck, PwmPhase, Sample, Status, ValveTiming,
+};
 use nalgebra::{DMatrix, DVector};
 
 /// Which parameters the filter estimates as random walks (beside the plant state).
@@ -171,6 +176,15 @@ pub struct Ukf {
     policy: InputPolicy<f64>,
     substeps: u16,
     ts: f64,
+    /// The configuration's valve timing, and where the filter stands in the PWM period:
+    /// the valve flows are delivered over the sub-steps exactly as the observer's are.
+    timing: ValveTiming,
+    pwm: PwmPhase<f64>,
+    /// The openings of the present sample's sub-steps (reused).
+    openings: Vec<Opening<f64>>,
+    /// The end stops of the configuration's model (`Config::end_stops`): a sigma point's
+    /// piston past `0` or `y_max` is put back on the stop, its speed into it removed.
+    stops: bool,
     /// Ambient masses of the chambers at `y = 0`, kg: the scales of the mass states.
     mass_scale: [f64; 2],
     /// Index of `ln F` and of the conductance scales, if estimated.
@@ -297,6 +311,10 @@ impl Ukf {
             cfg: noise,
             policy,
             substeps: config.discretisation.substeps(),
+            stops: config.end_stops.is_some(),
+            timing: config.valve_timing,
+            pwm: PwmPhase::default(),
+            openings: Vec::new(),
             ts,
             mass_scale,
             i_f,
@@ -348,8 +366,14 @@ impl Ukf {
     pub fn update(&mut self, sample: &Sample<f64>) -> Estimate<f64> {
         let (duties, duty_check) = clamp_duties(sample.duties);
         let opening = self.model.mean_opening(duties);
+        self.pwm.begin_sample(self.timing, opening);
+        let (timing, substeps) = (self.timing, self.substeps);
+        let mut openings = core::mem::take(&mut self.openings);
+        openings.clear();
+        openings.extend((0..substeps).map(|_| self.pwm.next(timing, opening, substeps)));
         let (x0, p0) = (self.x.clone(), self.p.clone());
-        let predicted = self.predict(opening);
+        let predicted = self.predict(&openings);
+        self.openings = openings;
         let y = sample.position;
         let allowed = self.policy.max_jump * f64::from(self.misses.saturating_add(1));
         let check = if !y.is_finite() {
@@ -441,14 +465,14 @@ impl Ukf {
 
     /// Propagate the mean and covariance over one sample interval; false on a covariance
     /// that cannot be factored.
-    fn predict(&mut self, opening: Opening<f64>) -> bool {
+    fn predict(&mut self, openings: &[Opening<f64>]) -> bool {
         if !self.sigma_points() {
             return false;
         }
         let n = self.x.len();
         for j in 0..self.sigma.ncols() {
             let mut s: Vec<f64> = self.sigma.column(j).iter().copied().collect();
-            self.propagate(&mut s, opening);
+            self.propagate(&mut s, openings);
             self.sigma.column_mut(j).copy_from_slice(&s);
         }
         let mut mean = DVector::zeros(n);
@@ -484,7 +508,7 @@ impl Ukf {
     }
 
     /// One sigma point `s` (scaled state) integrated over the sample interval.
-    fn propagate(&self, s: &mut [f64], opening: Opening<f64>) {
+    fn propagate(&self, s: &mut [f64], openings: &[Opening<f64>]) {
         let m = &self.model;
         let p = m.params();
         let h = self.ts / f64::from(self.substeps);
@@ -499,7 +523,7 @@ impl Ukf {
         let [c_supp, c_ex] = self.i_c.map_or([1.0, 1.0], |i| [get(i), get(i + 1)]);
         let (mut y, mut v, mut z) = (get(Y) * Y_SCALE, get(V) * V_SCALE, get(Z));
         let (mut m_a, mut m_b) = (get(MA) * ms_a, get(MB) * ms_b);
-        for _ in 0..self.substeps {
+        for &opening in openings {
             let p_a = m.pressure_a(m_a, y);
             let p_b = m.pressure_b(m_b, y);
             let phi = m.basis().phi(y);
@@ -515,6 +539,16 @@ impl Ukf {
             y += h * v;
             v = (v + h * force * m.inv_m()) / (1.0 + h * d * m.inv_m());
             z = z_next;
+            if self.stops {
+                // The stops as the truth has them: inelastic and rigid.
+                if y <= 0.0 {
+                    y = 0.0;
+                    v = v.max(0.0);
+                } else if y >= p.y_max {
+                    y = p.y_max;
+                    v = v.min(0.0);
+                }
+            }
             m_a = (m_a + h * (w_supp - w_ex)).max(0.0);
             m_b = (m_b + h * dm_b).max(0.0);
         }
@@ -608,6 +642,57 @@ mod tests {
         assert!(e.status.is_ok() && e.is_finite(), "{e:?}");
         assert!(Ukf::new(&Config::default(), UkfConfig { q_mass: -1.0, ..UkfConfig::default() }, first).is_err());
         assert!(Ukf::new(&Config::default(), UkfConfig::default(), Sample { position: f64::NAN, ..first }).is_err());
+    }
+
+    /// A sigma point driven into a stop does not pass it, as the truth's piston does not,
+    /// when the configuration has end stops; without them it passes through.
+    #[test]
+    fn a_sigma_point_stops_at_the_end_stops_of_the_configuration() {
+        let y_max = Config::<f64>::default().params.y_max;
+        for (y0, v0, stop) in [(1e-5, -1.0, 0.0), (y_max - 1e-5, 1.0, y_max)] {
+            let first = Sample { position: y0, duties: Duties::CLOSED };
+            let closed = [Opening { supp: 0.0, ex: 0.0 }; 5];
+            let with = Ukf::new(&Config::default(), UkfConfig::default(), first).unwrap();
+            let without =
+                Ukf::new(&Config { end_stops: None, ..Config::default() }, UkfConfig::default(), first).unwrap();
+            let mut s: Vec<f64> = with.x.iter().copied().collect();
+            s[V] = v0 / V_SCALE;
+            let mut t = s.clone();
+            with.propagate(&mut s, &closed);
+            without.propagate(&mut t, &closed);
+            // On the stop or back off it (the friction state the fast motion wound up may
+            // push the piston away), never past it.
+            assert!((s[Y] * Y_SCALE - stop) * v0 <= 0.0, "{s:?}");
+            assert!((t[Y] * Y_SCALE - stop) * v0 > 1e-4, "without stops it passes: {t:?}");
+        }
+    }
+
+    /// The sigma points see the valve flows as the observer of the same configuration
+    /// delivers them: pulsed from the period's start on the default, spread evenly with
+    /// mean-value timing.
+    #[test]
+    fn the_valve_flows_follow_the_configurations_timing() {
+        let first = Sample { position: 1e-3, duties: Duties::CLOSED };
+        let duties = Duties { supp: 0.6, ex: 0.0 };
+        for config in [Config::default(), Config { valve_timing: ValveTiming::MeanValue, ..Config::default() }] {
+            let mut ukf = Ukf::new(&config, UkfConfig::default(), first).unwrap();
+            let opening = ukf.model.mean_opening(duties);
+            let mut pwm = PwmPhase::default();
+            let n = config.discretisation.substeps();
+            for _ in 0..3 {
+                ukf.update(&Sample { position: 1e-3, duties });
+                pwm.begin_sample(config.valve_timing, opening);
+                let want: Vec<Opening<f64>> = (0..n).map(|_| pwm.next(config.valve_timing, opening, n)).collect();
+                assert_eq!(ukf.openings, want);
+            }
+            let total: f64 = ukf.openings.iter().map(|o| o.supp).sum();
+            match config.valve_timing {
+                // The third sample of a 10-sample period at a 0.6 duty: fully open.
+                ValveTiming::Pulsed { .. } => assert_eq!(total, f64::from(n)),
+                ValveTiming::MeanValue => assert!(ukf.openings.iter().all(|o| *o == opening)),
+            }
+            assert!(opening.supp > 0.0 && opening.supp < 1.0, "{opening:?}");
+        }
     }
 
     #[test]

@@ -41,7 +41,7 @@ pub use observer::{
 pub use projection::Projection;
 pub use regression::LeastSquares;
 pub use schedule::GammaSchedule;
-pub use valve_timing::ValveTiming;
+pub use valve_timing::{PwmPhase, ValveTiming};
 
 // The types of clutch-model that this crate's public API names (`Sample::duties`,
 // `Config::params`, the `Real` bound, `ValidConfig::model`, `ConfigError::Params`,

@@ -66,10 +66,14 @@ impl ValveTiming {
     }
 }
 
-/// Where the observer stands in the PWM period.
+/// Where the observer stands in the PWM period: the openings of each sub-step under a
+/// [`ValveTiming`], from the duties alone. Public so that another estimator on the same
+/// model (the UKF peer of the lab crate) delivers the valve flows exactly as the observer
+/// does: [`PwmPhase::begin_sample`] once per sample, then [`PwmPhase::next`] once per
+/// sub-step.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-pub(crate) struct PwmPhase<T> {
+pub struct PwmPhase<T> {
     /// Samples since the present period started.
     phase: u16,
     /// Sub-steps since the present sample started.
@@ -82,7 +86,7 @@ impl<T: Real> PwmPhase<T> {
     /// Before the sub-steps of a sample with mean openings `opening`: a change of the
     /// openings starts a period, otherwise the phase advances by a sample.
     #[inline]
-    pub(crate) fn begin_sample(&mut self, timing: ValveTiming, opening: Opening<T>) {
+    pub fn begin_sample(&mut self, timing: ValveTiming, opening: Opening<T>) {
         if let ValveTiming::Pulsed { period } = timing {
             let now = [opening.supp, opening.ex];
             self.phase = if now != self.last || self.phase.saturating_add(1) >= period { 0 } else { self.phase + 1 };
@@ -94,7 +98,7 @@ impl<T: Real> PwmPhase<T> {
     /// The openings of the next sub-step (of `substeps` per sample) of a sample whose mean
     /// openings are `opening`.
     #[inline(always)]
-    pub(crate) fn next(&mut self, timing: ValveTiming, opening: Opening<T>, substeps: u16) -> Opening<T> {
+    pub fn next(&mut self, timing: ValveTiming, opening: Opening<T>, substeps: u16) -> Opening<T> {
         match timing {
             ValveTiming::MeanValue => opening,
             ValveTiming::Pulsed { period } => {
