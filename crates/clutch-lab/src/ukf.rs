@@ -366,6 +366,8 @@ impl Ukf {
     pub fn update(&mut self, sample: &Sample<f64>) -> Estimate<f64> {
         let (duties, duty_check) = clamp_duties(sample.duties);
         let opening = self.model.mean_opening(duties);
+        // A fault takes the PWM phase back with the state, as the observer's rollback does.
+        let pwm_before = self.pwm;
         self.pwm.begin_sample(self.timing, opening);
         let (timing, substeps) = (self.timing, self.substeps);
         let mut openings = core::mem::take(&mut self.openings);
@@ -402,6 +404,7 @@ impl Ukf {
         if fault || !self.x.iter().all(|v| v.is_finite()) {
             self.x = x0;
             self.p = p0;
+            self.pwm = pwm_before;
             fault = true;
         }
         self.misses = if used { 0 } else { self.misses.saturating_add(1) };
@@ -692,6 +695,12 @@ mod tests {
                 ValveTiming::MeanValue => assert!(ukf.openings.iter().all(|o| *o == opening)),
             }
             assert!(opening.supp > 0.0 && opening.supp < 1.0, "{opening:?}");
+            // A fault takes the PWM phase back with the state, as the observer's rollback.
+            let (x, pwm) = (ukf.x.clone(), ukf.pwm);
+            ukf.p[(0, 0)] = f64::NAN;
+            let e = ukf.update(&Sample { position: 1e-3, duties });
+            assert!(e.status.fault, "{e:?}");
+            assert_eq!((&ukf.x, ukf.pwm), (&x, pwm));
         }
     }
 
