@@ -31,7 +31,7 @@
 //! stops being positive definite is repaired (symmetrised, its diagonal floored) and, should
 //! that fail, the filter keeps its last state and reports a fault.
 
-use clutch_model::{friction, Duties, Model, Opening};
+use clutch_model::{friction, Duties, Model, Opening, PlantState};
 use clutch_observer::{
     Config, ConfigError, DutyCheck, Estimate, InputPolicy, PositionCheck, PwmPhase, Sample, Status, ValveTiming,
 };
@@ -542,18 +542,13 @@ impl Ukf {
             y += h * v;
             v = (v + h * force * m.inv_m()) / (1.0 + h * d * m.inv_m());
             z = z_next;
-            if self.stops {
-                // The stops as the truth has them: inelastic and rigid.
-                if y <= 0.0 {
-                    y = 0.0;
-                    v = v.max(0.0);
-                } else if y >= p.y_max {
-                    y = p.y_max;
-                    v = v.min(0.0);
-                }
-            }
             m_a = (m_a + h * (w_supp - w_ex)).max(0.0);
             m_b = (m_b + h * dm_b).max(0.0);
+            if self.stops {
+                // The stops as the truth plants have them: inelastic and rigid.
+                let x = m.end_stop_clamp(PlantState { y, v, z, m_a, m_b });
+                (y, v) = (x.y, x.v);
+            }
         }
         let mut set = |i: usize, value: f64| {
             if let Some(slot) = s.get_mut(i) {
