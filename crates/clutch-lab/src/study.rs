@@ -239,11 +239,18 @@ fn oracle_label(o: &crate::observers::Oracle) -> String {
     if o.load {
         parts.push("load");
     }
-    match (o.conductances, o.friction) {
-        (true, true) => parts.push("calibration"),
-        (true, false) => parts.push("conductances"),
-        (false, true) => parts.push("friction"),
-        (false, false) => {}
+    if o.supply && o.exhaust && o.friction {
+        parts.push("calibration");
+    } else {
+        match (o.supply, o.exhaust) {
+            (true, true) => parts.push("conductances"),
+            (true, false) => parts.push("supply"),
+            (false, true) => parts.push("exhaust"),
+            (false, false) => {}
+        }
+        if o.friction {
+            parts.push("friction");
+        }
     }
     parts.join(", ")
 }
@@ -998,5 +1005,22 @@ impl StudyResult {
     /// Everything as JSON.
     pub fn to_json(&self) -> String {
         serde_json::to_string_pretty(self).unwrap_or_else(|e| format!("{{\"error\": \"{e}\"}}"))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::oracle_label;
+    use crate::observers::Oracle;
+
+    #[test]
+    fn an_oracle_is_labelled_by_the_parts_it_is_given() {
+        let o = |load, supply, exhaust, friction| Oracle { load, supply, exhaust, friction };
+        assert_eq!(oracle_label(&o(false, false, false, false)), "");
+        assert_eq!(oracle_label(&o(true, true, true, true)), "load, calibration");
+        assert_eq!(oracle_label(&o(false, true, true, false)), "conductances");
+        assert_eq!(oracle_label(&o(false, true, false, false)), "supply");
+        assert_eq!(oracle_label(&o(false, false, true, true)), "exhaust, friction");
+        assert_eq!(oracle_label(&o(true, false, false, true)), "load, friction");
     }
 }

@@ -380,7 +380,9 @@ mod tests {
                 {"name": "c", "truth": ["conductances"]},
                 {"name": "f", "truth": ["friction"]},
                 {"name": "k", "truth": ["calibration"]},
-                {"name": "l", "truth": ["load", "friction"]}
+                {"name": "l", "truth": ["load", "friction"]},
+                {"name": "s", "truth": ["supply"]},
+                {"name": "e", "truth": ["exhaust"]}
             ]}"#,
         );
         let base = Config::<f64>::default();
@@ -394,16 +396,19 @@ mod tests {
             ..base.params
         };
         let given: Vec<Params<f64>> = v.iter().map(|s| s.for_truth(&truth).config.params).collect();
-        let [c, f, k, l] = [given[0], given[1], given[2], given[3]];
+        let [c, f, k, l, s, e] = [given[0], given[1], given[2], given[3], given[4], given[5]];
         let n = base.params;
         assert_eq!((c.c_supp, c.c_ex, c.f, c.k_z, c.theta), (truth.c_supp, truth.c_ex, n.f, n.k_z, n.theta));
         assert_eq!((f.c_supp, f.c_ex, f.f, f.k_z, f.d), (n.c_supp, n.c_ex, truth.f, truth.k_z, n.d));
         assert_eq!((k.c_supp, k.c_ex, k.f, k.k_z, k.theta), (truth.c_supp, truth.c_ex, truth.f, truth.k_z, n.theta));
         assert_eq!((l.c_supp, l.f, l.theta, l.d), (n.c_supp, truth.f, truth.theta, truth.d));
+        assert_eq!((s.c_supp, s.c_ex, s.f, s.k_z, s.theta), (truth.c_supp, n.c_ex, n.f, n.k_z, n.theta));
+        assert_eq!((e.c_supp, e.c_ex, e.f, e.k_z, e.theta), (n.c_supp, truth.c_ex, n.f, n.k_z, n.theta));
         assert_eq!(v[3].for_truth(&truth).config.theta0, truth.theta);
-        assert!(v.iter().all(|s| s.oracle.any()) && v[0].oracle.calibration() && !v[3].oracle.conductances);
+        assert!(v.iter().all(|s| s.oracle.any() && s.oracle.calibration()));
+        assert!(!v[3].oracle.supply && !v[3].oracle.exhaust);
         let e = ConfigFile::from_json(r#"{"observers": [{"name": "x", "truth": ["valves"]}]}"#).unwrap_err();
-        assert!(e.contains("valves") && e.contains("conductances, friction"), "{e}");
+        assert!(e.contains("valves") && e.contains("supply, exhaust, friction"), "{e}");
     }
 
     /// A configuration with every optional part given, so that every struct of `Config`

@@ -105,8 +105,10 @@ pub struct Oracle {
     /// The load weights and damping: `params.theta`, `params.d`, `theta0`, `d0` set to the
     /// truth's (at the start of a wearing run).
     pub load: bool,
-    /// The valve calibration: `params.c_supp` and `params.c_ex` set to the truth's.
-    pub conductances: bool,
+    /// The supply valve's calibration: `params.c_supp` set to the truth's.
+    pub supply: bool,
+    /// The exhaust valve's calibration: `params.c_ex` set to the truth's.
+    pub exhaust: bool,
     /// The friction calibration: `params.f` and `params.k_z` set to the truth's.
     pub friction: bool,
 }
@@ -117,9 +119,9 @@ impl Oracle {
         self.load || self.calibration()
     }
 
-    /// True if the observer is given any of the calibration (conductances or friction).
+    /// True if the observer is given any of the calibration (a conductance or friction).
     pub fn calibration(&self) -> bool {
-        self.conductances || self.friction
+        self.supply || self.exhaust || self.friction
     }
 
     /// `config` given the parts of the truth `truth` this oracle names.
@@ -131,8 +133,10 @@ impl Oracle {
             c.theta0 = truth.theta;
             c.d0 = truth.d;
         }
-        if self.conductances {
+        if self.supply {
             c.params.c_supp = truth.c_supp;
+        }
+        if self.exhaust {
             c.params.c_ex = truth.c_ex;
         }
         if self.friction {
@@ -148,12 +152,14 @@ impl Oracle {
         for n in names {
             match n.as_str() {
                 "load" => o.load = true,
-                "calibration" => (o.conductances, o.friction) = (true, true),
-                "conductances" => o.conductances = true,
+                "calibration" => (o.supply, o.exhaust, o.friction) = (true, true, true),
+                "conductances" => (o.supply, o.exhaust) = (true, true),
+                "supply" => o.supply = true,
+                "exhaust" => o.exhaust = true,
                 "friction" => o.friction = true,
                 other => {
                     return Err(format!(
-                        "unknown part of the truth {other:?}: expected load, calibration, conductances, friction"
+                        "unknown part of the truth {other:?}: expected load, calibration, conductances, supply, exhaust, friction"
                     ))
                 }
             }
