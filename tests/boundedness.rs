@@ -20,7 +20,8 @@ use clutch_model::{Duties, Integrator, Model, Params, PlantState, Rng};
 use clutch_observer::lyapunov::{Domain, Weights};
 use clutch_observer::{
     gain_condition, lyapunov, Adaptation, Config, ExtraAdaptation, Friction, FrictionDrive, FrictionSpeed,
-    FrictionState, Gating, Law, Leakage, Observer, ObserverVector, Projection, Sample, ValveTiming,
+    FrictionState, Gating, Law, Leakage, LeastSquares, Observer, ObserverVector, Projection, Sample, ValveTiming,
+    EXHAUST_RANGE,
 };
 use proptest::prelude::*;
 use proptest::test_runner::{Config as PtConfig, RngSeed, TestRunner};
@@ -55,6 +56,8 @@ struct Case {
     c_ratio: [f64; 2],
     noise: f64,
     seed: u64,
+    /// The default's prior standard deviation of the exhaust scale (its least squares).
+    exhaust_prior: f64,
 }
 
 fn case() -> impl Strategy<Value = Case> {
@@ -62,14 +65,14 @@ fn case() -> impl Strategy<Value = Case> {
         (0u8..3, 0u8..3, (0.0..0.2f64, 0.0..0.05f64), 0.0..2.0f64),
         ((1.0..20.0f64, 1.0..20.0f64), 10.0..1e4f64),
         (0.8..1.2f64, (0.9..1.1f64, 0.9..1.1f64), 0.0..5e-5f64, any::<u64>()),
-        any::<bool>(),
+        (any::<bool>(), 0.005..0.5f64),
     )
         .prop_map(
             |(
                 (speed, drive, (leakage, dead_zone), gain_scale),
                 ((t1, t2), d0),
                 (f_ratio, (cs, ce), noise, seed),
-                pulsed,
+                (pulsed, exhaust_prior),
             )| {
                 Case {
                     pulsed,
@@ -84,6 +87,7 @@ fn case() -> impl Strategy<Value = Case> {
                     c_ratio: [cs, ce],
                     noise,
                     seed,
+                    exhaust_prior,
                 }
             },
         )
@@ -168,6 +172,12 @@ fn default_config(c: &Case) -> Config<f64> {
         valve_timing: if c.pulsed { d.valve_timing } else { ValveTiming::MeanValue },
         theta0: c.theta0,
         d0: c.d0,
+        adaptation: match d.adaptation {
+            Adaptation::LeastSquares(ls) => {
+                Adaptation::LeastSquares(LeastSquares { exhaust_prior: c.exhaust_prior, ..ls })
+            }
+            other => other,
+        },
         ..d
     }
 }
@@ -218,7 +228,14 @@ fn run_config(c: &Case, cfg: Config<f64>, bounded_z: bool) -> Result<f64, TestCa
         (None, Some(ls)) => (ls.f_range[0], ls.f_range[1]),
         (None, None) => (p.f, p.f),
     };
-    let scales = cfg.extra_adaptation.conductances.map_or((1.0, 1.0), |law| (law.min, law.max));
+    // The conductance scales' intervals: the gradient law's, or for the exhaust the least
+    // squares' (within EXHAUST_RANGE of 1 while they estimate it).
+    let law = cfg.extra_adaptation.conductances.map_or((1.0, 1.0), |law| (law.min, law.max));
+    let exhaust = match cfg.adaptation.least_squares() {
+        Some(ls) if ls.exhaust_prior > 0.0 => (1.0 - EXHAUST_RANGE, 1.0 + EXHAUST_RANGE),
+        _ => law,
+    };
+    let scales = [law, exhaust];
     let h = 1e-4;
     let mut worst = 0.0f64;
     for k in 1..=20_000u32 {
@@ -237,8 +254,8 @@ fn run_config(c: &Case, cfg: Config<f64>, bounded_z: bool) -> Result<f64, TestCa
         }
         prop_assert!((d_min..=d_max).contains(&e.d_hat), "D_hat {} at {k} ms", e.d_hat);
         prop_assert!((f_range.0..=f_range.1).contains(&e.f_hat), "F_hat {} at {k} ms", e.f_hat);
-        for s in e.c_scale {
-            prop_assert!((scales.0..=scales.1).contains(&s), "scale {s} at {k} ms");
+        for (s, range) in e.c_scale.into_iter().zip(scales) {
+            prop_assert!((range.0..=range.1).contains(&s), "scale {s} at {k} ms");
         }
         if bounded_z {
             prop_assert!(e.z_hat.abs() <= 1.0, "z_hat {} at {k} ms", e.z_hat);
@@ -249,11 +266,10 @@ fn run_config(c: &Case, cfg: Config<f64>, bounded_z: bool) -> Result<f64, TestCa
     Ok(worst)
 }
 
-/// Bound on max V / max(V(0), V_1) over a run (see `run`): measured up to 39.4 (both valve
-/// timings; 40.8 with the mean-value timing alone) over the
-/// default 64 cases and 47.6 over 200; the free friction state of the control reaches
-/// 2093 within the first 24 cases (and 8e16 within 200). About three times the largest
-/// bounded measurement.
+/// Bound on max V / max(V(0), V_1) over a run (see `run`): measured up to 46.7 (both valve
+/// timings) over the default 64 cases and 49.2 over 200; the free friction state of the
+/// control reaches 2093 within the first 24 cases (and 8e16 within 200). About three times
+/// the largest bounded measurement.
 const V_RATIO_BOUND: f64 = 150.0;
 
 /// Runs `ratio` on every case and checks it against `bound`: the result of the property
@@ -286,13 +302,13 @@ fn an_unbounded_friction_state_breaks_the_bound() {
     assert!(result.is_err(), "the free friction state stayed within the bound: the property cannot fail");
 }
 
-/// Bound on the same ratio for the default (least squares, end stops): measured up to 171
-/// over the default 64 cases and 285 over 200 (229 and 286 at ten sub-steps), most of it
-/// the lag of `y_hat` behind a stroke before the least squares have moved a far prior (up
-/// to 8 mm against the 1 mm of the reference error); without the end stops the control
-/// exceeds it within the first cases (1.8e14; 8.6e14 at ten sub-steps). About two and a
-/// half times the largest bounded measurement.
-const DEFAULT_V_RATIO_BOUND: f64 = 700.0;
+/// Bound on the same ratio for the default (least squares with the exhaust scale and its
+/// prior drawn from 0.005 to 0.5, end stops): measured up to 284 over the default 64 cases
+/// and 510 over 200 (171 and 285 before the exhaust was estimated), most of it the lag of
+/// `y_hat` behind a stroke before the least squares have moved a far prior (up to 8 mm
+/// against the 1 mm of the reference error); without the end stops the control exceeds it
+/// within the first cases (1.8e14). About three times the largest bounded measurement.
+const DEFAULT_V_RATIO_BOUND: f64 = 1500.0;
 
 #[test]
 fn the_default_least_squares_with_end_stops_stay_bounded() {

@@ -236,21 +236,18 @@ const MISMATCH_MEAN_BOUND: f64 = 14.5e3;
 
 /// f32 against f64 on the 150 s scenarios: 0.1 kPa in p_hat_A, 1e-4 relative in theta_hat
 /// for the paper's gradient laws (measured about 0.15 Pa and 4e-7; plain f32 sums gave 52 Pa
-/// and 7e-4). The default's least squares solve a 4x4 system each sample whose conditioning
+/// and 7e-4). The default's least squares solve a 5x5 system each sample whose conditioning
 /// follows the excitation: their bound on theta_hat is looser (see the measurement below).
 const F32_P_A_BOUND: f64 = 100.0;
 const F32_THETA_BOUND: f64 = 1e-4;
-/// The default's bounds, Pa and relative: measured 35 Pa (full order, `clean`), 485 Pa
-/// (reduced order, `realistic`) and 1.4e-2 (`realistic`). In the reduced order the pressure
-/// bound holds from the end of the least squares' start-up (`F32_LS_START_UP` s) on, the
-/// theta_hat bound and every other bound over the whole run. In the start-up the 4x4 system
-/// has little information and f32 rounding moves its solution by up to 1.2 % relative (on
-/// `clean`, from 1.43 s, every sample decided the same in both), and the reduced order's
-/// p_hat_A follows theta_hat through the force balance: 2889 Pa at 1.6 s with five
-/// sub-steps (419 Pa with ten), 276 Pa from 5 s on. The full order's y_hat does not pass it
-/// on: 35 Pa over the whole run.
+/// The default's bounds, Pa and relative: measured 23 Pa (full order, `clean`), 759 Pa
+/// (reduced order, `clean`) and 1.7e-2 (reduced order, `clean`), over the whole run. The
+/// least squares solve a 5x5 system each sample, with little information in the first
+/// strokes, where f32 rounding moves the solution most and the reduced order's p_hat_A
+/// follows theta_hat through the force balance; the full order's y_hat does not pass it on.
+/// (Before the exhaust scale was estimated with its 1 % prior, the reduced order's start-up
+/// on `clean` reached 2889 Pa in its first 5 s.)
 const F32_P_A_BOUND_LEAST_SQUARES: f64 = 1.5e3;
-const F32_LS_START_UP: f64 = 5.0;
 const F32_THETA_BOUND_LEAST_SQUARES: f64 = 3e-2;
 
 #[test]
@@ -267,15 +264,10 @@ fn f32_observer_tracks_f64() {
             let mut a = Observer::new(cfg, sample(&samples[0])).unwrap();
             let mut b = Observer::new(cfg.cast::<f32>(), sample32(&samples[0])).unwrap();
             let which = if base == Config::paper() { "paper" } else { "default" };
-            let from = if which == "default" && order == Order::Reduced { F32_LS_START_UP } else { 0.0 };
-            let (mut dp, mut dth, mut dp_all) = (0.0f64, 0.0f64, 0.0f64);
+            let (mut dp, mut dth) = (0.0f64, 0.0f64);
             for s in &samples[1..] {
                 let (x, y) = (a.update(&sample(s)), b.update(&sample32(s)));
-                let d = (x.p_hat_a - f64::from(y.p_hat_a)).abs();
-                dp_all = dp_all.max(d);
-                if s.t >= from {
-                    dp = dp.max(d);
-                }
+                dp = dp.max((x.p_hat_a - f64::from(y.p_hat_a)).abs());
                 for i in 0..2 {
                     dth = dth.max(((x.theta_hat[i] - f64::from(y.theta_hat[i])) / x.theta_hat[i]).abs());
                 }
@@ -283,8 +275,7 @@ fn f32_observer_tracks_f64() {
                 assert_eq!(x.status, y.status, "sample decided differently at t = {}", s.t);
             }
             println!(
-                "f32 vs f64, {name}, {which}, {order:?}: max |dp_hat_A| = {dp:.3} Pa from {from} s \
-                 ({dp_all:.3} over the run), max rel |dtheta_hat| = {dth:.2e}"
+                "f32 vs f64, {name}, {which}, {order:?}: max |dp_hat_A| = {dp:.3} Pa, max rel |dtheta_hat| = {dth:.2e}"
             );
             let (p_bound, theta_bound) = if which == "paper" {
                 (F32_P_A_BOUND, F32_THETA_BOUND)

@@ -88,10 +88,11 @@ fn observers_calibrated_per_run_start_from_the_calibration_or_from_their_own_ini
         calibrated: Some(Calibrated { pressure, parameters: DEFAULT_PARAMETERS.to_vec(), initial }),
         ..ObserverSpec::new(name, Config::default())
     };
-    // Seed 5 of the family: its conductances, friction and stiffness are off the datasheet.
+    // Seed 3 of the family: its supply conductance (5 % low, which the adaptation cannot
+    // find), friction and stiffness are off the datasheet.
     let s = Study {
         scenarios: vec![StudyScenario::parse("truck", 30.0).unwrap()],
-        seeds: vec![5],
+        seeds: vec![3],
         observers: vec![
             ObserverSpec::new("default", Config::default()),
             calibrated("from_calibration", PressureUse::Required, CalibratedStart::Calibrated),

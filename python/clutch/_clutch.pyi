@@ -314,7 +314,8 @@ class Leakage:
 
 @final
 class LeastSquares:
-    """The least-squares adaptation of theta, D and F from the filtered force balance."""
+    """The least-squares adaptation of theta, D, F and the exhaust conductance's scale from
+    the filtered force balance."""
 
     def __new__(
         cls,
@@ -330,6 +331,7 @@ class LeastSquares:
         sliding_only: bool = ...,
         settle: float = ...,
         f_range: Tuple[float, float] = ...,
+        exhaust_prior: float = ...,
     ) -> LeastSquares: ...
     @property
     def bandwidth(self) -> float: ...
@@ -353,6 +355,8 @@ class LeastSquares:
     def settle(self) -> float: ...
     @property
     def f_range(self) -> Tuple[float, float]: ...
+    @property
+    def exhaust_prior(self) -> float: ...
     def replace(self, **changes: Any) -> LeastSquares: ...
     def __getnewargs_ex__(self) -> Tuple[Tuple[()], Dict[str, Any]]: ...
     def __eq__(self, value: object, /) -> bool: ...

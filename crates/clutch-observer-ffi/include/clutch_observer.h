@@ -75,17 +75,18 @@
 #define CLUTCH_DUTIES_NON_FINITE 2
 
 /*
- Bytes of a `clutch_observer_t` (the `float` observer). It holds the observer (1752
- bytes on a 32-bit target, 1776 on a 64-bit host, the least-squares adaptation's delay
- lines and filters among them) and some 300 bytes to spare, so that options added to clutch-observer later do not change
- this interface; a compile-time check fails if the observer outgrows it.
+ Bytes of a `clutch_observer_t` (the `float` observer). It holds the observer (1992
+ bytes on a 64-bit host, the least-squares adaptation's delay lines and filters among
+ them; crates/clutch-observer/README.md has the Cortex-M4F's) and some 300 bytes to
+ spare, so that options added to clutch-observer later do not change this interface; a
+ compile-time check fails if the observer outgrows it.
  */
-#define CLUTCH_OBSERVER_SIZE 2048
+#define CLUTCH_OBSERVER_SIZE 2304
 
 /*
- Bytes of a `clutch_observer_f64_t` (the `double` observer: 3160 today).
+ Bytes of a `clutch_observer_f64_t` (the `double` observer: 3592 today).
  */
-#define CLUTCH_OBSERVER_F64_SIZE 3584
+#define CLUTCH_OBSERVER_F64_SIZE 4096
 
 /*
  Alignment of both observers, bytes (that of `uint64_t`, which they are made of).
@@ -93,15 +94,15 @@
 #define CLUTCH_OBSERVER_ALIGN 8
 
 /*
- Bytes of a `clutch_state_t` (the `float` observer's state: 1064 bytes today, and room
+ Bytes of a `clutch_state_t` (the `float` observer's state: 1264 bytes today, and room
  to spare as in `CLUTCH_OBSERVER_SIZE`).
  */
-#define CLUTCH_STATE_SIZE 1280
+#define CLUTCH_STATE_SIZE 1536
 
 /*
- Bytes of a `clutch_state_f64_t` (1800 today).
+ Bytes of a `clutch_state_f64_t` (2192 today).
  */
-#define CLUTCH_STATE_F64_SIZE 2048
+#define CLUTCH_STATE_F64_SIZE 2560
 
 /*
  Alignment of both states, bytes.
@@ -360,7 +361,7 @@ typedef clutch_config_f64 clutch_config_f64_t;
  It holds no pointers: a copy of its bytes is a copy of the observer.
  */
 typedef struct {
-    uint64_t opaque[256];
+    uint64_t opaque[288];
 } clutch_observer_t;
 
 /*
@@ -451,7 +452,7 @@ typedef clutch_estimate_f32 clutch_estimate_t;
  The `double` observer, opaque: as `clutch_observer_t`, for the `*_f64` calls.
  */
 typedef struct {
-    uint64_t opaque[448];
+    uint64_t opaque[512];
 } clutch_observer_f64_t;
 
 /*
@@ -543,14 +544,14 @@ typedef clutch_estimate_f64 clutch_estimate_f64_t;
  copied, stored and read back as they are, within one build of the library.
  */
 typedef struct {
-    uint64_t opaque[160];
+    uint64_t opaque[192];
 } clutch_state_t;
 
 /*
  The saved state of a `double` observer, opaque.
  */
 typedef struct {
-    uint64_t opaque[256];
+    uint64_t opaque[320];
 } clutch_state_f64_t;
 
 #ifdef __cplusplus

@@ -11,13 +11,14 @@ use crate::estimate::{clutch_estimate, clutch_estimate_f64_t, clutch_estimate_t}
 use crate::fnv::Fnv;
 use crate::ptr::{self, Plain};
 
-/// Bytes of a `clutch_observer_t` (the `float` observer). It holds the observer (1752
-/// bytes on a 32-bit target, 1776 on a 64-bit host, the least-squares adaptation's delay
-/// lines and filters among them) and some 300 bytes to spare, so that options added to clutch-observer later do not change
-/// this interface; a compile-time check fails if the observer outgrows it.
-pub const CLUTCH_OBSERVER_SIZE: usize = 2048;
-/// Bytes of a `clutch_observer_f64_t` (the `double` observer: 3160 today).
-pub const CLUTCH_OBSERVER_F64_SIZE: usize = 3584;
+/// Bytes of a `clutch_observer_t` (the `float` observer). It holds the observer (1992
+/// bytes on a 64-bit host, the least-squares adaptation's delay lines and filters among
+/// them; crates/clutch-observer/README.md has the Cortex-M4F's) and some 300 bytes to
+/// spare, so that options added to clutch-observer later do not change this interface; a
+/// compile-time check fails if the observer outgrows it.
+pub const CLUTCH_OBSERVER_SIZE: usize = 2304;
+/// Bytes of a `clutch_observer_f64_t` (the `double` observer: 3592 today).
+pub const CLUTCH_OBSERVER_F64_SIZE: usize = 4096;
 /// Alignment of both observers, bytes (that of `uint64_t`, which they are made of).
 pub const CLUTCH_OBSERVER_ALIGN: usize = 8;
 
@@ -27,14 +28,14 @@ pub const CLUTCH_OBSERVER_ALIGN: usize = 8;
 #[repr(C)]
 #[derive(Debug)]
 pub struct clutch_observer_t {
-    opaque: [u64; 256],
+    opaque: [u64; 288],
 }
 
 /// The `double` observer, opaque: as `clutch_observer_t`, for the `*_f64` calls.
 #[repr(C)]
 #[derive(Debug)]
 pub struct clutch_observer_f64_t {
-    opaque: [u64; 448],
+    opaque: [u64; 512],
 }
 
 // SAFETY: arrays of integers.

@@ -9,11 +9,11 @@ use crate::code::clutch_code_t;
 use crate::observer::{clutch_observer_f64_t, clutch_observer_t, magic, Opaque, CLUTCH_OBSERVER_ALIGN};
 use crate::ptr::{self, Plain};
 
-/// Bytes of a `clutch_state_t` (the `float` observer's state: 1064 bytes today, and room
+/// Bytes of a `clutch_state_t` (the `float` observer's state: 1264 bytes today, and room
 /// to spare as in `CLUTCH_OBSERVER_SIZE`).
-pub const CLUTCH_STATE_SIZE: usize = 1280;
-/// Bytes of a `clutch_state_f64_t` (1800 today).
-pub const CLUTCH_STATE_F64_SIZE: usize = 2048;
+pub const CLUTCH_STATE_SIZE: usize = 1536;
+/// Bytes of a `clutch_state_f64_t` (2192 today).
+pub const CLUTCH_STATE_F64_SIZE: usize = 2560;
 /// Alignment of both states, bytes.
 pub const CLUTCH_STATE_ALIGN: usize = CLUTCH_OBSERVER_ALIGN;
 
@@ -22,14 +22,14 @@ pub const CLUTCH_STATE_ALIGN: usize = CLUTCH_OBSERVER_ALIGN;
 #[repr(C)]
 #[derive(Debug)]
 pub struct clutch_state_t {
-    opaque: [u64; 160],
+    opaque: [u64; 192],
 }
 
 /// The saved state of a `double` observer, opaque.
 #[repr(C)]
 #[derive(Debug)]
 pub struct clutch_state_f64_t {
-    opaque: [u64; 256],
+    opaque: [u64; 320],
 }
 
 // SAFETY: arrays of integers.

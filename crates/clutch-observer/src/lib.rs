@@ -39,7 +39,7 @@ pub use observer::{
     full_order_rhs, observer_rhs, reduced_order_rhs, Observer, ObserverState, ObserverVector, RhsInput,
 };
 pub use projection::Projection;
-pub use regression::LeastSquares;
+pub use regression::{LeastSquares, EXHAUST_RANGE};
 pub use schedule::GammaSchedule;
 pub use valve_timing::{PwmPhase, ValveTiming};
 

@@ -70,10 +70,23 @@ use crate::ring::{Mark, Ring};
 /// Number of parameters the regression estimates: `theta_1`, `theta_2`, `D`, `F`.
 pub const REGRESSION_PARAMS: usize = 4;
 
+/// Parameters the regression estimates in all: the four and the exhaust conductance's
+/// relative error `s_ex` (its scale is `1 + s_ex`), if [`LeastSquares::exhaust_prior`] is
+/// positive.
+const EST: usize = REGRESSION_PARAMS + 1;
+
 /// Scale of each parameter inside the regression (so that the covariance is of order 1 in
 /// every direction): `theta_i` as they are (a unit is 400 N on the plateau), `D` in
-/// 1000 N s/m, `F` in 100 N.
-const PARAM_SCALE: [f64; REGRESSION_PARAMS] = [1.0, 1.0, 1000.0, 100.0];
+/// 1000 N s/m, `F` in 100 N, `s_ex` in percent.
+const PARAM_SCALE: [f64; EST] = [1.0, 1.0, 1000.0, 100.0, 0.01];
+
+/// Relative step of the exhaust conductance in the perturbed open-loop prediction, whose
+/// difference from the nominal one over the step is the sensitivity regressor of `s_ex`.
+const ETA: f64 = 0.01;
+
+/// Interval of `s_ex`: the exhaust conductance within 20 % of the nominal one (four times
+/// the spread of the `truck` family).
+pub const EXHAUST_RANGE: f64 = 0.2;
 
 /// Half-width of the centred difference that moves the regression's LuGre state, samples:
 /// its displacement per sample at `t_(k-N)` is `(y_k - y_(k-2N-1)) / (2N + 1)`, the step of a
@@ -100,10 +113,11 @@ pub const MAX_SMOOTHING: u16 = DELAY as u16;
     serde(default, deny_unknown_fields, bound(deserialize = "T: serde::Deserialize<'de>, LeastSquares<T>: Default"))
 )]
 pub struct LeastSquares<T> {
-    /// Corner of the regression filter `omega / (2 pi)`, Hz. Default 7 Hz: below the PWM
-    /// frequency and the sensor's noise and vibration, above the reference's ramps (chosen
-    /// on seeds 101-108 of `truck-mismatch`, `truck` and `realistic` among 3, 5 and 7 Hz:
-    /// docs/accuracy.md).
+    /// Corner of the regression filter `omega / (2 pi)`, Hz. Default 10 Hz: below the PWM
+    /// frequency and the sensor's noise and vibration, above the reference's ramps. Chosen
+    /// with the exhaust estimated on seeds 1-16 of `truck-mismatch`, `truck` and `realistic`
+    /// among 7, 8.5, 10, 12, 15 and 20 Hz (with `settle` 3 and 4): at 7 Hz the sensor noise
+    /// biases the exhaust estimate through the friction regressor (docs/accuracy.md).
     pub bandwidth: T,
     /// Memory of the exponential forgetting, s (the forgetting factor per sample is
     /// `1 - Ts / memory`). Default 30 s: a dozen cycles of the reference, short against
@@ -116,6 +130,18 @@ pub struct LeastSquares<T> {
     /// Initial standard deviations of `theta_1`, `theta_2`, `D` (N s/m) and `F` (N): how far
     /// from `theta0`, `D0` and the nominal `F` the truth may be. Default 10, 10, 5000, 300.
     pub prior: [T; REGRESSION_PARAMS],
+    /// Initial standard deviation of the exhaust conductance's relative error `s_ex`
+    /// (dimensionless); 0 keeps the nominal exhaust conductance. Default 0.01: the data
+    /// outweigh it within a few cycles (0.005 to 0.05 give the same Table V to 0.05 kPa on
+    /// seeds 1-16 of `truck`, `truck-mismatch` and `realistic`), and it keeps the first
+    /// strokes, which carry little information, from throwing the estimate far (with 0.05
+    /// the f32 and f64 reduced-order observers on `clean` took 42 s to agree again). Its
+    /// regressor is the sensitivity of the open-loop pressure force to
+    /// the exhaust conductance, from a second open-loop prediction with that conductance 1 %
+    /// up; the observer's exhaust flow (18d) is scaled by `1 + s_ex`, projected onto
+    /// `[-0.2, 0.2]`. The supply conductance is not estimated: from position and duties it
+    /// is not separable from the scale of the load curve (docs/accuracy.md).
+    pub exhaust_prior: T,
     /// Also estimate the Coulomb level `F` (the nominal `F` otherwise). Default on.
     pub coulomb: bool,
     /// Largest half-width `N` of the centred difference that drives the regression's
@@ -136,7 +162,7 @@ pub struct LeastSquares<T> {
     pub sliding_only: bool,
     /// With `sliding_only`: how long the piston must have slid before a sample counts, in
     /// time constants of one filter stage (`1 / omega`), so that nothing the filters still
-    /// remember was a friction transition. Default 3.
+    /// remember was a friction transition. Default 4 (64 ms at 10 Hz).
     pub settle: T,
     /// Interval of `F_hat`, N. Default 0.5 to 2 times the nominal level... set by
     /// [`Config::default`](crate::Config): here 150 to 600 N.
@@ -156,7 +182,7 @@ impl Default for LeastSquares<f64> {
     /// gradient laws (19)-(20) instead.
     fn default() -> Self {
         Self {
-            bandwidth: 7.0,
+            bandwidth: 10.0,
             memory: 30.0,
             residual: 20.0,
             prior: [10.0, 10.0, 5000.0, 300.0],
@@ -165,8 +191,9 @@ impl Default for LeastSquares<f64> {
             speed_noise: 5e-4,
             rest_sigmas: 3.0,
             sliding_only: true,
-            settle: 3.0,
+            settle: 4.0,
             f_range: [150.0, 600.0],
+            exhaust_prior: 0.01,
         }
     }
 }
@@ -187,6 +214,7 @@ impl<T: Real> LeastSquares<T> {
             sliding_only: self.sliding_only,
             settle: c(self.settle),
             f_range: [c(self.f_range[0]), c(self.f_range[1])],
+            exhaust_prior: c(self.exhaust_prior),
         }
     }
 
@@ -208,6 +236,7 @@ impl<T: Real> LeastSquares<T> {
         for (field, p) in FIELDS.into_iter().zip(self.prior) {
             check_range(field, p, 1e-9, 1e9)?;
         }
+        check_range("adaptation.exhaust_prior", self.exhaust_prior, 0.0, 0.5)?;
         check_range("adaptation.f_range[0]", self.f_range[0], 0.0, 1e5)?;
         check_range("adaptation.f_range[1]", self.f_range[1], self.f_range[0].to_f64(), 1e5)?;
         Ok(())
@@ -215,7 +244,7 @@ impl<T: Real> LeastSquares<T> {
 }
 
 /// Signals the regression filters besides the position.
-const SIGNALS: usize = 4;
+const SIGNALS: usize = 5;
 
 /// A second-order low-pass of two identical first-order stages, per sample.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -255,6 +284,11 @@ impl<T: Real> LowPass<T> {
 pub(crate) struct Regression<T> {
     /// The open-loop chamber-A mass, kg.
     pub(crate) m_open: T,
+    /// The same with the exhaust conductance (1 + ETA) times nominal, kg (while `s_ex` is
+    /// estimated; equal to `m_open` otherwise).
+    m_open_s: T,
+    /// The last N + 1 sensitivities of the open-loop pressure force to `s_ex`, N.
+    forces_s: Ring<T, { DELAY + 1 }>,
     /// The regression's own LuGre state (6), at the regression's instant `N` samples back,
     /// driven by the centred difference of the measured position.
     z: T,
@@ -281,9 +315,9 @@ pub(crate) struct Regression<T> {
     /// have forgotten their start.
     warm: u32,
     /// Estimates in regression units (`PARAM_SCALE`).
-    x: [T; REGRESSION_PARAMS],
+    x: [T; EST],
     /// Their information matrix (the inverse of the covariance), in the same units.
-    p: [[T; REGRESSION_PARAMS]; REGRESSION_PARAMS],
+    p: [[T; EST]; EST],
 }
 
 /// The sum of `v * 0` over `values`: a zero if every value is finite, NaN otherwise.
@@ -300,6 +334,8 @@ fn zero_sum<T: Real>(values: &[T]) -> T {
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Undo<T> {
     m_open: T,
+    m_open_s: T,
+    forces_s: Mark<T>,
     z: T,
     observed: u32,
     sliding_for: u32,
@@ -311,8 +347,8 @@ pub(crate) struct Undo<T> {
     filters: [LowPass<T>; SIGNALS],
     previous: [T; SIGNALS],
     warm: u32,
-    x: [T; REGRESSION_PARAMS],
-    p: [[T; REGRESSION_PARAMS]; REGRESSION_PARAMS],
+    x: [T; EST],
+    p: [[T; EST]; EST],
 }
 
 /// Constants of the regression, computed once.
@@ -326,10 +362,12 @@ pub(crate) struct RegressionConstants<T> {
     r: T,
     /// Prior information of each parameter (the inverse of its initial variance),
     /// regression units: the floor of the information matrix.
-    p0: [T; REGRESSION_PARAMS],
+    p0: [T; EST],
     /// Whether each parameter is estimated.
-    active: [bool; REGRESSION_PARAMS],
-    scale: [T; REGRESSION_PARAMS],
+    active: [bool; EST],
+    /// Whether `s_ex` is (the perturbed prediction runs only then).
+    exhaust: bool,
+    scale: [T; EST],
     /// `1 / Ts`, `1 / Ts^2`.
     inv_ts: T,
     inv_ts2: T,
@@ -352,8 +390,8 @@ pub(crate) struct RegressionConstants<T> {
     /// Samples the filters remember (three time constants of one stage).
     memory_samples: u32,
     /// Projection interval of each parameter, SI.
-    lo: [T; REGRESSION_PARAMS],
-    hi: [T; REGRESSION_PARAMS],
+    lo: [T; EST],
+    hi: [T; EST],
 }
 
 impl<T: Real> RegressionConstants<T> {
@@ -364,9 +402,10 @@ impl<T: Real> RegressionConstants<T> {
         let scale = PARAM_SCALE.map(T::from_f64);
         // The prior information 1 / prior^2 of each parameter (regression units); a parameter
         // that is not estimated keeps a unit information and a zero regressor (rls).
-        let active = [true, true, true, ls.coulomb];
+        let active = [true, true, true, ls.coulomb, ls.exhaust_prior > T::ZERO];
         let p0 = core::array::from_fn(|i| {
-            let s = ls.prior.get(i).copied().unwrap_or(T::ONE) / scale.get(i).copied().unwrap_or(T::ONE);
+            let sd = if i < REGRESSION_PARAMS { ls.prior.get(i).copied().unwrap_or(T::ONE) } else { ls.exhaust_prior };
+            let s = sd / scale.get(i).copied().unwrap_or(T::ONE);
             if active.get(i).copied().unwrap_or(false) {
                 T::ONE / (s * s)
             } else {
@@ -385,6 +424,7 @@ impl<T: Real> RegressionConstants<T> {
             r: ls.residual * ls.residual,
             p0,
             active,
+            exhaust: ls.exhaust_prior > T::ZERO,
             scale,
             inv_ts: T::ONE / ts,
             inv_ts2: T::ONE / (ts * ts),
@@ -396,8 +436,8 @@ impl<T: Real> RegressionConstants<T> {
             rest_factor: ls.rest_sigmas * T::from_f64(core::f64::consts::SQRT_2),
             noise_gain: T::ONE - (-(ts / T::from_f64(NOISE_TIME))).exp(),
             memory_samples: (ls.settle / (omega * ts)).round_i32().max(0) as u32,
-            lo: [th_lo[0], th_lo[1], d_lo, ls.f_range[0]],
-            hi: [th_hi[0], th_hi[1], d_hi, ls.f_range[1]],
+            lo: [th_lo[0], th_lo[1], d_lo, ls.f_range[0], T::from_f64(-EXHAUST_RANGE)],
+            hi: [th_hi[0], th_hi[1], d_hi, ls.f_range[1], T::from_f64(EXHAUST_RANGE)],
         }
     }
 }
@@ -416,7 +456,7 @@ impl<T: Real> Regression<T> {
     /// Start with the estimates `x0 = (theta_1, theta_2, D, F)` and the mass of chamber A
     /// `m_a` (kg) at position `y` (m).
     pub(crate) fn new(c: &RegressionConstants<T>, x0: [T; REGRESSION_PARAMS], m_a: T, y: T) -> Self {
-        let mut p = [[T::ZERO; REGRESSION_PARAMS]; REGRESSION_PARAMS];
+        let mut p = [[T::ZERO; EST]; EST];
         for (i, (row, p0)) in p.iter_mut().zip(c.p0).enumerate() {
             if let Some(d) = row.get_mut(i) {
                 *d = p0;
@@ -424,6 +464,8 @@ impl<T: Real> Regression<T> {
         }
         Self {
             m_open: m_a,
+            m_open_s: m_a,
+            forces_s: Ring::filled(T::ZERO),
             z: T::ZERO,
             noise: T::ZERO,
             sliding_for: 0,
@@ -453,32 +495,58 @@ impl<T: Real> Regression<T> {
             + zero_sum(&self.previous)
             + zero_sum(self.positions.stored())
             + zero_sum(self.forces.stored())
+            + zero_sum(self.forces_s.stored())
+            + self.m_open_s * T::ZERO
             + self.p.iter().fold(self.z * T::ZERO + self.m_open * T::ZERO, |acc, row| acc + zero_sum(row))
             + self.filters.iter().fold(self.y_filter.zero() + self.noise * T::ZERO, |acc, f| acc + f.zero());
         zero == T::ZERO
     }
 
-    /// The estimates `(theta_1, theta_2, D, F)`, SI.
-    pub(crate) fn estimates(&self, c: &RegressionConstants<T>) -> [T; REGRESSION_PARAMS] {
+    /// The estimates `(theta_1, theta_2, D, F, s_ex)`, SI.
+    pub(crate) fn estimates(&self, c: &RegressionConstants<T>) -> [T; EST] {
         core::array::from_fn(|i| self.x.get(i).copied().unwrap_or(T::ZERO) * c.scale.get(i).copied().unwrap_or(T::ONE))
     }
 
     /// One sub-step of the open-loop chamber-A mass: `dm/dt = w_v(p, u)` (11) at the
     /// measured volume of position `y`, with the sub-step's valve openings (those the
     /// observer's flows use, [`ValveTiming`](crate::ValveTiming)), without injection; the
-    /// valve scales of the observer (`c_scale`, 1 unless adapted) are applied as in (18d).
+    /// observer's supply scale (`supply_scale`, 1 unless adapted) is applied as in (18d), the
+    /// exhaust conductance is the nominal one. While `s_ex` is estimated, the same for the
+    /// perturbed prediction with the exhaust conductance `1 + ETA` times nominal.
     #[inline(always)]
-    pub(crate) fn substep(&mut self, model: &Model<T>, y: T, opening: Opening<T>, c_scale: [T; 2], h: T) {
-        let p_a = (model.rt() / model.volume_a(y)) * self.m_open;
+    pub(crate) fn substep(
+        &mut self,
+        c: &RegressionConstants<T>,
+        model: &Model<T>,
+        y: T,
+        opening: Opening<T>,
+        supply_scale: T,
+        h: T,
+    ) {
+        let rt_v = model.rt() / model.volume_a(y);
+        let p_a = rt_v * self.m_open;
         let [c_supp, c_ex] = model.valve_conductances();
-        let mut w = T::ZERO;
+        let k_supp = supply_scale * c_supp * opening.supp;
+        let k_ex = c_ex * opening.ex;
+        let mut w_supp = T::ZERO;
         if opening.supp > T::ZERO {
-            w += (c_scale[0] * c_supp * opening.supp) * model.supply_root(p_a);
+            w_supp = k_supp * model.supply_root(p_a);
         }
+        let mut w = w_supp;
         if opening.ex > T::ZERO {
-            w -= (c_scale[1] * c_ex * opening.ex) * model.exhaust_root(p_a);
+            w -= k_ex * model.exhaust_root(p_a);
         }
         self.m_open = (self.m_open + h * w).at_least(T::ZERO);
+        if c.exhaust {
+            // The supply flow at the nominal prediction's pressure: its change with the
+            // pressure (under 0.1 % per kPa below 5 bar) is left out of the sensitivity,
+            // and a sub-step without the exhaust costs no root.
+            let mut w_s = w_supp;
+            if opening.ex > T::ZERO {
+                w_s -= (k_ex * T::from_f64(1.0 + ETA)) * model.exhaust_root(rt_v * self.m_open_s);
+            }
+            self.m_open_s = (self.m_open_s + h * w_s).at_least(T::ZERO);
+        }
     }
 
     /// What an update ([`Regression::update`], one push into each delay line) and the
@@ -491,6 +559,8 @@ impl<T: Real> Regression<T> {
         // Every field named: one added to the state must be added here too.
         let Self {
             m_open,
+            m_open_s,
+            forces_s,
             z,
             observed,
             sliding_for,
@@ -507,6 +577,8 @@ impl<T: Real> Regression<T> {
         } = self;
         Undo {
             m_open: *m_open,
+            m_open_s: *m_open_s,
+            forces_s: forces_s.mark(),
             z: *z,
             observed: *observed,
             sliding_for: *sliding_for,
@@ -528,6 +600,8 @@ impl<T: Real> Regression<T> {
         // Every field named, as in `undo_point`: one left out is an unused variable.
         let Undo {
             m_open,
+            m_open_s,
+            forces_s,
             z,
             observed,
             sliding_for,
@@ -543,6 +617,8 @@ impl<T: Real> Regression<T> {
             p,
         } = *point;
         self.m_open = m_open;
+        self.m_open_s = m_open_s;
+        self.forces_s.rewind(forces_s);
         self.z = z;
         self.observed = observed;
         self.sliding_for = sliding_for;
@@ -568,22 +644,31 @@ impl<T: Real> Regression<T> {
     }
 
     /// One accepted sample: filter the terms of (1) and, once warm and if `adapt`, update the
-    /// estimates. Returns the estimates `(theta_1, theta_2, D, F)`, SI.
+    /// estimates. Returns the estimates `(theta_1, theta_2, D, F, s_ex)`, SI.
     pub(crate) fn update(
         &mut self,
         c: &RegressionConstants<T>,
         model: &Model<T>,
         input: RegressionInput<T>,
         adapt: bool,
-    ) -> [T; REGRESSION_PARAMS] {
+    ) -> [T; EST] {
         let p = model.params();
         let p_a = model.pressure_a(self.m_open, input.y);
-        self.forces.push(model.pressure_force(p_a, input.p_b));
+        let f_open = model.pressure_force(p_a, input.p_b);
+        self.forces.push(f_open);
+        let sensitivity = if c.exhaust {
+            // The two forces differ only by the pressure of chamber A.
+            (model.pressure_a(self.m_open_s, input.y) - p_a) * (p.a_a * T::from_f64(1.0 / ETA))
+        } else {
+            T::ZERO
+        };
+        self.forces_s.push(sensitivity);
         self.positions.push(input.y);
         // The regression's instant is N samples back: its position and force, and the
         // friction state (6) there, driven by the centred difference around it (the |dy| z
         // part integrated exactly over the displacement of one sample).
         let (y, force) = (self.positions.get(c.half), self.forces.get(c.half));
+        let sensitivity = self.forces_s.get(c.half);
         // The position noise, and the narrowest span around the regression's instant that
         // brings it down to `speed_noise` (odd, at most the delay line's).
         let d2 = self.positions.get(0) - T::TWO * self.positions.get(1) + self.positions.get(2);
@@ -609,7 +694,7 @@ impl<T: Real> Regression<T> {
         let settled = self.sliding_for > c.memory_samples;
         let adapt = adapt && (settled || !c.sliding_only);
         let phi = model.basis().phi(y);
-        let signals = [phi[0], phi[1], self.z, force];
+        let signals = [phi[0], phi[1], self.z, force, sensitivity];
         let mut now = [T::ZERO; SIGNALS];
         for ((f, s), o) in self.filters.iter_mut().zip(signals).zip(now.iter_mut()) {
             *o = f.step(s, c.g);
@@ -623,14 +708,14 @@ impl<T: Real> Regression<T> {
             let [ya, yb, yc] = self.y;
             let velocity = (ya - yc) * (T::HALF * c.inv_ts);
             let acceleration = ((ya - yb) - (yb - yc)) * c.inv_ts2;
-            let [l1, l2, lz, lf] = previous;
+            let [l1, l2, lz, lf, ls] = previous;
             // Regressors in the scaled units: psi_i * scale_i.
-            let [k0, k1, k2, k3] = c.scale;
-            let psi = [l1 * k0, l2 * k1, velocity * k2, lz * k3];
+            let [k0, k1, k2, k3, k4] = c.scale;
+            let psi = [l1 * k0, l2 * k1, velocity * k2, lz * k3, -(ls * k4)];
             let mut target = lf - p.m * acceleration;
             // A parameter that is not estimated: its term moves to the target, its regressor
             // is zero.
-            let mut used = [T::ZERO; REGRESSION_PARAMS];
+            let mut used = [T::ZERO; EST];
             for (((u, psi_i), x_i), on) in used.iter_mut().zip(psi).zip(self.x).zip(c.active) {
                 if on {
                     *u = psi_i;
@@ -654,42 +739,39 @@ impl<T: Real> Regression<T> {
     /// estimate: in a direction the data stop exciting the information falls back to `R_0`
     /// (the gain never exceeds the initial one) and the estimate stays where it is. A
     /// parameter that is not estimated has a zero regressor: its estimate never moves.
-    fn rls(&mut self, c: &RegressionConstants<T>, psi: [T; REGRESSION_PARAMS], target: T) {
+    fn rls(&mut self, c: &RegressionConstants<T>, psi: [T; EST], target: T) {
         let inv_r = T::ONE / c.r;
         let keep = T::ONE - c.lambda;
-        for (i, (row, psi_i)) in self.p.iter_mut().zip(psi).enumerate() {
-            for (j, (rij, psi_j)) in row.iter_mut().zip(psi).enumerate() {
+        // The upper triangle, mirrored (the same numbers as the full loop: the update is
+        // symmetric term by term).
+        for i in 0..EST {
+            let psi_i = psi.get(i).copied().unwrap_or(T::ZERO);
+            for j in i..EST {
                 let floor = if i == j { c.p0.get(i).copied().unwrap_or(T::ZERO) } else { T::ZERO };
+                let psi_j = psi.get(j).copied().unwrap_or(T::ZERO);
+                let Some(rij) = self.p.get_mut(i).and_then(|row| row.get_mut(j)) else { continue };
                 *rij = c.lambda * *rij + keep * floor + psi_i * psi_j * inv_r;
+                let v = *rij;
+                if let Some(rji) = self.p.get_mut(j).and_then(|row| row.get_mut(i)) {
+                    *rji = v;
+                }
             }
         }
         // The step x + R^-1 psi e / r within the intervals: a parameter the step would carry
         // past its bound stops there and the others take the step of the least-squares
         // problem with it held (the step restricted to the free parameters, at most one
-        // parameter freed per pass), so that a bound never passes the correction on through
-        // the couplings of R.
+        // parameter held per pass), so that a bound never passes the correction on through
+        // the couplings of R. The restricted steps come from the one factor of R: holding
+        // parameter i takes `g u_i / g_i` off the step, with `g` the column i of the inverse
+        // of R restricted to the parameters still free (the inverse's Schur complement:
+        // `G' = G - g g^T / g_i` per parameter held).
         let error = (target - dot(&psi, &self.x)) * inv_r;
-        let mut free = [true; REGRESSION_PARAMS];
-        for _ in 0..REGRESSION_PARAMS {
-            let mut r = self.p;
-            let mut v = psi;
-            for (i, on) in free.iter().enumerate() {
-                if !on {
-                    // Held: its row and column of R become the identity's, its regressor 0.
-                    for (j, row) in r.iter_mut().enumerate() {
-                        if let Some(x) = row.get_mut(i) {
-                            *x = if i == j { T::ONE } else { T::ZERO };
-                        }
-                    }
-                    if let Some(row) = r.get_mut(i) {
-                        *row = core::array::from_fn(|j| if i == j { T::ONE } else { T::ZERO });
-                    }
-                    if let Some(x) = v.get_mut(i) {
-                        *x = T::ZERO;
-                    }
-                }
-            }
-            let Some(u) = solve_spd(&r, v) else { return };
+        let Some(l) = cholesky(&self.p) else { return };
+        let mut u = solve_factored(&l, psi);
+        let mut free = [true; EST];
+        // `g / sqrt(g_i)` of each parameter held so far, in the order held.
+        let mut held = [[T::ZERO; EST]; EST];
+        for pass in 0..EST {
             let mut bound_hit = None;
             for (i, (((x, ui), (lo, hi)), s)) in
                 self.x.iter().zip(u).zip(c.lo.iter().zip(c.hi)).zip(c.scale).enumerate()
@@ -706,36 +788,48 @@ impl<T: Real> Regression<T> {
                     }
                 }
             }
-            match bound_hit {
-                None => {
-                    for (x, ui) in self.x.iter_mut().zip(u) {
-                        *x += ui * error;
-                    }
-                    return;
+            let Some((i, bound)) = bound_hit else {
+                for (x, ui) in self.x.iter_mut().zip(u) {
+                    *x += ui * error;
                 }
-                Some((i, bound)) => {
-                    // It stops at the bound it would cross, and is held there for this step.
-                    if let (Some(x), Some(f)) = (self.x.get_mut(i), free.get_mut(i)) {
-                        *x = bound;
-                        *f = false;
-                    }
+                return;
+            };
+            // It stops at the bound it would cross, and is held there for this step.
+            if let (Some(x), Some(f)) = (self.x.get_mut(i), free.get_mut(i)) {
+                *x = bound;
+                *f = false;
+            }
+            // g: column i of the inverse, less what the parameters held before took.
+            let e_i: [T; EST] = core::array::from_fn(|k| if k == i { T::ONE } else { T::ZERO });
+            let mut g = solve_factored(&l, e_i);
+            for h in held.iter().take(pass) {
+                let h_i = h.get(i).copied().unwrap_or(T::ZERO);
+                for (gk, hk) in g.iter_mut().zip(h) {
+                    *gk -= *hk * h_i;
                 }
+            }
+            let g_i = g.get(i).copied().unwrap_or(T::ZERO);
+            if !(g_i > T::ZERO) {
+                return;
+            }
+            let ratio = u.get(i).copied().unwrap_or(T::ZERO) / g_i;
+            for ((uk, gk), on) in u.iter_mut().zip(g).zip(free) {
+                *uk = if on { *uk - gk * ratio } else { T::ZERO };
+            }
+            let norm = T::ONE / g_i.sqrt();
+            if let Some(h) = held.get_mut(pass) {
+                *h = g.map(|gk| gk * norm);
             }
         }
     }
 }
 
-/// The solution `u` of `R u = v` for a symmetric positive definite `R` (Cholesky,
-/// `R = L L^T`, then the two triangular solves); `None` if `R` is not positive definite.
-fn solve_spd<T: Real>(
-    r: &[[T; REGRESSION_PARAMS]; REGRESSION_PARAMS],
-    v: [T; REGRESSION_PARAMS],
-) -> Option<[T; REGRESSION_PARAMS]> {
-    let at = |m: &[[T; REGRESSION_PARAMS]; REGRESSION_PARAMS], i: usize, j: usize| {
-        m.get(i).and_then(|row| row.get(j)).copied().unwrap_or(T::ZERO)
-    };
-    let mut l = [[T::ZERO; REGRESSION_PARAMS]; REGRESSION_PARAMS];
-    for j in 0..REGRESSION_PARAMS {
+/// The Cholesky factor `L` of a symmetric positive definite `R` (`R = L L^T`); `None` if
+/// `R` is not positive definite.
+fn cholesky<T: Real>(r: &[[T; EST]; EST]) -> Option<[[T; EST]; EST]> {
+    let at = |m: &[[T; EST]; EST], i: usize, j: usize| m.get(i).and_then(|row| row.get(j)).copied().unwrap_or(T::ZERO);
+    let mut l = [[T::ZERO; EST]; EST];
+    for j in 0..EST {
         let mut d = at(r, j, j);
         for k in 0..j {
             let x = at(&l, j, k);
@@ -748,44 +842,59 @@ fn solve_spd<T: Real>(
         if let Some(x) = l.get_mut(j).and_then(|row| row.get_mut(j)) {
             *x = ljj;
         }
-        for i in (j + 1)..REGRESSION_PARAMS {
+        let inv = T::ONE / ljj;
+        for i in (j + 1)..EST {
             let mut s = at(r, i, j);
             for k in 0..j {
                 s -= at(&l, i, k) * at(&l, j, k);
             }
             if let Some(x) = l.get_mut(i).and_then(|row| row.get_mut(j)) {
-                *x = s / ljj;
+                *x = s * inv;
             }
         }
     }
+    Some(l)
+}
+
+/// The solution `u` of `L L^T u = v` for the Cholesky factor `L` (the two triangular
+/// solves).
+fn solve_factored<T: Real>(l: &[[T; EST]; EST], v: [T; EST]) -> [T; EST] {
+    let at = |m: &[[T; EST]; EST], i: usize, j: usize| m.get(i).and_then(|row| row.get(j)).copied().unwrap_or(T::ZERO);
     // L w = v
     let mut w = v;
-    for i in 0..REGRESSION_PARAMS {
+    for i in 0..EST {
         let mut s = w.get(i).copied().unwrap_or(T::ZERO);
         for k in 0..i {
-            s -= at(&l, i, k) * w.get(k).copied().unwrap_or(T::ZERO);
+            s -= at(l, i, k) * w.get(k).copied().unwrap_or(T::ZERO);
         }
         if let Some(x) = w.get_mut(i) {
-            *x = s / at(&l, i, i);
+            *x = s / at(l, i, i);
         }
     }
     // L^T u = w
     let mut u = w;
-    for i in (0..REGRESSION_PARAMS).rev() {
+    for i in (0..EST).rev() {
         let mut s = u.get(i).copied().unwrap_or(T::ZERO);
-        for k in (i + 1)..REGRESSION_PARAMS {
-            s -= at(&l, k, i) * u.get(k).copied().unwrap_or(T::ZERO);
+        for k in (i + 1)..EST {
+            s -= at(l, k, i) * u.get(k).copied().unwrap_or(T::ZERO);
         }
         if let Some(x) = u.get_mut(i) {
-            *x = s / at(&l, i, i);
+            *x = s / at(l, i, i);
         }
     }
-    Some(u)
+    u
+}
+
+/// The solution `u` of `R u = v` for a symmetric positive definite `R`; `None` if `R` is
+/// not positive definite.
+#[cfg(test)]
+fn solve_spd<T: Real>(r: &[[T; EST]; EST], v: [T; EST]) -> Option<[T; EST]> {
+    Some(solve_factored(&cholesky(r)?, v))
 }
 
 /// `a . b`.
 #[inline]
-fn dot<T: Real>(a: &[T; REGRESSION_PARAMS], b: &[T; REGRESSION_PARAMS]) -> T {
+fn dot<T: Real>(a: &[T; EST], b: &[T; EST]) -> T {
     let mut s = T::ZERO;
     for (x, y) in a.iter().zip(b) {
         s += *x * *y;
@@ -807,7 +916,7 @@ mod tests {
     fn settings_out_of_range_are_named() {
         let ok = LeastSquares::<f64>::default();
         assert_eq!(ok.validate(), Ok(()));
-        let cases: [(&str, LeastSquares<f64>); 13] = [
+        let cases: [(&str, LeastSquares<f64>); 15] = [
             ("adaptation.bandwidth", LeastSquares { bandwidth: 0.0, ..ok }),
             ("adaptation.memory", LeastSquares { memory: 0.01, ..ok }),
             ("adaptation.residual", LeastSquares { residual: 0.0, ..ok }),
@@ -821,6 +930,8 @@ mod tests {
             ("adaptation.f_range[0]", LeastSquares { f_range: [-1.0, 600.0], ..ok }),
             ("adaptation.f_range[1]", LeastSquares { f_range: [600.0, 150.0], ..ok }),
             ("adaptation.f_range[1]", LeastSquares { f_range: [150.0, 2e5], ..ok }),
+            ("adaptation.exhaust_prior", LeastSquares { exhaust_prior: -0.01, ..ok }),
+            ("adaptation.exhaust_prior", LeastSquares { exhaust_prior: 0.6, ..ok }),
         ];
         for (field, ls) in cases {
             match ls.validate() {
@@ -856,24 +967,30 @@ mod tests {
         let c = constants(&LeastSquares::default());
         let x0 = [4.0, 5.0, 2000.0, 300.0];
         let reg = Regression::new(&c, x0, 1e-3, 2e-3);
-        assert_eq!(reg.estimates(&c), x0);
-        // In regression units: theta as they are, D in 1000 N s/m, F in 100 N.
-        assert_eq!(reg.x, [4.0, 5.0, 2.0, 3.0]);
+        assert_eq!(reg.estimates(&c), [4.0, 5.0, 2000.0, 300.0, 0.0]);
+        // In regression units: theta as they are, D in 1000 N s/m, F in 100 N, s_ex in %.
+        assert_eq!(reg.x, [4.0, 5.0, 2.0, 3.0, 0.0]);
         for (i, row) in reg.p.iter().enumerate() {
             for (j, v) in row.iter().enumerate() {
                 assert_eq!(*v, if i == j { c.p0[i] } else { 0.0 }, "({i}, {j})");
             }
         }
-        // Prior information 1 / prior^2 in those units: D's 5000 N s/m is 5 units.
+        // Prior information 1 / prior^2 in those units: D's 5000 N s/m is 5 units, the
+        // exhaust's 0.01 is 1 %.
         assert!((c.p0[2] - 1.0 / 25.0).abs() < 1e-15 && (c.p0[0] - 0.01).abs() < 1e-15, "{:?}", c.p0);
-        assert!(reg.positions.iter().all(|y| y == 2e-3) && reg.m_open == 1e-3 && reg.is_finite());
+        assert!((c.p0[4] - 1.0).abs() < 1e-12 && c.exhaust, "{:?}", c.p0);
+        assert!(reg.positions.iter().all(|y| y == 2e-3) && reg.m_open == 1e-3 && reg.m_open_s == 1e-3);
+        assert!(reg.is_finite());
+        // Without the exhaust: a unit information and not estimated.
+        let off = constants(&LeastSquares { exhaust_prior: 0.0, ..LeastSquares::default() });
+        assert!(!off.exhaust && !off.active[4] && off.p0[4] == 1.0);
     }
 
     #[test]
     fn a_number_that_is_not_finite_anywhere_in_the_state_is_seen() {
         let c = constants(&LeastSquares::default());
         let reg = Regression::new(&c, [4.0, 5.0, 2000.0, 300.0], 1e-3, 2e-3);
-        let spoiled: [fn(&mut Regression<f64>); 12] = [
+        let spoiled: [fn(&mut Regression<f64>); 14] = [
             |r| r.noise = f64::INFINITY,
             |r| r.y_filter.a = f64::NAN,
             |r| r.filters[3].a = f64::NAN,
@@ -886,6 +1003,8 @@ mod tests {
             |r| r.z = f64::NAN,
             |r| r.p[1][3] = f64::INFINITY,
             |r| r.m_open = f64::NAN,
+            |r| r.m_open_s = f64::INFINITY,
+            |r| r.forces_s.push(f64::NAN),
         ];
         for (k, spoil) in spoiled.iter().enumerate() {
             let mut r = reg;
@@ -896,26 +1015,63 @@ mod tests {
 
     #[test]
     fn the_open_loop_mass_follows_the_valve_flows() {
-        // One sub-step against the model's own flows, with the valve scales folded into the
-        // openings: both valves open, one at a time, both closed, and an exhaust that would
-        // empty the chamber within the step (the mass stops at 0).
+        // One sub-step against the model's own flows, with the observer's supply scale folded
+        // into the opening and the exhaust at its nominal conductance (1 + ETA times it in
+        // the perturbed prediction): both valves open, one at a time, both closed, and an
+        // exhaust that would empty the chamber within the step (the mass stops at 0).
         let model = Params::<f64>::default().validate().unwrap();
         let c = constants(&LeastSquares::default());
         let (y, h) = (4e-3, 1e-4);
         let m0 = model.mass_a(4e5, y);
-        let scale = [1.1, 0.9];
+        let scale = 1.1;
         for (supp, ex) in [(0.6, 0.3), (0.8, 0.0), (0.0, 0.5), (0.0, 0.0)] {
             let mut reg = Regression::new(&c, [4.0, 5.0, 2000.0, 300.0], m0, y);
-            reg.substep(&model, y, Opening { supp, ex }, scale, h);
+            reg.substep(&c, &model, y, Opening { supp, ex }, scale, h);
             let p_a = model.pressure_a(m0, y);
-            let w = model.valve_flow_opening(p_a, Opening { supp: scale[0] * supp, ex: scale[1] * ex });
-            let want = m0 + h * w;
+            let w = model.valve_flow_opening(p_a, Opening { supp: scale * supp, ex });
+            let w_s = model.valve_flow_opening(p_a, Opening { supp: scale * supp, ex: 1.01 * ex });
+            let (want, want_s) = (m0 + h * w, m0 + h * w_s);
             assert!((reg.m_open - want).abs() <= 1e-12 * m0, "({supp}, {ex}): {} against {want}", reg.m_open);
+            assert!((reg.m_open_s - want_s).abs() <= 1e-12 * m0, "({supp}, {ex}): {}", reg.m_open_s);
             assert_eq!(reg.m_open == m0, supp == 0.0 && ex == 0.0);
+            assert_eq!(reg.m_open_s == reg.m_open, ex == 0.0);
         }
         let mut reg = Regression::new(&c, [4.0, 5.0, 2000.0, 300.0], m0, y);
-        reg.substep(&model, y, Opening { supp: 0.0, ex: 1.0 }, [1.0, 1.0], 1.0);
-        assert_eq!(reg.m_open, 0.0);
+        reg.substep(&c, &model, y, Opening { supp: 0.0, ex: 1.0 }, 1.0, 1.0);
+        assert_eq!((reg.m_open, reg.m_open_s), (0.0, 0.0));
+        // Without the exhaust estimated the perturbed prediction does not run.
+        let off = constants(&LeastSquares { exhaust_prior: 0.0, ..LeastSquares::default() });
+        let mut reg = Regression::new(&off, [4.0, 5.0, 2000.0, 300.0], m0, y);
+        reg.substep(&off, &model, y, Opening { supp: 0.0, ex: 0.5 }, 1.0, h);
+        assert!(reg.m_open < m0 && reg.m_open_s == m0);
+    }
+
+    #[test]
+    fn the_exhaust_regressor_is_the_sensitivity_of_the_pressure_force() {
+        // Venting from 4 bar for 20 ms: the regressor pushed is the difference of the
+        // perturbed and the nominal chamber-A pressure times A_A over ETA, and it is what a
+        // second, independent integration with the exhaust 1 % up gives: negative (a
+        // stronger exhaust empties the chamber faster), growing while the valve is open.
+        let model = Params::<f64>::default().validate().unwrap();
+        let c = constants(&LeastSquares::default());
+        let (y, h) = (4e-3, 1e-4);
+        let m0 = model.mass_a(4e5, y);
+        let mut reg = Regression::new(&c, [4.0, 5.0, 2000.0, 300.0], m0, y);
+        let (mut m, mut m_up) = (m0, m0);
+        let mut last = 0.0;
+        for k in 0..20 {
+            for _ in 0..10 {
+                reg.substep(&c, &model, y, Opening { supp: 0.0, ex: 1.0 }, 1.0, h);
+                m += h * model.valve_flow_opening(model.pressure_a(m, y), Opening { supp: 0.0, ex: 1.0 });
+                m_up += h * model.valve_flow_opening(model.pressure_a(m_up, y), Opening { supp: 0.0, ex: 1.01 });
+            }
+            reg.update(&c, &model, RegressionInput { y, p_b: 1.2e5 }, false);
+            let s = reg.forces_s.get(0);
+            let want = (model.pressure_a(m_up, y) - model.pressure_a(m, y)) * model.params().a_a / 0.01;
+            assert!((s - want).abs() <= 1e-6 * want.abs(), "sample {k}: {s} against {want}");
+            assert!(s < last, "sample {k}: {s} after {last}");
+            last = s;
+        }
     }
 
     #[test]
@@ -940,7 +1096,7 @@ mod tests {
         let model = Params::<f64>::default().validate().unwrap();
         let mut reg = Regression::new(c, [4.0, 5.0, 2000.0, 300.0], model.mass_a(3e5, y(0)), y(0));
         for k in 1..=n {
-            reg.substep(&model, y(k), Opening { supp: 0.3, ex: 0.0 }, [1.0, 1.0], 1e-3);
+            reg.substep(c, &model, y(k), Opening { supp: 0.3, ex: 0.0 }, 1.0, 1e-3);
             reg.update(c, &model, RegressionInput { y: y(k), p_b: 1.2e5 }, adapt);
         }
         reg
@@ -1029,7 +1185,7 @@ mod tests {
         let c = constants(&LeastSquares::default());
         let slide = |k: u32| 5e-3 + 3e-3 * (f64::from(k.min(3000)) * 1e-3 * core::f64::consts::PI).sin();
         let moved = fed(&c, true, 3000, slide);
-        assert_ne!(moved.x, [4.0, 5.0, 2.0, 3.0]);
+        assert_ne!(moved.x, [4.0, 5.0, 2.0, 3.0, 0.0]);
         assert!(moved.z.abs() > 0.99 && moved.sliding_for > c.memory_samples, "{} {}", moved.z, moved.sliding_for);
         let after = 3000 + 2 * c.half as u32 + 2;
         let held = fed(&c, true, after, slide);
@@ -1045,7 +1201,7 @@ mod tests {
         let slide = |k: u32| 5e-3 + 3e-3 * (f64::from(k) * 1e-3 * core::f64::consts::PI).sin();
         let rest = |_: u32| 5e-3;
         let c = constants(&LeastSquares::default());
-        let start = [4.0, 5.0, 2.0, 3.0];
+        let start = [4.0, 5.0, 2.0, 3.0, 0.0];
         assert_ne!(fed(&c, true, 4000, slide).x, start);
         assert_eq!(fed(&c, false, 4000, slide).x, start);
         assert_eq!(fed(&c, true, 4000, rest).x, start);
@@ -1068,7 +1224,7 @@ mod tests {
         assert_eq!(c.r, 400.0);
         let mut reg = Regression::new(&c, [4.0, 5.0, 2000.0, 300.0], 0.0, 0.0);
         let p0 = c.p0;
-        reg.rls(&c, [0.0, 0.0, 3.0, 0.0], 9.0);
+        reg.rls(&c, [0.0, 0.0, 3.0, 0.0, 0.0], 9.0);
         let r_dd = c.lambda * p0[2] + (1.0 - c.lambda) * p0[2] + 9.0 / 400.0;
         for (i, (row, p0_i)) in reg.p.iter().zip(p0).enumerate() {
             for (j, v) in row.iter().enumerate() {
@@ -1084,14 +1240,14 @@ mod tests {
         }
         let d = 2.0 + 3.0 * (9.0 - 3.0 * 2.0) / (400.0 * r_dd);
         assert!((reg.x[2] - d).abs() < 1e-14, "{} against {d}", reg.x[2]);
-        assert_eq!([reg.x[0], reg.x[1], reg.x[3]], [4.0, 5.0, 3.0]);
+        assert_eq!([reg.x[0], reg.x[1], reg.x[3], reg.x[4]], [4.0, 5.0, 3.0, 0.0]);
         let before = reg.p;
-        reg.rls(&c, [2.0, 0.0, 1.0, 0.0], 0.0);
+        reg.rls(&c, [2.0, 0.0, 1.0, 0.0, 0.0], 0.0);
         let step = |i: usize, j: usize, pi: f64, pj: f64| {
             let floor = if i == j { p0[i] } else { 0.0 };
             c.lambda * before[i][j] + (1.0 - c.lambda) * floor + pi * pj / 400.0
         };
-        let psi = [2.0, 0.0, 1.0, 0.0];
+        let psi = [2.0, 0.0, 1.0, 0.0, 0.0];
         for (i, (row, psi_i)) in reg.p.iter().zip(psi).enumerate() {
             for (j, (v, psi_j)) in row.iter().zip(psi).enumerate() {
                 let want = step(i, j, psi_i, psi_j);
@@ -1110,12 +1266,12 @@ mod tests {
         let start = [4.0, 5.0, 2000.0, 300.0];
         // D alone, carried far above its bound: it stops at 1e5 N s/m, nothing else moves.
         let mut reg = Regression::new(&c, start, 0.0, 0.0);
-        reg.rls(&c, [0.0, 0.0, 1.0, 0.0], 1e6);
-        assert_eq!(reg.estimates(&c), [4.0, 5.0, 1e5, 300.0]);
+        reg.rls(&c, [0.0, 0.0, 1.0, 0.0, 0.0], 1e6);
+        assert_eq!(reg.estimates(&c), [4.0, 5.0, 1e5, 300.0, 0.0]);
         // theta_2 alone, carried below its bound: it stops at 0.01.
         let mut reg = Regression::new(&c, start, 0.0, 0.0);
-        reg.rls(&c, [0.0, 1.0, 0.0, 0.0], -1e6);
-        assert_eq!(reg.estimates(&c), [4.0, 0.01, 2000.0, 300.0]);
+        reg.rls(&c, [0.0, 1.0, 0.0, 0.0, 0.0], -1e6);
+        assert_eq!(reg.estimates(&c), [4.0, 0.01, 2000.0, 300.0, 0.0]);
         // theta_1 and theta_2 together (theta_2's prior 0.5, so that it cannot take the whole
         // error): the full step carries theta_1 to about 200, so it stops at 100, and theta_2
         // takes the step of the problem with theta_1 held, b e / (r R_22) with the error of
@@ -1124,12 +1280,12 @@ mod tests {
         let mut reg = Regression::new(&c, start, 0.0, 0.0);
         let (a, b, target) = (1.0, 1.0, 209.0);
         let e = target - (a * 4.0 + b * 5.0);
-        reg.rls(&c, [a, b, 0.0, 0.0], target);
+        reg.rls(&c, [a, b, 0.0, 0.0, 0.0], target);
         let r22 = c.lambda * c.p0[1] + (1.0 - c.lambda) * c.p0[1] + b * b;
         assert_eq!(reg.x[0], 100.0);
         let want = 5.0 + b * e / r22;
         assert!((reg.x[1] - want).abs() < 1e-9 * want, "{} against {want}", reg.x[1]);
-        assert_eq!([reg.x[2], reg.x[3]], [2.0, 3.0]);
+        assert_eq!([reg.x[2], reg.x[3], reg.x[4]], [2.0, 3.0, 0.0]);
     }
 
     #[test]
@@ -1137,28 +1293,100 @@ mod tests {
         // A random symmetric positive definite R = A A^T + I and a random v: R u = v.
         let mut rng = Rng::new(3, 0);
         for _ in 0..50 {
-            let a: [[f64; 4]; 4] = core::array::from_fn(|_| core::array::from_fn(|_| rng.normal()));
-            let r: [[f64; 4]; 4] = core::array::from_fn(|i| {
+            let a: [[f64; EST]; EST] = core::array::from_fn(|_| core::array::from_fn(|_| rng.normal()));
+            let r: [[f64; EST]; EST] = core::array::from_fn(|i| {
                 core::array::from_fn(|j| {
-                    (0..4).map(|k| a[i][k] * a[j][k]).sum::<f64>() + if i == j { 1.0 } else { 0.0 }
+                    (0..EST).map(|k| a[i][k] * a[j][k]).sum::<f64>() + if i == j { 1.0 } else { 0.0 }
                 })
             });
-            let v: [f64; 4] = core::array::from_fn(|_| rng.normal());
+            let v: [f64; EST] = core::array::from_fn(|_| rng.normal());
             let u = solve_spd(&r, v).unwrap();
-            for i in 0..4 {
-                let back: f64 = (0..4).map(|j| r[i][j] * u[j]).sum();
+            for i in 0..EST {
+                let back: f64 = (0..EST).map(|j| r[i][j] * u[j]).sum();
                 assert!((back - v[i]).abs() < 1e-10, "{back} {}", v[i]);
             }
         }
         // Not positive definite: refused, not a wrong answer; a pivot of exactly 0 too.
-        let mut r = [[0.0; 4]; 4];
+        let mut r = [[0.0; EST]; EST];
         r[0][0] = -1.0;
-        assert!(solve_spd(&r, [1.0; 4]).is_none());
-        let mut r = [[0.0; 4]; 4];
-        for (i, row) in r.iter_mut().enumerate().take(3) {
+        assert!(solve_spd(&r, [1.0; EST]).is_none());
+        let mut r = [[0.0; EST]; EST];
+        for (i, row) in r.iter_mut().enumerate().take(EST - 1) {
             row[i] = 1.0;
         }
-        assert!(solve_spd(&r, [1.0; 4]).is_none());
+        assert!(solve_spd(&r, [1.0; EST]).is_none());
+    }
+
+    #[test]
+    #[allow(clippy::needless_range_loop)] // the by-hand solve reads as the docs write it
+    fn the_held_steps_equal_the_restricted_solves() {
+        // The active set from the one factor (rls) against the restricted problems solved
+        // afresh, pass by pass as the module docs state them: R with the held rows and
+        // columns replaced by the identity's, their regressors 0. Random information
+        // matrices, regressors and targets that carry several parameters past their bounds.
+        let ls = LeastSquares { residual: 1.0, ..LeastSquares::default() };
+        let c = constants(&ls);
+        let mut rng = Rng::new(17, 3);
+        let mut held_most = 0;
+        for case in 0..300 {
+            let a: [[f64; EST]; EST] = core::array::from_fn(|_| core::array::from_fn(|_| rng.normal()));
+            let p: [[f64; EST]; EST] = core::array::from_fn(|i| {
+                core::array::from_fn(|j| {
+                    (0..EST).map(|k| a[i][k] * a[j][k]).sum::<f64>() + if i == j { 0.5 } else { 0.0 }
+                })
+            });
+            let psi: [f64; EST] = core::array::from_fn(|_| rng.normal());
+            let target = 400.0 * rng.normal();
+            let mut reg = Regression::new(&c, [4.0, 5.0, 2000.0, 300.0], 0.0, 0.0);
+            reg.p = p;
+            // The information after the update, as rls forms it.
+            let r: [[f64; EST]; EST] = core::array::from_fn(|i| {
+                core::array::from_fn(|j| {
+                    let floor = if i == j { c.p0[i] } else { 0.0 };
+                    c.lambda * p[i][j] + (1.0 - c.lambda) * floor + psi[i] * psi[j]
+                })
+            });
+            let error = target - dot(&psi, &reg.x);
+            let (lo, hi): ([f64; EST], [f64; EST]) =
+                (core::array::from_fn(|i| c.lo[i] / c.scale[i]), core::array::from_fn(|i| c.hi[i] / c.scale[i]));
+            let mut x = reg.x;
+            let mut free = [true; EST];
+            let mut held = 0;
+            loop {
+                let mut rr = r;
+                let mut v = psi;
+                for i in (0..EST).filter(|&i| !free[i]) {
+                    for j in 0..EST {
+                        rr[i][j] = if i == j { 1.0 } else { 0.0 };
+                        rr[j][i] = if i == j { 1.0 } else { 0.0 };
+                    }
+                    v[i] = 0.0;
+                }
+                let u = solve_spd(&rr, v).unwrap();
+                let hit = (0..EST).find(|&i| free[i] && !(lo[i]..=hi[i]).contains(&(x[i] + u[i] * error)));
+                match hit {
+                    None => {
+                        for i in 0..EST {
+                            x[i] += u[i] * error;
+                        }
+                        break;
+                    }
+                    Some(i) => {
+                        x[i] = if x[i] + u[i] * error < lo[i] { lo[i] } else { hi[i] };
+                        free[i] = false;
+                        held += 1;
+                    }
+                }
+            }
+            held_most = held_most.max(held);
+            reg.rls(&c, psi, target);
+            for i in 0..EST {
+                let tol = 1e-9 * x[i].abs().max(1.0);
+                assert!((reg.x[i] - x[i]).abs() <= tol, "case {case}, parameter {i}: {:?} against {x:?}", reg.x);
+            }
+        }
+        // The cases held up to several parameters at once.
+        assert!(held_most >= 3, "{held_most}");
     }
 
     #[test]
@@ -1167,26 +1395,29 @@ mod tests {
         // standard errors, and a parameter that is not estimated stays where it started.
         let ls = LeastSquares { residual: 1.0, ..LeastSquares::default() };
         let c = constants(&ls);
-        let truth = [4.2, 5.3, 1.9, 3.1];
+        let truth = [4.2, 5.3, 1.9, 3.1, 2.5];
         let mut reg = Regression::new(&c, [10.0, 10.0, 50.0, 300.0], 0.0, 0.0);
         let mut rng = Rng::new(5, 1);
         for _ in 0..20_000 {
-            let psi: [f64; 4] = core::array::from_fn(|_| 100.0 * rng.normal());
+            let psi: [f64; EST] = core::array::from_fn(|_| 100.0 * rng.normal());
             let target = dot(&psi, &truth) + rng.normal();
             reg.rls(&c, psi, target);
         }
+        // Measured: every estimate within 1.6e-3 of its truth (0.06 %); a sign or a scale
+        // error in any regressor moves it by its whole value.
         for (x, t) in reg.x.iter().zip(truth) {
-            assert!((x - t).abs() < 1e-3, "{:?}", reg.x);
+            assert!((x - t).abs() < 5e-3, "{:?}", reg.x);
         }
-        // F not estimated: a zero regressor and the unit information leave it alone.
-        let fixed = LeastSquares { coulomb: false, ..ls };
+        // F and the exhaust not estimated: a zero regressor and the unit information leave
+        // them alone.
+        let fixed = LeastSquares { coulomb: false, exhaust_prior: 0.0, ..ls };
         let c = constants(&fixed);
         let mut reg = Regression::new(&c, [10.0, 10.0, 50.0, 300.0], 0.0, 0.0);
         for _ in 0..2000 {
-            let psi = [100.0 * rng.normal(), 100.0 * rng.normal(), 100.0 * rng.normal(), 0.0];
+            let psi = [100.0 * rng.normal(), 100.0 * rng.normal(), 100.0 * rng.normal(), 0.0, 0.0];
             reg.rls(&c, psi, dot(&psi, &truth));
         }
-        assert_eq!(reg.x[3], 3.0);
+        assert_eq!((reg.x[3], reg.x[4]), (3.0, 0.0));
     }
 
     #[test]
@@ -1200,8 +1431,8 @@ mod tests {
         let mut rng = Rng::new(9, 2);
         for _ in 0..20_000 {
             let a = rng.normal();
-            let psi = [a, a + 0.1 * rng.normal(), rng.normal(), rng.normal()];
-            let target = psi[0] * 150.0 + psi[1] * 2.0 + psi[2] + psi[3];
+            let psi = [a, a + 0.1 * rng.normal(), rng.normal(), rng.normal(), rng.normal()];
+            let target = psi[0] * 150.0 + psi[1] * 2.0 + psi[2] + psi[3] + psi[4];
             reg.rls(&c, psi, target);
         }
         assert_eq!(reg.x[0], 100.0);

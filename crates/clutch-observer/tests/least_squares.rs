@@ -34,16 +34,20 @@ fn on_the_exact_model_the_least_squares_find_the_truth() {
     let sc = Scenario { duration: 90.0, ..Scenario::clean() };
     let samples: Vec<SimSample> = sc.simulate().unwrap().collect();
     let truth = sc.true_params();
-    // Every nominal 30 % off the truth, both ways. Measured over 90 s: theta within 0.05 %,
-    // D 1.9 %, F 0.17 % (with the nominal F at the truth D came within 0.2 %: the nominal
-    // K_z / F shapes the regression's friction state).
+    // Every nominal 30 % off the truth, both ways. Measured over 90 s: theta within 0.12 %,
+    // D 1.6 %, F 0.8 %, the exhaust scale 0.1 % (the nominal K_z / F shapes the regression's
+    // friction state; with the exhaust not estimated F came within 0.17 %).
     let err = |x: f64, t: f64| (x / t - 1.0).abs();
     for k in [0.7, 1.3] {
         let e = run(&samples, config(k, k));
-        println!("nominal x{k}: theta {:?}, D {:.1}, F {:.2}", e.theta_hat, e.d_hat, e.f_hat);
+        println!(
+            "nominal x{k}: theta {:?}, D {:.1}, F {:.2}, exhaust scale {:.4}",
+            e.theta_hat, e.d_hat, e.f_hat, e.c_scale[1]
+        );
         assert!(err(e.theta_hat[0], truth.theta[0]) < 2e-3 && err(e.theta_hat[1], truth.theta[1]) < 2e-3, "{e:?}");
         assert!(err(e.d_hat, truth.d) < 3e-2, "D {}", e.d_hat);
-        assert!(err(e.f_hat, truth.f) < 5e-3, "F {}", e.f_hat);
+        assert!(err(e.f_hat, truth.f) < 1.5e-2, "F {}", e.f_hat);
+        assert!((e.c_scale[1] - 1.0).abs() < 3e-3 && e.c_scale[0] == 1.0, "{:?}", e.c_scale);
     }
     // The nominal theta and D do not enter the least squares: the same estimates to the bit.
     let (low, high) = (run(&samples, config(0.7, 0.7)), run(&samples, config(1.3, 0.7)));
@@ -51,7 +55,7 @@ fn on_the_exact_model_the_least_squares_find_the_truth() {
     // With the Coulomb level not estimated its term, at the nominal level, moves to the
     // target. The nominal F is the truth here on purpose: this checks that path exactly (a
     // wrong F would pass its error on to theta and D), it scores nothing.
-    let ls = LeastSquares { coulomb: false, ..LeastSquares::default() };
+    let ls = LeastSquares { coulomb: false, exhaust_prior: 0.0, ..LeastSquares::default() };
     let fixed = run(&samples, Config { adaptation: Adaptation::LeastSquares(ls), ..config(0.7, 1.0) });
     assert!(
         err(fixed.theta_hat[0], truth.theta[0]) < 2e-3 && err(fixed.theta_hat[1], truth.theta[1]) < 2e-3,

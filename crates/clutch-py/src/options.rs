@@ -211,6 +211,7 @@ impl Rebuild for LeastSquares {
             sliding_only: l.sliding_only,
             settle: l.settle,
             f_range: (l.f_range[0], l.f_range[1]),
+            exhaust_prior: l.exhaust_prior,
         })
     }
 }
@@ -222,7 +223,8 @@ rebuild_methods!(LeastSquares {
         prior = (ls_default().prior[0], ls_default().prior[1], ls_default().prior[2], ls_default().prior[3]),
         coulomb = ls_default().coulomb, smoothing = ls_default().smoothing, speed_noise = ls_default().speed_noise,
         rest_sigmas = ls_default().rest_sigmas, sliding_only = ls_default().sliding_only, settle = ls_default().settle,
-        f_range = (ls_default().f_range[0], ls_default().f_range[1])), text_signature = "(*, bandwidth=7.0, memory=30.0, residual=20.0, prior=(10.0, 10.0, 5000.0, 300.0), coulomb=True, smoothing=33, speed_noise=0.0005, rest_sigmas=3.0, sliding_only=True, settle=3.0, f_range=(150.0, 600.0))")]
+        f_range = (ls_default().f_range[0], ls_default().f_range[1]), exhaust_prior = ls_default().exhaust_prior),
+        text_signature = "(*, bandwidth=10.0, memory=30.0, residual=20.0, prior=(10.0, 10.0, 5000.0, 300.0), coulomb=True, smoothing=33, speed_noise=0.0005, rest_sigmas=3.0, sliding_only=True, settle=4.0, f_range=(150.0, 600.0), exhaust_prior=0.01)")]
     #[allow(clippy::too_many_arguments)]
     fn new(
         bandwidth: f64,
@@ -236,6 +238,7 @@ rebuild_methods!(LeastSquares {
         sliding_only: bool,
         settle: f64,
         f_range: (f64, f64),
+        exhaust_prior: f64,
     ) -> PyResult<Self> {
         let l = RustLs {
             bandwidth,
@@ -249,6 +252,7 @@ rebuild_methods!(LeastSquares {
             sliding_only,
             settle,
             f_range: [f_range.0, f_range.1],
+            exhaust_prior,
         };
         l.validate().map_err(|e| config_error(&e))?;
         Ok(Self(l))
@@ -276,4 +280,7 @@ rebuild_methods!(LeastSquares {
     #[getter] fn settle(&self) -> f64 { self.0.settle }
     /// Interval of `F_hat`, N.
     #[getter] fn f_range(&self) -> (f64, f64) { (self.0.f_range[0], self.0.f_range[1]) }
+    /// Initial standard deviation of the exhaust conductance's relative error (0: the
+    /// nominal exhaust conductance is kept).
+    #[getter] fn exhaust_prior(&self) -> f64 { self.0.exhaust_prior }
 });

@@ -193,6 +193,9 @@ impl<T: Real> Scheme<T> {
 
     /// Integrate the interval `[t_(k-1), t_k]` that started at measured position `y0` and
     /// moved by `delta`, with the duties' `opening`; adapt if `adapt`.
+    // One call site (Observer::update): inlined, so that every build of it (the Rust
+    // firmware, the C interface) gets the same code; the C library kept it out of line.
+    #[inline(always)]
     pub(crate) fn integrate(
         &self,
         cfg: &Config<T>,
@@ -228,8 +231,8 @@ impl<T: Real> Scheme<T> {
                     let frac = (T::from_u32(u32::from(i)) + T::HALF) * self.inv_n;
                     let o = x.pwm.next(cfg.valve_timing, opening, self.substeps);
                     let step = Substep { y: y0 + frac * delta, dy_dt, speed, z_decay, z_drive, opening: o, near_stop };
-                    if let Some(r) = reg.as_deref_mut() {
-                        r.substep(model, step.y, o, [x.c_scale[0].get(), x.c_scale[1].get()], h);
+                    if let (Some(r), Some(c)) = (reg.as_deref_mut(), &self.regression) {
+                        r.substep(c, model, step.y, o, x.c_scale[0].get(), h);
                     }
                     self.substep(cfg, model, gains, x, step, adapt);
                 }
@@ -247,8 +250,8 @@ impl<T: Real> Scheme<T> {
                     let o = x.pwm.next(cfg.valve_timing, opening, self.substeps);
                     let step =
                         Substep { y: y0, dy_dt, speed: dy_dt.abs(), z_decay, z_drive: None, opening: o, near_stop };
-                    if let Some(r) = reg.as_deref_mut() {
-                        r.substep(model, y0, o, [x.c_scale[0].get(), x.c_scale[1].get()], h);
+                    if let (Some(r), Some(c)) = (reg.as_deref_mut(), &self.regression) {
+                        r.substep(c, model, y0, o, x.c_scale[0].get(), h);
                     }
                     self.substep(cfg, model, gains, x, step, adapt);
                 }
@@ -330,8 +333,8 @@ impl<T: Real> Scheme<T> {
             let step =
                 Substep { y: y + T::HALF * h * v, dy_dt: v, speed, z_decay, z_drive: None, opening: o, near_stop };
             // The open-loop mass of the least squares follows the valves whatever the position.
-            if let Some(r) = reg.as_deref_mut() {
-                r.substep(model, step.y, o, [x.c_scale[0].get(), x.c_scale[1].get()], h);
+            if let (Some(r), Some(c)) = (reg.as_deref_mut(), &self.regression) {
+                r.substep(c, model, step.y, o, x.c_scale[0].get(), h);
             }
             self.substep(cfg, model, &gains, x, step, false);
             y += h * v;
