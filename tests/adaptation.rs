@@ -164,7 +164,7 @@ fn a_wearing_clutch_is_followed_over_an_hour() {
 
 #[test]
 fn the_default_beats_the_kalman_filter_peer_and_the_papers_observer_on_realistic() {
-    // Seed 1 of `realistic` (seeds 21-36 in docs/accuracy.md: 12.80 against the UKF's 13.90
+    // Seed 1 of `realistic` (seeds 21-36 in docs/accuracy.md: 8.97 against the UKF's 13.90
     // and the paper's 20.83 kPa).
     let samples = common::realistic();
     let (_, default) = table_v(&run(samples, Config::default()), samples);

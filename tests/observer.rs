@@ -161,14 +161,14 @@ fn realistic_scenario_table_v_of_the_paper_configuration() {
 
 /// The default observer on the realistic scenario, seeds 1 and 2, from both of the paper's
 /// initial conditions: the paper's Table V maximum (45.01 kPa over 140-150 s) and a mean
-/// bound at the 16-seed measurement (12.80 +- 0.08 kPa, README) plus about 10 %; both
+/// bound at the 16-seed measurement (8.97 +- 0.11 kPa, README) plus about 10 %; both
 /// initial conditions end at the same estimates (the least squares forget their start);
-/// the estimates at 150 s: theta_hat within 15 %, D_hat within 50 % of the truth (measured
-/// 11 % and 38 %: the calibration mismatch of `realistic` goes into them, see
+/// the estimates at 150 s: theta_hat within 10 %, D_hat within 15 % of the truth (measured
+/// 5.4 % and 0.9 %: the supply conductance's mismatch of `realistic` goes into theta, see
 /// docs/accuracy.md). The paper's observer on the same run is worse (measured 19-21 kPa).
 /// The paper's own mean of 6.01 kPa is not reached (issue notes: the conductance mismatch).
 const GOAL_MAX: f64 = 45.01e3;
-const REALISTIC_MEAN_BOUND: f64 = 14.0e3;
+const REALISTIC_MEAN_BOUND: f64 = 10.0e3;
 
 #[test]
 fn the_default_observer_on_the_realistic_scenario_beats_the_papers_from_both_starts() {
@@ -186,8 +186,8 @@ fn the_default_observer_on_the_realistic_scenario_beats_the_papers_from_both_sta
             );
             assert!(max <= GOAL_MAX && mean <= REALISTIC_MEAN_BOUND, "seed {seed} {theta0:?}: {max} {mean}");
             assert!(mean < paper, "seed {seed}: default {mean}, paper {paper}");
-            assert!(((last.theta_hat[0] - 4.0) / 4.0).abs() < 0.15 && ((last.theta_hat[1] - 5.0) / 5.0).abs() < 0.15);
-            assert!(((last.d_hat - 2000.0) / 2000.0).abs() < 0.50, "{}", last.d_hat);
+            assert!(((last.theta_hat[0] - 4.0) / 4.0).abs() < 0.10 && ((last.theta_hat[1] - 5.0) / 5.0).abs() < 0.10);
+            assert!(((last.d_hat - 2000.0) / 2000.0).abs() < 0.15, "{}", last.d_hat);
             ends.push((last.theta_hat, last.d_hat));
         }
         let ((a, da), (b, db)) = (ends[0], ends[1]);
@@ -228,9 +228,9 @@ fn the_default_adapts_on_the_noise_free_plants() {
     assert!(adapting <= MISMATCH_MEAN_BOUND && adapting < mismatch_paper, "{adapting} {mismatch_paper}");
 }
 
-/// Bound on the default's mean on `clean+mismatch`, Pa: measured 12.35 kPa (true theta and
-/// D held fixed 6.28, the paper's observer 14.45).
-const MISMATCH_MEAN_BOUND: f64 = 14.5e3;
+/// Bound on the default's mean on `clean+mismatch`, Pa: measured 10.18 kPa (true theta and
+/// D held fixed 6.28, the paper's observer 14.45; 12.35 before the exhaust was estimated).
+const MISMATCH_MEAN_BOUND: f64 = 12.0e3;
 
 // ------------------------------------------------------------ f32 against f64
 
