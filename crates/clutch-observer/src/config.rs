@@ -310,9 +310,10 @@ impl Default for Config<f64> {
     /// position sensor (each choice measured with the study runner, docs/accuracy.md):
     ///
     /// - adaptation: [`Adaptation::LeastSquares`] with [`LeastSquares::default`]: `theta`,
-    ///   `D` and the Coulomb level `F` from the filtered force balance with an open-loop
-    ///   pressure prediction, unbiased by the sensor noise and independent of any nominal
-    ///   `theta` or `D` (the model's `params.theta` and `params.d` are not used);
+    ///   `D`, the Coulomb level `F` and the exhaust valve's conductance scale from the
+    ///   filtered force balance with an open-loop pressure prediction, unbiased by the
+    ///   sensor noise and independent of any nominal `theta` or `D` (the model's
+    ///   `params.theta` and `params.d` are not used);
     /// - gating `Always` (the regression updates only while the piston slides, by itself),
     ///   no Gamma schedule, no leakage, no dead zone, no further gradient laws (they are
     ///   options of the gradient adaptation only);

@@ -1,5 +1,6 @@
-//! Adaptation by filtered-regressor least squares: the load weights, the damping and the
-//! Coulomb level estimated from the force balance (1) itself, not from the injection error.
+//! Adaptation by filtered-regressor least squares: the load weights, the damping, the
+//! Coulomb level and the exhaust valve's conductance estimated from the force balance (1)
+//! itself, not from the injection error.
 //!
 //! # Why not the injection error
 //!
@@ -46,28 +47,41 @@
 //! The friction state in it is the regression's own: (6) driven by the measured velocity
 //! (low-passed over 5 ms), so that nothing in the regression depends on the observer's
 //! estimates, which depend on the parameters it estimates. The regression `Y = psi^T x`
-//! with `x = (theta_1, theta_2, D, F)`, `psi = (L phi_1(y), L phi_2(y), L dy/dt, L z)` and
-//! `Y = L(A_A p_A,open - A_B p_hat_B - A_0 P_0) - M L d2y/dt2` is solved by recursive
+//! with `x = (theta_1, theta_2, D, F, s_ex)`, `psi = (L phi_1(y), L phi_2(y), L dy/dt, L z,
+//! -L S)` and `Y = L(A_A p_A,open - A_B p_hat_B - A_0 P_0) - M L d2y/dt2` is solved by recursive
 //! least squares with forgetting (each variance grows at `1 / memory` between the data,
 //! up to its initial value: a direction the data do not excite regains at most its prior
 //! uncertainty, so the gain cannot wind up during a long standstill), each estimate
 //! projected onto its interval. The estimates replace (19)-(20) and the Coulomb law; the observer's
 //! injections and everything else stay as configured.
 //!
+//! # The exhaust conductance
+//!
+//! `1 + s_ex` scales the exhaust valve's conductance. The open-loop pressure force is, to
+//! first order, `F_open(0) + s_ex S` with `S` its sensitivity to `s_ex`: the difference of a
+//! second open-loop prediction, integrated alike with the exhaust 1 % up, from the first,
+//! over 0.01. So the nominal prediction stays in `Y` and `-S` is one more regressor. `S` is
+//! zero until the exhaust opens and back at zero after every vent, where both predictions
+//! reach `P_0`. The observer's exhaust flow (18d) takes the estimate. The supply valve's
+//! conductance is not estimated: it trades with the scale of the load (below).
+//!
 //! # What it converges to
 //!
 //! On an exact model the truth. Where the valve conductances differ from the nominal ones,
-//! the parameters that make the nominal flow model agree with the motion: from position and
-//! duties alone, the scale of the pressure above ambient and the scale of the load curve
-//! cannot be told apart (docs/accuracy.md), and the nominal conductances are the only anchor
-//! of that scale. Outside Proposition 1: the boundedness property test covers it.
+//! the exhaust's is found, and the other parameters are those that make the nominal supply
+//! valve agree with the motion: from position and duties alone, the scale of the pressure
+//! above ambient and the scale of the load curve cannot be told apart (docs/accuracy.md),
+//! and the nominal supply conductance is the only anchor of that scale. Outside
+//! Proposition 1: the boundedness property test covers it.
 
 use clutch_model::{Model, Opening, Real};
 
 use crate::error::{check_range, ConfigError};
 use crate::ring::{Mark, Ring};
 
-/// Number of parameters the regression estimates: `theta_1`, `theta_2`, `D`, `F`.
+/// Number of parameters of the regression with a prior of their own in
+/// [`LeastSquares::prior`]: `theta_1`, `theta_2`, `D`, `F` (the exhaust's has
+/// [`LeastSquares::exhaust_prior`]).
 pub const REGRESSION_PARAMS: usize = 4;
 
 /// Parameters the regression estimates in all: the four and the exhaust conductance's
