@@ -304,11 +304,12 @@ fn an_unbounded_friction_state_breaks_the_bound() {
 
 /// Bound on the same ratio for the default (least squares with the exhaust scale and its
 /// prior drawn from 0.005 to 0.5, end stops): measured up to 284 over the default 64 cases
-/// and 510 over 200 (171 and 285 before the exhaust was estimated), most of it the lag of
+/// and 449 over 200 (171 and 285 before the exhaust was estimated), most of it the lag of
 /// `y_hat` behind a stroke before the least squares have moved a far prior (up to 8 mm
 /// against the 1 mm of the reference error); without the end stops the control exceeds it
-/// within the first cases (1.8e14). About three times the largest bounded measurement.
-const DEFAULT_V_RATIO_BOUND: f64 = 1500.0;
+/// within the first cases (1.8e14). About two and a half times the largest measurement
+/// over the default cases, 1.6 times over 200.
+const DEFAULT_V_RATIO_BOUND: f64 = 700.0;
 
 #[test]
 fn the_default_least_squares_with_end_stops_stay_bounded() {

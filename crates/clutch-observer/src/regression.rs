@@ -1027,16 +1027,22 @@ mod tests {
         }
     }
 
+    /// The datasheet's model, the default constants, a piston at 4 mm, a 0.1 ms sub-step and
+    /// the chamber-A mass at 4 bar there.
+    fn at_4_bar() -> (Model<f64>, RegressionConstants<f64>, f64, f64, f64) {
+        let model = Params::<f64>::default().validate().unwrap();
+        let (y, h) = (4e-3, 1e-4);
+        let m0 = model.mass_a(4e5, y);
+        (model, constants(&LeastSquares::default()), y, h, m0)
+    }
+
     #[test]
     fn the_open_loop_mass_follows_the_valve_flows() {
         // One sub-step against the model's own flows, with the observer's supply scale folded
         // into the opening and the exhaust at its nominal conductance (1 + ETA times it in
         // the perturbed prediction): both valves open, one at a time, both closed, and an
         // exhaust that would empty the chamber within the step (the mass stops at 0).
-        let model = Params::<f64>::default().validate().unwrap();
-        let c = constants(&LeastSquares::default());
-        let (y, h) = (4e-3, 1e-4);
-        let m0 = model.mass_a(4e5, y);
+        let (model, c, y, h, m0) = at_4_bar();
         let scale = 1.1;
         for (supp, ex) in [(0.6, 0.3), (0.8, 0.0), (0.0, 0.5), (0.0, 0.0)] {
             let mut reg = Regression::new(&c, [4.0, 5.0, 2000.0, 300.0], m0, y);
@@ -1066,10 +1072,7 @@ mod tests {
         // perturbed and the nominal chamber-A pressure times A_A over ETA, and it is what a
         // second, independent integration with the exhaust 1 % up gives: negative (a
         // stronger exhaust empties the chamber faster), growing while the valve is open.
-        let model = Params::<f64>::default().validate().unwrap();
-        let c = constants(&LeastSquares::default());
-        let (y, h) = (4e-3, 1e-4);
-        let m0 = model.mass_a(4e5, y);
+        let (model, c, y, h, m0) = at_4_bar();
         let mut reg = Regression::new(&c, [4.0, 5.0, 2000.0, 300.0], m0, y);
         let (mut m, mut m_up) = (m0, m0);
         let mut last = 0.0;
@@ -1406,8 +1409,12 @@ mod tests {
     #[test]
     fn least_squares_recover_the_parameters_of_noisy_linear_data() {
         // target = psi . x_true + noise, psi random: the estimate reaches x_true within a few
-        // standard errors, and a parameter that is not estimated stays where it started.
-        let ls = LeastSquares { residual: 1.0, ..LeastSquares::default() };
+        // standard errors, and a parameter that is not estimated stays where it started. The
+        // exhaust's prior as wide as the others' (0.1, the information floor 0.01 in percent
+        // units): the default 1 % floors it a hundred times higher, which slows its approach
+        // to a truth 2.5 % away (1.6e-3 left after these samples, 6e-5 after ten times as
+        // many); at 0.1 every estimate ends within 1.6e-4.
+        let ls = LeastSquares { residual: 1.0, exhaust_prior: 0.1, ..LeastSquares::default() };
         let c = constants(&ls);
         let truth = [4.2, 5.3, 1.9, 3.1, 2.5];
         let mut reg = Regression::new(&c, [10.0, 10.0, 50.0, 300.0], 0.0, 0.0);
@@ -1417,10 +1424,8 @@ mod tests {
             let target = dot(&psi, &truth) + rng.normal();
             reg.rls(&c, psi, target);
         }
-        // Measured: every estimate within 1.6e-3 of its truth (0.06 %); a sign or a scale
-        // error in any regressor moves it by its whole value.
         for (x, t) in reg.x.iter().zip(truth) {
-            assert!((x - t).abs() < 5e-3, "{:?}", reg.x);
+            assert!((x - t).abs() < 1e-3, "{:?}", reg.x);
         }
         // F and the exhaust not estimated: a zero regressor and the unit information leave
         // them alone.
