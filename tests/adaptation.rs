@@ -181,3 +181,35 @@ fn the_default_beats_the_kalman_filter_peer_and_the_papers_observer_on_realistic
     );
     assert!(default < peer && default < paper, "{default} {peer} {paper}");
 }
+
+/// A nominal Coulomb level 30 % low on the truck whose start-up carried every estimate
+/// onto a bound and left it there (`truck` seed 23: from 1.33 s the first strokes' few data
+/// took theta_hat, D_hat, F_hat and the exhaust scale past their intervals; held at the
+/// bounds, the observer's prediction left the measurement, every sample after was rejected
+/// as a jump and nothing adapted again: 47 kPa at 150 s). Over 30 s from both initial
+/// conditions: nothing rejected, theta_hat within 5 % and D_hat within 30 % of the truth,
+/// and theta_hat within 1 % of its value with the datasheet's F. Measured: theta within
+/// 1.7 %, D within 23 %, 0.19 % apart, from both.
+#[test]
+fn a_start_up_that_crosses_the_bounds_does_not_leave_the_estimates_there() {
+    let (sc, samples) = simulate("truck", 23, 30.0);
+    let truth = sc.true_params();
+    for (theta0, d0) in INITIAL {
+        let mut low = Config { theta0, d0, ..Config::default() };
+        low.params.f *= 0.7;
+        let est = run(&samples, low);
+        let reference = run(&samples, Config { theta0, d0, ..Config::default() });
+        let (e, r) = (est.last().copied().unwrap_or_default(), reference.last().copied().unwrap_or_default());
+        let err = |hat: f64, t: f64| (hat / t - 1.0).abs();
+        let theta = err(e.theta_hat[0], truth.theta[0]).max(err(e.theta_hat[1], truth.theta[1]));
+        let apart = err(e.theta_hat[0], r.theta_hat[0]).max(err(e.theta_hat[1], r.theta_hat[1]));
+        println!(
+            "truck seed 23, F 30 % low, from {theta0:?}, {d0}: theta within {:.2} %, D within {:.1} %, {:.2} % from the datasheet's F",
+            theta * 100.0,
+            err(e.d_hat, truth.d) * 100.0,
+            apart * 100.0
+        );
+        assert!(est.iter().all(|x| x.status.is_ok()), "a sample was rejected");
+        assert!(theta < 0.05 && err(e.d_hat, truth.d) < 0.3 && apart < 0.01, "{e:?}");
+    }
+}

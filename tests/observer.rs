@@ -240,15 +240,22 @@ const MISMATCH_MEAN_BOUND: f64 = 12.0e3;
 /// follows the excitation: their bound on theta_hat is looser (see the measurement below).
 const F32_P_A_BOUND: f64 = 100.0;
 const F32_THETA_BOUND: f64 = 1e-4;
-/// The default's bounds, Pa and relative: measured 23 Pa (full order, `clean`), 759 Pa
-/// (reduced order, `clean`) and 1.7e-2 (reduced order, `clean`), over the whole run. The
-/// least squares solve a 5x5 system each sample, with little information in the first
-/// strokes, where f32 rounding moves the solution most and the reduced order's p_hat_A
-/// follows theta_hat through the force balance; the full order's y_hat does not pass it on.
-/// (Before the exhaust scale was estimated with its 1 % prior, the reduced order's start-up
-/// on `clean` reached 2889 Pa in its first 5 s.)
+/// The default's bounds, Pa and relative: measured 24 Pa (full order, `clean`), 648 Pa
+/// (reduced order, `realistic`) and 8.2e-2 (reduced order, `clean`, at 1.6 s), over the
+/// whole run; after the first 5 s, 1.0e-3 (reduced order, `clean`). The least squares solve
+/// a 5x5 system each sample whose conditioning follows the excitation: in the first strokes,
+/// which carry little information, f32 rounding moves the unconstrained solution most (on
+/// `clean` it passes theta_1 through 0.9 on its way to 4, where a relative error is large),
+/// and the reduced order's p_hat_A follows theta_hat through the force balance; the full
+/// order's y_hat does not pass it on. Once the data outweigh the prior the two agree.
+/// (A greedy projection onto the intervals, holding whichever bound was crossed first, put
+/// f32 and f64 on different bounds for 17 ms at 1.81 s of `clean`: 0.996.)
 const F32_P_A_BOUND_LEAST_SQUARES: f64 = 1.5e3;
-const F32_THETA_BOUND_LEAST_SQUARES: f64 = 3e-2;
+const F32_THETA_BOUND_LEAST_SQUARES: f64 = 0.15;
+/// The default's bound on theta_hat after the start-up, relative.
+const F32_THETA_BOUND_SETTLED: f64 = 3e-3;
+/// When the start-up is over, s.
+const F32_SETTLED_AFTER: f64 = 5.0;
 
 #[test]
 fn f32_observer_tracks_f64() {
@@ -264,26 +271,30 @@ fn f32_observer_tracks_f64() {
             let mut a = Observer::new(cfg, sample(&samples[0])).unwrap();
             let mut b = Observer::new(cfg.cast::<f32>(), sample32(&samples[0])).unwrap();
             let which = if base == Config::paper() { "paper" } else { "default" };
-            let (mut dp, mut dth) = (0.0f64, 0.0f64);
+            let (mut dp, mut dth, mut dth_settled) = (0.0f64, 0.0f64, 0.0f64);
             for s in &samples[1..] {
                 let (x, y) = (a.update(&sample(s)), b.update(&sample32(s)));
                 dp = dp.max((x.p_hat_a - f64::from(y.p_hat_a)).abs());
                 for i in 0..2 {
-                    dth = dth.max(((x.theta_hat[i] - f64::from(y.theta_hat[i])) / x.theta_hat[i]).abs());
+                    let d = ((x.theta_hat[i] - f64::from(y.theta_hat[i])) / x.theta_hat[i]).abs();
+                    dth = dth.max(d);
+                    if s.t > F32_SETTLED_AFTER {
+                        dth_settled = dth_settled.max(d);
+                    }
                 }
                 assert_eq!(x.adapting, y.adapting, "gating decision differs at t = {}", s.t);
                 assert_eq!(x.status, y.status, "sample decided differently at t = {}", s.t);
             }
             println!(
-                "f32 vs f64, {name}, {which}, {order:?}: max |dp_hat_A| = {dp:.3} Pa, max rel |dtheta_hat| = {dth:.2e}"
+                "f32 vs f64, {name}, {which}, {order:?}: max |dp_hat_A| = {dp:.3} Pa, max rel |dtheta_hat| = {dth:.2e}, after {F32_SETTLED_AFTER} s {dth_settled:.2e}"
             );
-            let (p_bound, theta_bound) = if which == "paper" {
-                (F32_P_A_BOUND, F32_THETA_BOUND)
+            let (p_bound, theta_bound, settled_bound) = if which == "paper" {
+                (F32_P_A_BOUND, F32_THETA_BOUND, F32_THETA_BOUND)
             } else {
-                (F32_P_A_BOUND_LEAST_SQUARES, F32_THETA_BOUND_LEAST_SQUARES)
+                (F32_P_A_BOUND_LEAST_SQUARES, F32_THETA_BOUND_LEAST_SQUARES, F32_THETA_BOUND_SETTLED)
             };
-            if !(dp < p_bound && dth < theta_bound) {
-                failed.push(format!("{name} {which} {order:?}: {dp} Pa {dth}"));
+            if !(dp < p_bound && dth < theta_bound && dth_settled < settled_bound) {
+                failed.push(format!("{name} {which} {order:?}: {dp} Pa {dth} {dth_settled}"));
             }
         }
     }

@@ -51,9 +51,13 @@
 //! -L S)` and `Y = L(A_A p_A,open - A_B p_hat_B - A_0 P_0) - M L d2y/dt2` is solved by recursive
 //! least squares with forgetting (each variance grows at `1 / memory` between the data,
 //! up to its initial value: a direction the data do not excite regains at most its prior
-//! uncertainty, so the gain cannot wind up during a long standstill), each estimate
-//! projected onto its interval. The estimates replace (19)-(20) and the Coulomb law; the observer's
-//! injections and everything else stay as configured.
+//! uncertainty, so the gain cannot wind up during a long standstill). The recursion is
+//! unconstrained; what the observer is given is its nearest point within the parameters'
+//! intervals in the metric of the information (a parameter past its bound held there, the
+//! others refitted). Holding a parameter at a bound inside the recursion loses what the
+//! held steps carried, and a start-up that crossed the bounds could leave every estimate
+//! on one (docs/accuracy.md). The estimates replace (19)-(20) and the Coulomb law; the
+//! observer's injections and everything else stay as configured.
 //!
 //! # The exhaust conductance
 //!
@@ -516,8 +520,9 @@ impl<T: Real> Regression<T> {
         zero == T::ZERO
     }
 
-    /// The estimates `(theta_1, theta_2, D, F, s_ex)`, SI.
-    pub(crate) fn estimates(&self, c: &RegressionConstants<T>) -> [T; EST] {
+    /// The unconstrained estimates `(theta_1, theta_2, D, F, s_ex)`, SI.
+    #[cfg(test)]
+    fn estimates(&self, c: &RegressionConstants<T>) -> [T; EST] {
         core::array::from_fn(|i| self.x.get(i).copied().unwrap_or(T::ZERO) * c.scale.get(i).copied().unwrap_or(T::ONE))
     }
 
@@ -658,14 +663,15 @@ impl<T: Real> Regression<T> {
     }
 
     /// One accepted sample: filter the terms of (1) and, once warm and if `adapt`, update the
-    /// estimates. Returns the estimates `(theta_1, theta_2, D, F, s_ex)`, SI.
+    /// estimates. Returns the estimates `(theta_1, theta_2, D, F, s_ex)` within their
+    /// intervals, SI, if they moved ([`Regression::rls`]).
     pub(crate) fn update(
         &mut self,
         c: &RegressionConstants<T>,
         model: &Model<T>,
         input: RegressionInput<T>,
         adapt: bool,
-    ) -> [T; EST] {
+    ) -> Option<[T; EST]> {
         let p = model.params();
         let p_a = model.pressure_a(self.m_open, input.y);
         let f_open = model.pressure_force(p_a, input.p_b);
@@ -737,9 +743,9 @@ impl<T: Real> Regression<T> {
                     target -= psi_i * x_i;
                 }
             }
-            self.rls(c, used, target);
+            return self.rls(c, used, target);
         }
-        self.estimates(c)
+        None
     }
 
     /// Recursive least squares in information form on `target = psi^T x` (module docs):
@@ -753,7 +759,9 @@ impl<T: Real> Regression<T> {
     /// estimate: in a direction the data stop exciting the information falls back to `R_0`
     /// (the gain never exceeds the initial one) and the estimate stays where it is. A
     /// parameter that is not estimated has a zero regressor: its estimate never moves.
-    fn rls(&mut self, c: &RegressionConstants<T>, psi: [T; EST], target: T) {
+    /// Returns the estimates within their intervals ([`Regression::projected`]), SI; `None`
+    /// (nothing changed) if the information is not positive definite.
+    fn rls(&mut self, c: &RegressionConstants<T>, psi: [T; EST], target: T) -> Option<[T; EST]> {
         let inv_r = T::ONE / c.r;
         let keep = T::ONE - c.lambda;
         // The upper triangle, mirrored (the same numbers as the full loop: the update is
@@ -771,71 +779,174 @@ impl<T: Real> Regression<T> {
                 }
             }
         }
-        // The step x + R^-1 psi e / r within the intervals: a parameter the step would carry
-        // past its bound stops there and the others take the step of the least-squares
-        // problem with it held (the step restricted to the free parameters, at most one
-        // parameter held per pass), so that a bound never passes the correction on through
-        // the couplings of R. The restricted steps come from the one factor of R: holding
-        // parameter i takes `g u_i / g_i` off the step, with `g` the column i of the inverse
-        // of R restricted to the parameters still free (the inverse's Schur complement:
-        // `G' = G - g g^T / g_i` per parameter held).
+        // The step of the unconstrained least squares: the estimate stays the minimiser of
+        // the cost whatever the intervals, so that a start-up that carries it outside (the
+        // first strokes carry little information) is undone by the data that follow, as if
+        // the intervals were not there. Kept within ten widths of the intervals either side,
+        // a guard that data within the model's range never reach.
         let error = (target - dot(&psi, &self.x)) * inv_r;
-        let Some(l) = cholesky(&self.p) else { return };
-        let mut u = solve_factored(&l, psi);
-        let mut free = [true; EST];
-        // `g / sqrt(g_i)` of each parameter held so far, in the order held.
-        let mut held = [[T::ZERO; EST]; EST];
-        for pass in 0..EST {
-            let mut bound_hit = None;
-            for (i, (((x, ui), (lo, hi)), s)) in
-                self.x.iter().zip(u).zip(c.lo.iter().zip(c.hi)).zip(c.scale).enumerate()
-            {
-                let next = *x + ui * error;
-                if free.get(i).copied().unwrap_or(false) {
-                    if next < *lo / s {
-                        bound_hit = Some((i, *lo / s));
-                        break;
-                    }
-                    if next > hi / s {
-                        bound_hit = Some((i, hi / s));
-                        break;
-                    }
-                }
-            }
-            let Some((i, bound)) = bound_hit else {
-                for (x, ui) in self.x.iter_mut().zip(u) {
-                    *x += ui * error;
-                }
-                return;
-            };
-            // It stops at the bound it would cross, and is held there for this step.
-            if let (Some(x), Some(f)) = (self.x.get_mut(i), free.get_mut(i)) {
-                *x = bound;
-                *f = false;
-            }
-            // g: column i of the inverse, less what the parameters held before took.
-            let e_i: [T; EST] = core::array::from_fn(|k| if k == i { T::ONE } else { T::ZERO });
-            let mut g = solve_factored(&l, e_i);
-            for h in held.iter().take(pass) {
-                let h_i = h.get(i).copied().unwrap_or(T::ZERO);
-                for (gk, hk) in g.iter_mut().zip(h) {
-                    *gk -= *hk * h_i;
-                }
-            }
-            let g_i = g.get(i).copied().unwrap_or(T::ZERO);
-            if !(g_i > T::ZERO) {
-                return;
-            }
-            let ratio = u.get(i).copied().unwrap_or(T::ZERO) / g_i;
-            for ((uk, gk), on) in u.iter_mut().zip(g).zip(free) {
-                *uk = if on { *uk - gk * ratio } else { T::ZERO };
-            }
-            let norm = T::ONE / g_i.sqrt();
-            if let Some(h) = held.get_mut(pass) {
-                *h = g.map(|gk| gk * norm);
+        let l = cholesky(&self.p)?;
+        let u = solve_factored(&l, psi);
+        for (((x, ui), (lo, hi)), (s, on)) in
+            self.x.iter_mut().zip(u).zip(c.lo.iter().zip(c.hi)).zip(c.scale.iter().zip(c.active))
+        {
+            if on {
+                let width = T::from_f64(10.0) * (hi - *lo);
+                *x = (*x + ui * error).limit((*lo - width) / *s, (hi + width) / *s);
             }
         }
+        Some(self.projected(c))
     }
+
+    /// The estimates within their intervals, SI: the point of the box nearest to the
+    /// unconstrained estimate `x_u` in the metric of the information `R`, the minimiser of
+    /// `(x - x_u)^T R (x - x_u)` over the box (the least-squares cost restricted to the
+    /// intervals), so that what a bound keeps a parameter from carrying goes to the
+    /// parameters coupled with it. A primal active-set method: from `x_u` clipped, each pass
+    /// solves the problem with the parameters held at their bounds fixed (`R_ff (x_f - x_uf)
+    /// = -R_fh (x_h - x_uh)`), steps towards that solution as far as the box allows and holds
+    /// the parameter that stops it; once the restricted solution lies inside the box, a held
+    /// parameter whose bound pulls the wrong way (the cost's gradient `R (x - x_u)` points
+    /// into the box) is freed again. The minimiser is unique and depends continuously on
+    /// `x_u` and `R`, so f32 and f64 agree to their rounding (a greedy choice of which bound
+    /// to hold does not: it jumps between answers). Every pass lowers the cost and keeps the
+    /// point in the box, so a cut-off after [`PROJECTION_PASSES`] still gives a point of the
+    /// box. A parameter that is not estimated is as it started.
+    fn projected(&self, c: &RegressionConstants<T>) -> [T; EST] {
+        let get = |a: &[T; EST], i: usize| a.get(i).copied().unwrap_or(T::ZERO);
+        let xu = self.x;
+        let lo: [T; EST] = core::array::from_fn(|i| get(&c.lo, i) / c.scale.get(i).copied().unwrap_or(T::ONE));
+        let hi: [T; EST] = core::array::from_fn(|i| get(&c.hi, i) / c.scale.get(i).copied().unwrap_or(T::ONE));
+        let mut x = xu;
+        let mut hold = [Hold::Fixed; EST];
+        let mut outside = false;
+        for ((((h, xi), l), u), on) in hold.iter_mut().zip(x.iter_mut()).zip(lo).zip(hi).zip(c.active) {
+            if !on {
+                continue;
+            }
+            *h = if *xi < l {
+                *xi = l;
+                outside = true;
+                Hold::Lower
+            } else if *xi > u {
+                *xi = u;
+                outside = true;
+                Hold::Upper
+            } else {
+                Hold::Free
+            };
+        }
+        for _ in 0..if outside { PROJECTION_PASSES } else { 0 } {
+            let free = hold.map(|h| h == Hold::Free);
+            let Some(y) = restricted_minimiser(&self.p, &xu, &x, &free) else { break };
+            // As far towards y as the box allows; the parameter that stops the step is held.
+            let mut step = T::ONE;
+            let mut stop = None;
+            for (i, ((((xi, yi), l), u), f)) in x.iter().zip(y).zip(lo).zip(hi).zip(free).enumerate() {
+                let d = yi - *xi;
+                if f && yi < l && d < T::ZERO && (l - *xi) / d < step {
+                    step = ((l - *xi) / d).max(T::ZERO);
+                    stop = Some((i, l, Hold::Lower));
+                } else if f && yi > u && d > T::ZERO && (u - *xi) / d < step {
+                    step = ((u - *xi) / d).max(T::ZERO);
+                    stop = Some((i, u, Hold::Upper));
+                }
+            }
+            for ((xi, yi), f) in x.iter_mut().zip(y).zip(free) {
+                if f {
+                    *xi += step * (yi - *xi);
+                }
+            }
+            if let Some((i, bound, h)) = stop {
+                if let (Some(xi), Some(hi_)) = (x.get_mut(i), hold.get_mut(i)) {
+                    *xi = bound;
+                    *hi_ = h;
+                }
+                continue;
+            }
+            // The restricted minimiser is in the box: free the held parameter whose bound
+            // pulls hardest the wrong way, or stop if none does.
+            let d: [T; EST] = core::array::from_fn(|i| get(&x, i) - get(&xu, i));
+            let mut worst = None;
+            let mut most = T::ZERO;
+            for (i, (row, h)) in self.p.iter().zip(hold).enumerate() {
+                let grad = dot(row, &d);
+                let pull = match h {
+                    Hold::Lower => -grad,
+                    Hold::Upper => grad,
+                    Hold::Free | Hold::Fixed => T::ZERO,
+                };
+                if pull > most {
+                    most = pull;
+                    worst = Some(i);
+                }
+            }
+            let Some(i) = worst else { break };
+            if let Some(h) = hold.get_mut(i) {
+                *h = Hold::Free;
+            }
+        }
+        // Each within its interval (the passes leave at most rounding outside), in SI units.
+        core::array::from_fn(|i| {
+            let v = get(&x, i) * c.scale.get(i).copied().unwrap_or(T::ONE);
+            if c.active.get(i).copied().unwrap_or(false) {
+                v.limit(get(&c.lo, i), get(&c.hi, i))
+            } else {
+                v
+            }
+        })
+    }
+}
+
+/// Passes of the projection onto the intervals at most: each holds or frees one parameter,
+/// and the minimiser over a box of five is reached in at most a few (three times as many is
+/// a cut-off that data within the model's range do not reach).
+const PROJECTION_PASSES: usize = 3 * EST;
+
+/// How the projection treats a parameter: free, held at a bound, or not estimated (fixed
+/// where it is).
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Hold {
+    Free,
+    Lower,
+    Upper,
+    Fixed,
+}
+
+/// The minimiser of `(x - x_u)^T R (x - x_u)` over the parameters `free`, the others fixed
+/// at `x`: `R_ff (x_f - x_uf) = -R_fh (x_h - x_uh)`, solved with the fixed rows and columns
+/// of `R` replaced by the identity's. `None` if `R_ff` is not positive definite.
+fn restricted_minimiser<T: Real>(
+    r: &[[T; EST]; EST],
+    xu: &[T; EST],
+    x: &[T; EST],
+    free: &[bool; EST],
+) -> Option<[T; EST]> {
+    let get = |a: &[T; EST], i: usize| a.get(i).copied().unwrap_or(T::ZERO);
+    let is_free = |i: usize| free.get(i).copied().unwrap_or(false);
+    let at = |i: usize, j: usize| r.get(i).and_then(|row| row.get(j)).copied().unwrap_or(T::ZERO);
+    let m: [[T; EST]; EST] = core::array::from_fn(|i| {
+        core::array::from_fn(|j| {
+            if is_free(i) && is_free(j) {
+                at(i, j)
+            } else if i == j {
+                T::ONE
+            } else {
+                T::ZERO
+            }
+        })
+    });
+    let v: [T; EST] = core::array::from_fn(|i| {
+        let mut s = T::ZERO;
+        if is_free(i) {
+            for j in (0..EST).filter(|&j| !is_free(j)) {
+                s -= at(i, j) * (get(x, j) - get(xu, j));
+            }
+        }
+        s
+    });
+    let d = solve_factored(&cholesky(&m)?, v);
+    Some(core::array::from_fn(|i| if is_free(i) { get(xu, i) + get(&d, i) } else { get(x, i) }))
 }
 
 /// The Cholesky factor `L` of a symmetric positive definite `R` (`R = L L^T`); `None` if
@@ -1275,34 +1386,44 @@ mod tests {
     }
 
     #[test]
-    fn a_step_past_a_bound_stops_there_by_hand() {
+    fn a_step_past_a_bound_is_taken_and_only_the_estimate_reported_stops_there_by_hand() {
         // The box of `constants`: theta in [0.01, 100], D in [1, 1e5] N s/m (0.001 to 100 in
         // regression units of 1000 N s/m). One step each, from the prior information.
         let ls = LeastSquares { residual: 1.0, ..LeastSquares::default() };
         let c = constants(&ls);
         let start = [4.0, 5.0, 2000.0, 300.0];
-        // D alone, carried far above its bound: it stops at 1e5 N s/m, nothing else moves.
+        // D alone, carried above its bound to 152 in regression units (an error of 150 R_DD,
+        // R_DD = 1 + 1 / 25): the least squares take the step, the estimate reported stops
+        // at 1e5 N s/m and nothing else moves.
         let mut reg = Regression::new(&c, start, 0.0, 0.0);
-        reg.rls(&c, [0.0, 0.0, 1.0, 0.0, 0.0], 1e6);
-        assert_eq!(reg.estimates(&c), [4.0, 5.0, 1e5, 300.0, 0.0]);
-        // theta_2 alone, carried below its bound: it stops at 0.01.
+        let r_dd = c.p0[2] + 1.0;
+        let out = reg.rls(&c, [0.0, 0.0, 1.0, 0.0, 0.0], 2.0 + 150.0 * r_dd).unwrap();
+        assert_eq!(out, [4.0, 5.0, 1e5, 300.0, 0.0]);
+        assert!((reg.x[2] - 152.0).abs() < 1e-9, "{:?}", reg.x);
+        // The next datum back inside: the estimate reported follows the least squares in.
+        let x = reg.x[2];
+        let back = reg.rls(&c, [0.0, 0.0, 1.0, 0.0, 0.0], 0.0).unwrap();
+        assert!(reg.x[2] < x && back[2] == reg.x[2] * 1000.0, "{back:?} {:?}", reg.x);
+        // Carried far beyond: the least squares stop at the guard, ten widths of the
+        // interval below it.
         let mut reg = Regression::new(&c, start, 0.0, 0.0);
-        reg.rls(&c, [0.0, 1.0, 0.0, 0.0, 0.0], -1e6);
-        assert_eq!(reg.estimates(&c), [4.0, 0.01, 2000.0, 300.0, 0.0]);
+        let out = reg.rls(&c, [0.0, 1.0, 0.0, 0.0, 0.0], -1e9).unwrap();
+        assert_eq!(out, [4.0, 0.01, 2000.0, 300.0, 0.0]);
+        assert_eq!(reg.x[1], 0.01 - 10.0 * (100.0 - 0.01));
         // theta_1 and theta_2 together (theta_2's prior 0.5, so that it cannot take the whole
-        // error): the full step carries theta_1 to about 200, so it stops at 100, and theta_2
-        // takes the step of the problem with theta_1 held, b e / (r R_22) with the error of
-        // the full step, about 45.
+        // error): the full step carries theta_1 to about 200 and theta_2 to about 5.5; the
+        // estimate reported holds theta_1 at 100 and gives theta_2 what the information's
+        // coupling says it takes of theta_1's excess, R_12 / R_22 of it.
         let c = constants(&LeastSquares { prior: [10.0, 0.5, 5000.0, 300.0], ..ls });
         let mut reg = Regression::new(&c, start, 0.0, 0.0);
         let (a, b, target) = (1.0, 1.0, 209.0);
-        let e = target - (a * 4.0 + b * 5.0);
-        reg.rls(&c, [a, b, 0.0, 0.0, 0.0], target);
-        let r22 = c.lambda * c.p0[1] + (1.0 - c.lambda) * c.p0[1] + b * b;
-        assert_eq!(reg.x[0], 100.0);
-        let want = 5.0 + b * e / r22;
-        assert!((reg.x[1] - want).abs() < 1e-9 * want, "{} against {want}", reg.x[1]);
-        assert_eq!([reg.x[2], reg.x[3], reg.x[4]], [2.0, 3.0, 0.0]);
+        let out = reg.rls(&c, [a, b, 0.0, 0.0, 0.0], target).unwrap();
+        let (r12, r22) = (a * b, c.p0[1] + b * b);
+        assert!(reg.x[0] > 150.0, "{:?}", reg.x);
+        assert_eq!(out[0], 100.0);
+        let want = reg.x[1] + r12 / r22 * (reg.x[0] - 100.0);
+        assert!((out[1] - want).abs() < 1e-9 * want, "{} against {want}", out[1]);
+        assert_eq!([out[2], out[3], out[4]], [2000.0, 300.0, 0.0]);
     }
 
     #[test]
@@ -1336,74 +1457,89 @@ mod tests {
 
     #[test]
     #[allow(clippy::needless_range_loop)] // the by-hand solve reads as the docs write it
-    fn the_held_steps_equal_the_restricted_solves() {
-        // The active set from the one factor (rls) against the restricted problems solved
-        // afresh, pass by pass as the module docs state them: R with the held rows and
-        // columns replaced by the identity's, their regressors 0. Random information
-        // matrices, regressors and targets that carry several parameters past their bounds.
-        let ls = LeastSquares { residual: 1.0, ..LeastSquares::default() };
+    fn the_estimate_reported_is_the_minimiser_over_the_box() {
+        // The projection against an exhaustive search: every way of holding the parameters
+        // (free, at the lower bound, at the upper bound: 3^5 of them) solved afresh as a
+        // restricted problem (the free ones minimise (x - x_u)^T R (x - x_u) with the held
+        // ones at their bounds: R_ff (x_f - x_uf) = -R_fh (x_h - x_uh)); the minimiser over
+        // the box is the feasible one of least cost. Random information matrices, some
+        // nearly singular, and unconstrained estimates with several parameters outside
+        // their intervals at once.
+        let ls = LeastSquares { residual: 1.0, exhaust_prior: 0.1, ..LeastSquares::default() };
         let c = constants(&ls);
         let mut rng = Rng::new(17, 3);
-        let mut held_most = 0;
+        let (mut held_most, mut freed_some) = (0, false);
+        let (lo, hi): ([f64; EST], [f64; EST]) =
+            (core::array::from_fn(|i| c.lo[i] / c.scale[i]), core::array::from_fn(|i| c.hi[i] / c.scale[i]));
+        let cost = |r: &[[f64; EST]; EST], x: &[f64; EST], xu: &[f64; EST]| {
+            let d: [f64; EST] = core::array::from_fn(|i| x[i] - xu[i]);
+            (0..EST).map(|i| (0..EST).map(|j| d[i] * r[i][j] * d[j]).sum::<f64>()).sum::<f64>()
+        };
         for case in 0..300 {
             let a: [[f64; EST]; EST] = core::array::from_fn(|_| core::array::from_fn(|_| rng.normal()));
-            let p: [[f64; EST]; EST] = core::array::from_fn(|i| {
-                core::array::from_fn(|j| {
-                    (0..EST).map(|k| a[i][k] * a[j][k]).sum::<f64>() + if i == j { 0.5 } else { 0.0 }
-                })
-            });
-            let psi: [f64; EST] = core::array::from_fn(|_| rng.normal());
-            let target = 400.0 * rng.normal();
-            let mut reg = Regression::new(&c, [4.0, 5.0, 2000.0, 300.0], 0.0, 0.0);
-            reg.p = p;
-            // The information after the update, as rls forms it.
+            let ridge = if case % 3 == 0 { 1e-3 } else { 0.5 };
             let r: [[f64; EST]; EST] = core::array::from_fn(|i| {
                 core::array::from_fn(|j| {
-                    let floor = if i == j { c.p0[i] } else { 0.0 };
-                    c.lambda * p[i][j] + (1.0 - c.lambda) * floor + psi[i] * psi[j]
+                    (0..EST).map(|k| a[i][k] * a[j][k]).sum::<f64>() + if i == j { ridge } else { 0.0 }
                 })
             });
-            let error = target - dot(&psi, &reg.x);
-            let (lo, hi): ([f64; EST], [f64; EST]) =
-                (core::array::from_fn(|i| c.lo[i] / c.scale[i]), core::array::from_fn(|i| c.hi[i] / c.scale[i]));
-            let mut x = reg.x;
-            let mut free = [true; EST];
-            let mut held = 0;
-            loop {
+            // Each parameter inside, below or above its interval.
+            let xu: [f64; EST] = core::array::from_fn(|i| {
+                let w = hi[i] - lo[i];
+                lo[i] + w * (0.5 + 0.9 * rng.normal())
+            });
+            let mut best: Option<([f64; EST], f64, usize)> = None;
+            for code in 0..3usize.pow(EST as u32) {
+                let how: [usize; EST] = core::array::from_fn(|i| code / 3usize.pow(i as u32) % 3);
+                let mut x = xu;
                 let mut rr = r;
-                let mut v = psi;
-                for i in (0..EST).filter(|&i| !free[i]) {
-                    for j in 0..EST {
-                        rr[i][j] = if i == j { 1.0 } else { 0.0 };
-                        rr[j][i] = if i == j { 1.0 } else { 0.0 };
-                    }
-                    v[i] = 0.0;
+                let mut v = [0.0; EST];
+                for h in (0..EST).filter(|&h| how[h] != 0) {
+                    x[h] = if how[h] == 1 { lo[h] } else { hi[h] };
                 }
-                let u = solve_spd(&rr, v).unwrap();
-                let hit = (0..EST).find(|&i| free[i] && !(lo[i]..=hi[i]).contains(&(x[i] + u[i] * error)));
-                match hit {
-                    None => {
-                        for i in 0..EST {
-                            x[i] += u[i] * error;
-                        }
-                        break;
+                for k in (0..EST).filter(|&k| how[k] == 0) {
+                    v[k] = -(0..EST).filter(|&h| how[h] != 0).map(|h| r[k][h] * (x[h] - xu[h])).sum::<f64>();
+                }
+                for h in (0..EST).filter(|&h| how[h] != 0) {
+                    for j in 0..EST {
+                        rr[h][j] = if h == j { 1.0 } else { 0.0 };
+                        rr[j][h] = if h == j { 1.0 } else { 0.0 };
                     }
-                    Some(i) => {
-                        x[i] = if x[i] + u[i] * error < lo[i] { lo[i] } else { hi[i] };
-                        free[i] = false;
-                        held += 1;
-                    }
+                }
+                let d = solve_spd(&rr, v).unwrap();
+                for k in (0..EST).filter(|&k| how[k] == 0) {
+                    x[k] = xu[k] + d[k];
+                }
+                let inside = (0..EST).all(|i| x[i] >= lo[i] - 1e-12 * hi[i].abs() && x[i] <= hi[i] * (1.0 + 1e-12));
+                let f = cost(&r, &x, &xu);
+                if inside && best.is_none_or(|(_, b, _)| f < b) {
+                    best = Some((x, f, how.iter().filter(|&&h| h != 0).count()));
                 }
             }
+            let (want, want_cost, held) = best.unwrap();
             held_most = held_most.max(held);
-            reg.rls(&c, psi, target);
+            let outside = (0..EST).filter(|&i| !(lo[i]..=hi[i]).contains(&xu[i])).count();
+            freed_some |= held < outside;
+            let mut reg = Regression::new(&c, [4.0, 5.0, 2000.0, 300.0], 0.0, 0.0);
+            reg.x = xu;
+            reg.p = r;
+            let out = reg.projected(&c);
+            let got: [f64; EST] = core::array::from_fn(|i| out[i] / c.scale[i]);
+            let got_cost = cost(&r, &got, &xu);
+            assert!(
+                got_cost <= want_cost * (1.0 + 1e-9) + 1e-12,
+                "case {case}: cost {got_cost} against {want_cost}, {got:?} against {want:?}"
+            );
             for i in 0..EST {
-                let tol = 1e-9 * x[i].abs().max(1.0);
-                assert!((reg.x[i] - x[i]).abs() <= tol, "case {case}, parameter {i}: {:?} against {x:?}", reg.x);
+                assert!(got[i] >= lo[i] && got[i] <= hi[i], "case {case}, parameter {i}: {got:?}");
+                let tol = 1e-7 * (hi[i] - lo[i]);
+                assert!((got[i] - want[i]).abs() <= tol, "case {case}, parameter {i}: {got:?} against {want:?}");
             }
         }
-        // The cases held up to several parameters at once.
+        // The cases held up to several parameters at once, and some where a parameter that
+        // started outside its interval ends inside it (a greedy hold would keep it).
         assert!(held_most >= 3, "{held_most}");
+        assert!(freed_some);
     }
 
     #[test]
@@ -1441,22 +1577,66 @@ mod tests {
 
     #[test]
     fn a_bound_holds_its_parameter_and_the_others_take_the_constrained_solution() {
-        // Data from x = (150, 2, 1, 1) (theta_1 far above its box of [0.01, 100]) with a
-        // regressor that couples theta_1 to theta_2: theta_1 stops at 100 and theta_2 fits
-        // what theta_1 cannot carry, instead of running away.
+        // Data from x = (150, 2, 1, 1, 1) (theta_1 far above its box of [0.01, 100]) with a
+        // regressor that couples theta_1 to theta_2: the least squares find theta_1 = 150, the
+        // estimate reported holds it at 100 and theta_2 fits what theta_1 cannot carry.
         let ls = LeastSquares { residual: 1.0, ..LeastSquares::default() };
         let c = constants(&ls);
         let mut reg = Regression::new(&c, [10.0, 10.0, 1000.0, 100.0], 0.0, 0.0);
         let mut rng = Rng::new(9, 2);
+        let mut out = None;
         for _ in 0..20_000 {
             let a = rng.normal();
             let psi = [a, a + 0.1 * rng.normal(), rng.normal(), rng.normal(), rng.normal()];
             let target = psi[0] * 150.0 + psi[1] * 2.0 + psi[2] + psi[3] + psi[4];
-            reg.rls(&c, psi, target);
+            out = reg.rls(&c, psi, target);
         }
-        assert_eq!(reg.x[0], 100.0);
-        assert!(reg.x[1] > 40.0 && reg.x[1] < 60.0, "{:?}", reg.x);
-        assert!(reg.x.iter().all(|x| x.is_finite()));
+        let out = out.unwrap();
+        assert!((reg.x[0] - 150.0).abs() < 0.05, "{:?}", reg.x);
+        assert_eq!(out[0], 100.0);
+        assert!(out[1] > 40.0 && out[1] < 60.0, "{out:?}");
+    }
+
+    #[test]
+    fn the_estimate_is_the_batch_least_squares_whatever_the_bounds_crossed_on_the_way() {
+        // A start-up that carries every estimate outside its interval (the first strokes: few,
+        // ill-conditioned data), then data within: the recursion stays the batch least squares
+        // with the prior at the start, x = (R_0 + sum psi psi^T)^-1 (R_0 x_0 + sum psi t) (a
+        // day's memory: no forgetting to speak of), and the estimate reported, within the
+        // intervals, is that solution once it is inside them. Holding a parameter at its bound in the recursion (what these
+        // least squares did before) loses the start-up's information for good.
+        let ls = LeastSquares { residual: 1.0, memory: 86_400.0, exhaust_prior: 0.1, ..LeastSquares::default() };
+        let c = constants(&ls);
+        let x0 = [10.0, 10.0, 50.0, 300.0];
+        let mut reg = Regression::new(&c, x0, 0.0, 0.0);
+        let start = reg.x;
+        let mut rng = Rng::new(21, 4);
+        let mut info = reg.p;
+        let mut rhs: [f64; EST] = core::array::from_fn(|i| c.p0[i] * start[i]);
+        let away = [130.0, -30.0, 110.0, 0.0, 25.0];
+        let truth = [4.2, 5.3, 1.9, 3.1, 2.5];
+        let mut outside = 0;
+        let mut out = [0.0; EST];
+        for k in 0..3000 {
+            let psi: [f64; EST] = core::array::from_fn(|_| rng.normal());
+            let target = dot(&psi, if k < 20 { &away } else { &truth });
+            out = reg.rls(&c, psi, target).unwrap();
+            if k < 20 && (0..EST).all(|i| out[i] == c.lo[i] || out[i] == c.hi[i]) {
+                outside += 1;
+            }
+            for i in 0..EST {
+                rhs[i] += psi[i] * target;
+                for j in 0..EST {
+                    info[i][j] += psi[i] * psi[j];
+                }
+            }
+        }
+        assert!(outside > 0, "the start-up never carried every estimate outside");
+        let batch = solve_spd(&info, rhs).unwrap();
+        for i in 0..EST {
+            assert!((reg.x[i] - batch[i]).abs() < 1e-4 * batch[i].abs().max(1.0), "{:?} against {batch:?}", reg.x);
+            assert!((out[i] - batch[i] * c.scale[i]).abs() < 1e-4 * c.scale[i], "{out:?}");
+        }
     }
 
     #[test]

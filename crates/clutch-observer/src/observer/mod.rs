@@ -225,12 +225,13 @@ impl<T: Real> Observer<T> {
                 if let Some(c) = &self.scheme.regression {
                     // Least squares: the force balance of this sample, then the estimates.
                     let input = RegressionInput { y, p_b: self.model.pressure_b(x.m_hat_b.get(), y) };
-                    let [t1, t2, d, f, s] = self.state.regression.update(c, &self.model, input, adapt);
-                    x.theta_hat[0].set(t1);
-                    x.theta_hat[1].set(t2);
-                    x.d_hat.set(d);
-                    x.f_hat.set(f);
-                    x.c_scale[1].set(T::ONE + s);
+                    if let Some([t1, t2, d, f, s]) = self.state.regression.update(c, &self.model, input, adapt) {
+                        x.theta_hat[0].set(t1);
+                        x.theta_hat[1].set(t2);
+                        x.d_hat.set(d);
+                        x.f_hat.set(f);
+                        x.c_scale[1].set(T::ONE + s);
+                    }
                 }
                 (adapt, y)
             }
