@@ -240,19 +240,20 @@ const MISMATCH_MEAN_BOUND: f64 = 12.0e3;
 /// follows the excitation: their bound on theta_hat is looser (see the measurement below).
 const F32_P_A_BOUND: f64 = 100.0;
 const F32_THETA_BOUND: f64 = 1e-4;
-/// The default's bounds, Pa and relative: measured 24 Pa (full order, `clean`), 648 Pa
-/// (reduced order, `realistic`) and 8.2e-2 (reduced order, `clean`, at 1.6 s), over the
-/// whole run; after the first 5 s, 1.0e-3 (reduced order, `clean`). The least squares solve
-/// a 5x5 system each sample whose conditioning follows the excitation: in the first strokes,
+/// The default's bounds over the whole run, Pa and absolute in theta: measured 3398 Pa and
+/// 0.14 (reduced order, `clean`, at 2.16 s and 1.83 s). The least squares solve a 5x5
+/// system each sample whose conditioning follows the excitation: in the first strokes,
 /// which carry little information, f32 rounding moves the unconstrained solution most (on
-/// `clean` it passes theta_1 through 0.9 on its way to 4, where a relative error is large),
-/// and the reduced order's p_hat_A follows theta_hat through the force balance; the full
-/// order's y_hat does not pass it on. Once the data outweigh the prior the two agree.
-/// (A greedy projection onto the intervals, holding whichever bound was crossed first, put
-/// f32 and f64 on different bounds for 17 ms at 1.81 s of `clean`: 0.996.)
-const F32_P_A_BOUND_LEAST_SQUARES: f64 = 1.5e3;
-const F32_THETA_BOUND_LEAST_SQUARES: f64 = 0.15;
-/// The default's bound on theta_hat after the start-up, relative.
+/// `clean` it carries theta_1 below its bound for 0.35 s and through 0.8 on its way back to
+/// 4, where the two differ by 0.13), and the reduced order's p_hat_A follows theta_hat
+/// through the force balance; the full order's y_hat does not pass it on (24 Pa). A
+/// relative measure of theta means nothing where theta_1 passes near zero.
+const F32_P_A_BOUND_LEAST_SQUARES: f64 = 5e3;
+const F32_THETA_ABS_BOUND_LEAST_SQUARES: f64 = 0.25;
+/// The default's bounds after the start-up, Pa and relative: measured 648 Pa (reduced
+/// order, `realistic`) and 1.0e-3 (reduced order, `clean`). Once the data outweigh the
+/// prior the two agree.
+const F32_P_A_BOUND_SETTLED: f64 = 1.5e3;
 const F32_THETA_BOUND_SETTLED: f64 = 3e-3;
 /// When the start-up is over, s.
 const F32_SETTLED_AFTER: f64 = 5.0;
@@ -271,30 +272,40 @@ fn f32_observer_tracks_f64() {
             let mut a = Observer::new(cfg, sample(&samples[0])).unwrap();
             let mut b = Observer::new(cfg.cast::<f32>(), sample32(&samples[0])).unwrap();
             let which = if base == Config::paper() { "paper" } else { "default" };
-            let (mut dp, mut dth, mut dth_settled) = (0.0f64, 0.0f64, 0.0f64);
+            let (mut dp, mut dth, mut dth_abs) = (0.0f64, 0.0f64, 0.0f64);
+            let (mut dp_settled, mut dth_settled) = (0.0f64, 0.0f64);
             for s in &samples[1..] {
                 let (x, y) = (a.update(&sample(s)), b.update(&sample32(s)));
-                dp = dp.max((x.p_hat_a - f64::from(y.p_hat_a)).abs());
+                let p = (x.p_hat_a - f64::from(y.p_hat_a)).abs();
+                dp = dp.max(p);
                 for i in 0..2 {
-                    let d = ((x.theta_hat[i] - f64::from(y.theta_hat[i])) / x.theta_hat[i]).abs();
-                    dth = dth.max(d);
+                    let d = (x.theta_hat[i] - f64::from(y.theta_hat[i])).abs();
+                    dth_abs = dth_abs.max(d);
+                    dth = dth.max(d / x.theta_hat[i]);
                     if s.t > F32_SETTLED_AFTER {
-                        dth_settled = dth_settled.max(d);
+                        dth_settled = dth_settled.max(d / x.theta_hat[i]);
                     }
+                }
+                if s.t > F32_SETTLED_AFTER {
+                    dp_settled = dp_settled.max(p);
                 }
                 assert_eq!(x.adapting, y.adapting, "gating decision differs at t = {}", s.t);
                 assert_eq!(x.status, y.status, "sample decided differently at t = {}", s.t);
             }
             println!(
-                "f32 vs f64, {name}, {which}, {order:?}: max |dp_hat_A| = {dp:.3} Pa, max rel |dtheta_hat| = {dth:.2e}, after {F32_SETTLED_AFTER} s {dth_settled:.2e}"
+                "f32 vs f64, {name}, {which}, {order:?}: max |dp_hat_A| = {dp:.3} Pa, max |dtheta_hat| = {dth_abs:.2e} \
+                 ({dth:.2e} relative); after {F32_SETTLED_AFTER} s {dp_settled:.3} Pa, {dth_settled:.2e} relative"
             );
-            let (p_bound, theta_bound, settled_bound) = if which == "paper" {
-                (F32_P_A_BOUND, F32_THETA_BOUND, F32_THETA_BOUND)
+            let ok = if which == "paper" {
+                dp < F32_P_A_BOUND && dth < F32_THETA_BOUND
             } else {
-                (F32_P_A_BOUND_LEAST_SQUARES, F32_THETA_BOUND_LEAST_SQUARES, F32_THETA_BOUND_SETTLED)
+                dp < F32_P_A_BOUND_LEAST_SQUARES
+                    && dth_abs < F32_THETA_ABS_BOUND_LEAST_SQUARES
+                    && dp_settled < F32_P_A_BOUND_SETTLED
+                    && dth_settled < F32_THETA_BOUND_SETTLED
             };
-            if !(dp < p_bound && dth < theta_bound && dth_settled < settled_bound) {
-                failed.push(format!("{name} {which} {order:?}: {dp} Pa {dth} {dth_settled}"));
+            if !ok {
+                failed.push(format!("{name} {which} {order:?}: {dp} Pa {dth_abs} {dp_settled} Pa {dth_settled}"));
             }
         }
     }

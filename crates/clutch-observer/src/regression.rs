@@ -52,11 +52,10 @@
 //! least squares with forgetting (each variance grows at `1 / memory` between the data,
 //! up to its initial value: a direction the data do not excite regains at most its prior
 //! uncertainty, so the gain cannot wind up during a long standstill). The recursion is
-//! unconstrained; what the observer is given is its nearest point within the parameters'
-//! intervals in the metric of the information (a parameter past its bound held there, the
-//! others refitted). Holding a parameter at a bound inside the recursion loses what the
-//! held steps carried, and a start-up that crossed the bounds could leave every estimate
-//! on one (docs/accuracy.md). The estimates replace (19)-(20) and the Coulomb law; the
+//! unconstrained; what the observer is given is each estimate clipped to its interval.
+//! Holding a parameter at a bound inside the recursion loses what the held steps carried,
+//! and a start-up that crossed the bounds could leave every estimate on one
+//! (docs/accuracy.md). The estimates replace (19)-(20) and the Coulomb law; the
 //! observer's injections and everything else stay as configured.
 //!
 //! # The exhaust conductance
@@ -782,171 +781,46 @@ impl<T: Real> Regression<T> {
         // The step of the unconstrained least squares: the estimate stays the minimiser of
         // the cost whatever the intervals, so that a start-up that carries it outside (the
         // first strokes carry little information) is undone by the data that follow, as if
-        // the intervals were not there. Kept within ten widths of the intervals either side,
-        // a guard that data within the model's range never reach.
+        // the intervals were not there.
         let error = (target - dot(&psi, &self.x)) * inv_r;
         let l = cholesky(&self.p)?;
         let u = solve_factored(&l, psi);
-        for (((x, ui), (lo, hi)), (s, on)) in
-            self.x.iter_mut().zip(u).zip(c.lo.iter().zip(c.hi)).zip(c.scale.iter().zip(c.active))
-        {
+        for ((x, ui), on) in self.x.iter_mut().zip(u).zip(c.active) {
             if on {
-                let width = T::from_f64(10.0) * (hi - *lo);
-                *x = (*x + ui * error).limit((*lo - width) / *s, (hi + width) / *s);
+                *x += ui * error;
             }
         }
         Some(self.projected(c))
     }
 
-    /// The estimates within their intervals, SI: the point of the box nearest to the
-    /// unconstrained estimate `x_u` in the metric of the information `R`, the minimiser of
-    /// `(x - x_u)^T R (x - x_u)` over the box (the least-squares cost restricted to the
-    /// intervals), so that what a bound keeps a parameter from carrying goes to the
-    /// parameters coupled with it. A primal active-set method: from `x_u` clipped, each pass
-    /// solves the problem with the parameters held at their bounds fixed (`R_ff (x_f - x_uf)
-    /// = -R_fh (x_h - x_uh)`), steps towards that solution as far as the box allows and holds
-    /// the parameter that stops it; once the restricted solution lies inside the box, a held
-    /// parameter whose bound pulls the wrong way (the cost's gradient `R (x - x_u)` points
-    /// into the box) is freed again. The minimiser is unique and depends continuously on
-    /// `x_u` and `R`, so f32 and f64 agree to their rounding (a greedy choice of which bound
-    /// to hold does not: it jumps between answers). Every pass lowers the cost and keeps the
-    /// point in the box, so a cut-off after [`PROJECTION_PASSES`] still gives a point of the
-    /// box. A parameter that is not estimated is as it started.
-    fn projected(&self, c: &RegressionConstants<T>) -> [T; EST] {
-        let get = |a: &[T; EST], i: usize| a.get(i).copied().unwrap_or(T::ZERO);
-        let xu = self.x;
-        let lo: [T; EST] = core::array::from_fn(|i| get(&c.lo, i) / c.scale.get(i).copied().unwrap_or(T::ONE));
-        let hi: [T; EST] = core::array::from_fn(|i| get(&c.hi, i) / c.scale.get(i).copied().unwrap_or(T::ONE));
-        let mut x = xu;
-        let mut hold = [Hold::Fixed; EST];
-        let mut outside = false;
-        for ((((h, xi), l), u), on) in hold.iter_mut().zip(x.iter_mut()).zip(lo).zip(hi).zip(c.active) {
-            if !on {
-                continue;
-            }
-            *h = if *xi < l {
-                *xi = l;
-                outside = true;
-                Hold::Lower
-            } else if *xi > u {
-                *xi = u;
-                outside = true;
-                Hold::Upper
-            } else {
-                Hold::Free
-            };
-        }
-        for _ in 0..if outside { PROJECTION_PASSES } else { 0 } {
-            let free = hold.map(|h| h == Hold::Free);
-            let Some(y) = restricted_minimiser(&self.p, &xu, &x, &free) else { break };
-            // As far towards y as the box allows; the parameter that stops the step is held.
-            let mut step = T::ONE;
-            let mut stop = None;
-            for (i, ((((xi, yi), l), u), f)) in x.iter().zip(y).zip(lo).zip(hi).zip(free).enumerate() {
-                let d = yi - *xi;
-                if f && yi < l && d < T::ZERO && (l - *xi) / d < step {
-                    step = ((l - *xi) / d).max(T::ZERO);
-                    stop = Some((i, l, Hold::Lower));
-                } else if f && yi > u && d > T::ZERO && (u - *xi) / d < step {
-                    step = ((u - *xi) / d).max(T::ZERO);
-                    stop = Some((i, u, Hold::Upper));
+    /// The estimates within their intervals, SI: each unconstrained estimate clipped to its
+    /// interval. The unconstrained ones are first kept within ten widths of each interval
+    /// either side, a guard against numbers that mean nothing, that data within the model's
+    /// range never reach. Clipping is continuous in the estimates, so f32 and f64 agree to
+    /// their rounding. Refitting the parameters coupled with a clipped one (the minimiser of
+    /// the cost over the box) was tried: a greedy refit gave the same Table V as clipping on
+    /// seeds 1-16, and the exact minimiser cost some 650 Cortex-M4F instructions more in every
+    /// sample with a parameter outside, its largest update over the goal of 5000
+    /// (docs/design.md §5.7). A parameter that is not estimated is as it started.
+    fn projected(&mut self, c: &RegressionConstants<T>) -> [T; EST] {
+        let mut out = [T::ZERO; EST];
+        for ((((o, x), (lo, hi)), s), on) in
+            out.iter_mut().zip(self.x.iter_mut()).zip(c.lo.iter().zip(c.hi)).zip(c.scale).zip(c.active)
+        {
+            let v = *x * s;
+            *o = v;
+            if on && !(v >= *lo && v <= hi) {
+                let width = T::from_f64(10.0) * (hi - *lo);
+                if v < *lo - width {
+                    *x = (*lo - width) / s;
+                } else if v > hi + width {
+                    *x = (hi + width) / s;
                 }
-            }
-            for ((xi, yi), f) in x.iter_mut().zip(y).zip(free) {
-                if f {
-                    *xi += step * (yi - *xi);
-                }
-            }
-            if let Some((i, bound, h)) = stop {
-                if let (Some(xi), Some(hi_)) = (x.get_mut(i), hold.get_mut(i)) {
-                    *xi = bound;
-                    *hi_ = h;
-                }
-                continue;
-            }
-            // The restricted minimiser is in the box: free the held parameter whose bound
-            // pulls hardest the wrong way, or stop if none does.
-            let d: [T; EST] = core::array::from_fn(|i| get(&x, i) - get(&xu, i));
-            let mut worst = None;
-            let mut most = T::ZERO;
-            for (i, (row, h)) in self.p.iter().zip(hold).enumerate() {
-                let grad = dot(row, &d);
-                let pull = match h {
-                    Hold::Lower => -grad,
-                    Hold::Upper => grad,
-                    Hold::Free | Hold::Fixed => T::ZERO,
-                };
-                if pull > most {
-                    most = pull;
-                    worst = Some(i);
-                }
-            }
-            let Some(i) = worst else { break };
-            if let Some(h) = hold.get_mut(i) {
-                *h = Hold::Free;
+                *o = v.limit(*lo, hi);
             }
         }
-        // Each within its interval (the passes leave at most rounding outside), in SI units.
-        core::array::from_fn(|i| {
-            let v = get(&x, i) * c.scale.get(i).copied().unwrap_or(T::ONE);
-            if c.active.get(i).copied().unwrap_or(false) {
-                v.limit(get(&c.lo, i), get(&c.hi, i))
-            } else {
-                v
-            }
-        })
+        out
     }
-}
-
-/// Passes of the projection onto the intervals at most: each holds or frees one parameter,
-/// and the minimiser over a box of five is reached in at most a few (three times as many is
-/// a cut-off that data within the model's range do not reach).
-const PROJECTION_PASSES: usize = 3 * EST;
-
-/// How the projection treats a parameter: free, held at a bound, or not estimated (fixed
-/// where it is).
-#[derive(Clone, Copy, PartialEq, Eq)]
-enum Hold {
-    Free,
-    Lower,
-    Upper,
-    Fixed,
-}
-
-/// The minimiser of `(x - x_u)^T R (x - x_u)` over the parameters `free`, the others fixed
-/// at `x`: `R_ff (x_f - x_uf) = -R_fh (x_h - x_uh)`, solved with the fixed rows and columns
-/// of `R` replaced by the identity's. `None` if `R_ff` is not positive definite.
-fn restricted_minimiser<T: Real>(
-    r: &[[T; EST]; EST],
-    xu: &[T; EST],
-    x: &[T; EST],
-    free: &[bool; EST],
-) -> Option<[T; EST]> {
-    let get = |a: &[T; EST], i: usize| a.get(i).copied().unwrap_or(T::ZERO);
-    let is_free = |i: usize| free.get(i).copied().unwrap_or(false);
-    let at = |i: usize, j: usize| r.get(i).and_then(|row| row.get(j)).copied().unwrap_or(T::ZERO);
-    let m: [[T; EST]; EST] = core::array::from_fn(|i| {
-        core::array::from_fn(|j| {
-            if is_free(i) && is_free(j) {
-                at(i, j)
-            } else if i == j {
-                T::ONE
-            } else {
-                T::ZERO
-            }
-        })
-    });
-    let v: [T; EST] = core::array::from_fn(|i| {
-        let mut s = T::ZERO;
-        if is_free(i) {
-            for j in (0..EST).filter(|&j| !is_free(j)) {
-                s -= at(i, j) * (get(x, j) - get(xu, j));
-            }
-        }
-        s
-    });
-    let d = solve_factored(&cholesky(&m)?, v);
-    Some(core::array::from_fn(|i| if is_free(i) { get(xu, i) + get(&d, i) } else { get(x, i) }))
 }
 
 /// The Cholesky factor `L` of a symmetric positive definite `R` (`R = L L^T`); `None` if
@@ -1412,18 +1286,12 @@ mod tests {
         assert_eq!(reg.x[1], 0.01 - 10.0 * (100.0 - 0.01));
         // theta_1 and theta_2 together (theta_2's prior 0.5, so that it cannot take the whole
         // error): the full step carries theta_1 to about 200 and theta_2 to about 5.5; the
-        // estimate reported holds theta_1 at 100 and gives theta_2 what the information's
-        // coupling says it takes of theta_1's excess, R_12 / R_22 of it.
+        // estimate reported holds theta_1 at 100 and theta_2 where the step put it.
         let c = constants(&LeastSquares { prior: [10.0, 0.5, 5000.0, 300.0], ..ls });
         let mut reg = Regression::new(&c, start, 0.0, 0.0);
-        let (a, b, target) = (1.0, 1.0, 209.0);
-        let out = reg.rls(&c, [a, b, 0.0, 0.0, 0.0], target).unwrap();
-        let (r12, r22) = (a * b, c.p0[1] + b * b);
-        assert!(reg.x[0] > 150.0, "{:?}", reg.x);
-        assert_eq!(out[0], 100.0);
-        let want = reg.x[1] + r12 / r22 * (reg.x[0] - 100.0);
-        assert!((out[1] - want).abs() < 1e-9 * want, "{} against {want}", out[1]);
-        assert_eq!([out[2], out[3], out[4]], [2000.0, 300.0, 0.0]);
+        let out = reg.rls(&c, [1.0, 1.0, 0.0, 0.0, 0.0], 209.0).unwrap();
+        assert!(reg.x[0] > 150.0 && reg.x[1] > 5.0, "{:?}", reg.x);
+        assert_eq!(out, [100.0, reg.x[1], 2000.0, 300.0, 0.0]);
     }
 
     #[test]
@@ -1456,90 +1324,44 @@ mod tests {
     }
 
     #[test]
-    #[allow(clippy::needless_range_loop)] // the by-hand solve reads as the docs write it
-    fn the_estimate_reported_is_the_minimiser_over_the_box() {
-        // The projection against an exhaustive search: every way of holding the parameters
-        // (free, at the lower bound, at the upper bound: 3^5 of them) solved afresh as a
-        // restricted problem (the free ones minimise (x - x_u)^T R (x - x_u) with the held
-        // ones at their bounds: R_ff (x_f - x_uf) = -R_fh (x_h - x_uh)); the minimiser over
-        // the box is the feasible one of least cost. Random information matrices, some
-        // nearly singular, and unconstrained estimates with several parameters outside
-        // their intervals at once.
+    fn the_estimate_reported_is_the_unconstrained_one_clipped_and_the_guard_holds() {
+        // Random unconstrained estimates, inside, below and above each interval, some far
+        // beyond the guard: the estimate reported is each clipped to its interval (SI), the
+        // recursion's own is untouched inside the guard and stopped at it beyond, and a
+        // parameter that is not estimated is reported as it is.
         let ls = LeastSquares { residual: 1.0, exhaust_prior: 0.1, ..LeastSquares::default() };
         let c = constants(&ls);
         let mut rng = Rng::new(17, 3);
-        let (mut held_most, mut freed_some) = (0, false);
-        let (lo, hi): ([f64; EST], [f64; EST]) =
-            (core::array::from_fn(|i| c.lo[i] / c.scale[i]), core::array::from_fn(|i| c.hi[i] / c.scale[i]));
-        let cost = |r: &[[f64; EST]; EST], x: &[f64; EST], xu: &[f64; EST]| {
-            let d: [f64; EST] = core::array::from_fn(|i| x[i] - xu[i]);
-            (0..EST).map(|i| (0..EST).map(|j| d[i] * r[i][j] * d[j]).sum::<f64>()).sum::<f64>()
-        };
+        let (mut clipped, mut guarded) = (0, 0);
         for case in 0..300 {
-            let a: [[f64; EST]; EST] = core::array::from_fn(|_| core::array::from_fn(|_| rng.normal()));
-            let ridge = if case % 3 == 0 { 1e-3 } else { 0.5 };
-            let r: [[f64; EST]; EST] = core::array::from_fn(|i| {
-                core::array::from_fn(|j| {
-                    (0..EST).map(|k| a[i][k] * a[j][k]).sum::<f64>() + if i == j { ridge } else { 0.0 }
-                })
-            });
-            // Each parameter inside, below or above its interval.
             let xu: [f64; EST] = core::array::from_fn(|i| {
-                let w = hi[i] - lo[i];
-                lo[i] + w * (0.5 + 0.9 * rng.normal())
+                let (lo, hi) = (c.lo[i] / c.scale[i], c.hi[i] / c.scale[i]);
+                let w = hi - lo;
+                lo + w * (0.5 + if case % 10 == 0 { 20.0 } else { 0.9 } * rng.normal())
             });
-            let mut best: Option<([f64; EST], f64, usize)> = None;
-            for code in 0..3usize.pow(EST as u32) {
-                let how: [usize; EST] = core::array::from_fn(|i| code / 3usize.pow(i as u32) % 3);
-                let mut x = xu;
-                let mut rr = r;
-                let mut v = [0.0; EST];
-                for h in (0..EST).filter(|&h| how[h] != 0) {
-                    x[h] = if how[h] == 1 { lo[h] } else { hi[h] };
-                }
-                for k in (0..EST).filter(|&k| how[k] == 0) {
-                    v[k] = -(0..EST).filter(|&h| how[h] != 0).map(|h| r[k][h] * (x[h] - xu[h])).sum::<f64>();
-                }
-                for h in (0..EST).filter(|&h| how[h] != 0) {
-                    for j in 0..EST {
-                        rr[h][j] = if h == j { 1.0 } else { 0.0 };
-                        rr[j][h] = if h == j { 1.0 } else { 0.0 };
-                    }
-                }
-                let d = solve_spd(&rr, v).unwrap();
-                for k in (0..EST).filter(|&k| how[k] == 0) {
-                    x[k] = xu[k] + d[k];
-                }
-                let inside = (0..EST).all(|i| x[i] >= lo[i] - 1e-12 * hi[i].abs() && x[i] <= hi[i] * (1.0 + 1e-12));
-                let f = cost(&r, &x, &xu);
-                if inside && best.is_none_or(|(_, b, _)| f < b) {
-                    best = Some((x, f, how.iter().filter(|&&h| h != 0).count()));
-                }
-            }
-            let (want, want_cost, held) = best.unwrap();
-            held_most = held_most.max(held);
-            let outside = (0..EST).filter(|&i| !(lo[i]..=hi[i]).contains(&xu[i])).count();
-            freed_some |= held < outside;
             let mut reg = Regression::new(&c, [4.0, 5.0, 2000.0, 300.0], 0.0, 0.0);
             reg.x = xu;
-            reg.p = r;
             let out = reg.projected(&c);
-            let got: [f64; EST] = core::array::from_fn(|i| out[i] / c.scale[i]);
-            let got_cost = cost(&r, &got, &xu);
-            assert!(
-                got_cost <= want_cost * (1.0 + 1e-9) + 1e-12,
-                "case {case}: cost {got_cost} against {want_cost}, {got:?} against {want:?}"
-            );
             for i in 0..EST {
-                assert!(got[i] >= lo[i] && got[i] <= hi[i], "case {case}, parameter {i}: {got:?}");
-                let tol = 1e-7 * (hi[i] - lo[i]);
-                assert!((got[i] - want[i]).abs() <= tol, "case {case}, parameter {i}: {got:?} against {want:?}");
+                let v = xu[i] * c.scale[i];
+                assert_eq!(out[i], v.clamp(c.lo[i], c.hi[i]), "case {case}, parameter {i}");
+                let width = 10.0 * (c.hi[i] - c.lo[i]);
+                let guard = (v.clamp(c.lo[i] - width, c.hi[i] + width) - reg.x[i] * c.scale[i]).abs();
+                assert!(guard <= 1e-12 * width, "case {case}, parameter {i}: {} against {v}", reg.x[i]);
+                if (c.lo[i] - width..=c.hi[i] + width).contains(&v) {
+                    assert_eq!(reg.x[i], xu[i], "case {case}, parameter {i}: moved inside the guard");
+                } else {
+                    guarded += 1;
+                }
+                clipped += usize::from(out[i] != v);
             }
         }
-        // The cases held up to several parameters at once, and some where a parameter that
-        // started outside its interval ends inside it (a greedy hold would keep it).
-        assert!(held_most >= 3, "{held_most}");
-        assert!(freed_some);
+        assert!(clipped > 300 && guarded > 20, "{clipped} {guarded}");
+        // Not estimated: reported as it is, whatever the interval.
+        let c = constants(&LeastSquares { coulomb: false, ..ls });
+        let mut reg = Regression::new(&c, [4.0, 5.0, 2000.0, 300.0], 0.0, 0.0);
+        reg.x[3] = 1e3;
+        assert_eq!(reg.projected(&c)[3], 1e5);
     }
 
     #[test]
@@ -1576,10 +1398,11 @@ mod tests {
     }
 
     #[test]
-    fn a_bound_holds_its_parameter_and_the_others_take_the_constrained_solution() {
+    fn a_bound_holds_only_what_it_reports_and_the_least_squares_keep_the_truth() {
         // Data from x = (150, 2, 1, 1, 1) (theta_1 far above its box of [0.01, 100]) with a
-        // regressor that couples theta_1 to theta_2: the least squares find theta_1 = 150, the
-        // estimate reported holds it at 100 and theta_2 fits what theta_1 cannot carry.
+        // regressor that couples theta_1 to theta_2: the least squares find theta_1 = 150 and
+        // theta_2 = 2 as if there were no box, the estimate reported holds theta_1 at 100 and
+        // the others at the least squares' values.
         let ls = LeastSquares { residual: 1.0, ..LeastSquares::default() };
         let c = constants(&ls);
         let mut reg = Regression::new(&c, [10.0, 10.0, 1000.0, 100.0], 0.0, 0.0);
@@ -1592,9 +1415,9 @@ mod tests {
             out = reg.rls(&c, psi, target);
         }
         let out = out.unwrap();
-        assert!((reg.x[0] - 150.0).abs() < 0.05, "{:?}", reg.x);
+        assert!((reg.x[0] - 150.0).abs() < 0.05 && (reg.x[1] - 2.0).abs() < 0.05, "{:?}", reg.x);
         assert_eq!(out[0], 100.0);
-        assert!(out[1] > 40.0 && out[1] < 60.0, "{out:?}");
+        assert_eq!(out[1], reg.x[1]);
     }
 
     #[test]
