@@ -519,12 +519,6 @@ impl<T: Real> Regression<T> {
         zero == T::ZERO
     }
 
-    /// The unconstrained estimates `(theta_1, theta_2, D, F, s_ex)`, SI.
-    #[cfg(test)]
-    fn estimates(&self, c: &RegressionConstants<T>) -> [T; EST] {
-        core::array::from_fn(|i| self.x.get(i).copied().unwrap_or(T::ZERO) * c.scale.get(i).copied().unwrap_or(T::ONE))
-    }
-
     /// One sub-step of the open-loop chamber-A mass: `dm/dt = w_v(p, u)` (11) at the
     /// measured volume of position `y`, with the sub-step's valve openings (those the
     /// observer's flows use, [`ValveTiming`](crate::ValveTiming)), without injection; the
@@ -965,8 +959,8 @@ mod tests {
     fn a_new_regression_holds_its_start_and_its_prior() {
         let c = constants(&LeastSquares::default());
         let x0 = [4.0, 5.0, 2000.0, 300.0];
-        let reg = Regression::new(&c, x0, 1e-3, 2e-3);
-        assert_eq!(reg.estimates(&c), [4.0, 5.0, 2000.0, 300.0, 0.0]);
+        let mut reg = Regression::new(&c, x0, 1e-3, 2e-3);
+        assert_eq!(reg.projected(&c), [4.0, 5.0, 2000.0, 300.0, 0.0]);
         // In regression units: theta as they are, D in 1000 N s/m, F in 100 N, s_ex in %.
         assert_eq!(reg.x, [4.0, 5.0, 2.0, 3.0, 0.0]);
         for (i, row) in reg.p.iter().enumerate() {
@@ -1426,8 +1420,9 @@ mod tests {
         // ill-conditioned data), then data within: the recursion stays the batch least squares
         // with the prior at the start, x = (R_0 + sum psi psi^T)^-1 (R_0 x_0 + sum psi t) (a
         // day's memory: no forgetting to speak of), and the estimate reported, within the
-        // intervals, is that solution once it is inside them. Holding a parameter at its bound in the recursion (what these
-        // least squares did before) loses the start-up's information for good.
+        // intervals, is that solution once it is inside them. Holding a parameter at its
+        // bound in the recursion (what these least squares did before) loses the start-up's
+        // information for good.
         let ls = LeastSquares { residual: 1.0, memory: 86_400.0, exhaust_prior: 0.1, ..LeastSquares::default() };
         let c = constants(&ls);
         let x0 = [10.0, 10.0, 50.0, 300.0];
